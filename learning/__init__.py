@@ -1,0 +1,1 @@
+"""Model-free minimax-Q on the product game (samples only)."""

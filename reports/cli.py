@@ -1,0 +1,108 @@
+"""The ``secplan`` command line (DESIGN §9).
+
+Each subcommand lives in ``reports/commands/<name>.py`` as ``run(args) -> int``. Exit codes:
+0 success, 2 bad input (a message on stderr), 1 internal failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main", "build_parser"]
+
+MODEL_HELP = (
+    "a case-study name (surveillance, sequence), a grid spec file (.toml) "
+    "or a PRISM-games file (.prism)"
+)
+
+
+def _add_model(p: argparse.ArgumentParser, ids: bool = True) -> None:
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
+    if ids:
+        p.add_argument("--ids", choices=["paper", "reference"], default="paper",
+                       help="which phi_ids variant of a case study (default: paper)")
+    p.add_argument("--controller", metavar="PLAYER", default=None,
+                   help="PRISM-games models: the player that is the controller (default: the first declared)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="secplan", description="Security-aware planning against stealthy actuation attacks.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("show", help="summarise a model; for grids, draw its cells and labels")
+    _add_model(p)
+    p.add_argument("--out", metavar="PNG", default=None, help="where to write the grid picture (default: MODEL.png here)")
+
+    p = sub.add_parser("translate", help="translate an LTL formula to a deterministic Rabin automaton")
+    p.add_argument("formula", metavar="FORMULA")
+    p.add_argument("--backend", choices=["own", "spot"], default="own")
+    p.add_argument("--format", choices=["hoa", "json"], default="hoa")
+
+    p = sub.add_parser("solve", help="solve the product game exactly")
+    _add_model(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--formula", metavar="LTL", default=None, help="objective of the controller (default: the model's phi_win)")
+    g.add_argument("--automaton", metavar="FILE.hoa", default=None, help="a deterministic automaton in HOA v1 instead of a formula")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+    p = sub.add_parser("learn", help="learn controller and attacker strategies with minimax-Q")
+    _add_model(p)
+    p.add_argument("--formula", metavar="LTL", default=None)
+    p.add_argument("--episodes", type=int, default=None, help="episodes (default: the paper's 2^19)")
+    p.add_argument("--steps", type=int, default=None, help="steps per episode (default: the paper's 2^10)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    p.add_argument("--checkpoints", type=int, default=8, help="number of checkpoints (learning-curve points)")
+    p.add_argument("--out", metavar="DIR", required=True)
+
+    p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")
+    _add_model(p)
+    p.add_argument("--formula", metavar="LTL", default=None)
+    p.add_argument("--strategy", metavar="DIR", required=True)
+    p.add_argument("--json", action="store_true")
+
+    p = sub.add_parser("reproduce", help="the paper's case study end to end: solve, learn, evaluate, report")
+    p.add_argument("case", metavar="CASE", help="surveillance, sequence, or any MODEL that solve accepts")
+    p.add_argument("--ids", choices=["paper", "reference"], default="paper")
+    p.add_argument("--formula", metavar="LTL", default=None)
+    p.add_argument("--controller", metavar="PLAYER", default=None)
+    p.add_argument("--budget", choices=["quick", "paper"], default="quick")
+    p.add_argument("--seeds", type=int, default=None, help="learning seeds (default: by budget)")
+    p.add_argument("--out", metavar="DIR", required=True)
+
+    p = sub.add_parser("ids-analysis", help="false-alarm rate of a window IDS without attacker")
+    p.add_argument("--window", type=int, required=True, metavar="W")
+    p.add_argument("--max-anomalies", type=int, required=True, metavar="K",
+                   help="alarm when more than K anomalies fall in a window of W steps")
+    p.add_argument("--p", type=float, required=True, metavar="P", help="anomaly probability per step")
+    p.add_argument("--json", action="store_true")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    name = args.command.replace("-", "_")
+    try:
+        module = importlib.import_module(f"reports.commands.{name}")
+        return int(module.run(args) or 0)
+    except (ValueError, OSError) as exc:
+        # every input error of secplan is a ValueError subclass (parse, spec, validation);
+        # OSError covers missing or unreadable files
+        print(f"secplan {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"secplan {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # pragma: no cover - internal failure
+        import traceback
+
+        traceback.print_exc()
+        print(f"secplan {args.command}: internal error: {exc!r}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
