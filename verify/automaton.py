@@ -25,7 +25,20 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Cube", "Edge", "DRA", "AutomatonError", "fin_bit", "inf_bit"]
+__all__ = [
+    "Cube",
+    "Edge",
+    "DRA",
+    "AutomatonError",
+    "fin_bit",
+    "inf_bit",
+    "guard_mask",
+    "mask_cubes",
+    "MAX_ENUM_AP",
+]
+
+#: Most propositions for which letters are enumerated explicitly (2^k codes).
+MAX_ENUM_AP = 20
 
 Cube = tuple[int, int]
 
@@ -42,6 +55,57 @@ def fin_bit(pair: int) -> int:
 def inf_bit(pair: int) -> int:
     """Mark bit of B_pair (the Inf set)."""
     return 1 << (2 * pair + 1)
+
+
+def guard_mask(guard: Iterable[Cube], k: int) -> NDArray[np.bool_]:
+    """Boolean array over the ``2^k`` letter codes: which letters satisfy ``guard``.
+
+    Examples
+    --------
+    >>> guard_mask([(1, 2)], 2).tolist()
+    [False, True, False, False]
+    """
+    if k > MAX_ENUM_AP:
+        raise AutomatonError(f"cannot enumerate 2^{k} letters (at most {MAX_ENUM_AP} propositions)")
+    codes = np.arange(1 << k, dtype=np.int64)
+    m = np.zeros(1 << k, dtype=bool)
+    for p, n in guard:
+        m |= ((codes & p) == p) & ((codes & n) == 0)
+    return m
+
+
+def mask_cubes(mask: NDArray[np.bool_], k: int) -> tuple[Cube, ...]:
+    """A small cover by cubes of the letter set ``mask`` (length ``2^k``), by Shannon expansion on
+    the highest variable with the shared part factored out; the cubes are pairwise disjoint.
+
+    Examples
+    --------
+    >>> mask_cubes(np.array([False, True, False, True]), 2)
+    ((1, 0),)
+    >>> mask_cubes(np.ones(4, dtype=bool), 2)
+    ((0, 0),)
+    """
+    out: list[Cube] = []
+
+    def rec(m: NDArray[np.bool_], var: int, pos: int, neg: int) -> None:
+        if not m.any():
+            return
+        if m.all():
+            out.append((pos, neg))
+            return
+        half = m.shape[0] // 2
+        lo, hi = m[:half], m[half:]
+        both = lo & hi
+        if both.any():
+            rec(both, var - 1, pos, neg)
+            rec(hi & ~both, var - 1, pos | (1 << var), neg)
+            rec(lo & ~both, var - 1, pos, neg | (1 << var))
+        else:
+            rec(hi, var - 1, pos | (1 << var), neg)
+            rec(lo, var - 1, pos, neg | (1 << var))
+
+    rec(np.asarray(mask, dtype=bool), k - 1, 0, 0)
+    return tuple(out)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,128 @@
+"""Optional Spot backend: LTL -> DRA through Spot's deterministic automata (DESIGN §5).
+
+Spot (PyPI ``spottl``, imported as ``spot``) is never a runtime requirement: it is imported
+lazily, only here, and a missing Spot gives a :class:`SpotUnavailable` error. Two candidates are
+built and the smaller Rabin-like one is kept (fewer states, then fewer pairs): the deterministic
+parity automaton reduced to its minimal number of colours (``reduce_parity``; a one-pair DRA
+whenever one exists), and Spot's ``generic`` deterministic automaton when its acceptance is
+Rabin-like. Both are converted through HOA (:func:`verify.hoa.from_hoa`), which completes them.
+
+References
+----------
+Duret-Lutz et al., *From Spot 2.0 to Spot 2.10: What's New?*, CAV 2022; Spot's ``ltl2tgba -D -P``
+and ``reduce_parity`` documentation; Carton and Maceiras, *Computing the Rabin index of a parity
+automaton*, RAIRO 1999 (minimal parity index).
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+from .automaton import DRA
+from .hoa import HoaError, from_hoa
+
+__all__ = ["SpotUnavailable", "have_spot", "spot_module", "to_spot_syntax", "spot_translate", "spot_automaton"]
+
+
+class SpotUnavailable(RuntimeError):
+    """Spot is not installed (``pip install spottl``)."""
+
+
+_SPOT: Any = None
+
+
+def spot_module() -> Any:
+    """The ``spot`` module, imported on first use; :class:`SpotUnavailable` when missing."""
+    global _SPOT
+    if _SPOT is None:
+        try:
+            import spot  # noqa: PLC0415 - the one place that imports Spot (STYLE 10)
+        except ImportError as exc:
+            raise SpotUnavailable("the Spot backend needs Spot: pip install spottl") from exc
+        _SPOT = spot
+    return _SPOT
+
+
+def have_spot() -> bool:
+    """Whether Spot can be imported."""
+    try:
+        spot_module()
+    except SpotUnavailable:
+        return False
+    return True
+
+
+_BOUNDED_F = re.compile(r"F\s*<=\s*(\d+)")
+
+
+def to_spot_syntax(formula: Any) -> str:
+    """Spot's text of a formula: a string (``F<=k`` rewritten to ``F[0..k]``) or a secplan
+    formula object (printed with :func:`verify.ltl.to_spot` when available, else ``str``)."""
+    if isinstance(formula, str):
+        return _BOUNDED_F.sub(r"F[0..\1]", formula)
+    try:
+        from .ltl import to_spot  # type: ignore[attr-defined]  # noqa: PLC0415
+    except ImportError:  # pragma: no cover - depends on the LTL package's progress
+        return _BOUNDED_F.sub(r"F[0..\1]", str(formula))
+    return str(to_spot(formula))
+
+
+def _parse(text: str) -> Any:
+    spot = spot_module()
+    try:
+        return spot.formula(text)
+    except SyntaxError as exc:
+        raise ValueError(f"Spot cannot parse the formula {text!r}: {exc}") from exc
+
+
+def spot_automaton(formula: Any) -> Any:
+    """Spot's best deterministic Rabin-like automaton (a ``spot.twa_graph``) for ``formula``,
+    before conversion; used by tests and benchmarks."""
+    return _candidates(formula)[0][1]
+
+
+def _candidates(formula: Any) -> list[tuple[DRA, Any]]:
+    spot = spot_module()
+    f = _parse(to_spot_syntax(formula))
+    out: list[tuple[DRA, Any]] = []
+    dpa = spot.reduce_parity(spot.translate(f, "parity min odd", "deterministic"))
+    out.append((from_hoa(dpa.to_str("hoa")), dpa))
+    gen = spot.translate(f, "generic", "deterministic")
+    try:
+        out.append((from_hoa(gen.to_str("hoa")), gen))
+    except HoaError:
+        pass  # generalized Rabin (several Inf in one clause): not a Rabin-like candidate
+    out.sort(key=lambda c: (c[0].num_states, c[0].num_pairs))
+    return out
+
+
+def spot_translate(formula: Any) -> DRA:
+    """Translate ``formula`` with Spot into a complete :class:`DRA`.
+
+    Parameters
+    ----------
+    formula : str or verify.ltl formula
+        Spot syntax (``F<=k`` is accepted and means ``F[0..k]``).
+
+    Returns
+    -------
+    DRA
+        The smaller of Spot's reduced parity automaton and its generic deterministic automaton
+        (when Rabin-like), completed with a rejecting sink where needed.
+
+    Raises
+    ------
+    SpotUnavailable
+        Spot is not installed.
+    ValueError
+        Spot cannot parse the formula.
+
+    Examples
+    --------
+    >>> a = spot_translate("GF b & GF c & FG d")  # doctest: +SKIP
+    >>> a.num_states, a.num_pairs  # doctest: +SKIP
+    (2, 1)
+    """
+    dra = _candidates(formula)[0][0]
+    return dra

@@ -1,0 +1,60 @@
+"""The LTL -> DRA entry point: ``translate(formula, backend)`` (DESIGN §4-§5).
+
+``backend="own"`` is secplan's translator (:mod:`verify.translator`); ``backend="spot"`` uses Spot
+when it is installed (:mod:`verify.spot_backend`). Both return a complete, deterministic,
+transition-based Rabin automaton over the formula's atomic propositions.
+
+References
+----------
+Esparza, Rubio, Sickert, *Efficient Normalization of Linear Temporal Logic*, J. ACM 2024
+(normal-form DRA construction); Spot's ``ltl2tgba -D -P``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .automaton import DRA
+
+__all__ = ["translate", "BACKENDS", "TranslationError"]
+
+BACKENDS = ("own", "spot")
+
+
+class TranslationError(ValueError):
+    """A formula cannot be translated within the configured limits."""
+
+
+def translate(formula: Any, backend: str = "own", **options: Any) -> DRA:
+    """Translate an LTL formula into a deterministic Rabin automaton.
+
+    Parameters
+    ----------
+    formula : str or verify.ltl formula
+        An LTL formula in secplan's (Spot-compatible) syntax, or an already parsed formula.
+    backend : {"own", "spot"}
+        ``"own"``: secplan's translator; ``"spot"``: Spot (optional dependency).
+    **options
+        Passed to the own translator (e.g. ``max_states``).
+
+    Returns
+    -------
+    DRA
+        Complete and deterministic; one Rabin pair whenever the formula's structure allows it.
+
+    Raises
+    ------
+    ValueError
+        Unknown backend, a formula that does not parse, or one too large for the limits.
+    verify.spot_backend.SpotUnavailable
+        ``backend="spot"`` without Spot installed.
+    """
+    if backend == "spot":
+        from .spot_backend import spot_translate  # noqa: PLC0415 - lazy: Spot is optional
+
+        return spot_translate(formula)
+    if backend == "own":
+        from .translator import translate_own  # noqa: PLC0415
+
+        return translate_own(formula, **options)
+    raise ValueError(f"unknown translator backend {backend!r}; choose one of {', '.join(BACKENDS)}")
