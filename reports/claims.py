@@ -1,0 +1,222 @@
+"""The paper's qualitative claims, computed from strategies and values rather than asserted.
+
+Each check returns a :class:`Claim`: the claim in words, the strategy it is about, whether it
+holds (``None`` when it cannot be judged) and the numbers behind the verdict. The thresholds
+that turn numbers into a verdict are module constants and are stated in every claim's detail.
+
+The claims (Bozkurt, Wang, Pajic, ICRA 2021, Section V):
+
+1. Surveillance: the controller takes a long path from b to c instead of the short one through
+   (3, 3) (:func:`check_long_path`, on :func:`reports.plots.modes.intended_path`).
+2. Surveillance: the attacker does not act on most of the first cells of that path
+   (:func:`check_attacker_quiet`).
+3. Sequence: values in the right part of the grid are lower than in the left part
+   (:func:`check_right_lower`).
+4. Sequence, high-alert mode: the attacker acts in only a few cells, next to the danger zone or
+   where the controller is about to win (:func:`check_high_alert`).
+
+References
+----------
+Bozkurt, Wang, Pajic, "Secure Planning Against Stealthy Attacks via Model-Free Reinforcement
+Learning", ICRA 2021, Section V, Figs. 1-2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
+
+from .plots.modes import IntendedPath
+
+__all__ = [
+    "Claim",
+    "attacker_acts_along",
+    "check_long_path",
+    "check_attacker_quiet",
+    "check_right_lower",
+    "check_high_alert",
+    "FIRST_CELLS_FRACTION",
+    "FEW_CELLS_FRACTION",
+    "NEAR_FRACTION",
+]
+
+Cell = tuple[int, int]
+
+FIRST_CELLS_FRACTION = 0.5
+"""'The first cells of the path': the first half of its cells (the target excluded), at least one."""
+FEW_CELLS_FRACTION = 0.2
+"""'Only a few cells': at most this fraction of the cells that exist in the mode."""
+NEAR_FRACTION = 0.75
+"""'Next to the danger zone or where the controller is about to win': at least this fraction of
+the attacked cells lie within Manhattan distance 1 of a danger cell, or the controller's intended
+move from them enters the goal, or they are within distance 1 of the goal."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper judged on one strategy."""
+
+    key: str
+    statement: str
+    strategy: str
+    holds: bool | None
+    detail: str
+    numbers: dict[str, Any] = field(default_factory=dict)
+
+    def verdict(self) -> str:
+        return {True: "holds", False: "does not hold", None: "cannot be judged"}[self.holds]
+
+
+def _fmt_cells(cells) -> str:
+    return " -> ".join(f"({r},{c})" for r, c in cells)
+
+
+def attacker_acts_along(product, layout: GridLayout, path: IntendedPath, attacker: NDArray[np.int64]) -> list[bool]:
+    """For every move of ``path``, whether the attacker's strategy deviates from the
+    controller's intended action there (attacker state (cell, action) in the cell's mode).
+
+    A missing attacker product state counts as no attack.
+    """
+    acts = []
+    for x, q, a in zip(path.cells, path.modes, path.actions):
+        s = int(layout.attacker_state(x, a))
+        n = int(product.index.table[s, q])
+        b = int(attacker[n]) if n >= 0 else -1
+        acts.append(bool(b >= 0 and b != a))
+    return acts
+
+
+def check_long_path(path: IntendedPath, short_via: Cell, shortest_moves: int, strategy: str,
+                    start_name: str = "b", target_name: str = "c") -> Claim:
+    """Claim 1: the path from b to c reaches c, avoids ``short_via`` and is longer than the
+    shortest route (``shortest_moves`` moves).
+
+    Examples
+    --------
+    >>> p = IntendedPath(((2, 3), (2, 4), (3, 4), (4, 4), (4, 3)), (0,) * 5, (2, 1, 1, 3), "reached")
+    >>> c = check_long_path(p, (3, 3), 2, "exact optimal")
+    >>> c.holds, c.numbers["moves"], c.numbers["through_short_cell"]
+    (True, 4, False)
+    """
+    moves = len(path.cells) - 1
+    via = tuple(short_via) in path.cells
+    holds = bool(path.reached and not via and moves > shortest_moves)
+    if not path.reached:
+        why = f"the intended path does not reach {target_name} (it ends in a {path.status} after {moves} moves)"
+    elif via:
+        why = f"the path goes through {tuple(short_via)} ({moves} moves)"
+    else:
+        why = f"the path avoids {tuple(short_via)} and takes {moves} moves (shortest: {shortest_moves})"
+    detail = f"{why}: {_fmt_cells(path.cells)}."
+    statement = (f"The controller takes a long path from {start_name} to {target_name} instead of the short one "
+                 f"through {tuple(short_via)}.")
+    return Claim("long-path", statement, strategy, holds, detail,
+                 {"moves": moves, "shortest_moves": shortest_moves, "reached": path.reached,
+                  "status": path.status, "through_short_cell": via, "cells": [list(c) for c in path.cells],
+                  "modes": list(path.modes)})
+
+
+def check_attacker_quiet(path: IntendedPath, acts: list[bool], strategy: str) -> Claim:
+    """Claim 2: on the first cells of the path (see :data:`FIRST_CELLS_FRACTION`) the attacker
+    acts on fewer than half.
+
+    Examples
+    --------
+    >>> p = IntendedPath(((0, 0), (0, 1), (0, 2), (0, 3), (0, 4)), (0,) * 5, (2, 2, 2, 2), "reached")
+    >>> c = check_attacker_quiet(p, [False, False, True, True], "learned")
+    >>> c.holds, c.numbers["first_cells"], c.numbers["attacked_first"]
+    (True, 2, 0)
+    """
+    moves = len(acts)
+    statement = "The attacker does not act on most of the first cells of the controller's path from b to c."
+    if moves == 0:
+        return Claim("attacker-quiet", statement, strategy, None, "the path has no moves.", {"moves": 0})
+    k = max(1, int(np.ceil(FIRST_CELLS_FRACTION * moves)))
+    first = acts[:k]
+    n_att = int(sum(first))
+    holds = bool(n_att < k / 2)
+    attacked = [list(path.cells[i]) for i, a in enumerate(acts) if a]
+    detail = (f"the attacker acts on {n_att} of the first {k} path cells ({FIRST_CELLS_FRACTION:.0%} of the "
+              f"{moves} cells before the target) and on {int(sum(acts))} of all {moves}; attacked cells: "
+              f"{_fmt_cells(attacked) if attacked else 'none'}.")
+    return Claim("attacker-quiet", statement, strategy, holds, detail,
+                 {"moves": moves, "first_cells": k, "attacked_first": n_att, "attacked_total": int(sum(acts)),
+                  "attacked_cells": attacked})
+
+
+def check_right_lower(values: NDArray[np.float64], strategy: str, mode: str) -> Claim:
+    """Claim 3: the mean value over the right part of the grid (columns right of the middle) is
+    lower than over the left part (columns left of the middle; the middle column of an odd width
+    belongs to neither).
+
+    Examples
+    --------
+    >>> v = np.array([[0.9, 0.5, 0.2], [0.8, 0.5, 0.4]])
+    >>> c = check_right_lower(v, "exact", "initial")
+    >>> c.holds, round(c.numbers["left_mean"], 3), round(c.numbers["right_mean"], 3)
+    (True, 0.85, 0.3)
+    """
+    v = np.asarray(values, dtype=float)
+    cols = v.shape[1]
+    left, right = v[:, : cols // 2], v[:, (cols + 1) // 2 :]
+    lm = float(np.nanmean(left)) if np.any(np.isfinite(left)) else float("nan")
+    rm = float(np.nanmean(right)) if np.any(np.isfinite(right)) else float("nan")
+    per_row = [bool(np.nanmean(right[r]) < np.nanmean(left[r])) for r in range(v.shape[0])
+               if np.any(np.isfinite(left[r])) and np.any(np.isfinite(right[r]))]
+    statement = "In the sequence task the values in the right part of the grid are lower than in the left part."
+    if not (np.isfinite(lm) and np.isfinite(rm)):
+        return Claim("right-lower", statement, f"{strategy}, mode {mode}", None, "no values in one of the parts.", {})
+    holds = bool(rm < lm)
+    detail = (f"mean value over columns 0..{cols // 2 - 1}: {lm:.4f}; over columns {(cols + 1) // 2}..{cols - 1}: "
+              f"{rm:.4f}; the right part is lower in {sum(per_row)} of {len(per_row)} rows.")
+    return Claim("right-lower", statement, f"{strategy}, mode {mode}", holds, detail,
+                 {"left_mean": lm, "right_mean": rm, "rows_right_lower": int(sum(per_row)), "rows": len(per_row)})
+
+
+def _manhattan(a: Cell, cells) -> int:
+    return min((abs(a[0] - b[0]) + abs(a[1] - b[1]) for b in cells), default=10**9)
+
+
+def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: NDArray[np.int64],
+                     danger, goal, strategy: str, mode: str) -> Claim:
+    """Claim 4: in high-alert mode the attacker deviates in at most :data:`FEW_CELLS_FRACTION`
+    of the cells, and at least :data:`NEAR_FRACTION` of those are next to the danger zone or
+    where the controller is about to win (see :data:`NEAR_FRACTION`).
+
+    ``controller`` and ``attacker`` are the mode's grid arrays (``reports.plots.modes``).
+
+    Examples
+    --------
+    >>> w = GridWorld((1, 4), labels={(0, 0): {"a"}, (0, 3): {"e"}})
+    >>> ctrl = np.array([[2, 2, 2, 2]]); att = np.array([[2, 3, 2, 2]])
+    >>> c = check_high_alert(w, ctrl, att, [(0, 0)], [(0, 3)], "exact", "high alert")
+    >>> c.numbers["attacked"], c.numbers["near"], c.holds     # 1 of 4 cells > 20 %: not "few"
+    (1, 1, False)
+    """
+    ctrl, att = np.asarray(controller), np.asarray(attacker)
+    exists = ctrl >= 0
+    acting = exists & (att >= 0) & (att != ctrl)
+    cells = [(int(r), int(c)) for r, c in zip(*np.nonzero(acting))]
+    danger, goal = [tuple(d) for d in danger], [tuple(g) for g in goal]
+    near = []
+    for x in cells:
+        nxt = expected_cell(world, x, ACTIONS[int(ctrl[x])])
+        near.append(_manhattan(x, danger) <= 1 or nxt in goal or _manhattan(x, goal) <= 1)
+    n_exist = int(exists.sum())
+    frac = len(cells) / n_exist if n_exist else float("nan")
+    few = bool(n_exist > 0 and frac <= FEW_CELLS_FRACTION)
+    near_frac = (sum(near) / len(cells)) if cells else 1.0
+    holds = bool(few and near_frac >= NEAR_FRACTION)
+    statement = ("In high-alert mode the attacker acts in only a few cells, next to the danger zone or where the "
+                 "controller is about to win.")
+    detail = (f"the attacker deviates in {len(cells)} of {n_exist} cells ({frac:.1%}; 'few' means at most "
+              f"{FEW_CELLS_FRACTION:.0%}); {sum(near)} of them are within one cell of the danger zone or of the goal "
+              f"(needed: {NEAR_FRACTION:.0%}); attacked cells: {_fmt_cells(cells) if cells else 'none'}.")
+    return Claim("high-alert", statement, f"{strategy}, mode {mode}", holds, detail,
+                 {"attacked": len(cells), "cells": n_exist, "fraction": frac, "near": int(sum(near)),
+                  "attacked_cells": [list(c) for c in cells]})

@@ -1,0 +1,123 @@
+"""Strategy arrows on a grid: the controller in black, the attacker in red where it deviates.
+
+One vectorised ``quiver`` per arrow layer (STYLE 13). Coordinates are data coordinates with x
+the column and y the row (row 0 at the top, the y axis inverted as ``imshow`` does); an arrow
+for action a at cell (r, c) sits at ``X = c, Y = r`` with ``U, V`` the column and row change
+of the action (N is ``V = -1``), so ``quiver.U``/``quiver.V`` read back the strategy exactly.
+
+References
+----------
+Bozkurt, Wang, Pajic, ICRA 2021, Figs. 1-2 (black controller arrows, red attacker arrows).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from models.grid import DELTA
+
+__all__ = ["arrow_field", "draw_arrows", "draw_strategy", "draw_path", "CONTROLLER_COLOUR", "ATTACKER_COLOUR"]
+
+CONTROLLER_COLOUR = "black"
+ATTACKER_COLOUR = "red"
+
+
+def arrow_field(actions: NDArray[np.int64]) -> tuple[NDArray[np.float64], ...]:
+    """``(X, Y, U, V)`` of the arrows for a rows x columns array of action indices (-1: none).
+
+    Examples
+    --------
+    >>> X, Y, U, V = arrow_field(np.array([[0, -1], [2, 3]]))
+    >>> X.tolist(), Y.tolist(), U.tolist(), V.tolist()
+    ([0.0, 0.0, 1.0], [0.0, 1.0, 1.0], [0.0, 1.0, -1.0], [-1.0, 0.0, 0.0])
+    """
+    a = np.asarray(actions)
+    r, c = np.nonzero(a >= 0)
+    k = a[r, c]
+    return (c.astype(float), r.astype(float), DELTA[k, 1].astype(float), DELTA[k, 0].astype(float))
+
+
+def draw_arrows(ax, actions: NDArray[np.int64], colour: str = CONTROLLER_COLOUR, length: float = 0.6,
+                pivot: str = "mid", label: str | None = None, **kwargs):
+    """One quiver for all arrows of ``actions`` (rows x columns, -1: no arrow); returns the
+    ``Quiver`` (or ``None`` when there is no arrow).
+
+    Arrows are ``length`` cells long; ``pivot`` ("mid" or "tail") puts their middle or their
+    tail on the cell centre, so ``X, Y`` are always the cell's column and row.
+    """
+    X, Y, U, V = arrow_field(actions)
+    if X.size == 0:
+        return None
+    q = ax.quiver(
+        X, Y, U, V, pivot=pivot,
+        color=colour, angles="xy", scale_units="xy", scale=1.0 / length,
+        width=0.012, headwidth=3.5, headlength=4.0, headaxislength=3.5, zorder=4, label=label, **kwargs,
+    )
+    return q
+
+
+def _frame(ax, shape: tuple[int, int]) -> None:
+    rows, cols = shape
+    ax.set_xlim(-0.5, cols - 0.5)
+    ax.set_ylim(rows - 0.5, -0.5)
+    ax.set_aspect("equal")
+    ax.set_xticks(range(cols))
+    ax.set_yticks(range(rows))
+    ax.set_xticks(np.arange(-0.5, cols, 1.0), minor=True)
+    ax.set_yticks(np.arange(-0.5, rows, 1.0), minor=True)
+    ax.grid(which="minor", color="0.6", linewidth=0.5)
+    ax.tick_params(which="minor", length=0)
+
+
+def draw_strategy(
+    ax,
+    controller: NDArray[np.int64],
+    attacker: NDArray[np.int64] | None = None,
+    world=None,
+    title: str | None = None,
+    deviations_only: bool = True,
+):
+    """Controller arrows (black) and, where the attacker's executed action differs from the
+    controller's, attacker arrows (red, drawn from the cell centre, shorter). With a ``world``
+    the cells and labels are drawn underneath (``reports.plots.grid.draw_grid``). Returns ``ax``.
+
+    ``ax.secplan_quivers`` holds the quivers as ``{"controller": Q, "attacker": Q}`` so that
+    tests can read the arrows back.
+
+    Examples
+    --------
+    >>> import matplotlib; matplotlib.use("Agg"); import matplotlib.pyplot as plt
+    >>> fig, ax = plt.subplots()
+    >>> ax = draw_strategy(ax, np.array([[2, 1]]), np.array([[2, 3]]))
+    >>> ax.secplan_quivers["attacker"].U.tolist()      # only the deviating cell (0, 1): W
+    [-1.0]
+    >>> plt.close(fig)
+    """
+    controller = np.asarray(controller)
+    if world is not None:
+        from .grid import draw_grid
+
+        draw_grid(ax, world)
+    _frame(ax, controller.shape)
+    quivers = {"controller": draw_arrows(ax, controller, CONTROLLER_COLOUR, length=0.7, pivot="mid", label="controller")}
+    if attacker is not None:
+        att = np.asarray(attacker).copy()
+        if deviations_only:
+            att[(att == controller) | (controller < 0)] = -1
+        quivers["attacker"] = draw_arrows(ax, att, ATTACKER_COLOUR, length=0.45, pivot="tail", label="attacker")
+    ax.secplan_quivers = quivers
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def draw_path(ax, cells: Sequence[tuple[int, int]], colour: str = "tab:blue", label: str | None = "intended path"):
+    """The cell sequence as a polyline through the cell centres. Returns ``ax``."""
+    if len(cells) >= 2:
+        rc = np.asarray(cells, dtype=float)
+        ax.plot(rc[:, 1], rc[:, 0], "-", color=colour, linewidth=2.5, alpha=0.55, zorder=3, label=label)
+        ax.plot(rc[0, 1], rc[0, 0], "o", color=colour, markersize=6, zorder=3)
+    return ax

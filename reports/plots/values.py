@@ -1,0 +1,80 @@
+"""Value heat maps on a grid (``imshow`` plus a colour bar), and their differences.
+
+References
+----------
+Bozkurt, Wang, Pajic, ICRA 2021, Fig. 2 (satisfaction probabilities per cell).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["draw_values", "draw_difference", "label_cells"]
+
+
+def label_cells(ax, world, fontsize: float = 8.0, colour: str = "white"):
+    """Write each labelled cell's label names in the cell (for heat maps, where colour is taken
+    by the values). Returns ``ax``."""
+    for (r, c), names in sorted(world.labels.items()):
+        if names:
+            ax.text(c, r, ",".join(sorted(names)), ha="center", va="center", fontsize=fontsize,
+                    color=colour, fontweight="bold", zorder=5)
+    return ax
+
+
+def draw_values(
+    ax,
+    values: NDArray[np.float64],
+    title: str | None = None,
+    vmin: float = 0.0,
+    vmax: float = 1.0,
+    cmap: str = "viridis",
+    colorbar: bool = True,
+    colorbar_label: str = "satisfaction probability",
+    annotate: bool = False,
+    world=None,
+):
+    """A heat map of a rows x columns array (NaN cells blank) with a colour bar. With
+    ``annotate`` every cell shows its number; with a ``world`` the labelled cells show their
+    labels. Returns ``ax``; the image is ``ax.images[0]``.
+
+    Examples
+    --------
+    >>> import matplotlib; matplotlib.use("Agg"); import matplotlib.pyplot as plt
+    >>> fig, ax = plt.subplots()
+    >>> ax = draw_values(ax, np.array([[0.25, np.nan]]))
+    >>> float(ax.images[0].get_array()[0, 0]), len(fig.axes)      # the colour bar is a second axes
+    (0.25, 2)
+    >>> plt.close(fig)
+    """
+    v = np.asarray(values, dtype=float)
+    im = ax.imshow(np.ma.masked_invalid(v), cmap=cmap, vmin=vmin, vmax=vmax, origin="upper",
+                   interpolation="nearest")
+    if colorbar:
+        ax.figure.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label=colorbar_label)
+    rows, cols = v.shape
+    ax.set_xticks(range(cols))
+    ax.set_yticks(range(rows))
+    if annotate:
+        mid = 0.5 * (vmin + vmax)
+        for r in range(rows):
+            for c in range(cols):
+                if np.isfinite(v[r, c]):
+                    ax.text(c, r, f"{v[r, c]:.2f}", ha="center", va="center", fontsize=6,
+                            color="black" if v[r, c] > mid else "white", zorder=5)
+    if world is not None:
+        label_cells(ax, world, colour="magenta" if annotate else "white")
+    if title:
+        ax.set_title(title, fontsize=9)
+    return ax
+
+
+def draw_difference(ax, a: NDArray[np.float64], b: NDArray[np.float64], title: str | None = None,
+                    colorbar_label: str = "difference", annotate: bool = False):
+    """Heat map of ``a - b`` on a symmetric diverging scale centred at 0. Returns ``ax``."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    m = float(np.nanmax(np.abs(d))) if np.any(np.isfinite(d)) else 0.0
+    m = max(m, 1e-6)
+    return draw_values(ax, d, title=title, vmin=-m, vmax=m, cmap="RdBu_r", colorbar_label=colorbar_label,
+                       annotate=annotate)

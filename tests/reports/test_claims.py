@@ -1,0 +1,118 @@
+"""The paper's claims: intended paths with the automaton advanced along the way, and verdicts
+on hand-made strategies whose answers are known."""
+
+import numpy as np
+import pytest
+
+from models.game import Owner
+from models.grid import ACTIONS, GridWorld, compile_grid
+from reports.claims import (
+    attacker_acts_along,
+    check_attacker_quiet,
+    check_high_alert,
+    check_long_path,
+    check_right_lower,
+)
+from reports.plots.modes import IntendedPath, follow_word, intended_path
+from verify.automaton import DRA
+from verify.product import build_product
+
+N, S, E, W = (ACTIONS.index(a) for a in "NSEW")
+
+
+@pytest.fixture(scope="module")
+def seen_b():
+    """3 x 3 grid, b at (0, 1); mode 1 once b has been read."""
+    world = GridWorld((3, 3), labels={(0, 1): {"b"}})
+    gg = compile_grid(world)
+    dra = DRA.from_function(gg.game.ap, 2, 0, 1, lambda q, l: (1 if q == 1 or "b" in l else 0, 0))
+    P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))
+    return gg, P
+
+
+def _strategy(P, gg, rule):
+    """Controller strategy from rule(cell, mode) -> action index."""
+    st = np.full(P.num_states, -1, dtype=np.int64)
+    for n in np.flatnonzero(P.owner == Owner.CONTROLLER):
+        s, q = P.index.decode(int(n))
+        st[n] = rule(gg.layout.cell_of(s), q)
+    return st
+
+
+def test_intended_path_advances_automaton_on_cell_letters(seen_b):
+    gg, P = seen_b
+    # mode 0: go east; mode 1: go south. From (0,0): E to (0,1) (letter of (0,0) is empty: still
+    # mode 0), E to (0,2) (reading b there: mode 1), then S, S to the target (2,2).
+    st = _strategy(P, gg, lambda cell, q: E if q == 0 else S)
+    p = intended_path(P, gg.world, gg.layout, st, (0, 0), 0, (2, 2))
+    assert p.cells == ((0, 0), (0, 1), (0, 2), (1, 2), (2, 2))
+    assert p.modes == (0, 0, 1, 1, 1)
+    assert p.actions == (E, E, S, S)
+    assert p.status == "reached"
+
+
+def test_intended_path_detects_cycles_and_blocked_moves(seen_b):
+    gg, P = seen_b
+    west = _strategy(P, gg, lambda cell, q: W)
+    p = intended_path(P, gg.world, gg.layout, west, (1, 1), 0, (2, 2))
+    # (1,1) -> (1,0) -> (1,0): blocked at the wall, the pair ((1,0), 0) repeats
+    assert p.cells == ((1, 1), (1, 0), (1, 0)) and p.status == "cycle" and not p.reached
+
+
+def test_attacker_acts_along_reads_attacker_states_of_the_path(seen_b):
+    gg, P = seen_b
+    st = _strategy(P, gg, lambda cell, q: E if q == 0 else S)
+    p = intended_path(P, gg.world, gg.layout, st, (0, 0), 0, (2, 2))
+    att = np.full(P.num_states, -1, dtype=np.int64)
+    for n in np.flatnonzero(P.owner == Owner.ATTACKER):
+        s, q = P.index.decode(int(n))
+        a = int(gg.layout.control_action[s])
+        # attack (push west) only in mode 1 at column 2
+        att[n] = W if (q == 1 and gg.layout.cell_of(s)[1] == 2) else a
+    acts = attacker_acts_along(P, gg.layout, p, att)
+    assert acts == [False, False, True, True]
+    c = check_attacker_quiet(p, acts, "hand-made")
+    assert c.numbers["first_cells"] == 2 and c.numbers["attacked_first"] == 0 and c.holds is True
+    c = check_attacker_quiet(p, [True, False, False, False], "hand-made")
+    assert c.holds is False  # 1 of the first 2 cells is not fewer than half
+
+
+def test_long_path_verdicts_on_surveillance_geometry():
+    short = IntendedPath(((2, 3), (3, 3), (4, 3)), (0, 0, 0), (S, S), "reached")
+    c = check_long_path(short, (3, 3), 2, "x")
+    assert c.holds is False and c.numbers["through_short_cell"] and c.numbers["moves"] == 2
+    long = IntendedPath(((2, 3), (2, 2), (3, 2), (4, 2), (4, 3)), (0,) * 5, (W, S, S, E), "reached")
+    assert check_long_path(long, (3, 3), 2, "x").holds is True
+    stuck = IntendedPath(((2, 3), (2, 2), (2, 3)), (0, 0, 0), (W, E), "cycle")
+    c = check_long_path(stuck, (3, 3), 2, "x")
+    assert c.holds is False and "does not reach" in c.detail
+
+
+def test_right_lower_with_odd_width_ignores_middle_column():
+    v = np.array([[0.2, 0.9, 0.3], [0.2, 0.0, 0.1]])
+    c = check_right_lower(v, "s", "m")
+    # left = column 0 (mean 0.2), right = column 2 (mean 0.2): not lower
+    assert c.numbers["left_mean"] == pytest.approx(0.2) and c.numbers["right_mean"] == pytest.approx(0.2)
+    assert c.holds is False
+    v[1, 2] = np.nan
+    c = check_right_lower(v, "s", "m")
+    assert c.numbers["right_mean"] == pytest.approx(0.3) and c.holds is False
+    assert check_right_lower(np.array([[0.5, 0.4], [0.7, 0.1]]), "s", "m").holds is True
+
+
+def test_high_alert_counts_only_deviations_and_their_places():
+    w = GridWorld((5, 5), labels={(2, 2): {"a"}, (4, 0): {"e"}})
+    ctrl = np.full((5, 5), E)
+    att = ctrl.copy()
+    att[2, 1] = N  # next to the danger zone
+    att[4, 1] = S  # about to win? the controller goes E from (4,1): away from e, but distance 1 to e
+    att[0, 4] = E  # no deviation (same as the controller)
+    c = check_high_alert(w, ctrl, att, [(2, 2)], [(4, 0)], "hand", "high alert")
+    assert c.numbers["attacked"] == 2 and c.numbers["near"] == 2 and c.numbers["cells"] == 25
+    assert c.holds is True
+    att[0, 4] = W  # far from both
+    c = check_high_alert(w, ctrl, att, [(2, 2)], [(4, 0)], "hand", "high alert")
+    assert c.numbers["attacked"] == 3 and c.numbers["near"] == 2 and c.holds is False  # 2/3 < 75 %
+    many = np.where(np.arange(25).reshape(5, 5) % 3 == 0, W, E)
+    c = check_high_alert(w, ctrl, many, [(2, 2)], [(4, 0)], "hand", "high alert")
+    assert c.numbers["attacked"] == 9 and c.holds is False  # 36 % of the cells is not "few"
