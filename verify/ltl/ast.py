@@ -1,0 +1,567 @@
+"""Abstract syntax of LTL formulas (DESIGN §4): frozen, hashable nodes with structural equality.
+
+Every node is a frozen dataclass; two formulas are equal iff they have the same tree. ``And`` and
+``Or`` are n-ary and flatten nested nodes of their own kind on construction, so
+``And((a, And((b, c)))) == And((a, b, c))``. Hashes are computed once per node (children's hashes
+are cached), so formulas are cheap dictionary keys even when large.
+
+Bounded operators are kept as nodes so that printing round-trips: ``NextN(n, f)`` is ``X[n] f``,
+``BoundedFinally(lo, hi, f)`` is ``F[lo..hi] f`` and ``BoundedGlobally(lo, hi, f)`` is
+``G[lo..hi] f``. The paper's ``F<=k f`` is ``BoundedFinally(0, k, f)``: secplan's bounded
+eventually *includes the present step* (Spot's ``F[0..k]``, DESIGN §3). :func:`expand_bounded`
+rewrites them into plain ``X``, ``|`` and ``&``.
+
+The operators ``&``, ``|`` and ``~`` are overloaded on formulas for building them in code
+(``a & b`` is ``And((a, b))``, ``~a`` is ``Not(a)``).
+
+References
+----------
+Pnueli, *The temporal logic of programs*, FOCS 1977 (LTL);
+Spot's formula syntax, https://spot.lre.epita.fr/ioltl.html (operators and bounded forms);
+Bozkurt, Wang, Pajic, ICRA 2021, Section II (the bounded eventually of the IDS formulas).
+
+Examples
+--------
+>>> a, b = Atom("a"), Atom("b")
+>>> f = Until(a, And((b, Next(a))))
+>>> sorted(atoms(f)), size(f)
+(['a', 'b'], 6)
+>>> (a & b) & a == And((a, b, a))
+True
+>>> expand_bounded(BoundedFinally(1, 2, a)) == Next(Or((a, Next(a))))
+True
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, fields
+from typing import ClassVar
+
+__all__ = [
+    "Formula", "TrueF", "FalseF", "Atom", "Not", "And", "Or", "Implies", "Equiv", "Xor",
+    "Next", "NextN", "Finally", "Globally", "Until", "Release", "WeakUntil", "StrongRelease",
+    "BoundedFinally", "BoundedGlobally", "FormulaError", "FormulaLimitError",
+    "TRUE", "FALSE", "conj", "disj", "atoms", "size", "children", "with_children",
+    "subformulas", "expanded_size", "expand_bounded", "is_bounded_free", "DEFAULT_SIZE_LIMIT",
+]
+
+#: Largest formula size that :func:`expand_bounded` produces before it refuses.
+DEFAULT_SIZE_LIMIT = 100_000
+
+
+class FormulaError(ValueError):
+    """A formula node is built with bad arguments (a bad bound, an empty conjunction, ...)."""
+
+
+class FormulaLimitError(FormulaError):
+    """A formula (or its bounded-operator expansion) exceeds a configured size limit."""
+
+
+class Formula:
+    """Base class of all LTL formula nodes."""
+
+    __slots__ = ()
+    #: Names of the fields that hold sub-formulas, in order.
+    _child_fields: ClassVar[tuple[str, ...]] = ()
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_h", hash((type(self).__name__,) + tuple(
+            getattr(self, f.name) for f in fields(self))))  # type: ignore[arg-type]
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+    def __and__(self, other: Formula) -> Formula:
+        return And((self, other))
+
+    def __or__(self, other: Formula) -> Formula:
+        return Or((self, other))
+
+    def __invert__(self) -> Formula:
+        return Not(self)
+
+    def __str__(self) -> str:
+        from .printer import to_string  # lazy: the printer imports this module
+        return to_string(self)
+
+
+def _check_formula(value: object, where: str) -> None:
+    if not isinstance(value, Formula):
+        raise FormulaError(f"{where}: expected a Formula, got {type(value).__name__}")
+
+
+def _check_int(value: object, where: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise FormulaError(f"{where}: expected a non-negative int, got {value!r}")
+
+
+@dataclass(frozen=True, eq=True, repr=True)
+class TrueF(Formula):
+    """The constant ``true``."""
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True, eq=True)
+class FalseF(Formula):
+    """The constant ``false``."""
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+TRUE: Formula = TrueF()
+FALSE: Formula = FalseF()
+
+
+@dataclass(frozen=True, eq=True)
+class Atom(Formula):
+    """An atomic proposition ``name`` (any non-empty string without ``"`` or a line break)."""
+
+    name: str
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name or any(ch in self.name for ch in '"\n\r'):
+            raise FormulaError(f"bad atomic proposition name {self.name!r}")
+        Formula.__post_init__(self)
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+def _unary(cls: type) -> type:
+    """Give a one-argument node its validation and child metadata."""
+
+    def post_init(self: Formula) -> None:
+        _check_formula(self.arg, cls.__name__)  # type: ignore[attr-defined]
+        Formula.__post_init__(self)
+
+    cls.__post_init__ = post_init  # type: ignore[attr-defined]
+    cls._child_fields = ("arg",)
+    return cls
+
+
+def _binary(cls: type) -> type:
+    def post_init(self: Formula) -> None:
+        _check_formula(self.left, cls.__name__)  # type: ignore[attr-defined]
+        _check_formula(self.right, cls.__name__)  # type: ignore[attr-defined]
+        Formula.__post_init__(self)
+
+    cls.__post_init__ = post_init  # type: ignore[attr-defined]
+    cls._child_fields = ("left", "right")
+    return cls
+
+
+def _nary(cls: type) -> type:
+    def post_init(self: Formula) -> None:
+        args = tuple(self.args)  # type: ignore[attr-defined]
+        flat: list[Formula] = []
+        for g in args:
+            _check_formula(g, cls.__name__)
+            if type(g) is cls:
+                flat.extend(g.args)  # type: ignore[attr-defined]
+            else:
+                flat.append(g)
+        if len(flat) < 2:
+            raise FormulaError(f"{cls.__name__} needs at least 2 arguments, got {len(flat)}"
+                               " (use conj/disj for 0 or 1)")
+        object.__setattr__(self, "args", tuple(flat))
+        Formula.__post_init__(self)
+
+    cls.__post_init__ = post_init  # type: ignore[attr-defined]
+    cls._child_fields = ("args",)
+    return cls
+
+
+@_unary
+@dataclass(frozen=True, eq=True)
+class Not(Formula):
+    """``! arg``."""
+
+    arg: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_nary
+@dataclass(frozen=True, eq=True)
+class And(Formula):
+    """``args[0] & args[1] & ...`` (at least two arguments, flattened)."""
+
+    args: tuple[Formula, ...]
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_nary
+@dataclass(frozen=True, eq=True)
+class Or(Formula):
+    """``args[0] | args[1] | ...`` (at least two arguments, flattened)."""
+
+    args: tuple[Formula, ...]
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_binary
+@dataclass(frozen=True, eq=True)
+class Implies(Formula):
+    """``left -> right``."""
+
+    left: Formula
+    right: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_binary
+@dataclass(frozen=True, eq=True)
+class Equiv(Formula):
+    """``left <-> right``."""
+
+    left: Formula
+    right: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_binary
+@dataclass(frozen=True, eq=True)
+class Xor(Formula):
+    """``left xor right``."""
+
+    left: Formula
+    right: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_unary
+@dataclass(frozen=True, eq=True)
+class Next(Formula):
+    """``X arg``: arg holds at the next position."""
+
+    arg: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True, eq=True)
+class NextN(Formula):
+    """``X[n] arg``: arg holds n positions ahead (``X[0] f`` is ``f``)."""
+
+    n: int
+    arg: Formula
+    _child_fields: ClassVar[tuple[str, ...]] = ("arg",)
+
+    def __post_init__(self) -> None:
+        _check_int(self.n, "NextN bound")
+        _check_formula(self.arg, "NextN")
+        Formula.__post_init__(self)
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_unary
+@dataclass(frozen=True, eq=True)
+class Finally(Formula):
+    """``F arg``: eventually."""
+
+    arg: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_unary
+@dataclass(frozen=True, eq=True)
+class Globally(Formula):
+    """``G arg``: always."""
+
+    arg: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_binary
+@dataclass(frozen=True, eq=True)
+class Until(Formula):
+    """``left U right`` (strong until)."""
+
+    left: Formula
+    right: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_binary
+@dataclass(frozen=True, eq=True)
+class Release(Formula):
+    """``left R right`` (weak release, the dual of U)."""
+
+    left: Formula
+    right: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_binary
+@dataclass(frozen=True, eq=True)
+class WeakUntil(Formula):
+    """``left W right`` = ``(left U right) | G left``."""
+
+    left: Formula
+    right: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@_binary
+@dataclass(frozen=True, eq=True)
+class StrongRelease(Formula):
+    """``left M right`` = ``right U (left & right)`` (the dual of W)."""
+
+    left: Formula
+    right: Formula
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+def _bounded_post_init(self: Formula, name: str) -> None:
+    _check_int(self.lo, f"{name} lower bound")  # type: ignore[attr-defined]
+    _check_int(self.hi, f"{name} upper bound")  # type: ignore[attr-defined]
+    if self.lo > self.hi:  # type: ignore[attr-defined]
+        raise FormulaError(f"{name}[{self.lo}..{self.hi}]: lower bound exceeds upper bound")  # type: ignore[attr-defined]
+    _check_formula(self.arg, name)  # type: ignore[attr-defined]
+    Formula.__post_init__(self)
+
+
+@dataclass(frozen=True, eq=True)
+class BoundedFinally(Formula):
+    """``F[lo..hi] arg``: arg holds at some position lo..hi steps ahead (both included).
+
+    ``F[0..k]`` is the paper's ``F<=k`` as secplan reads it (includes the present step).
+    """
+
+    lo: int
+    hi: int
+    arg: Formula
+    _child_fields: ClassVar[tuple[str, ...]] = ("arg",)
+
+    def __post_init__(self) -> None:
+        _bounded_post_init(self, "F")
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+@dataclass(frozen=True, eq=True)
+class BoundedGlobally(Formula):
+    """``G[lo..hi] arg``: arg holds at every position lo..hi steps ahead (both included)."""
+
+    lo: int
+    hi: int
+    arg: Formula
+    _child_fields: ClassVar[tuple[str, ...]] = ("arg",)
+
+    def __post_init__(self) -> None:
+        _bounded_post_init(self, "G")
+
+    def __hash__(self) -> int:
+        return self._h  # type: ignore[attr-defined]
+
+
+# --------------------------------------------------------------------------------------------
+# Generic helpers
+
+
+def conj(*fs: Formula) -> Formula:
+    """Conjunction of any number of formulas: ``true`` for none, the formula itself for one."""
+    fs = tuple(fs)
+    if not fs:
+        return TRUE
+    return fs[0] if len(fs) == 1 else And(fs)
+
+
+def disj(*fs: Formula) -> Formula:
+    """Disjunction of any number of formulas: ``false`` for none, the formula itself for one."""
+    fs = tuple(fs)
+    if not fs:
+        return FALSE
+    return fs[0] if len(fs) == 1 else Or(fs)
+
+
+def children(f: Formula) -> tuple[Formula, ...]:
+    """The direct sub-formulas of ``f``, left to right."""
+    out: list[Formula] = []
+    for name in f._child_fields:
+        v = getattr(f, name)
+        if isinstance(v, tuple):
+            out.extend(v)
+        else:
+            out.append(v)
+    return tuple(out)
+
+
+def with_children(f: Formula, new: Iterable[Formula]) -> Formula:
+    """A copy of ``f`` with its direct sub-formulas replaced (same count, same order)."""
+    new = tuple(new)
+    if isinstance(f, (And, Or)):
+        return type(f)(new)
+    if not f._child_fields:
+        if new:
+            raise FormulaError(f"{type(f).__name__} has no sub-formulas")
+        return f
+    if len(new) != len(f._child_fields):
+        raise FormulaError(f"{type(f).__name__} takes {len(f._child_fields)} sub-formulas, got {len(new)}")
+    kw = {name: getattr(f, name) for name in (fl.name for fl in fields(f))}
+    kw.update(zip(f._child_fields, new))
+    return type(f)(**kw)
+
+
+def subformulas(f: Formula) -> Iterator[Formula]:
+    """Every distinct sub-formula of ``f`` (including ``f``), children before parents."""
+    seen: set[Formula] = set()
+    order: list[Formula] = []
+    stack: list[tuple[Formula, bool]] = [(f, False)]
+    while stack:
+        g, done = stack.pop()
+        if done:
+            if g not in seen:
+                seen.add(g)
+                order.append(g)
+            continue
+        if g in seen:
+            continue
+        stack.append((g, True))
+        for c in reversed(children(g)):
+            if c not in seen:
+                stack.append((c, False))
+    return iter(order)
+
+
+def atoms(f: Formula) -> frozenset[str]:
+    """Names of the atomic propositions that occur in ``f``.
+
+    >>> sorted(atoms(And((Atom("b"), Finally(Atom("a"))))))
+    ['a', 'b']
+    """
+    return frozenset(g.name for g in subformulas(f) if isinstance(g, Atom))
+
+
+def size(f: Formula) -> int:
+    """Number of nodes of the syntax tree of ``f`` (an n-ary ``And``/``Or`` counts once).
+
+    Shared sub-formulas count once per occurrence; computed without walking the tree more
+    than once per distinct sub-formula.
+
+    >>> size(Or((Atom("a"), Atom("b"), Not(Atom("a")))))
+    5
+    """
+    memo: dict[Formula, int] = {}
+    for g in subformulas(f):
+        memo[g] = 1 + sum(memo[c] for c in children(g))
+    return memo[f]
+
+
+def expanded_size(f: Formula) -> int:
+    """Size that :func:`expand_bounded` would give ``f``, computed without expanding.
+
+    >>> expanded_size(BoundedFinally(0, 2, Atom("a")))   # a | X(a | X a)
+    7
+    """
+    memo: dict[Formula, int] = {}
+    for g in subformulas(f):
+        if isinstance(g, NextN):
+            memo[g] = g.n + memo[g.arg]
+        elif isinstance(g, (BoundedFinally, BoundedGlobally)):
+            k = g.hi - g.lo
+            memo[g] = g.lo + (k + 1) * memo[g.arg] + 2 * k
+        else:
+            memo[g] = 1 + sum(memo[c] for c in children(g))
+    return memo[f]
+
+
+def _next_power(n: int, g: Formula) -> Formula:
+    for _ in range(n):
+        g = Next(g)
+    return g
+
+
+def expand_bounded(f: Formula, limit: int = DEFAULT_SIZE_LIMIT) -> Formula:
+    """Rewrite ``X[n]``, ``F[i..j]`` and ``G[i..j]`` into ``X``, ``|`` and ``&``.
+
+    ``F[i..j] g = X^i (g | X(g | ... X g))`` with j - i + 1 copies of g, and dually for ``G``
+    with ``&``. Sub-formulas are shared, so the result is a DAG of the size of the input plus
+    the bounds.
+
+    Parameters
+    ----------
+    f : Formula
+    limit : int
+        Largest allowed :func:`expanded_size` of the result.
+
+    Raises
+    ------
+    FormulaLimitError
+        If the expansion would exceed ``limit`` nodes (checked before anything is built).
+
+    Examples
+    --------
+    >>> a = Atom("a")
+    >>> expand_bounded(BoundedGlobally(0, 1, a)) == And((a, Next(a)))
+    True
+    >>> expand_bounded(NextN(2, a)) == Next(Next(a))
+    True
+    """
+    n = expanded_size(f)
+    if n > limit:
+        raise FormulaLimitError(f"expanding the bounded operators gives a formula of {n} nodes, "
+                                f"over the limit of {limit}")
+    memo: dict[Formula, Formula] = {}
+    for g in subformulas(f):
+        if isinstance(g, NextN):
+            memo[g] = _next_power(g.n, memo[g.arg])
+        elif isinstance(g, (BoundedFinally, BoundedGlobally)):
+            body = memo[g.arg]
+            op = Or if isinstance(g, BoundedFinally) else And
+            acc = body
+            for _ in range(g.hi - g.lo):
+                acc = op((body, Next(acc)))
+            memo[g] = _next_power(g.lo, acc)
+        else:
+            cs = children(g)
+            new = tuple(memo[c] for c in cs)
+            memo[g] = g if new == cs else with_children(g, new)
+    return memo[f]
+
+
+def is_bounded_free(f: Formula) -> bool:
+    """True iff ``f`` has no ``X[n]``, ``F[i..j]`` or ``G[i..j]`` node."""
+    return not any(isinstance(g, (NextN, BoundedFinally, BoundedGlobally)) for g in subformulas(f))
+
+
+def map_formula(f: Formula, fn: Callable[[Formula, tuple[Formula, ...]], Formula]) -> Formula:
+    """Bottom-up rewrite: ``fn(g, new_children)`` gives the image of every distinct sub-formula g."""
+    memo: dict[Formula, Formula] = {}
+    for g in subformulas(f):
+        memo[g] = fn(g, tuple(memo[c] for c in children(g)))
+    return memo[f]
+
+
+__all__.append("map_formula")
