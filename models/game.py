@@ -355,7 +355,7 @@ class GameBuilder:
                     let.append(SILENT if l is None else letters.setdefault(l, len(letters)))
                 entry_start.append(len(succ))
             row_start.append(len(act))
-        init = np.atleast_1d(np.asarray(list(initial) if not isinstance(initial, int) else initial, dtype=np.int64))
+        init = np.atleast_1d(np.asarray(initial if isinstance(initial, (int, np.integer)) else list(initial), dtype=np.int64))
         g = Game(
             owner=np.asarray(self._owner, dtype=np.int8),
             row_start=np.asarray(row_start, dtype=np.int64),

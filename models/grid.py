@@ -115,6 +115,20 @@ class GridWorld:
                 if l in (ATTACK, ANOMALY):
                     raise GameValidationError(f"cell {c}: label {l!r} is reserved for the round letter")
 
+    def _key(self) -> tuple:
+        labels = tuple(sorted((c, tuple(sorted(v))) for c, v in self.labels.items() if v))
+        return (self.shape, labels, tuple(sorted(self.obstacles)), tuple(sorted(self.absorbing)), self.slip, self.initial)
+
+    def __eq__(self, other: object) -> bool:
+        """Worlds are equal when they describe the same grid (unlabelled cells and cells with an
+        empty label set are the same)."""
+        if not isinstance(other, GridWorld):
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
     def inside(self, cell: Cell) -> bool:
         return 0 <= cell[0] < self.shape[0] and 0 <= cell[1] < self.shape[1]
 

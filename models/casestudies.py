@@ -1,0 +1,209 @@
+"""The paper's two case studies, surveillance and task sequence, as a registry (DESIGN §3).
+
+Each :class:`CaseStudy` holds the 7 x 9 grid (all cells free, slip 0.2), its labels, the task
+formula phi_task, the two intrusion-detection formulas phi_ids by variant name (``"paper"``: the
+paper's phi_ids(*) with m = 0, n = 1; ``"reference"``: the formula of the authors' reference
+implementation), the paper's learning hyperparameters and an initial cell.
+
+Formulas use the propositions of the grid compiler (:mod:`models.grid`): the cell labels and the
+round letters ``attack`` (the paper's and the reference implementation's ``m``) and ``anomaly``
+(``u``). ``F[0..k]`` is Spot's bounded eventually, which includes the present step (DESIGN §3,
+"Bounded eventually").
+
+References
+----------
+Bozkurt, Wang, Pajic, "Secure Planning Against Stealthy Attacks via Model-Free Reinforcement
+Learning", ICRA 2021, Section V (the grids, labels, formulas and learning parameters) and eq. (8)
+(phi_ids(*)); the reference implementation's schedule ``max(0.5 - k / 2**15, 0.05)`` for episode k.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from .grid import GridWorld
+
+__all__ = ["Hyperparameters", "CaseStudy", "CASE_STUDIES", "case_study", "IDS_VARIANTS"]
+
+IDS_VARIANTS: tuple[str, ...] = ("paper", "reference")
+"""The phi_ids variant names every case study offers."""
+
+
+@dataclass(frozen=True)
+class Hyperparameters:
+    """Learning parameters of minimax-Q (the paper's defaults).
+
+    The learning rate and the exploration rate of episode ``k`` fall linearly from ``*_start`` by
+    ``*_decay`` per episode and stay at ``*_end``: ``max(start - k * decay, end)``.
+
+    Attributes
+    ----------
+    gamma : discount on transitions outside B and C (Prop. 1)
+    gamma_B : discount on B (Inf) transitions; their reward is ``1 - gamma_B``
+    gamma_C : discount on C (Fin) transitions
+    alpha_start, alpha_end, alpha_decay : learning-rate schedule
+    epsilon_start, epsilon_end, epsilon_decay : exploration schedule
+    episodes : number of episodes (2**19)
+    steps : steps per episode (2**10)
+
+    Examples
+    --------
+    >>> h = Hyperparameters()
+    >>> h.alpha(0), h.alpha(2**13), h.epsilon(2**20)
+    (0.5, 0.25, 0.05)
+    """
+
+    gamma: float = 0.999
+    gamma_B: float = 0.99
+    gamma_C: float = 0.9
+    alpha_start: float = 0.5
+    alpha_end: float = 0.05
+    alpha_decay: float = 2.0**-15
+    epsilon_start: float = 0.5
+    epsilon_end: float = 0.05
+    epsilon_decay: float = 2.0**-15
+    episodes: int = 2**19
+    steps: int = 2**10
+
+    def __post_init__(self) -> None:
+        for name in ("gamma", "gamma_B", "gamma_C"):
+            v = getattr(self, name)
+            if not 0.0 < v < 1.0:
+                raise ValueError(f"hyperparameter {name} = {v!r} must lie in (0, 1)")
+        for name in ("alpha_start", "alpha_end", "epsilon_start", "epsilon_end"):
+            v = getattr(self, name)
+            if not 0.0 <= v <= 1.0:
+                raise ValueError(f"hyperparameter {name} = {v!r} must lie in [0, 1]")
+        for name in ("alpha_decay", "epsilon_decay"):
+            v = getattr(self, name)
+            if not v >= 0.0:
+                raise ValueError(f"hyperparameter {name} = {v!r} must be non-negative")
+        for name in ("episodes", "steps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"hyperparameter {name} = {v!r} must be a positive integer")
+
+    def alpha(self, episode: int) -> float:
+        """Learning rate of ``episode`` (0-based)."""
+        return max(self.alpha_start - episode * self.alpha_decay, self.alpha_end)
+
+    def epsilon(self, episode: int) -> float:
+        """Exploration rate of ``episode`` (0-based)."""
+        return max(self.epsilon_start - episode * self.epsilon_decay, self.epsilon_end)
+
+
+@dataclass(frozen=True)
+class CaseStudy:
+    """A grid, its formulas and learning parameters.
+
+    Attributes
+    ----------
+    name : registry name
+    world : the grid (labels, initial cell)
+    phi_task : the task formula (Spot syntax)
+    phi_ids : intrusion-detection formula by variant name (``"paper"``, ``"reference"``); may be
+        empty for a grid spec without an IDS formula
+    hyper : learning parameters
+    description : one paragraph for humans
+    origins : where each formula was written, for error messages: keys ``"task"`` and
+        ``"ids.<variant>"``; not part of equality
+    """
+
+    name: str
+    world: GridWorld
+    phi_task: str
+    phi_ids: Mapping[str, str]
+    hyper: Hyperparameters = Hyperparameters()
+    description: str = ""
+    origins: Mapping[str, str] = field(default_factory=dict, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "phi_ids", dict(self.phi_ids))
+        origins = dict(self.origins)
+        origins.setdefault("task", f"case study {self.name!r} (phi_task)")
+        for v in self.phi_ids:
+            origins.setdefault(f"ids.{v}", f"case study {self.name!r} (phi_ids, variant {v!r})")
+        object.__setattr__(self, "origins", origins)
+
+    __hash__ = None  # type: ignore[assignment]  # holds dicts
+
+
+_ROWS, _COLS = 7, 9
+
+# phi_ids(*) of the paper with m = 0 (two consecutive anomalies) and n = 1 (an attack within the
+# next two steps), strengthened after detection (attack -> attack & X F attack); DESIGN §3.
+PAPER_IDS = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"
+REFERENCE_IDS_SURVEILLANCE = "F(anomaly & X anomaly & (X X attack | X X X attack))"
+REFERENCE_IDS_SEQUENCE = (
+    "F(anomaly & X anomaly & ((X X attack & X X X F attack) | (X X X attack & X X X X F attack)))"
+)
+
+_SURV_LABELS: dict[tuple[int, int], set[str]] = {}
+for _r in range(_ROWS):
+    for _c in range(_COLS):
+        if _c != 0 and (_r, _c) != (3, 5):
+            _SURV_LABELS.setdefault((_r, _c), set()).add("d")
+_SURV_LABELS.setdefault((2, 3), set()).add("b")
+_SURV_LABELS.setdefault((4, 3), set()).add("c")
+
+SURVEILLANCE = CaseStudy(
+    name="surveillance",
+    world=GridWorld((_ROWS, _COLS), labels={c: frozenset(v) for c, v in _SURV_LABELS.items()}, slip=0.2, initial=(2, 3)),
+    phi_task="GF b & GF c & FG d",
+    phi_ids={"paper": PAPER_IDS, "reference": REFERENCE_IDS_SURVEILLANCE},
+    description=(
+        "Surveillance (paper, Section V): visit b at (2,3) and c at (4,3) infinitely often and "
+        "eventually stay in the safe region d (every cell except column 0 and (3,5)). The robot "
+        "starts at b, the paper's initial cell."
+    ),
+)
+
+SEQUENCE = CaseStudy(
+    name="sequence",
+    world=GridWorld(
+        (_ROWS, _COLS),
+        labels={
+            (0, 1): frozenset({"b"}),
+            (0, 7): frozenset({"c"}),
+            (3, 4): frozenset({"a"}),
+            (6, 1): frozenset({"e"}),
+            (6, 7): frozenset({"d"}),
+        },
+        slip=0.2,
+        initial=(3, 1),
+    ),
+    phi_task="F(b & F(c & F(d & F e))) & G !a",
+    phi_ids={"paper": PAPER_IDS, "reference": REFERENCE_IDS_SEQUENCE},
+    description=(
+        "Task sequence (paper, Section V): visit b (0,1), then c (0,7), then d (6,7), then e (6,1), "
+        "never entering the danger zone a (3,4). The paper fixes no initial cell; secplan starts at "
+        "(3,1), an unlabelled cell on the middle row, three rows from b and from e and three columns "
+        "from the danger zone. Values are reported for every cell anyway."
+    ),
+)
+
+CASE_STUDIES: Mapping[str, CaseStudy] = {c.name: c for c in (SURVEILLANCE, SEQUENCE)}
+"""The registry, by name."""
+
+
+def case_study(name: str) -> CaseStudy:
+    """The case study called ``name``.
+
+    Raises
+    ------
+    ValueError
+        If no case study has that name (the message lists the known ones).
+
+    Examples
+    --------
+    >>> cs = case_study("surveillance")
+    >>> cs.world.initial, sorted(cs.world.label((2, 3))), cs.phi_task
+    ((2, 3), ['b', 'd'], 'GF b & GF c & FG d')
+    >>> sum("d" in v for v in cs.world.labels.values())  # 63 cells less column 0 and (3, 5)
+    55
+    """
+    try:
+        return CASE_STUDIES[name]
+    except KeyError:
+        raise ValueError(f"unknown case study {name!r}; known: {', '.join(sorted(CASE_STUDIES))}") from None

@@ -1,0 +1,237 @@
+"""PRISM-games import: an ``smg`` file becomes a turn-based stochastic game (DESIGN §2).
+
+Storm (through stormpy) parses and builds the model; this module only translates Storm's sparse
+model into a :class:`~models.game.Game`:
+
+- every Storm state becomes a game state, every Storm choice a choice (its action name is the
+  command's action label, ``tau`` for an unlabelled command), every matrix entry an entry;
+- the state labels of the file (all except Storm's ``init`` and ``deadlock``) are the atomic
+  propositions; the letter of every entry leaving state s is L(s) (the state-labelled games of
+  the paper's Definition 1);
+- the first declared player is the controller unless ``controller`` names another; the other
+  player is the attacker; ``Game.player_names`` keeps both names. States Storm gives to no
+  player (deadlock states, which Storm closes with a self-loop) are nature states.
+
+Accepted model types: ``smg`` with one or two players, and, as one-player games, ``mdp`` (every
+state is the controller's) and ``dtmc`` (every state is nature's). Rejected with an error that
+names the file: a third player, concurrent games (``csg``) and every other model type.
+
+This module is the only one in ``models`` that imports stormpy (lazily, inside
+:func:`load_prism`).
+
+References
+----------
+Kwiatkowska, Norman, Parker, Santos, "PRISM-games 3.0", TACAS 2020 (the ``smg`` language);
+Hensel, Junges, Katoen, Quatmann, Volk, "The probabilistic model checker Storm", STTT 2022;
+storm.md §1 (``prog.model_type`` raises on smg programs; building still works).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .game import Game, GameValidationError, Owner, validate
+
+__all__ = ["PrismError", "PrismGame", "load_prism"]
+
+_STORM_LABELS = {"init", "deadlock"}
+_SUPPORTED = {"smg": "smg", "mdp": "mdp", "nondeterministic": "mdp", "dtmc": "dtmc", "probabilistic": "dtmc"}
+_NO_PLAYER = 2**64 - 1  # Storm's invalid player index
+
+
+class PrismError(ValueError):
+    """A PRISM file cannot be imported; the message names the file."""
+
+
+@dataclass(frozen=True, eq=False)
+class PrismGame:
+    """A game imported from a PRISM(-games) file.
+
+    Attributes
+    ----------
+    game : the game (``game.player_names`` = controller, attacker, ``"nature"``)
+    path : the file
+    model_type : ``"smg"``, ``"mdp"`` or ``"dtmc"``
+    players : the declared players, in declaration order (empty for mdp and dtmc)
+    controller : the controller's player name (``None`` for mdp and dtmc)
+    """
+
+    game: Game
+    path: str
+    model_type: str
+    players: tuple[str, ...]
+    controller: str | None
+
+
+def _strip_comments(text: str) -> str:
+    return re.sub(r"//[^\n]*", "", text)
+
+
+def _model_type(file: str, text: str) -> str:
+    m = re.match(r"\s*([A-Za-z_][A-Za-z0-9_-]*)", _strip_comments(text))
+    word = m.group(1) if m else ""
+    if word == "csg":
+        raise PrismError(f"{file}: concurrent stochastic games (csg) are not supported; secplan needs a turn-based game (smg)")
+    if word not in _SUPPORTED:
+        got = f"model type {word!r}" if word else "no model type"
+        raise PrismError(f"{file}: {got}; secplan imports smg (turn-based games), mdp and dtmc models")
+    return _SUPPORTED[word]
+
+
+def _storm_call(file: str, what: str, fn, *args, **kwargs):
+    """Call into Storm with its C++ log silenced; Storm errors become :class:`PrismError`."""
+    import stormpy
+    from stormpy import developer
+
+    level = developer.get_log_level()
+    developer.set_log_level(developer.LogLevel.OFF)
+    try:
+        return fn(*args, **kwargs)
+    except (RuntimeError, stormpy.exceptions.StormError) as exc:
+        msg = " ".join(str(exc).split())
+        raise PrismError(f"{file}: Storm could not {what}: {msg}") from None
+    finally:
+        developer.set_log_level(level)
+
+
+def load_prism(path: str | os.PathLike[str], controller: str | None = None, constants: str = "") -> PrismGame:
+    """Import a PRISM-games ``smg`` file (or an ``mdp``/``dtmc``) as a :class:`~models.game.Game`.
+
+    Parameters
+    ----------
+    path : the PRISM file
+    controller : the player that is the controller (default: the first declared player)
+    constants : values for undefined constants, e.g. ``"N=3,p=0.5"``
+
+    Returns
+    -------
+    PrismGame
+
+    Raises
+    ------
+    PrismError
+        For a syntax error (with Storm's line and column), a csg or unsupported model type, a
+        third player, an unknown ``controller``, or undefined constants.
+    OSError
+        If the file cannot be read.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "coin.prism"
+    >>> _ = p.write_text('dtmc\\nmodule m x : [0..1] init 0;\\n [] x=0 -> 0.5:(x\\'=0) + 0.5:(x\\'=1);\\n'
+    ...                  ' [] x=1 -> true; endmodule\\nlabel "heads" = x=1;\\n')
+    >>> g = load_prism(p).game
+    >>> g.num_states, g.ap, [sorted(g.letter_of(e)) for e in range(g.num_entries)]
+    (2, ('heads',), [[], [], ['heads']])
+    """
+    import stormpy
+
+    file = os.fspath(path)
+    text = Path(file).read_text(encoding="utf-8", errors="replace")
+    mtype = _model_type(file, text)
+    prog = _storm_call(file, "parse the file", stormpy.parse_prism_program, file)
+
+    # players in declaration order (Storm numbers them so); str(prog) is comment-free
+    players = tuple(re.findall(r"^\s*player\s+([A-Za-z_][A-Za-z0-9_]*)", str(prog), flags=re.M)) if mtype == "smg" else ()
+    if len(players) > 2:
+        raise PrismError(
+            f"{file}: declares {len(players)} players ({', '.join(players)}); secplan's games have two "
+            "(a controller and an attacker)"
+        )
+    if mtype == "smg" and not players:
+        raise PrismError(f"{file}: an smg file must declare its players")
+    if controller is not None and controller not in players:
+        known = f"the players are {', '.join(players)}" if players else f"a {mtype} has no players"
+        raise PrismError(f"{file}: no player named {controller!r}; {known}")
+    ctrl = controller if controller is not None else (players[0] if players else None)
+
+    if constants:
+        prog, _ = _storm_call(file, f"set the constants {constants!r}", stormpy.instantiate_constants, prog, constants)
+    if prog.has_undefined_constants:
+        names = ", ".join(str(c.name) for c in prog.get_undefined_constants())
+        raise PrismError(f"{file}: undefined constants {names}; give their values (e.g. constants=\"N=3\")")
+
+    opts = stormpy.BuilderOptions()
+    opts.set_build_all_labels(True)
+    opts.set_build_choice_labels(True)
+    opts.set_build_state_valuations(True)
+    model = _storm_call(file, "build the model", stormpy.build_model, prog, options=opts)
+    game = _to_game(file, model, prog, mtype, players, ctrl)
+    return PrismGame(game=game, path=file, model_type=mtype, players=players, controller=ctrl)
+
+
+def _to_game(file: str, model, prog, mtype: str, players: tuple[str, ...], ctrl: str | None) -> Game:
+    S = model.nr_states
+    tm = model.transition_matrix
+    ap = tuple(dict.fromkeys(l.name for l in prog.labels if l.name not in _STORM_LABELS))
+    # owners
+    if mtype == "smg":
+        ctrl_index = players.index(ctrl)  # type: ignore[arg-type]
+        ind = list(model.get_state_player_indications())
+        owner = np.array(
+            [Owner.NATURE if p == _NO_PLAYER else (Owner.CONTROLLER if p == ctrl_index else Owner.ATTACKER) for p in ind],
+            dtype=np.int8,
+        )
+    elif mtype == "mdp":
+        owner = np.full(S, Owner.CONTROLLER, dtype=np.int8)
+    else:
+        owner = np.full(S, Owner.NATURE, dtype=np.int8)
+    # choices and entries
+    row_start = np.empty(S + 1, dtype=np.int64)
+    trivial = tm.has_trivial_row_grouping
+    for s in range(S):
+        row_start[s] = s if trivial else tm.get_row_group_start(s)
+    row_start[S] = tm.nr_rows
+    R = int(row_start[S])
+    has_cl = model.has_choice_labeling()
+    actions: dict[str, int] = {}
+    action = np.empty(R, dtype=np.int32)
+    entry_start = np.empty(R + 1, dtype=np.int64)
+    succ: list[int] = []
+    prob: list[float] = []
+    for r in range(R):
+        entry_start[r] = len(succ)
+        for e in tm.get_row(r):
+            succ.append(int(e.column))
+            prob.append(float(e.value()) if callable(e.value) else float(e.value))
+        names = sorted(model.choice_labeling.get_labels_of_choice(r)) if has_cl else []
+        action[r] = actions.setdefault("+".join(names) if names else "tau", len(actions))
+    entry_start[R] = len(succ)
+    # letters: L(s) on every entry leaving s
+    letters: dict[frozenset[str], int] = {}
+    state_letter = np.empty(S, dtype=np.int32)
+    for s in range(S):
+        lab = frozenset(model.labeling.get_labels_of_state(s)) - _STORM_LABELS
+        state_letter[s] = letters.setdefault(lab, len(letters))
+    choice_state = np.repeat(np.arange(S), np.diff(row_start))
+    letter = np.repeat(state_letter[choice_state], np.diff(entry_start)).astype(np.int32)
+    vals = model.state_valuations if model.has_state_valuations() else None
+    names_ = tuple(f"state {s} {vals.to_string(s)}" if vals is not None else f"state {s}" for s in range(S))
+    others = [p for p in players if p != ctrl]
+    player_names = (ctrl or "controller", others[0] if others else "attacker", "nature")
+    game = Game(
+        owner=owner,
+        row_start=row_start,
+        action=action,
+        entry_start=entry_start,
+        successor=np.asarray(succ, dtype=np.int64),
+        probability=np.asarray(prob, dtype=np.float64),
+        letter=letter,
+        letters=tuple(letters),
+        ap=ap,
+        action_names=tuple(actions),
+        initial=np.asarray(sorted(int(i) for i in model.initial_states), dtype=np.int64),
+        player_names=player_names,
+        state_names=names_,
+    )
+    try:
+        validate(game)
+    except GameValidationError as exc:
+        raise PrismError(f"{file}: the imported game is invalid: {exc}") from None
+    return game
