@@ -218,7 +218,7 @@ def validate(game: Game) -> None:
         e = int(np.flatnonzero(badp)[0])
         r = int(ec[e])
         raise GameValidationError(
-            f"{name(int(cs[r]))}, choice {_choice_label(game, r)}: probability {p[e]!r} is negative or NaN"
+            f"{name(int(cs[r]))}, choice {_choice_label(game, r)}: probability {float(p[e])!r} is negative or NaN"
         )
     badsucc = (game.successor < 0) | (game.successor >= S)
     if np.any(badsucc):
@@ -232,7 +232,7 @@ def validate(game: Game) -> None:
     if np.any(badsum):
         r = int(np.flatnonzero(badsum)[0])
         raise GameValidationError(
-            f"{name(int(cs[r]))}, choice {_choice_label(game, r)}: probabilities sum to {sums[r]!r}, not 1"
+            f"{name(int(cs[r]))}, choice {_choice_label(game, r)}: probabilities sum to {float(sums[r])!r}, not 1"
         )
     badletter = (game.letter < SILENT) | (game.letter >= len(game.letters))
     if np.any(badletter):

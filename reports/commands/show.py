@@ -1,0 +1,84 @@
+"""``secplan show MODEL``: a summary of the model and, for grids, a picture of its cells."""
+
+from __future__ import annotations
+
+import argparse
+import io
+from pathlib import Path
+
+import numpy as np
+
+from models.io import write_atomic
+
+__all__ = ["run", "summary_lines", "render_grid_png"]
+
+
+def summary_lines(model) -> list[str]:
+    """The lines ``show`` prints for a :class:`models.model.Model`."""
+
+    g = model.game
+    c = g.counts()
+    names = g.player_names
+    out = [
+        f"model: {model.name} ({model.kind}: {model.source})",
+        f"states: {c['states']} (controller {c['controller']}, attacker {c['attacker']}, nature {c['nature']})",
+        f"choices: {c['choices']}",
+        f"entries: {c['entries']}",
+        f"atomic propositions: {', '.join(g.ap) if g.ap else '(none)'}",
+        f"initial states: {', '.join(g.state_name(int(s)) for s in np.atleast_1d(model.initial))}",
+    ]
+    if model.players:
+        roles = f"controller: {names[0]}" + (f", attacker: {names[1]}" if len(model.players) > 1 else "")
+        out.append(f"players: {', '.join(model.players)} ({roles})")
+    if model.grid is not None:
+        w = model.grid.world
+        out.append(f"grid: {w.shape[0]} x {w.shape[1]}, slip {w.slip:g}, initial cell {w.initial}")
+        free = w.cells()
+        for lab in w.label_names:
+            cells = [x for x in free if lab in w.label(x)]
+            shown = ", ".join(str(x) for x in cells) if len(cells) <= 6 else f"{len(cells)} cells"
+            out.append(f"  label {lab}: {shown}")
+        if w.obstacles:
+            out.append(f"  obstacles: {', '.join(str(x) for x in sorted(w.obstacles))}")
+        if w.absorbing:
+            out.append(f"  absorbing: {', '.join(str(x) for x in sorted(w.absorbing))}")
+    if model.phi_task is not None:
+        out.append(f"phi_task: {model.phi_task}")
+    if model.phi_ids is not None:
+        out.append(f"phi_ids ({model.ids}): {model.phi_ids}")
+    if model.formula is not None:
+        out.append(f"formula: {model.formula}")
+    else:
+        out.append("formula: (none; give one with --formula)")
+    return out
+
+
+def render_grid_png(world, title: str | None = None) -> bytes:
+    """The PNG bytes of :func:`reports.plots.grid.draw_grid` for ``world``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    from reports.plots.grid import draw_grid
+
+    rows, cols = world.shape
+    fig = Figure(figsize=(0.55 * cols + 2.2, 0.55 * rows + 0.9), dpi=120)
+    ax = fig.add_subplot(1, 1, 1)
+    draw_grid(ax, world, title=title)
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", bbox_inches="tight")
+    return buf.getvalue()
+
+
+def run(args: argparse.Namespace) -> int:
+    from models.model import load_model
+
+    model = load_model(args.model, ids=args.ids, controller=args.controller)
+    for line in summary_lines(model):
+        print(line)
+    if model.grid is not None:
+        out = Path(args.out) if args.out else Path(f"{model.name}.png")
+        write_atomic(out, render_grid_png(model.grid.world, title=model.name))
+        print(f"picture: {out}")
+    return 0
