@@ -1,0 +1,230 @@
+"""Strategy evaluation and the certificate against brute force over all pure memoryless
+strategies on random tiny product games (one Rabin pair), and hand-solved games."""
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from models.game import GameBuilder, Owner
+from verify.automaton import DRA, Edge, fin_bit, inf_bit
+from verify.evaluation import (
+    StrategyError,
+    certify,
+    evaluate_attacker,
+    evaluate_controller,
+    lift_game_strategy,
+    validate_strategy,
+)
+from verify.product import build_product
+
+AP = ("x", "y")
+LETTERS = [frozenset(), frozenset({"x"}), frozenset({"y"}), frozenset({"x", "y"})]
+
+
+def _gfp():
+    return DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
+
+
+# -- brute force, written independently of verify.mdp ------------------------------------------
+
+
+def _closure(A: np.ndarray) -> np.ndarray:
+    n = A.shape[0]
+    R = np.eye(n, dtype=bool) | A
+    for _ in range(n):
+        R = R | ((R.astype(int) @ R.astype(int)) > 0)
+    return R
+
+
+def chain_rabin(P: np.ndarray, entries: list[tuple[int, int, float, int]], num_pairs: int) -> np.ndarray:
+    """Probability of the Rabin condition in a Markov chain whose transitions are ``entries``
+    (src, dst, p, marks): bottom SCCs accept iff some pair has no C_i and some B_i inside."""
+    n = P.shape[0]
+    A = P > 0
+    R = _closure(A)
+    same = R & R.T
+    acc = np.zeros(n, dtype=bool)
+    bottom = np.zeros(n, dtype=bool)
+    for s in range(n):
+        cls = same[s]
+        if (A[cls] & ~cls[None, :]).any():
+            continue  # not bottom
+        bottom[s] = True
+        inside = [mk for (u, v, p, mk) in entries if p > 0 and cls[u]]
+        for i in range(num_pairs):
+            if not any(mk >> (2 * i) & 1 for mk in inside) and any(mk >> (2 * i + 1) & 1 for mk in inside):
+                acc[s] = True
+    x = np.zeros(n)
+    x[acc] = 1
+    u = ~bottom
+    if u.any():
+        M = np.eye(u.sum()) - P[np.ix_(u, u)]
+        x[u] = np.linalg.solve(M, P[np.ix_(u, acc)].sum(axis=1))
+    return x
+
+
+def induced_value(P, sigma, tau):
+    n = P.num_states
+    M = np.zeros((n, n))
+    ents = []
+    for s in range(n):
+        k = 0
+        if P.owner[s] == Owner.CONTROLLER:
+            k = sigma[s]
+        elif P.owner[s] == Owner.ATTACKER:
+            k = tau[s]
+        r = P.row_start[s] + k
+        for e in range(P.entry_start[r], P.entry_start[r + 1]):
+            M[s, P.successor[e]] += P.probability[e]
+            ents.append((s, int(P.successor[e]), float(P.probability[e]), int(P.marks[e])))
+    return chain_rabin(M, ents, P.num_pairs)
+
+
+def all_strategies(P, owner):
+    ks = np.diff(P.row_start)
+    mine = np.flatnonzero(P.owner == owner)
+    for combo in itertools.product(*[range(int(ks[s])) for s in mine]):
+        out = np.full(P.num_states, -1, dtype=np.int64)
+        out[mine] = combo
+        yield out
+
+
+# -- random tiny games ------------------------------------------------------------------------
+
+
+@st.composite
+def random_products(draw, max_states=6, num_pairs=1):
+    n = draw(st.integers(3, max_states))
+    b = GameBuilder(ap=AP)
+    owners = [draw(st.sampled_from([Owner.CONTROLLER, Owner.ATTACKER, Owner.NATURE])) for _ in range(n)]
+    for o in owners:
+        b.add_state(o)
+    for s, o in enumerate(owners):
+        k = 1 if o == Owner.NATURE else 2
+        for c in range(k):
+            succ = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=2, unique=True))
+            w = draw(st.lists(st.integers(1, 3), min_size=len(succ), max_size=len(succ)))
+            tot = sum(w)
+            b.add_choice(s, f"a{c}", [(t, wi / tot, draw(st.sampled_from(LETTERS))) for t, wi in zip(succ, w)])
+    game = b.build(initial=0)
+    nq = draw(st.integers(1, 2))
+    table = {
+        (q, l): (draw(st.integers(0, nq - 1)), draw(st.integers(0, (1 << (2 * num_pairs)) - 1)))
+        for q in range(nq)
+        for l in LETTERS
+    }
+    dra = DRA.from_function(AP, nq, 0, num_pairs, lambda q, l: table[(q, l)])
+    return build_product(game, dra, initial=np.arange(n))
+
+
+@given(random_products())
+def test_evaluations_match_brute_force(P):
+    attackers = list(all_strategies(P, Owner.ATTACKER))
+    controllers = list(all_strategies(P, Owner.CONTROLLER))
+    if len(attackers) * len(controllers) > 256:
+        return
+    table = np.array([[induced_value(P, s, t) for t in attackers] for s in controllers])  # (σ, τ, N)
+    for i, sigma in enumerate(controllers):
+        ev = evaluate_controller(P, sigma, method="iterative")
+        assert ev.status == "optimal"
+        assert np.allclose(ev.values, table[i].min(axis=0), atol=1e-9)
+        # the returned best response attains it (one pair: memoryless suffices)
+        assert ev.strategy_optimal
+        assert np.allclose(induced_value(P, sigma, ev.strategy), ev.values, atol=1e-9)
+    for j, tau in enumerate(attackers):
+        ev = evaluate_attacker(P, tau, method="iterative")
+        assert np.allclose(ev.values, table[:, j].max(axis=0), atol=1e-9)
+        assert np.allclose(induced_value(P, ev.strategy, tau), ev.values, atol=1e-9)
+    # game value (pure memoryless optimal for Rabin-1): a pair of optimal strategies is certified
+    lower = table.min(axis=1)  # (σ, N)
+    value = lower.max(axis=0)
+    upper = table.max(axis=0)  # (τ, N)
+    assert np.allclose(upper.min(axis=0), value, atol=1e-9)  # determinacy
+    best_c = [i for i in range(len(controllers)) if np.allclose(lower[i], value, atol=1e-9)]
+    best_a = [j for j in range(len(attackers)) if np.allclose(upper[j], value, atol=1e-9)]
+    assert best_c and best_a, "uniformly optimal memoryless strategies exist"
+    cert = certify(P, controllers[best_c[0]], attackers[best_a[0]], method="lp")
+    assert cert.status == "certified"
+    assert np.allclose(cert.lower, value, atol=1e-9)
+    assert cert.max_gap <= 1e-9
+    # with L's best response as the attacker the gap is still a sound bound on sub-optimality
+    c2 = certify(P, controllers[best_c[0]])
+    assert np.all(c2.upper >= value - 1e-9) and np.allclose(c2.lower, value, atol=1e-9)
+
+
+def _two_player_game():
+    """c: stay (B loop through nature n) or leave to attacker x; x: back to n or kill (sink z)
+    or gamble g (1/2 back to c, 1/2 to z)."""
+    b = GameBuilder(ap=["p"])
+    c = b.add_state(Owner.CONTROLLER, "c")
+    n = b.add_state(Owner.NATURE, "n")
+    x = b.add_state(Owner.ATTACKER, "x")
+    z = b.add_state(Owner.NATURE, "z")
+    g = b.add_state(Owner.NATURE, "g")
+    b.add_choice(c, "stay", {n: 1.0})
+    b.add_choice(c, "leave", {x: 1.0})
+    b.add_choice(n, "tick", {c: 1.0}, letter={"p"})
+    b.add_choice(x, "back", {n: 1.0})
+    b.add_choice(x, "kill", {z: 1.0})
+    b.add_choice(x, "gamble", {g: 1.0})
+    b.add_choice(z, "sink", {z: 1.0}, letter=())
+    b.add_choice(g, "coin", {c: 0.5, z: 0.5}, letter={"p"})
+    return build_product(b.build(initial=c), _gfp(), initial=np.arange(5))
+
+
+def test_hand_solved_values():
+    P = _two_player_game()
+    s = P.index.game_state
+    stay = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    leave = np.where(P.owner == Owner.CONTROLLER, 1, -1)
+    ev = evaluate_controller(P, stay)
+    assert ev.values[s == 0][0] == 1.0 and ev.values[s == 3][0] == 0.0
+    assert ev.values[s == 2][0] == 0.0  # attacker state: kill
+    ev = evaluate_controller(P, leave)
+    assert np.all(ev.values == 0)
+    x = np.flatnonzero(s == 2)[0]
+    assert ev.strategy[x] == 1  # kill
+    # attacker fixed to gamble: controller leaving gets 1/2 each round... and loses eventually
+    gamble = np.where(P.owner == Owner.ATTACKER, 2, -1)
+    up = evaluate_attacker(P, gamble)
+    assert up.values[s == 0][0] == 1.0  # controller stays
+    assert up.values[s == 4][0] == pytest.approx(0.5, abs=1e-12)
+    assert up.strategy[np.flatnonzero(s == 0)[0]] == 0
+    cert = certify(P, stay, gamble)
+    assert cert.status == "gap"  # gamble is not the attacker's best response at x (kill is)
+    assert cert.certified[s == 0][0] and not cert.certified[s == 2][0]
+    assert cert.max_gap == pytest.approx(0.5, abs=1e-12)  # x: U = 1/2 (gamble), L = 0 (kill)
+
+
+def test_two_pairs_value_exact_strategy_flagged():
+    # a nature loop whose letters carry B0 and B1 alternately, C on neither: Rabin holds, value 1
+    b = GameBuilder(ap=["p"])
+    a = b.add_state(Owner.ATTACKER)
+    b.add_choice(a, "l", {a: 1.0}, letter={"p"})
+    b.add_choice(a, "r", {a: 1.0}, letter=())
+    dra = DRA(("p",), 0, 2, ((Edge(((1, 0),), 0, inf_bit(0) | fin_bit(1)), Edge(((0, 1),), 0, inf_bit(1) | fin_bit(0))),))
+    P = build_product(b.build(), dra)
+    ev = evaluate_controller(P, np.array([-1]))
+    # attacker alternating l, r would satisfy the Streett complement (C0 and C1 infinitely
+    # often), so the value is 0, but no memoryless attacker achieves it
+    assert ev.values.tolist() == [0.0]
+    assert not ev.strategy_optimal
+
+
+def test_strategy_validation_messages():
+    P = _two_player_game()
+    with pytest.raises(StrategyError, match=r"shape \(3,\); expected \(5,\)"):
+        evaluate_controller(P, np.zeros(3, dtype=int))
+    bad = np.where(P.owner == Owner.CONTROLLER, 2, -1)
+    with pytest.raises(StrategyError, match=r"product state \d+ \(game state 0: c, automaton state 0\): choice 2 is out of range 0..1"):
+        evaluate_controller(P, bad)
+    bad = np.where(P.owner == Owner.CONTROLLER, 0, 0)
+    with pytest.raises(StrategyError, match="owned by the nature, so the entry must be -1"):
+        validate_strategy(P, bad, Owner.CONTROLLER)
+    with pytest.raises(StrategyError, match="integer array"):
+        evaluate_attacker(P, np.full(5, 0.5))
+    lifted = lift_game_strategy(P, np.array([0, -1, -1, -1, -1]), Owner.CONTROLLER)
+    assert lifted[P.index.encode(0, 0)] == 0 and (lifted >= 0).sum() == 1

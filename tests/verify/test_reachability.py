@@ -1,0 +1,143 @@
+"""Prob0/Prob1 precomputation and max/min reachability (LP and policy iteration) on hand-solved
+MDPs, and both methods against brute force over all pure memoryless strategies."""
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from verify.mdp import SparseMDP, max_reachability, min_reachability, prob0_max, prob0_min, prob1_max, prob1_min
+
+# 0: loop, or gamble 1/2 target(1) / sink(2); 3 -> 0; 4 -> 1 or loop; 5 -> {1: .5, 5: .5}
+GAMBLE = SparseMDP.from_rows(
+    [
+        [{0: 1.0}, {1: 0.5, 2: 0.5}],
+        [{1: 1.0}],
+        [{2: 1.0}],
+        [{0: 1.0}],
+        [{1: 1.0}, {4: 1.0}],
+        [{1: 0.5, 5: 0.5}],
+    ]
+)
+T = np.array([False, True, False, False, False, False])
+
+
+def test_prob01_cases():
+    assert prob0_max(GAMBLE, T).tolist() == [False, False, True, False, False, False]
+    assert prob1_max(GAMBLE, T).tolist() == [False, True, False, False, True, True]
+    assert prob0_min(GAMBLE, T).tolist() == [True, False, True, True, True, False]
+    assert prob1_min(GAMBLE, T).tolist() == [False, True, False, False, False, True]
+    # restricting state 4 to its loop: it can no longer reach the target
+    allowed = np.array([True, True, True, True, True, False, True, True])
+    assert prob0_max(GAMBLE, T, allowed).tolist() == [False, False, True, False, True, False]
+
+
+@pytest.mark.parametrize("method", ["lp", "iterative"])
+def test_values_hand_solved(method):
+    r = max_reachability(GAMBLE, T, method=method)
+    assert r.status == "optimal"
+    assert np.allclose(r.values, [0.5, 1, 0, 0.5, 1, 1], atol=1e-12)
+    assert r.strategy[0] == 1 and r.strategy[4] == 0  # the Prob1 state must leave its loop
+    r = min_reachability(GAMBLE, T, method=method)
+    assert r.status == "optimal"
+    assert np.allclose(r.values, [0, 1, 0, 0, 0, 1], atol=1e-12)
+    assert r.strategy[0] == 0 and r.strategy[4] == 1
+
+
+@pytest.mark.parametrize("method", ["lp", "iterative"])
+def test_end_component_in_maybe_region(method):
+    # 0 <-> 1 is an EC; 0 may exit to {goal: .3, sink: .7}, 1 may exit to {goal: .6, sink: .4}.
+    # Pmax = 0.6 at both (stay in the EC until 1, then exit); Pmin = 0 (stay forever).
+    m = SparseMDP.from_rows(
+        [
+            [{1: 1.0}, {2: 0.3, 3: 0.7}],
+            [{0: 1.0}, {2: 0.6, 3: 0.4}],
+            [{2: 1.0}],
+            [{3: 1.0}],
+        ]
+    )
+    t = np.array([False, False, True, False])
+    r = max_reachability(m, t, method=method)
+    assert np.allclose(r.values, [0.6, 0.6, 1, 0], atol=1e-12)
+    assert r.strategy[:2].tolist() == [0, 1]
+    r = min_reachability(m, t, method=method)
+    assert np.allclose(r.values, [0, 0, 1, 0], atol=1e-12)
+    # min with the loop removed at 1: must exit at 1 (0.6) or at 0 (0.3) -> 0.3 at 0, 0.3 at 1
+    allowed = np.array([True, True, False, True, True, True])
+    r = min_reachability(m, t, allowed, method=method)
+    assert np.allclose(r.values, [0.3, 0.6, 1, 0], atol=1e-12)
+
+
+def _chain_reach(P: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Reachability in a Markov chain by a dense linear solve after graph analysis."""
+    n = P.shape[0]
+    A = (P > 0).astype(int)
+    reach = t.copy()
+    while True:  # can reach t
+        new = reach | (A @ reach.astype(int) > 0)
+        if (new == reach).all():
+            break
+        reach = new
+    x = np.zeros(n)
+    x[t] = 1
+    u = reach & ~t
+    if u.any():
+        M = np.eye(u.sum()) - P[np.ix_(u, u)]
+        x[u] = np.linalg.solve(M, P[np.ix_(u, t)].sum(axis=1))
+    return x
+
+
+@st.composite
+def random_mdps(draw):
+    n = draw(st.integers(2, 5))
+    states = []
+    for s in range(n):
+        k = draw(st.integers(1, 3))
+        choices = []
+        for _ in range(k):
+            succ = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=3, unique=True))
+            w = draw(st.lists(st.integers(1, 4), min_size=len(succ), max_size=len(succ)))
+            choices.append({t: wi / sum(w) for t, wi in zip(succ, w)})
+        states.append(choices)
+    target = draw(st.lists(st.booleans(), min_size=n, max_size=n))
+    return SparseMDP.from_rows(states), np.array(target)
+
+
+@given(random_mdps())
+def test_against_brute_force(mt):
+    m, t = mt
+    n = m.num_states
+    ks = np.diff(m.row_start)
+    vals = []
+    for pol in itertools.product(*[range(k) for k in ks]):
+        P = np.zeros((n, n))
+        for s, c in enumerate(pol):
+            r = m.row_start[s] + c
+            for e in range(m.entry_start[r], m.entry_start[r + 1]):
+                P[s, m.successor[e]] += m.probability[e]
+        vals.append(_chain_reach(P, t))
+    vals = np.array(vals)
+    for method in ("lp", "iterative"):
+        hi = max_reachability(m, t, method=method)
+        lo = min_reachability(m, t, method=method)
+        assert hi.status == lo.status == "optimal"
+        assert np.allclose(hi.values, vals.max(axis=0), atol=1e-9)
+        assert np.allclose(lo.values, vals.min(axis=0), atol=1e-9)
+        # the returned strategies attain the values
+        for res in (hi, lo):
+            pol = res.strategy
+            P = np.zeros((n, n))
+            for s in range(n):
+                r = m.row_start[s] + pol[s]
+                for e in range(m.entry_start[r], m.entry_start[r + 1]):
+                    P[s, m.successor[e]] += m.probability[e]
+            assert np.allclose(_chain_reach(P, t), res.values, atol=1e-9)
+
+
+def test_validation_messages():
+    with pytest.raises(ValueError, match="target must be a boolean array over the 6 states"):
+        max_reachability(GAMBLE, np.array([True]))
+    with pytest.raises(ValueError, match="method must be"):
+        max_reachability(GAMBLE, T, method="vi")

@@ -1,0 +1,321 @@
+"""Exact evaluation of fixed strategies on the product game, and the optimality certificate.
+
+The controller maximises and the attacker minimises the probability of the transition-based
+Rabin condition on the product's entry marks (DESIGN §7).
+
+- :func:`evaluate_controller` fixes a pure memoryless controller strategy sigma. What remains
+  is an attacker MDP whose objective is the complementary Streett condition; its maximal
+  probability is the probability of reaching the union of its good end components, so
+  ``L = 1 - Pmax_attacker(reach good ECs)`` is the exact guaranteed satisfaction of sigma (a
+  lower bound on the game value) and the maximiser is the attacker's best response. With one
+  Rabin pair, ``Inf(C) | Fin(B)`` is itself a Rabin condition, for which pure memoryless
+  strategies are optimal in MDPs, so the returned best response is optimal; with several pairs
+  the value is still exact but an optimal attacker may need memory (``strategy_optimal`` is
+  False).
+- :func:`evaluate_attacker` fixes a pure memoryless attacker strategy tau: a controller MDP
+  with the Rabin condition; ``U = Pmax_controller(reach accepting ECs)`` is an upper bound on
+  the game value, and the maximiser (pure memoryless, optimal for Rabin) the controller's best
+  response.
+- :func:`certify` computes both; at a state where ``U = L`` the game value is certified and both
+  strategies are optimal from there (determinacy and weak duality:
+  ``inf_tau' Pr(sigma, tau') <= val <= sup_sigma' Pr(sigma', tau)``).
+
+Strategies are int64 arrays over product states: the local choice index 0..k-1 at states the
+player owns, -1 at every other state.
+
+References
+----------
+de Alfaro, PhD thesis, Stanford 1997 (accepting end components); Chatterjee, Jurdzinski,
+Henzinger, "Quantitative stochastic parity games", SODA 2004 (pure memoryless optimal
+strategies); Chatterjee, de Alfaro, Henzinger, ICALP 2005 (Streett objectives need memory);
+Bozkurt, Wang, Pajic, ICRA 2021 (the product game); /work notes "solver-algorithms" §5.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from models.game import Owner
+
+from .mdp import max_reachability, rabin_targets, streett_targets
+from .product import Product
+
+__all__ = [
+    "StrategyError",
+    "Evaluation",
+    "Certificate",
+    "validate_strategy",
+    "allowed_choices",
+    "lift_game_strategy",
+    "evaluate_controller",
+    "evaluate_attacker",
+    "certify",
+]
+
+
+class StrategyError(ValueError):
+    """A strategy array does not fit the product (length, range, owner)."""
+
+
+@dataclass(frozen=True, eq=False)
+class Evaluation:
+    """The exact value of a fixed strategy and the opponent's best response.
+
+    Attributes
+    ----------
+    status : str
+        "optimal" (exact up to the linear-solve precision), or the reachability solver's status.
+    values : float64 (N,)
+        Satisfaction probability of phi_win at every product state under the fixed strategy
+        and the opponent's best response: L for a fixed controller, U for a fixed attacker.
+    strategy : int64 (N,)
+        The opponent's best response (local choice index at the opponent's states, -1 elsewhere).
+    fixed : str
+        "controller" or "attacker".
+    strategy_optimal : bool
+        Whether ``strategy`` attains ``values`` (False only for a fixed controller with several
+        Rabin pairs, where the attacker's Streett objective may need memory).
+    seconds : float
+    iterations : int
+        Policy-iteration rounds of the reachability step.
+    """
+
+    status: str
+    values: NDArray[np.float64]
+    strategy: NDArray[np.int64]
+    fixed: str
+    strategy_optimal: bool
+    seconds: float
+    iterations: int
+
+
+@dataclass(frozen=True, eq=False)
+class Certificate:
+    """Lower and upper bounds from a controller and an attacker strategy.
+
+    Attributes
+    ----------
+    status : str
+        "certified" (U = L within ``tol`` everywhere), "gap" (somewhere not), or a solver status
+        when an evaluation was not exact.
+    lower, upper : float64 (N,)
+        L of the controller, U of the attacker.
+    certified : bool (N,)
+        ``|U - L| <= tol``.
+    max_gap : float
+    controller, attacker : int64 (N,)
+        The strategies that were evaluated (the attacker is L's best response by default).
+    lower_eval, upper_eval : Evaluation
+    tol : float
+    seconds : float
+    """
+
+    status: str
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    certified: NDArray[np.bool_]
+    max_gap: float
+    controller: NDArray[np.int64]
+    attacker: NDArray[np.int64]
+    lower_eval: Evaluation
+    upper_eval: Evaluation
+    tol: float
+    seconds: float
+
+
+def _where(product: Product, n: int) -> str:
+    s, q = product.index.decode(n)
+    return f"product state {n} (game state {s}: {product.game.state_name(s)}, automaton state {q})"
+
+
+def validate_strategy(product: Product, strategy: ArrayLike, player: Owner | int) -> NDArray[np.int64]:
+    """Check a strategy array of ``player`` over the product's states; return it as int64.
+
+    Raises
+    ------
+    StrategyError
+        Wrong length or dtype, a choice out of range at a state the player owns, or a value
+        other than -1 at another state; the message names the product state and its
+        (game state, automaton state).
+    """
+    player = Owner(int(player))
+    who = player.name.lower()
+    arr = np.asarray(strategy)
+    N = product.num_states
+    if arr.ndim != 1 or arr.shape[0] != N:
+        raise StrategyError(f"{who} strategy has shape {arr.shape}; expected ({N},), one entry per product state")
+    if arr.dtype.kind not in "iu":
+        if arr.dtype.kind == "f" and np.all(np.isfinite(arr)) and np.all(arr == np.round(arr)):
+            arr = arr.astype(np.int64)
+        else:
+            raise StrategyError(f"{who} strategy must be an integer array, not {arr.dtype}")
+    arr = arr.astype(np.int64)
+    mine = product.owner == player
+    k = np.diff(product.row_start)
+    bad = mine & ((arr < 0) | (arr >= k))
+    if bad.any():
+        n = int(np.flatnonzero(bad)[0])
+        raise StrategyError(
+            f"{who} strategy at {_where(product, n)}: choice {int(arr[n])} is out of range 0..{int(k[n]) - 1}"
+        )
+    other = ~mine & (arr != -1)
+    if other.any():
+        n = int(np.flatnonzero(other)[0])
+        owner = Owner(int(product.owner[n])).name.lower()
+        raise StrategyError(
+            f"{who} strategy at {_where(product, n)}: the state is owned by the {owner}, so the entry must be -1, "
+            f"not {int(arr[n])}"
+        )
+    return arr
+
+
+def allowed_choices(product: Product, strategy: NDArray[np.int64], player: Owner | int) -> NDArray[np.bool_]:
+    """(R,) the choices left when ``player`` follows ``strategy`` (validated): the chosen row at
+    the player's states, every row elsewhere."""
+    player = Owner(int(player))
+    arr = validate_strategy(product, strategy, player)
+    cs = product.choice_state
+    local = np.arange(product.num_choices, dtype=np.int64) - product.row_start[cs]
+    mine = product.owner[cs] == player
+    return ~mine | (local == arr[cs])
+
+
+def lift_game_strategy(product: Product, strategy: ArrayLike, player: Owner | int) -> NDArray[np.int64]:
+    """A memoryless strategy over game states (local choice indices, -1 elsewhere) as a strategy
+    over product states (the same choice whatever the automaton state)."""
+    arr = np.asarray(strategy, dtype=np.int64)
+    if arr.shape != (product.game.num_states,):
+        raise StrategyError(f"game strategy has shape {arr.shape}; expected ({product.game.num_states},)")
+    out = arr[product.index.game_state]
+    return np.where(product.owner == Owner(int(player)), out, -1).astype(np.int64)
+
+
+def _opponent(product: Product, rows_local: NDArray[np.int64], player: Owner) -> NDArray[np.int64]:
+    out = np.where(product.owner == player, rows_local, -1).astype(np.int64)
+    out.setflags(write=False)
+    return out
+
+
+def evaluate_controller(product: Product, controller: ArrayLike, method: str = "auto") -> Evaluation:
+    """Exact minimum satisfaction probability (L) of a fixed controller strategy at every product
+    state, and the attacker's best response.
+
+    Parameters
+    ----------
+    product : Product
+    controller : int array (N,)
+        Local choice index at controller states, -1 elsewhere.
+    method : "auto", "lp" or "iterative"
+        Reachability method (:func:`verify.mdp.max_reachability`).
+
+    Examples
+    --------
+    See :func:`certify`.
+    """
+    t0 = time.perf_counter()
+    allowed = allowed_choices(product, controller, Owner.CONTROLLER)
+    # the attacker maximises the complement (Streett) of the Rabin condition
+    region = streett_targets(product, product.marks, product.num_pairs, allowed)
+    reach = max_reachability(product, region.states, allowed, method=method)
+    values = 1.0 - reach.values
+    values.setflags(write=False)
+    rows = np.where(region.states, region.strategy, reach.strategy)
+    return Evaluation(
+        status=reach.status,
+        values=values,
+        strategy=_opponent(product, rows, Owner.ATTACKER),
+        fixed="controller",
+        strategy_optimal=region.memoryless_optimal,
+        seconds=time.perf_counter() - t0,
+        iterations=reach.iterations,
+    )
+
+
+def evaluate_attacker(product: Product, attacker: ArrayLike, method: str = "auto") -> Evaluation:
+    """Exact maximum satisfaction probability (U) against a fixed attacker strategy at every
+    product state, and the controller's best response (pure memoryless, optimal).
+
+    Examples
+    --------
+    See :func:`certify`.
+    """
+    t0 = time.perf_counter()
+    allowed = allowed_choices(product, attacker, Owner.ATTACKER)
+    region = rabin_targets(product, product.marks, product.num_pairs, allowed)
+    reach = max_reachability(product, region.states, allowed, method=method)
+    rows = np.where(region.states, region.strategy, reach.strategy)
+    return Evaluation(
+        status=reach.status,
+        values=reach.values,
+        strategy=_opponent(product, rows, Owner.CONTROLLER),
+        fixed="attacker",
+        strategy_optimal=True,
+        seconds=time.perf_counter() - t0,
+        iterations=reach.iterations,
+    )
+
+
+def certify(
+    product: Product,
+    controller: ArrayLike,
+    attacker: ArrayLike | None = None,
+    tol: float = 1e-9,
+    method: str = "auto",
+) -> Certificate:
+    """Bounds L (fixed controller) and U (fixed attacker; default: L's best response) and
+    where they meet.
+
+    Examples
+    --------
+    One controller state that may stay on a B_0 loop (win) or leave to an attacker state that
+    may move to a losing sink or go back:
+
+    >>> from models.game import GameBuilder, Owner
+    >>> from verify.automaton import DRA, Edge, inf_bit
+    >>> from verify.product import build_product
+    >>> b = GameBuilder(ap=["p"])
+    >>> c = b.add_state(Owner.CONTROLLER); n = b.add_state(Owner.NATURE)
+    >>> x = b.add_state(Owner.ATTACKER); z = b.add_state(Owner.NATURE)
+    >>> b.add_choice(c, "stay", {n: 1.0}); b.add_choice(c, "leave", {x: 1.0})
+    >>> b.add_choice(n, "tick", {c: 1.0}, letter={"p"})
+    >>> b.add_choice(x, "back", {n: 1.0}); b.add_choice(x, "kill", {z: 1.0})
+    >>> b.add_choice(z, "sink", {z: 1.0}, letter=())
+    >>> gfp = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
+    >>> P = build_product(b.build(initial=c), gfp)
+    >>> stay = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    >>> cert = certify(P, stay)
+    >>> cert.status, float(cert.lower[P.initial[0]]), cert.max_gap
+    ('certified', 1.0, 0.0)
+    >>> evaluate_controller(P, np.where(P.owner == Owner.CONTROLLER, 1, -1)).values.tolist()
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    t0 = time.perf_counter()
+    sigma = validate_strategy(product, controller, Owner.CONTROLLER)
+    low = evaluate_controller(product, sigma, method=method)
+    tau = low.strategy if attacker is None else validate_strategy(product, attacker, Owner.ATTACKER)
+    up = evaluate_attacker(product, tau, method=method)
+    gap = np.abs(up.values - low.values)
+    ok = gap <= tol
+    if low.status != "optimal" or up.status != "optimal":
+        status = low.status if low.status != "optimal" else up.status
+    else:
+        status = "certified" if ok.all() else "gap"
+    for arr in (gap, ok):
+        arr.setflags(write=False)
+    return Certificate(
+        status=status,
+        lower=low.values,
+        upper=up.values,
+        certified=ok,
+        max_gap=float(gap.max()) if gap.size else 0.0,
+        controller=sigma,
+        attacker=np.asarray(tau, dtype=np.int64),
+        lower_eval=low,
+        upper_eval=up,
+        tol=tol,
+        seconds=time.perf_counter() - t0,
+    )

@@ -1,0 +1,130 @@
+"""Shared sparse-array helpers of the MDP analyses (not public).
+
+An MDP is any object with Storm-style sparse arrays ``row_start`` (N+1,), ``entry_start``
+(R+1,), ``successor`` (E,) and ``probability`` (E,) -- a :class:`models.game.Game`, a
+:class:`verify.product.Product`, or :class:`verify.mdp.SparseMDP`. Owners are ignored: every
+choice is the one player's. ``allowed`` (R,) bool restricts the choices (e.g. the one choice a
+fixed strategy picks); entries with probability 0 are not edges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order
+
+
+@dataclass(frozen=True, eq=False)
+class Arrays:
+    """Flat views of an MDP plus derived index arrays."""
+
+    row_start: NDArray[np.int64]
+    entry_start: NDArray[np.int64]
+    successor: NDArray[np.int64]
+    probability: NDArray[np.float64]
+    choice_state: NDArray[np.int64]  # (R,)
+    entry_choice: NDArray[np.int64]  # (E,)
+    entry_state: NDArray[np.int64]  # (E,) source state of every entry
+    allowed: NDArray[np.bool_]  # (R,)
+
+    @property
+    def num_states(self) -> int:
+        return int(self.row_start.shape[0] - 1)
+
+    @property
+    def num_choices(self) -> int:
+        return int(self.row_start[-1])
+
+    @property
+    def positive(self) -> NDArray[np.bool_]:
+        return self.probability > 0
+
+
+def arrays(model: Any, allowed: NDArray[np.bool_] | None = None) -> Arrays:
+    """Flat arrays of ``model`` with ``allowed`` checked (default: every choice)."""
+    rs = np.asarray(model.row_start, dtype=np.int64)
+    es = np.asarray(model.entry_start, dtype=np.int64)
+    succ = np.asarray(model.successor, dtype=np.int64)
+    prob = np.asarray(model.probability, dtype=np.float64)
+    N = rs.shape[0] - 1
+    R = int(rs[-1])
+    if es.shape != (R + 1,) or succ.shape != (int(es[-1]),) or prob.shape != succ.shape:
+        raise ValueError("MDP arrays are inconsistent: entry_start must have R+1 entries and successor/probability E")
+    cs = np.repeat(np.arange(N, dtype=np.int64), np.diff(rs))
+    ec = np.repeat(np.arange(R, dtype=np.int64), np.diff(es))
+    if allowed is None:
+        al = np.ones(R, dtype=bool)
+    else:
+        al = np.asarray(allowed, dtype=bool)
+        if al.shape != (R,):
+            raise ValueError(f"allowed must be a boolean array over the {R} choices, got shape {al.shape}")
+    return Arrays(rs, es, succ, prob, cs, ec, cs[ec], al)
+
+
+def any_per_choice(a: Arrays, entry_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(R,) whether some entry of each choice is in ``entry_mask``."""
+    out = np.zeros(a.num_choices, dtype=bool)
+    out[a.entry_choice[entry_mask]] = True
+    return out
+
+
+def any_per_state(a: Arrays, choice_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(N,) whether some choice of each state is in ``choice_mask``."""
+    out = np.zeros(a.num_states, dtype=bool)
+    out[a.choice_state[choice_mask]] = True
+    return out
+
+
+def backward_reach(a: Arrays, goal: NDArray[np.bool_], choices: NDArray[np.bool_], sources: NDArray[np.bool_] | None = None):
+    """States that reach ``goal`` along positive entries of ``choices`` (sources restricted to
+    ``sources`` when given), and a BFS predecessor toward the goal for every reached non-goal state.
+
+    Returns ``(reached (N,) bool, toward (N,) int64)``: ``toward[s]`` is a successor of ``s`` one
+    BFS layer closer to the goal (-1 for goal and unreached states).
+    """
+    N = a.num_states
+    e = a.positive & choices[a.entry_choice]
+    if sources is not None:
+        e &= sources[a.entry_state]
+    src, dst = a.entry_state[e], a.successor[e]
+    gs = np.flatnonzero(goal)
+    # reverse graph (dst -> src), node 0 is a virtual root joined to every goal state
+    rows = np.concatenate([dst + 1, np.zeros(gs.size, dtype=np.int64)])
+    cols = np.concatenate([src + 1, gs + 1])
+    g = csr_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(N + 1, N + 1))
+    order, pred = breadth_first_order(g, 0, directed=True, return_predecessors=True)
+    reached = np.zeros(N, dtype=bool)
+    reached[order[1:] - 1] = True
+    toward = pred[1:].astype(np.int64) - 1  # pred of root-children is 0 -> -1; unreached -9999
+    toward[~reached | goal] = -1
+    return reached, toward
+
+
+def choice_toward(a: Arrays, choices: NDArray[np.bool_], toward: NDArray[np.int64]) -> NDArray[np.int64]:
+    """(N,) a row in ``choices`` of every state ``s`` with ``toward[s] >= 0`` that has a positive
+    entry to ``toward[s]`` (-1 elsewhere)."""
+    N = a.num_states
+    e = np.flatnonzero(a.positive & choices[a.entry_choice])
+    tw = toward[a.entry_state[e]]
+    hit = e[(tw >= 0) & (a.successor[e] == tw)]
+    out = np.full(N, -1, dtype=np.int64)
+    # the last assignment wins: reverse so the first matching entry is kept
+    out[a.entry_state[hit][::-1]] = a.entry_choice[hit][::-1]
+    return out
+
+
+def first_choice(a: Arrays, choices: NDArray[np.bool_]) -> NDArray[np.int64]:
+    """(N,) the first row in ``choices`` of every state (-1 if none)."""
+    out = np.full(a.num_states, -1, dtype=np.int64)
+    r = np.flatnonzero(choices)
+    out[a.choice_state[r][::-1]] = r[::-1]
+    return out
+
+
+def to_local(a: Arrays, rows: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Global rows (-1 kept) -> local choice indices."""
+    return np.where(rows >= 0, rows - a.row_start[:-1], -1).astype(np.int64)

@@ -1,0 +1,220 @@
+"""Accepting end components for transition-based Rabin and Streett conditions.
+
+The marks of every entry are a bitmask (bit 2i: the entry is in C_i, bit 2i+1: in B_i). A run
+satisfies the **Rabin** condition iff for some i it takes C_i entries finitely often and B_i
+entries infinitely often; it satisfies the complementary **Streett** condition iff for every i
+it takes B_i entries finitely often or C_i entries infinitely often.
+
+In an MDP the maximal probability of an omega-regular condition equals the maximal probability
+of reaching the union of the end components that can satisfy it (every choice of an EC taken
+infinitely often takes each of its entries infinitely often almost surely), so these functions
+return that union (the *target*) plus, for every target state, a choice that keeps the play
+inside its EC and satisfies the condition there almost surely.
+
+- Rabin pair (C, B): the MECs of the MDP without the choices that have a C entry, that contain
+  a choice with a B entry (the acceptance sits on transitions, so B is tested on the EC's
+  choices, not on its states). Pure memoryless in-EC strategy: the attractor to a B choice.
+- Streett (all pairs): iterated refinement: a MEC that has a B_i choice but no C_i choice loses
+  its B_i choices and is decomposed again (Chatterjee, de Alfaro, Henzinger). With one pair the
+  Streett condition Inf(C) | Fin(B) is the Rabin condition with the pairs (∅, C) and (B, true),
+  which is how it is solved then (so the in-EC strategy is pure memoryless and optimal); with
+  several pairs Streett needs memory in general and the returned pure choice is only a
+  heuristic (``memoryless_optimal`` is False).
+
+References
+----------
+de Alfaro, *Formal Verification of Probabilistic Systems*, PhD thesis 1997 (accepting end
+components); Baier and Katoen, *Principles of Model Checking*, 2008, Thm. 10.127 (Rabin
+acceptance in MDPs); Chatterjee, de Alfaro, Henzinger, "The complexity of stochastic Rabin and
+Streett games", ICALP 2005 (Streett refinement, memory).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._sparse import Arrays, any_per_choice, any_per_state, arrays, backward_reach, choice_toward, first_choice, to_local
+from .end_components import maximal_end_components
+
+__all__ = ["TargetRegion", "accepting_end_components", "rabin_targets", "streett_targets"]
+
+RabinPair = tuple[int, "int | None"]
+"""(fin mask, inf mask) over entry marks; inf ``None`` means every entry (Inf(true))."""
+
+
+@dataclass(frozen=True, eq=False)
+class TargetRegion:
+    """The union of the accepting end components and a strategy inside them.
+
+    Attributes
+    ----------
+    status : str
+        "ok".
+    states : bool (N,)
+        States in some accepting EC.
+    strategy : int64 (N,)
+        Local choice index of an in-EC strategy at target states (-1 elsewhere).
+    pair : int64 (N,)
+        The pair whose EC a target state was assigned to (-1 elsewhere, and for Streett with
+        several pairs).
+    memoryless_optimal : bool
+        Whether following ``strategy`` satisfies the condition almost surely from every target
+        state (always for Rabin; for Streett with one pair).
+    """
+
+    status: str
+    states: NDArray[np.bool_]
+    strategy: NDArray[np.int64]
+    pair: NDArray[np.int64]
+    memoryless_optimal: bool
+
+
+def _attractor_rows(a: Arrays, ec_choices: NDArray[np.bool_], goal_choices: NDArray[np.bool_], within: NDArray[np.bool_]):
+    """Rows at ``within`` states: a goal choice where the state has one, else an EC choice one
+    step closer (in the graph of ``ec_choices``) to a state with a goal choice."""
+    goal_states = any_per_state(a, goal_choices) & within
+    _, toward = backward_reach(a, goal_states, ec_choices, sources=within)
+    rows = choice_toward(a, ec_choices, toward)
+    g = first_choice(a, goal_choices)
+    rows = np.where(goal_states, g, rows)
+    # states that cannot reach a goal (ECs without one): any EC choice
+    rows = np.where(within & (rows < 0), first_choice(a, ec_choices), rows)
+    return np.where(within, rows, -1)
+
+
+def accepting_end_components(
+    model: Any,
+    marks: NDArray[np.int64],
+    pairs: Sequence[RabinPair],
+    allowed: NDArray[np.bool_] | None = None,
+) -> TargetRegion:
+    """Union of the end components accepting the Rabin condition given by ``pairs``.
+
+    Parameters
+    ----------
+    model : sparse MDP (``row_start``, ``entry_start``, ``successor``, ``probability``)
+    marks : int64 (E,)
+        Marks of every entry.
+    pairs : sequence of (fin, inf)
+        Bitmasks over ``marks``: a run is accepted iff for some pair it takes entries with a
+        ``fin`` bit finitely often and entries with an ``inf`` bit infinitely often
+        (``inf=None``: any entry).
+    allowed : bool (R,), optional
+
+    Examples
+    --------
+    A state with a marked self-loop (B_0) and one with an unmarked one:
+
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[[(0, 1.0, 2)], [(1, 1.0)]], [[(1, 1.0)]]])
+    >>> t = accepting_end_components(m, m.marks, [(1, 2)])
+    >>> t.states.tolist(), t.strategy.tolist()
+    ([True, False], [0, -1])
+    """
+    a = arrays(model, allowed)
+    mk = np.asarray(marks, dtype=np.int64)
+    if mk.shape != a.successor.shape:
+        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    N = a.num_states
+    pos = a.positive
+    target = np.zeros(N, dtype=bool)
+    rows = np.full(N, -1, dtype=np.int64)
+    pair_of = np.full(N, -1, dtype=np.int64)
+    for i, (fin, inf) in enumerate(pairs):
+        bad = any_per_choice(a, pos & ((mk & int(fin)) != 0)) if fin else np.zeros(a.num_choices, dtype=bool)
+        mec = maximal_end_components(model, a.allowed & ~bad)
+        if mec.count == 0:
+            continue
+        inf_entry = pos if inf is None else pos & ((mk & int(inf)) != 0)
+        good_c = mec.choices & any_per_choice(a, inf_entry)
+        acc = np.zeros(mec.count, dtype=bool)
+        acc[mec.labels[a.choice_state[good_c]]] = True
+        acc_s = (mec.labels >= 0) & acc[np.maximum(mec.labels, 0)]
+        new = acc_s & ~target
+        if not new.any():
+            continue
+        # attractor over the whole accepting MECs: a path through an earlier target state is fine,
+        # that state keeps its own (accepting) strategy
+        r = _attractor_rows(a, mec.choices, good_c, acc_s)
+        rows = np.where(new, r, rows)
+        pair_of[new] = i
+        target |= new
+    return TargetRegion("ok", target, to_local(a, rows), pair_of, True)
+
+
+def rabin_targets(
+    model: Any, marks: NDArray[np.int64], num_pairs: int, allowed: NDArray[np.bool_] | None = None
+) -> TargetRegion:
+    """Accepting ECs of the transition-based Rabin condition with ``num_pairs`` pairs
+    (C_i = bit 2i, B_i = bit 2i+1 of ``marks``).
+
+    Examples
+    --------
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[[(0, 0.5, 2), (1, 0.5)]], [[(0, 1.0, 1)]]])  # B_0, then C_0
+    >>> rabin_targets(m, m.marks, 1).states.tolist()
+    [False, False]
+    """
+    return accepting_end_components(model, marks, [(1 << (2 * i), 1 << (2 * i + 1)) for i in range(num_pairs)], allowed)
+
+
+def streett_targets(
+    model: Any, marks: NDArray[np.int64], num_pairs: int, allowed: NDArray[np.bool_] | None = None
+) -> TargetRegion:
+    """Good ECs of the Streett condition that complements the Rabin condition with
+    ``num_pairs`` pairs: for every i, Inf(C_i) or Fin(B_i).
+
+    Examples
+    --------
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[[(0, 0.5, 2), (1, 0.5)]], [[(0, 1.0, 1)]]])  # B_0, then C_0
+    >>> streett_targets(m, m.marks, 1).states.tolist()
+    [True, True]
+    """
+    if num_pairs == 0:  # the empty Rabin condition is false, its complement true: every EC
+        return accepting_end_components(model, marks, [(0, None)], allowed)
+    if num_pairs == 1:  # Inf(C) | Fin(B) = Rabin {(∅, C), (B, true)}
+        return accepting_end_components(model, marks, [(0, 1), (2, None)], allowed)
+    a = arrays(model, allowed)
+    mk = np.asarray(marks, dtype=np.int64)
+    if mk.shape != a.successor.shape:
+        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    N = a.num_states
+    pos = a.positive
+    has_c = np.stack([any_per_choice(a, pos & ((mk >> (2 * i)) & 1 == 1)) for i in range(num_pairs)], axis=1)
+    has_b = np.stack([any_per_choice(a, pos & ((mk >> (2 * i + 1)) & 1 == 1)) for i in range(num_pairs)], axis=1)
+    target = np.zeros(N, dtype=bool)
+    rows = np.full(N, -1, dtype=np.int64)
+    cand = a.allowed.copy()
+    while cand.any():
+        mec = maximal_end_components(model, cand)
+        if mec.count == 0:
+            break
+        lab_c = mec.labels[a.choice_state]  # (R,)
+        in_c = mec.choices
+        C = np.zeros((mec.count, num_pairs), dtype=bool)
+        B = np.zeros((mec.count, num_pairs), dtype=bool)
+        for i in range(num_pairs):
+            C[lab_c[in_c & has_c[:, i]], i] = True
+            B[lab_c[in_c & has_b[:, i]], i] = True
+        failing = B & ~C  # (K, k)
+        ok = ~failing.any(axis=1)
+        ok_s = (mec.labels >= 0) & ok[np.maximum(mec.labels, 0)]
+        if ok_s.any():
+            need = np.zeros(a.num_choices, dtype=bool)
+            for i in range(num_pairs):
+                need |= in_c & has_c[:, i] & B[np.maximum(lab_c, 0), i]
+            r = _attractor_rows(a, in_c & ok_s[a.choice_state], need & ok_s[a.choice_state], ok_s)
+            rows = np.where(ok_s, r, rows)
+            target |= ok_s
+        # failing MECs lose the B_i choices of their failing pairs and are decomposed again
+        drop = np.zeros(a.num_choices, dtype=bool)
+        for i in range(num_pairs):
+            drop |= has_b[:, i] & failing[np.maximum(lab_c, 0), i]
+        cand = in_c & ~ok_s[a.choice_state] & ~drop
+    return TargetRegion("ok", target, to_local(a, rows), np.full(N, -1, dtype=np.int64), False)

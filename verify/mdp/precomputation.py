@@ -1,0 +1,152 @@
+"""Qualitative (graph) precomputation for reachability in MDPs: Prob0 and Prob1, max and min.
+
+For a target set T and the choices ``allowed``:
+
+- ``prob0_max``: Pmax(F T) = 0, no path to T (backward reachability);
+- ``prob1_max``: Pmax(F T) = 1 (nested fixpoint nu X. mu Y. T | {s : some choice stays in X
+  and moves to Y});
+- ``prob0_min``: Pmin(F T) = 0, some strategy avoids T forever (complement of the forced
+  attractor of T, computed with a frontier over a reverse index);
+- ``prob1_min``: Pmin(F T) = 1, every strategy reaches T almost surely (no path outside T to
+  the ``prob0_min`` states).
+
+States without allowed choices (dead ends) outside T never reach T. Entries with probability 0
+are not edges. ``*_with_strategy`` variants also return, per state, a witnessing row.
+
+References
+----------
+Baier and Katoen, *Principles of Model Checking*, 2008, Alg. 45 and 46 and Section 10.6.1;
+Forejt, Kwiatkowska, Norman, Parker, "Automated verification techniques for probabilistic
+systems", SFM 2011, Section 4.1 (Prob0A, Prob0E, Prob1E, Prob1A).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._sparse import Arrays, any_per_choice, arrays, backward_reach, choice_toward, first_choice
+
+__all__ = ["prob0_max", "prob1_max", "prob0_min", "prob1_min"]
+
+
+def _target(a: Arrays, target: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    t = np.asarray(target, dtype=bool)
+    if t.shape != (a.num_states,):
+        raise ValueError(f"target must be a boolean array over the {a.num_states} states, got shape {t.shape}")
+    return t
+
+
+def prob0_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
+    """States from which no strategy reaches ``target`` (Pmax = 0).
+
+    Examples
+    --------
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[{1: 1.0}, {2: 1.0}], [{1: 1.0}], [{2: 1.0}]])
+    >>> prob0_max(m, np.array([False, True, False])).tolist()
+    [False, False, True]
+    """
+    a = arrays(model, allowed)
+    t = _target(a, target)
+    reached, _ = backward_reach(a, t, a.allowed)
+    return ~reached
+
+
+def prob1_max_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """Prob1E and, at its non-target states, rows that reach T almost surely."""
+    X = np.ones(a.num_states, dtype=bool)
+    pos = a.positive
+    while True:
+        stay = a.allowed & X[a.choice_state] & ~any_per_choice(a, pos & ~X[a.successor])
+        Y, toward = backward_reach(a, t, stay)
+        Y |= t
+        if np.array_equal(X, Y):
+            rows = np.where(Y & ~t, choice_toward(a, stay, toward), -1)
+            return Y, rows
+        X = Y
+
+
+def prob1_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
+    """States from which some strategy reaches ``target`` almost surely (Pmax = 1).
+
+    Examples
+    --------
+    State 0 may loop, go to the target 1, or gamble half/half between 1 and the sink 2:
+
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[{0: 1.0}, {1: 0.5, 2: 0.5}], [{1: 1.0}], [{2: 1.0}], [{0: 0.5, 3: 0.5}]])
+    >>> prob1_max(m, np.array([False, True, False, False])).tolist()
+    [False, True, False, False]
+    """
+    a = arrays(model, allowed)
+    return prob1_max_with_strategy(a, _target(a, target))[0]
+
+
+def _gather(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Concatenation of ranges ptr[n]:ptr[n+1] for ``nodes``."""
+    lo, hi = ptr[nodes], ptr[nodes + 1]
+    lens = hi - lo
+    total = int(lens.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    starts = np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens)
+    return starts + np.arange(total, dtype=np.int64)
+
+
+def prob0_min_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """Prob0E and, at its states, rows that avoid the forced attractor of T (stay in Prob0E)."""
+    N = a.num_states
+    attr = t.copy()
+    hit = np.zeros(a.num_choices, dtype=bool)
+    remaining = np.bincount(a.choice_state[a.allowed], minlength=N).astype(np.int64)
+    e = np.flatnonzero(a.positive & a.allowed[a.entry_choice])
+    order = np.argsort(a.successor[e], kind="stable")
+    e = e[order]
+    ptr = np.searchsorted(a.successor[e], np.arange(N + 1))
+    frontier = np.flatnonzero(t)
+    while frontier.size:
+        ch = np.unique(a.entry_choice[e[_gather(ptr, frontier)]])
+        ch = ch[~hit[ch]]
+        hit[ch] = True
+        st, cnt = np.unique(a.choice_state[ch], return_counts=True)
+        remaining[st] -= cnt
+        new = st[(remaining[st] == 0) & ~attr[st]]
+        attr[new] = True
+        frontier = new
+    zero = ~attr
+    rows = np.where(zero, first_choice(a, a.allowed & ~hit), -1)
+    return zero, rows
+
+
+def prob0_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
+    """States from which some strategy avoids ``target`` forever (Pmin = 0).
+
+    Examples
+    --------
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[{0: 1.0}, {1: 1.0}], [{1: 1.0}], [{0: 0.5, 1: 0.5}]])
+    >>> prob0_min(m, np.array([False, True, False])).tolist()
+    [True, False, False]
+    """
+    a = arrays(model, allowed)
+    return prob0_min_with_strategy(a, _target(a, target))[0]
+
+
+def prob1_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
+    """States from which every strategy reaches ``target`` almost surely (Pmin = 1).
+
+    Examples
+    --------
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[{0: 1.0}, {1: 1.0}], [{1: 1.0}], [{0: 0.5, 1: 0.5}], [{1: 1.0}]])
+    >>> prob1_min(m, np.array([False, True, False, False])).tolist()
+    [False, True, False, True]
+    """
+    a = arrays(model, allowed)
+    t = _target(a, target)
+    zero, _ = prob0_min_with_strategy(a, t)
+    reach, _ = backward_reach(a, zero, a.allowed, sources=~t)
+    return ~reach

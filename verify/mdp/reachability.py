@@ -1,0 +1,336 @@
+"""Maximum and minimum reachability probabilities in MDPs: LP or policy iteration.
+
+Both methods start from the graph precomputation (:mod:`verify.mdp.precomputation`): the
+states with value 0 and 1 are fixed, and only the remaining ("maybe") states are solved.
+
+- ``method="lp"``: the linear program (min sum x s.t. x_s >= sum_t P(s,a,t) x_t + P(s,a,yes)
+  for Pmax; max sum x with <= for Pmin) over the maybe states, solved by cvxpy with HiGHS; the
+  solver status is checked. A strategy is extracted from the LP values (for Pmax, among the
+  value-optimal choices the one that moves closer to the value-1 states, so that it is proper),
+  evaluated exactly by a sparse linear solve and, if needed, improved by policy iteration.
+- ``method="iterative"``: policy iteration with exact (sparse LU) policy evaluation. For Pmax it
+  starts from the attractor strategy of the value-1 states; every maybe state reaches them with
+  positive probability under it, so every linear system is regular, and strict improvement keeps
+  that property (no end component can appear among the maybe states). For Pmin, removing the
+  Prob0E states leaves no end component among the maybe states, so every strategy is proper.
+  It stops when no choice improves a value by more than ``tol``; the values are then those of
+  an actual strategy and a fixpoint of the Bellman operator, hence the optimum (up to ``tol``).
+- ``method="auto"``: LP up to ``lp_limit`` maybe states, else iterative.
+
+References
+----------
+Puterman, *Markov Decision Processes*, 1994, Sections 6.4 (policy iteration) and 6.9 (LP);
+Baier and Katoen, *Principles of Model Checking*, 2008, Thm. 10.105 (the LP for Pmax);
+Forejt, Kwiatkowska, Norman, Parker, SFM 2011, Section 4.2 (precomputation, LP, policy
+iteration for reachability).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys as _sysmod
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix, identity
+from scipy.sparse.linalg import spsolve
+
+from ._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
+from .precomputation import _target, prob0_min_with_strategy, prob1_max_with_strategy
+
+__all__ = ["ReachabilityResult", "max_reachability", "min_reachability"]
+
+LP_LIMIT = 20_000
+
+
+@dataclass(frozen=True, eq=False)
+class ReachabilityResult:
+    """Values and an optimal strategy of a reachability objective.
+
+    Attributes
+    ----------
+    status : str
+        "optimal", "inaccurate" (LP solved inaccurately and the polish did not settle),
+        "not_converged" (iteration limit) or "solver_error".
+    values : float64 (N,)
+    strategy : int64 (N,)
+        Local choice index of an optimal pure memoryless strategy at every state with an
+        allowed choice (-1 for dead ends); at target states it is the first allowed choice.
+    iterations : int
+        Policy-iteration rounds.
+    residual : float
+        Largest Bellman residual of ``values`` over the maybe states.
+    seconds : float
+    method : str
+        "lp" or "iterative" (what actually produced the strategy).
+    """
+
+    status: str
+    values: NDArray[np.float64]
+    strategy: NDArray[np.int64]
+    iterations: int
+    residual: float
+    seconds: float
+    method: str
+
+
+def max_reachability(
+    model: Any,
+    target: NDArray[np.bool_],
+    allowed: NDArray[np.bool_] | None = None,
+    method: str = "auto",
+    tol: float = 1e-12,
+    max_iterations: int = 10_000,
+    lp_limit: int = LP_LIMIT,
+) -> ReachabilityResult:
+    """Maximal probability of reaching ``target`` from every state, and a maximising strategy.
+
+    Parameters
+    ----------
+    model : sparse MDP (``row_start``, ``entry_start``, ``successor``, ``probability``)
+    target : bool (N,)
+    allowed : bool (R,), optional
+        The choices the player may use (default: all).
+    method : "auto", "lp" or "iterative"
+    tol : float
+        Policy iteration switches only on improvements larger than this.
+
+    Examples
+    --------
+    State 0 gambles (1/2 to the target 1, 1/2 to the sink 2) or moves to 3, which reaches the
+    target with 3/4:
+
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[{1: 0.5, 2: 0.5}, {3: 1.0}], [{1: 1.0}], [{2: 1.0}], [{1: 0.75, 2: 0.25}]])
+    >>> r = max_reachability(m, np.array([False, True, False, False]), method="lp")
+    >>> r.status, r.values.round(12).tolist(), r.strategy.tolist()
+    ('optimal', [0.75, 1.0, 0.0, 0.75], [1, 0, 0, 0])
+    >>> float(max_reachability(m, np.array([False, True, False, False]), method="iterative").values[0])
+    0.75
+    """
+    return _solve(model, target, allowed, True, method, tol, max_iterations, lp_limit)
+
+
+def min_reachability(
+    model: Any,
+    target: NDArray[np.bool_],
+    allowed: NDArray[np.bool_] | None = None,
+    method: str = "auto",
+    tol: float = 1e-12,
+    max_iterations: int = 10_000,
+    lp_limit: int = LP_LIMIT,
+) -> ReachabilityResult:
+    """Minimal probability of reaching ``target`` from every state, and a minimising strategy.
+
+    Examples
+    --------
+    >>> from verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[{1: 0.5, 2: 0.5}, {3: 1.0}], [{1: 1.0}], [{2: 1.0}], [{1: 0.75, 2: 0.25}]])
+    >>> r = min_reachability(m, np.array([False, True, False, False]))
+    >>> r.values.round(12).tolist(), r.strategy.tolist()
+    ([0.5, 1.0, 0.0, 0.75], [0, 0, 0, 0])
+    """
+    return _solve(model, target, allowed, False, method, tol, max_iterations, lp_limit)
+
+
+# -- implementation ------------------------------------------------------------------------------
+
+
+def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_limit) -> ReachabilityResult:
+    if method not in ("auto", "lp", "iterative"):
+        raise ValueError(f"method must be 'auto', 'lp' or 'iterative', not {method!r}")
+    t0 = time.perf_counter()
+    a = arrays(model, allowed)
+    t = _target(a, target)
+    N = a.num_states
+    first = first_choice(a, a.allowed)
+    if maximize:
+        yes, yes_rows = prob1_max_with_strategy(a, t)
+        reach, _ = backward_reach(a, t, a.allowed)
+        no = ~reach
+        rows = np.where(yes & ~t, yes_rows, first)
+    else:
+        no, no_rows = prob0_min_with_strategy(a, t)
+        no &= ~t
+        reach, _ = backward_reach(a, no, a.allowed, sources=~t)
+        yes = ~reach | t
+        rows = np.where(no, no_rows, first)
+    maybe = ~yes & ~no
+    values = np.zeros(N)
+    values[yes] = 1.0
+    status, iters, residual, used = "optimal", 0, 0.0, "iterative"
+    if maybe.any():
+        sys = _System(a, maybe, yes)
+        use_lp = method == "lp" or (method == "auto" and sys.m <= lp_limit)
+        policy = None
+        if use_lp:
+            v_lp, lp_status = _lp(sys, maximize)
+            if v_lp is not None:
+                used = "lp"
+                policy = _extract(a, sys, v_lp, maximize, yes, tol=1e-9)
+                if lp_status != "optimal":
+                    status = "inaccurate"
+            else:
+                status = "solver_error"
+        if policy is None:
+            if maximize:  # attractor of the value-1 states: proper on the maybe states
+                _, toward = backward_reach(a, yes, a.allowed, sources=maybe)
+                policy = choice_toward(a, a.allowed, toward)[sys.states]
+            else:
+                policy = first[sys.states]
+        v, policy, iters, converged = _policy_iteration(sys, policy, maximize, tol, max_iterations)
+        if converged and status == "inaccurate":
+            status = "optimal"
+        if not converged:
+            status = "not_converged"
+        if status == "solver_error":
+            status = "optimal" if converged else "not_converged"
+        values[sys.states] = v
+        rows[sys.states] = policy
+        q = sys.q(values)
+        best = _best(sys, q, maximize)
+        residual = float(np.max(np.abs(best - v))) if v.size else 0.0
+    values = np.clip(values, 0.0, 1.0)
+    values.setflags(write=False)
+    strategy = to_local(a, rows)
+    strategy.setflags(write=False)
+    return ReachabilityResult(status, values, strategy, iters, residual, time.perf_counter() - t0, used)
+
+
+class _System:
+    """The maybe states' allowed choices as a sparse matrix over all states."""
+
+    def __init__(self, a: Arrays, maybe: NDArray[np.bool_], yes: NDArray[np.bool_]) -> None:
+        self.a = a
+        self.states = np.flatnonzero(maybe)
+        self.m = self.states.size
+        self.col = np.full(a.num_states, -1, dtype=np.int64)
+        self.col[self.states] = np.arange(self.m)
+        self.rows = np.flatnonzero(a.allowed & maybe[a.choice_state])  # global rows
+        self.row_owner = self.col[a.choice_state[self.rows]]  # local state of every row
+        # entries of those rows
+        lo, hi = a.entry_start[self.rows], a.entry_start[self.rows + 1]
+        lens = hi - lo
+        self.ent = np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
+        self.ent_row = np.repeat(np.arange(self.rows.size), lens)
+        succ = a.successor[self.ent]
+        p = a.probability[self.ent]
+        self.P = csr_matrix((p, (self.ent_row, succ)), shape=(self.rows.size, a.num_states))
+        inm = maybe[succ]
+        self.Pm = csr_matrix((p[inm], (self.ent_row[inm], self.col[succ[inm]])), shape=(self.rows.size, self.m))
+        self.b = np.bincount(self.ent_row, weights=np.where(yes[succ], p, 0.0), minlength=self.rows.size)
+        # rows of each maybe state are contiguous (global order), group starts:
+        self.group = np.searchsorted(self.row_owner, np.arange(self.m + 1))
+
+    def q(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self.P @ values
+
+
+def _best(sys: _System, q: NDArray[np.float64], maximize: bool) -> NDArray[np.float64]:
+    """Best choice value per maybe state."""
+    red = np.maximum if maximize else np.minimum
+    return red.reduceat(q, sys.group[:-1]) if q.size else q
+
+
+def _lp(sys: _System, maximize: bool):
+    import cvxpy as cp
+
+    m = sys.m
+    x = cp.Variable(m)
+    sel = csr_matrix((np.ones(sys.rows.size), (np.arange(sys.rows.size), sys.row_owner)), shape=(sys.rows.size, m))
+    A = (sel - sys.Pm).tocsr()
+    if maximize:  # least x with x_s >= P x + b
+        prob = cp.Problem(cp.Minimize(cp.sum(x)), [A @ x >= sys.b, x >= 0, x <= 1])
+    else:  # greatest x with x_s <= P x + b
+        prob = cp.Problem(cp.Maximize(cp.sum(x)), [A @ x <= sys.b, x >= 0, x <= 1])
+    try:
+        with _quiet_stdout():  # HiGHS prints a banner on fd 1 when first constructed
+            prob.solve(solver=cp.HIGHS)
+    except cp.error.SolverError:
+        return None, "solver_error"
+    if prob.status == cp.OPTIMAL:
+        return np.asarray(x.value, dtype=float), "optimal"
+    if prob.status == cp.OPTIMAL_INACCURATE and x.value is not None:
+        return np.asarray(x.value, dtype=float), "inaccurate"
+    return None, str(prob.status)
+
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Send file descriptor 1 to /dev/null for the duration (the core never prints)."""
+    try:
+        _sysmod.stdout.flush()
+        fd = _sysmod.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # no real stdout (captured): nothing to guard
+        yield
+        return
+    saved = os.dup(fd)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), fd)
+            yield
+    finally:
+        os.dup2(saved, fd)
+        os.close(saved)
+
+
+def _extract(a: Arrays, sys: _System, v: NDArray[np.float64], maximize: bool, yes, tol: float):
+    """A proper value-optimal policy (global rows per maybe state) from LP values ``v``."""
+    full = np.zeros(a.num_states)
+    full[yes] = 1.0
+    full[sys.states] = v
+    q = sys.P @ full
+    best = _best(sys, q, maximize)
+    opt_local = np.abs(q - best[sys.row_owner]) <= tol
+    if maximize:
+        # among optimal choices, move toward the value-1 states (properness)
+        opt = np.zeros(a.num_choices, dtype=bool)
+        opt[sys.rows[opt_local]] = True
+        maybe = np.zeros(a.num_states, dtype=bool)
+        maybe[sys.states] = True
+        _, toward = backward_reach(a, yes, opt, sources=maybe)
+        pol = choice_toward(a, opt, toward)[sys.states]
+        # states with value 0 in the LP (or not reached through optimal choices): attractor
+        bad = pol < 0
+        if bad.any():
+            _, toward2 = backward_reach(a, yes, a.allowed, sources=maybe)
+            pol[bad] = choice_toward(a, a.allowed, toward2)[sys.states][bad]
+        return pol
+    idx = np.flatnonzero(opt_local)
+    pol = np.full(sys.m, -1, dtype=np.int64)
+    pol[sys.row_owner[idx][::-1]] = sys.rows[idx][::-1]
+    return pol
+
+
+def _evaluate(sys: _System, policy_rows: NDArray[np.int64]) -> NDArray[np.float64]:
+    """Exact value of a proper policy on the maybe states: (I - P_mm) v = b."""
+    pos = np.searchsorted(sys.rows, policy_rows)  # index into sys.rows
+    M = identity(sys.m, format="csr") - sys.Pm[pos]
+    v = spsolve(M.tocsc(), sys.b[pos])
+    return np.atleast_1d(np.asarray(v, dtype=float))
+
+
+def _policy_iteration(sys: _System, policy: NDArray[np.int64], maximize: bool, tol: float, max_iterations: int):
+    it = 0
+    while True:
+        it += 1
+        v = _evaluate(sys, policy)
+        q = sys.Pm @ v + sys.b  # (rows,)
+        cur = q[np.searchsorted(sys.rows, policy)]
+        better = (q > cur[sys.row_owner] + tol) if maximize else (q < cur[sys.row_owner] - tol)
+        if not better.any() or it >= max_iterations:
+            return v, policy, it, not better.any()
+        # switch to the best choice where it strictly improves
+        score = np.where(better, q, -np.inf if maximize else np.inf)
+        red = np.maximum if maximize else np.minimum
+        best = red.reduceat(score, sys.group[:-1])
+        improve = np.isfinite(best)
+        # the first row attaining the best score
+        hit = np.flatnonzero(better & (score == best[sys.row_owner]))
+        new = policy.copy()
+        new[sys.row_owner[hit][::-1]] = sys.rows[hit][::-1]
+        policy = np.where(improve, new, policy)
