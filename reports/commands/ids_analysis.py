@@ -1,0 +1,36 @@
+"""``secplan ids-analysis --window W --max-anomalies K --p P [--json]``: false alarms of a window IDS."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+__all__ = ["run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Print the per-window false-alarm probability and the expected steps to the first alarm.
+
+    Bad W, K or p raise ``ValueError`` (exit code 2 through the CLI).
+    """
+    from verify.ltl.ids_analysis import analyse_window_ids
+
+    r = analyse_window_ids(args.window, args.max_anomalies, args.p)
+    steps = None if math.isinf(r.expected_steps_to_alarm) else r.expected_steps_to_alarm
+    if args.json:
+        from reports.commands._common import print_json
+        print_json({
+            "window": r.window, "max_anomalies": r.max_anomalies, "p": r.p,
+            "false_alarm_probability": r.false_alarm_probability,
+            "expected_steps_to_first_alarm": steps,
+            "chain_states": r.chain_states, "status": r.status,
+        })
+        return 0
+    print(f"window IDS: alarm when more than {r.max_anomalies} anomalies in {r.window} steps; "
+          f"anomaly probability {r.p:g} per step, no attacker")
+    print(f"false-alarm probability of one window: {r.false_alarm_probability:.4f}")
+    if steps is None:
+        print("expected steps before the first alarm: never (no alarm is possible)")
+    else:
+        print(f"expected steps before the first alarm: {steps:.2f} (Markov chain of {r.chain_states} states)")
+    return 0
