@@ -1,0 +1,126 @@
+"""PRISM-games import through stormpy: structure of small hand-written files, and rejections."""
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from models.game import Owner
+from tests.conftest import requires_stormpy
+
+pytestmark = requires_stormpy
+DATA = Path(__file__).resolve().parent / "data"
+
+
+def load(name, **kw):
+    from models.prism import load_prism
+
+    return load_prism(DATA / name, **kw)
+
+
+def by_value(game):
+    """PRISM variable value s -> game state (Storm's numbering is not fixed by the file)."""
+    return {int(re.search(r"s=(\d+)", n).group(1)): k for k, n in enumerate(game.state_names)}
+
+
+def choices(game, state):
+    """action name -> {successor: probability} of a state."""
+    out = {}
+    for r in game.choices(state):
+        out[game.action_names[int(game.action[r])]] = {
+            int(game.successor[e]): float(game.probability[e]) for e in game.entries(r)
+        }
+    return out
+
+
+def test_two_player_structure():
+    pg = load("two_players.smg")
+    g = pg.game
+    st = by_value(g)
+    assert pg.model_type == "smg" and pg.players == ("robot", "intruder") and pg.controller == "robot"
+    assert g.player_names == ("robot", "intruder", "nature")
+    assert g.num_states == 5 and g.num_choices == 8 and g.num_entries == 10
+    assert g.initial.tolist() == [st[0]]
+    owners = {v: Owner(int(g.owner[st[v]])) for v in range(5)}
+    assert owners == {0: Owner.CONTROLLER, 1: Owner.ATTACKER, 2: Owner.CONTROLLER, 3: Owner.CONTROLLER,
+                      4: Owner.NATURE}  # 4 has no command: Storm closes it with a self-loop, no player
+    assert choices(g, st[0]) == {"north": {st[1]: 0.25, st[2]: 0.75}, "south": {st[3]: 1.0}, "wait": {st[0]: 1.0}}
+    assert choices(g, st[1]) == {"block": {st[3]: 1.0}, "pass": {st[2]: 0.5, st[4]: 0.5}}
+    assert choices(g, st[2]) == {"wait": {st[2]: 1.0}}
+    assert choices(g, st[4]) == {"tau": {st[4]: 1.0}}
+    # state labels (without Storm's init/deadlock) are the letter of every entry leaving the state
+    assert g.ap == ("goal", "trap", "seen")
+    want = {0: set(), 1: {"seen"}, 2: {"goal", "seen"}, 3: {"trap"}, 4: set()}
+    for v, s in st.items():
+        for r in g.choices(s):
+            for e in g.entries(r):
+                assert g.letter_of(e) == want[v]
+
+
+def test_other_controller():
+    g = load("two_players.smg", controller="intruder").game
+    st = by_value(g)
+    assert g.player_names == ("intruder", "robot", "nature")
+    assert [int(g.owner[st[v]]) for v in range(5)] == [Owner.ATTACKER, Owner.CONTROLLER, Owner.ATTACKER,
+                                                       Owner.ATTACKER, Owner.NATURE]
+
+
+def test_unknown_controller():
+    from models.prism import PrismError
+
+    with pytest.raises(PrismError, match=r"two_players.smg: no player named 'nobody'; the players are robot, intruder"):
+        load("two_players.smg", controller="nobody")
+
+
+def test_third_player_is_rejected():
+    from models.prism import PrismError
+
+    with pytest.raises(PrismError, match=r"three_players.smg: declares 3 players \(a, b, c\)"):
+        load("three_players.smg")
+
+
+def test_concurrent_game_is_rejected():
+    from models.prism import PrismError
+
+    with pytest.raises(PrismError, match=r"concurrent.prism: concurrent stochastic games \(csg\) are not supported"):
+        load("concurrent.prism")
+
+
+def test_ctmc_is_rejected():
+    from models.prism import PrismError
+
+    with pytest.raises(PrismError, match=r"rates.prism: model type 'ctmc'; secplan imports smg"):
+        load("rates.prism")
+
+
+def test_syntax_error_names_file_and_line():
+    from models.prism import PrismError
+
+    with pytest.raises(PrismError, match=r"broken.smg: Storm could not parse the file: .*Parsing error at 6:1"):
+        load("broken.smg")
+
+
+def test_mdp_with_constants_is_a_one_player_game():
+    from models.prism import PrismError
+
+    with pytest.raises(PrismError, match="coin.prism: undefined constants N"):
+        load("coin.prism")
+    pg = load("coin.prism", constants="N=2")
+    g = pg.game
+    assert pg.model_type == "mdp" and pg.players == () and pg.controller is None
+    assert g.num_states == 3 and np.all(g.owner == Owner.CONTROLLER)
+    x = {int(re.search(r"x=(\d+)", n).group(1)): k for k, n in enumerate(g.state_names)}
+    assert choices(g, x[1]) == {"toss": {x[2]: 0.5, x[0]: 0.5}, "stop": {x[2]: 1.0}}
+    assert g.letter_of(g.entry_start[g.row_start[x[2]]]) == {"done"}
+
+
+def test_dtmc_is_a_nature_only_game():
+    g = load("chain.prism").game
+    assert np.all(g.owner == Owner.NATURE) and g.num_choices == 2
+    assert sorted(g.probability.tolist()) == [0.3, 0.7, 1.0]
+
+
+def test_missing_file():
+    with pytest.raises(OSError):
+        load("nope.smg")
