@@ -191,6 +191,10 @@ def validate(game: Game) -> None:
     for arr, what in ((game.successor, "successor"), (game.probability, "probability"), (game.letter, "letter")):
         if arr.shape != (E,):
             raise GameValidationError(f"{what} must have one entry per (choice, successor) pair")
+    if game.state_names is not None and len(game.state_names) != S:
+        raise GameValidationError(f"state_names has {len(game.state_names)} names for {S} states")
+    if len(game.player_names) != 3:
+        raise GameValidationError(f"player_names must name controller, attacker and nature, not {game.player_names!r}")
     if game.action.shape != (R,):
         raise GameValidationError("action must have one entry per choice")
     if np.any(game.owner < 0) or np.any(game.owner > 2):

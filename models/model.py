@@ -162,7 +162,7 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
     if ids not in IDS_VARIANTS:
         raise ModelError(f"unknown phi_ids variant {ids!r}; known: {', '.join(IDS_VARIANTS)}")
     suffix = Path(spec).suffix.lower()
-    if spec in CASE_STUDIES and not os.path.exists(spec):
+    if spec in CASE_STUDIES:  # a name wins over a file of the same name (which would have no suffix)
         _no_controller(spec, controller)
         return model_from_case(CASE_STUDIES[spec], ids)
     if suffix in GRID_SUFFIXES or suffix in PRISM_SUFFIXES:

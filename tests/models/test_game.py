@@ -144,3 +144,12 @@ def test_replace_validates_and_digest_changes():
         g.replace(probability=np.array([1.0, 0.5, 0.4]))
     g2 = g.replace(probability=np.array([1.0, 0.25, 0.75]))
     assert g2.digest() != g.digest() and g.digest() == two_state().build().digest()
+
+
+def test_state_and_player_names_are_checked():
+    g = two_state().build()
+    with pytest.raises(GameValidationError, match="state_names has 1 names for 2 states"):
+        g.replace(state_names=("x",))
+    with pytest.raises(GameValidationError, match="player_names"):
+        g.replace(player_names=("a", "b"))
+    assert g.state_name(1) == "coin" and g.replace(state_names=None).state_name(1) == "state 1"
