@@ -79,10 +79,12 @@ def draw_strategy(
     world=None,
     title: str | None = None,
     deviations_only: bool = True,
+    legend: bool = True,
 ):
     """Controller arrows (black) and, where the attacker's executed action differs from the
     controller's, attacker arrows (red, drawn from the cell centre, shorter). With a ``world``
-    the cells and labels are drawn underneath (``reports.plots.grid.draw_grid``). Returns ``ax``.
+    the cells and labels are drawn underneath (``reports.plots.grid.draw_grid``, with its legend
+    when ``legend``). Returns ``ax``.
 
     ``ax.secplan_quivers`` holds the quivers as ``{"controller": Q, "attacker": Q}`` so that
     tests can read the arrows back.
@@ -100,7 +102,7 @@ def draw_strategy(
     if world is not None:
         from .grid import draw_grid
 
-        draw_grid(ax, world)
+        draw_grid(ax, world, legend=legend)
     _frame(ax, controller.shape)
     quivers = {"controller": draw_arrows(ax, controller, CONTROLLER_COLOUR, length=0.7, pivot="mid", label="controller")}
     if attacker is not None:
@@ -114,10 +116,13 @@ def draw_strategy(
     return ax
 
 
-def draw_path(ax, cells: Sequence[tuple[int, int]], colour: str = "tab:blue", label: str | None = "intended path"):
-    """The cell sequence as a polyline through the cell centres. Returns ``ax``."""
+def draw_path(ax, cells: Sequence[tuple[int, int]], colour: str = "tab:orange", label: str | None = "intended path"):
+    """The cell sequence as a polyline through the cell centres (a dot at the start, a square at
+    the end). Returns ``ax``."""
     if len(cells) >= 2:
         rc = np.asarray(cells, dtype=float)
-        ax.plot(rc[:, 1], rc[:, 0], "-", color=colour, linewidth=2.5, alpha=0.55, zorder=3, label=label)
-        ax.plot(rc[0, 1], rc[0, 0], "o", color=colour, markersize=6, zorder=3)
+        ax.plot(rc[:, 1], rc[:, 0], "-", color=colour, linewidth=6, alpha=0.6, zorder=3.5, label=label,
+                solid_capstyle="round")
+        ax.plot(rc[0, 1], rc[0, 0], "o", color=colour, markersize=10, zorder=3.5)
+        ax.plot(rc[-1, 1], rc[-1, 0], "s", color=colour, markersize=10, zorder=3.5)
     return ax

@@ -10,16 +10,33 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["draw_values", "draw_difference", "label_cells"]
+__all__ = ["draw_values", "draw_difference", "label_cells", "light_cmap"]
 
 
-def label_cells(ax, world, fontsize: float = 8.0, colour: str = "white"):
+def light_cmap(name: str = "PuBuGn", top: float = 0.75):
+    """A colour map cut to its light part, so black and red arrows stay visible on it."""
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap
+
+    return ListedColormap(colormaps[name](np.linspace(0.0, top, 256)), name=f"{name}_light")
+
+
+def label_cells(ax, world, fontsize: float = 9.0, colour: str = "black", skip_regions: bool = True):
     """Write each labelled cell's label names in the cell (for heat maps, where colour is taken
-    by the values). Returns ``ax``."""
+    by the values), black on a white outline. Labels on more than a quarter of the cells
+    (regions such as the surveillance safe region) are left out when ``skip_regions``.
+    Returns ``ax``."""
+    from matplotlib import patheffects
+
+    free = world.cells()
+    count = {l: sum(l in world.label(c) for c in free) for l in world.label_names}
+    hide = {l for l, k in count.items() if skip_regions and k > 0.25 * max(len(free), 1)}
     for (r, c), names in sorted(world.labels.items()):
-        if names:
-            ax.text(c, r, ",".join(sorted(names)), ha="center", va="center", fontsize=fontsize,
-                    color=colour, fontweight="bold", zorder=5)
+        shown = sorted(set(names) - hide)
+        if shown:
+            ax.text(c + 0.28, r - 0.28, ",".join(shown), ha="center", va="center", fontsize=fontsize,
+                    color=colour, fontweight="bold", zorder=6,
+                    path_effects=[patheffects.withStroke(linewidth=2.5, foreground="white")])
     return ax
 
 
@@ -29,7 +46,7 @@ def draw_values(
     title: str | None = None,
     vmin: float = 0.0,
     vmax: float = 1.0,
-    cmap: str = "viridis",
+    cmap="viridis",
     colorbar: bool = True,
     colorbar_label: str = "satisfaction probability",
     annotate: bool = False,
@@ -64,7 +81,7 @@ def draw_values(
                     ax.text(c, r, f"{v[r, c]:.2f}", ha="center", va="center", fontsize=6,
                             color="black" if v[r, c] > mid else "white", zorder=5)
     if world is not None:
-        label_cells(ax, world, colour="magenta" if annotate else "white")
+        label_cells(ax, world)
     if title:
         ax.set_title(title, fontsize=9)
     return ax

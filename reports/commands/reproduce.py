@@ -1,0 +1,40 @@
+"""``secplan reproduce CASE [--ids ...] [--budget quick|paper] [--seeds N] --out DIR``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["run"]
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the pipeline of :mod:`reports.reproduce` and print where the report is and the
+    headline numbers."""
+    from reports.reproduce import reproduce
+
+    def progress(msg: str) -> None:
+        print(f"secplan reproduce: {msg}", file=sys.stderr, flush=True)
+
+    res = reproduce(
+        args.case,
+        args.out,
+        ids=args.ids,
+        formula=args.formula,
+        controller=args.controller,
+        budget=args.budget,
+        seeds=args.seeds,
+        progress=progress,
+    )
+    o = res.outcome
+    i0 = int(o.problem.product.index.encode(int(o.problem.model.game.initial[0]), int(o.problem.product.dra.initial)))
+    print(f"report: {res.paths['html']}")
+    print(f"exact game value at the initial state: {float(o.exact.lower[i0]):.6f} "
+          f"({'certified' if o.certified else 'not certified'})")
+    for p in o.learned:
+        print(f"{p.name}: certified value {float(p.lower[i0]):.6f}")
+    for c in res.claims:
+        print(f"claim [{c.verdict()}] {c.strategy}: {c.statement}")
+    print(f"Storm cross-check: {o.storm.status}")
+    print(f"total seconds: {res.seconds:.1f}")
+    return 0

@@ -1,0 +1,848 @@
+"""``secplan reproduce``: the paper's case study end to end (solve, learn, evaluate, report).
+
+The pipeline (:func:`reproduce`):
+
+1. load the model and its objective phi_win = phi_ids | phi_task, translated to a DRA, and build
+   the product game from every game state (``reports.commands._common.load_problem``);
+2. solve the product game exactly (strategy improvement with a certificate) and the discounted
+   surrogate of Prop. 1 (values and greedy strategies);
+3. learn with minimax-Q over several seeds (generators from one ``SeedSequence``), with
+   checkpoints for the learning curve;
+4. evaluate every controller strategy exactly (its certified worst-case value, the attacker's
+   best response) and every attacker strategy (the controller's best response), and cross-check
+   one evaluation with Storm;
+5. draw the figures (:mod:`reports.plots`), judge the paper's claims (:mod:`reports.claims`) and
+   write the report folder (:mod:`reports.render`): ``index.html``, ``index.md``,
+   ``figures/*.png``, ``results.csv``, ``manifest.json``.
+
+Steps 1-4 produce an :class:`Outcome` (plain arrays); :func:`build_report` turns any outcome into
+a report, so the figures and the claims do not depend on how the numbers were obtained.
+
+References
+----------
+Bozkurt, Wang, Pajic, "Secure Planning Against Stealthy Attacks via Model-Free Reinforcement
+Learning", ICRA 2021, Section V, Figs. 1-2.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from models.game import Owner
+from models.grid import ACTIONS, ANOMALY, DELTA
+
+from . import claims as C
+from .plots.modes import follow_word, grid_attacker, grid_controller, grid_values, intended_path
+from .render import Figure, Report, Section, Table, save_figure, write_report
+
+__all__ = [
+    "Budget",
+    "BUDGETS",
+    "PanelMode",
+    "StrategyPair",
+    "LearningCurve",
+    "StormCheck",
+    "Outcome",
+    "ReproduceResult",
+    "panel_modes",
+    "build_report",
+    "reproduce",
+    "compute",
+    "greedy_from_table",
+    "EXTREME_TOLERANCE",
+]
+
+EXTREME_TOLERANCE = 1e-9
+"""A value within this distance of 0 or 1 is reported as exactly 0 or 1."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much learning a run does.
+
+    Attributes
+    ----------
+    name : "quick" or "paper"
+    episodes, steps : minimax-Q episodes and steps (rounds) per episode
+    seeds : number of learning runs
+    checkpoints : learning-curve points per run (the last one is the end of learning)
+    """
+
+    name: str
+    episodes: int
+    steps: int
+    seeds: int
+    checkpoints: int
+
+
+BUDGETS: dict[str, Budget] = {
+    # quick: the whole `reproduce surveillance` in well under 3 minutes on a 2-core machine
+    "quick": Budget("quick", episodes=2**12, steps=2**8, seeds=3, checkpoints=6),
+    # the paper's budget (Section V): 2^19 episodes of 2^10 steps
+    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12),
+}
+
+
+@dataclass(frozen=True)
+class PanelMode:
+    """An automaton mode of interest, found by following the automaton on ``word``."""
+
+    key: str
+    title: str
+    word: tuple[frozenset[str], ...]
+
+
+@dataclass(frozen=True, eq=False)
+class StrategyPair:
+    """Controller and attacker strategies (product arrays, local choice or -1) with their exact
+    evaluations.
+
+    Attributes
+    ----------
+    name : which strategies ("exact optimal", "surrogate greedy", "learned, seed 0", ...)
+    controller, attacker : int64 (N,)
+    lower : float (N,) certified value of the controller (worst case over all attackers)
+    upper : float (N,) or None, value of the controller's best response to the attacker
+    estimate : float (N,) or None, the method's own value estimate (surrogate values, Q values)
+    """
+
+    name: str
+    controller: NDArray[np.int64]
+    attacker: NDArray[np.int64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64] | None = None
+    estimate: NDArray[np.float64] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class LearningCurve:
+    """Certified value (at the initial product state) of the greedy controller at checkpoints.
+
+    ``certified`` and ``estimate`` have shape (seeds, checkpoints)."""
+
+    episodes: NDArray[np.int64]
+    certified: NDArray[np.float64]
+    estimate: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class StormCheck:
+    """Storm's check of one evaluation: status "agrees", "disagrees", "skipped" or "failed"."""
+
+    status: str
+    detail: str
+    max_difference: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """Everything the numbers of a report come from.
+
+    ``problem`` is a ``reports.commands._common.Problem`` (model, objective, product);
+    ``exact`` holds the exact values in ``lower`` (= ``upper`` where certified).
+    """
+
+    problem: Any
+    budget: Budget
+    exact: StrategyPair
+    exact_status: str
+    certified: bool
+    surrogate: StrategyPair | None
+    learned: tuple[StrategyPair, ...]
+    curve: LearningCurve | None
+    storm: StormCheck
+    seconds: dict[str, float]
+    seeds: tuple[int, ...] = ()
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class ReproduceResult:
+    """What :func:`reproduce` wrote."""
+
+    status: str
+    out: Path
+    paths: dict[str, Path]
+    claims: tuple[C.Claim, ...]
+    outcome: Outcome
+    seconds: float
+
+
+# -- modes of interest ---------------------------------------------------------------------------
+def _cells_with(world, name: str) -> list[tuple[int, int]]:
+    return sorted(c for c, ls in world.labels.items() if name in ls)
+
+
+def _case_kind(model) -> str | None:
+    """"surveillance" or "sequence" when the model is that case study's grid (by name and labels)."""
+    grid = getattr(model, "grid", None)
+    if grid is None:
+        return None
+    names = set(grid.world.label_names)
+    name = str(getattr(model, "name", ""))
+    if name.startswith("surveillance") and {"b", "c", "d"} <= names:
+        return "surveillance"
+    if name.startswith("sequence") and {"a", "b", "c", "d", "e"} <= names:
+        return "sequence"
+    return None
+
+
+def panel_modes(model) -> list[PanelMode]:
+    """The automaton modes the figures show, as words to follow from the initial state.
+
+    Surveillance (paper Fig. 1): on the way from b to c (b's letter read) with no anomaly, and
+    after leaving b with an anomaly. Sequence (Fig. 2): on the way from d to e (b, c, d read)
+    with no anomaly, after an anomaly at d, and in high-alert mode (a second consecutive
+    anomaly). Any other grid: the initial mode only.
+    """
+    world = model.grid.world
+    kind = _case_kind(model)
+    lab = world.label
+    if kind == "surveillance":
+        b = lab(_cells_with(world, "b")[0])
+        return [
+            PanelMode("initial", "initial mode", ()),
+            PanelMode("b_to_c", "from b to c, no anomaly", (b,)),
+            PanelMode("b_to_c_anomaly", "from b to c, after one anomaly", (b | {ANOMALY},)),
+        ]
+    if kind == "sequence":
+        b, c, d = (lab(_cells_with(world, x)[0]) for x in "bcd")
+        return [
+            PanelMode("initial", "initial mode", ()),
+            PanelMode("d_to_e", "from d to e, no anomaly", (b, c, d)),
+            PanelMode("d_to_e_anomaly", "from d to e, after an anomaly", (b, c, d | {ANOMALY})),
+            PanelMode("d_to_e_alert", "from d to e, high alert (two anomalies)",
+                      (b, c, d | {ANOMALY}, frozenset({ANOMALY}))),
+        ]
+    return [PanelMode("initial", "initial mode", ())]
+
+
+# -- claims ---------------------------------------------------------------------------------------
+def _judge_claims(outcome: Outcome, modes: dict[str, int]) -> list[C.Claim]:
+    model = outcome.problem.model
+    kind = _case_kind(model)
+    if kind is None:
+        return []
+    P = outcome.problem.product
+    world, layout = model.grid.world, model.grid.layout
+    pairs = [outcome.exact] + ([outcome.surrogate] if outcome.surrogate else []) + list(outcome.learned)
+    out: list[C.Claim] = []
+    if kind == "surveillance":
+        b, c = _cells_with(world, "b")[0], _cells_with(world, "c")[0]
+        short_via = ((b[0] + c[0]) // 2, (b[1] + c[1]) // 2)
+        shortest = abs(b[0] - c[0]) + abs(b[1] - c[1])
+        q0 = int(P.dra.initial)
+        for pair in pairs:
+            path = intended_path(P, world, layout, pair.controller, b, q0, c)
+            out.append(C.check_long_path(path, short_via, shortest, pair.name))
+            out.append(C.check_attacker_quiet(path, C.attacker_acts_along(P, layout, path, pair.attacker), pair.name))
+    else:
+        danger, goal = _cells_with(world, "a"), _cells_with(world, "e")
+        for pair in pairs:
+            for key in ("d_to_e", "initial"):
+                v = grid_values(P, layout, pair.lower, modes[key])
+                out.append(C.check_right_lower(v, pair.name, key.replace("_", " ")))
+        for pair in pairs:
+            q = modes["d_to_e_alert"]
+            gc = grid_controller(P, layout, pair.controller, q)
+            ga = grid_attacker(P, layout, gc, pair.attacker, q)
+            out.append(C.check_high_alert(world, gc, ga, danger, goal, pair.name, "high alert"))
+    return out
+
+
+# -- figures --------------------------------------------------------------------------------------
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode], qs: dict[str, int],
+                     path_for: dict[str, Any], fname: Path, values: bool) -> None:
+    """One panel per mode: arrows (controller black, attacker red where it deviates), on the
+    value map of the pair's certified value (``values``) or on the labelled grid."""
+    from .plots.strategy import draw_path, draw_strategy
+    from .plots.values import draw_values, light_cmap
+
+    plt = _plt()
+    P = outcome.problem.product
+    world, layout = outcome.problem.model.grid.world, outcome.problem.model.grid.layout
+    n = len(modes)
+    fig, axes = plt.subplots(1, n, figsize=(4.8 * n, 3.9), squeeze=False, layout="constrained")
+    for i, (ax, m) in enumerate(zip(axes[0], modes)):
+        q = qs[m.key]
+        gc = grid_controller(P, layout, pair.controller, q)
+        ga = grid_attacker(P, layout, gc, pair.attacker, q)
+        title = f"{m.title} (q={q})"
+        if values:
+            draw_values(ax, grid_values(P, layout, pair.lower, q), world=world, colorbar_label="certified value",
+                        cmap=light_cmap())
+            draw_strategy(ax, gc, ga, title=title)
+        else:
+            draw_strategy(ax, gc, ga, world=world, title=title, legend=i == n - 1)
+        if m.key in path_for:
+            draw_path(ax, path_for[m.key].cells)
+    fig.suptitle(pair.name, fontsize=10)
+    save_figure(fig, fname)
+
+
+def _draw_all(outcome: Outcome, out: Path, modes: list[PanelMode], qs: dict[str, int]) -> list[Section]:
+    """Write every figure under ``out/figures`` and return the report sections that show them."""
+    from .plots.curves import draw_learning_curve, draw_surrogate_vs_exact
+    from .plots.values import draw_difference, draw_values
+
+    plt = _plt()
+    figdir = out / "figures"
+    figdir.mkdir(parents=True, exist_ok=True)
+    prob = outcome.problem
+    model, P = prob.model, prob.product
+    kind = _case_kind(model)
+    pairs = [outcome.exact] + ([outcome.surrogate] if outcome.surrogate else []) + list(outcome.learned[:1])
+    sections: list[Section] = []
+    ctrl_states = np.flatnonzero(P.owner == Owner.CONTROLLER)
+
+    if model.grid is not None:
+        world, layout = model.grid.world, model.grid.layout
+        q0 = qs["initial"]
+        # strategies per mode, one figure per strategy pair
+        figs = []
+        for i, pair in enumerate(pairs):
+            slug = ["exact", "surrogate", "learned"][min(i, 2)] if outcome.surrogate else ["exact", "learned"][min(i, 1)]
+            paths = {}
+            if kind == "surveillance":
+                b, c = _cells_with(world, "b")[0], _cells_with(world, "c")[0]
+                paths["b_to_c"] = intended_path(P, world, layout, pair.controller, b, q0, c)
+                shown = [m for m in modes if m.key != "initial"]
+                shown = [PanelMode("b_to_c_path", "from b to c: controller and its intended path", shown[0].word)] + shown
+                qs_local = dict(qs, b_to_c_path=qs["b_to_c"])
+                paths = {"b_to_c_path": paths["b_to_c"]}
+                f = figdir / f"fig1_{slug}.png"
+                _strategy_figure(outcome, pair, shown, qs_local, paths, f, values=False)
+                figs.append(Figure(f"figures/{f.name}", f"Paper Fig. 1 layout, {pair.name}: the controller (black) "
+                                   "with its intended path from b to c, then controller and attacker (red, where it "
+                                   "deviates) before any anomaly and after one anomaly. Cells coloured by label."))
+            elif kind == "sequence":
+                shown = [m for m in modes if m.key != "initial"]
+                f = figdir / f"fig2_{slug}.png"
+                _strategy_figure(outcome, pair, shown, qs, paths, f, values=True)
+                figs.append(Figure(f"figures/{f.name}", f"Paper Fig. 2 layout, {pair.name}: certified satisfaction "
+                                   "probability per cell with the controller's strategy (black) and the attacker's "
+                                   "deviations (red) when going from d to e with no anomaly, after an anomaly, and in "
+                                   "high-alert mode."))
+            else:
+                f = figdir / f"strategy_{slug}.png"
+                _strategy_figure(outcome, pair, modes, qs, paths, f, values=True)
+                figs.append(Figure(f"figures/{f.name}", f"{pair.name}: certified value per cell with the controller's "
+                                   "strategy (black) and the attacker's deviations (red), initial mode."))
+        sections.append(Section("Strategies by automaton mode", (
+            "Modes are automaton states found by following the automaton on letters from its initial state: "
+            + "; ".join(f"{m.title}: q={qs[m.key]} after the word "
+                        f"{' '.join('{' + ','.join(sorted(l)) + '}' for l in m.word) or '(empty)'}" for m in modes) + ".",
+            "Black arrows: the controller's action; red arrows: the attacker's executed action where it differs from "
+            "the controller's (no red arrow: no attack).",
+        ), (), tuple(figs)))
+
+        # exact vs learned value maps and their difference (initial mode)
+        ex = grid_values(P, layout, outcome.exact.lower, q0)
+        figs = []
+        if outcome.learned:
+            lc = np.nanmean([grid_values(P, layout, p.lower, q0) for p in outcome.learned], axis=0)
+            fig, axes = plt.subplots(1, 3, figsize=(15, 3.9), layout="constrained")
+            draw_values(axes[0], ex, title="exact game value", world=world, annotate=True)
+            draw_values(axes[1], lc, title=f"learned controller, certified (mean of {len(outcome.learned)} seeds)",
+                        world=world, annotate=True)
+            draw_difference(axes[2], ex, lc, title="exact minus learned certified", annotate=True)
+            save_figure(fig, figdir / "values_exact_vs_learned.png")
+            figs.append(Figure("figures/values_exact_vs_learned.png", "Per cell, automaton in its initial state: the "
+                               "exact game value, the certified (worst-case) value of the learned greedy controller, "
+                               "and their difference (the learned controller's optimality gap)."))
+        else:
+            fig, ax = plt.subplots(figsize=(5.5, 4))
+            draw_values(ax, ex, title="exact game value", world=world, annotate=True)
+            save_figure(fig, figdir / "values_exact.png")
+            figs.append(Figure("figures/values_exact.png", "Exact game value per cell (initial mode)."))
+        sections.append(Section("Values per cell", (), (), tuple(figs)))
+
+    figs = []
+    if outcome.curve is not None and outcome.curve.episodes.size:
+        fig, ax = plt.subplots(figsize=(6, 3.8))
+        draw_learning_curve(ax, outcome.curve.episodes, outcome.curve.certified,
+                            exact=float(outcome.exact.lower[_init(prob)]), estimate=outcome.curve.estimate,
+                            title="learning curve at the initial state")
+        save_figure(fig, figdir / "learning_curve.png")
+        figs.append(Figure("figures/learning_curve.png", "Certified worst-case value (exact evaluation) of the greedy "
+                           "controller at each checkpoint, at the model's initial state: mean over seeds with the "
+                           "min-max band; dashed: the exact game value; dotted: the learner's own Q estimate."))
+    if outcome.surrogate is not None and outcome.surrogate.estimate is not None:
+        fig, ax = plt.subplots(figsize=(4.5, 4.2))
+        draw_surrogate_vs_exact(ax, outcome.surrogate.estimate[ctrl_states], outcome.exact.lower[ctrl_states],
+                                title="discounted surrogate vs exact value")
+        save_figure(fig, figdir / "surrogate_vs_exact.png")
+        figs.append(Figure("figures/surrogate_vs_exact.png", "Every controller product state: the value of the "
+                           "discounted surrogate of Prop. 1 (what minimax-Q converges to) against the exact value."))
+    if figs:
+        sections.append(Section("Learning and the surrogate", (), (), tuple(figs)))
+    return sections
+
+
+def _init(problem) -> int:
+    return int(problem.product.index.encode(int(problem.model.game.initial[0]), int(problem.product.dra.initial)))
+
+
+# -- value 0 / 1 ----------------------------------------------------------------------------------
+def _extreme_section(outcome: Outcome, out: Path, qs: dict[str, int], modes: list[PanelMode]) -> Section | None:
+    """When the exact value at the initial state is 0 or 1: say so and show the opponent's
+    optimal strategy."""
+    prob = outcome.problem
+    P, model = prob.product, prob.model
+    v0 = float(outcome.exact.lower[_init(prob)])
+    if EXTREME_TOLERANCE < v0 < 1 - EXTREME_TOLERANCE:
+        return None
+    which = 0 if v0 <= EXTREME_TOLERANCE else 1
+    ctrl = np.flatnonzero(P.owner == Owner.CONTROLLER)
+    vals = outcome.exact.lower[ctrl]
+    n_same = int(np.sum(np.abs(vals - which) <= EXTREME_TOLERANCE))
+    paras = [
+        f"The exact game value at the initial state is {which}: "
+        + ("no controller strategy satisfies phi_win with positive probability against every attacker; the attacker "
+           "has a strategy that makes the controller lose almost surely." if which == 0 else
+           "the controller wins almost surely against every attacker."),
+        f"{n_same} of {ctrl.size} controller product states (cells x modes) have value exactly {which}.",
+    ]
+    if which == 0:
+        paras.append("With every controller optimal in the worst case, the route and behaviour claims below are judged "
+                     "on the surrogate-greedy and the learned strategies as well as on the exact solver's; each claim "
+                     "names the strategy it is about.")
+    figs = []
+    if model.grid is not None:
+        world, layout = model.grid.world, model.grid.layout
+        from .plots.strategy import draw_strategy
+
+        plt = _plt()
+        shown = modes[:3]
+        fig, axes = plt.subplots(1, len(shown), figsize=(4.8 * len(shown), 3.9), squeeze=False, layout="constrained")
+        deviations = {}
+        for i, (ax, m) in enumerate(zip(axes[0], shown)):
+            q = qs[m.key]
+            gc = grid_controller(P, layout, outcome.exact.controller, q)
+            ga = grid_attacker(P, layout, gc, outcome.exact.attacker, q)
+            draw_strategy(ax, gc, ga, world=world, title=f"{m.title} (q={q})", legend=i == len(shown) - 1)
+            deviations[m.key] = _deviation_summary(world, gc, ga)
+        fig.suptitle("the opponent's optimal strategy: the exact attacker (red) against the exact controller (black)",
+                     fontsize=10)
+        save_figure(fig, out / "figures" / "opponent_optimal.png")
+        figs.append(Figure("figures/opponent_optimal.png",
+                           "The attacker's optimal strategy (red where it deviates) against the exact controller "
+                           "(black), per mode. This is the strategy that keeps the value at "
+                           f"{which}."))
+        for m in shown:
+            d = deviations[m.key]
+            paras.append(f"{m.title}: the attacker deviates in {d['attacked']} of {d['cells']} cells; "
+                         f"{d['to_unlabelled']} of those deviations aim the robot at a cell outside "
+                         f"{d['region']!r}." if d["region"] else
+                         f"{m.title}: the attacker deviates in {d['attacked']} of {d['cells']} cells.")
+    return Section(f"Why the exact value is {which}", tuple(paras), (), tuple(figs))
+
+
+def _deviation_summary(world, gc, ga) -> dict[str, Any]:
+    exists = gc >= 0
+    acting = exists & (ga >= 0) & (ga != gc)
+    region = "d" if "d" in world.label_names else ""
+    out_of = 0
+    if region:
+        for r, c in zip(*np.nonzero(acting)):
+            a = int(ga[r, c])
+            y = (r + int(DELTA[a, 0]), c + int(DELTA[a, 1]))
+            if world.inside(y) and region not in world.label(y):
+                out_of += 1
+    return {"attacked": int(acting.sum()), "cells": int(exists.sum()), "to_unlabelled": out_of, "region": region}
+
+
+# -- tables ---------------------------------------------------------------------------------------
+def _headline(outcome: Outcome) -> Table:
+    prob = outcome.problem
+    P = prob.product
+    i0 = _init(prob)
+    ex = outcome.exact
+    rows: list[tuple[Any, ...]] = [
+        ("model", getattr(prob.model, "name", "")),
+        ("objective phi_win", getattr(prob.objective, "formula", getattr(prob.objective, "text", ""))),
+        ("game states", prob.model.game.num_states),
+        ("automaton states", P.dra.num_states),
+        ("product states", P.num_states),
+        ("exact game value at the initial state", float(ex.lower[i0])),
+        ("exact: lower / upper bound", f"{ex.lower[i0]:.6f} / {(ex.upper if ex.upper is not None else ex.lower)[i0]:.6f}"),
+        ("exact value certified (lower = upper everywhere)", bool(outcome.certified)),
+        ("exact solver status", outcome.exact_status),
+    ]
+    if outcome.surrogate is not None:
+        s = outcome.surrogate
+        rows.append(("surrogate value (Prop. 1) at the initial state",
+                     float(s.estimate[i0]) if s.estimate is not None else None))
+        rows.append(("certified value of the surrogate-greedy controller", float(s.lower[i0])))
+    if outcome.learned:
+        cert = np.array([p.lower[i0] for p in outcome.learned])
+        est = np.array([p.estimate[i0] if p.estimate is not None else np.nan for p in outcome.learned])
+        rows.append((f"learned: certified value, mean (min, max) of {cert.size} seeds",
+                     f"{cert.mean():.4f} ({cert.min():.4f}, {cert.max():.4f})"))
+        rows.append(("learned: Q estimate at the initial state, mean", float(np.nanmean(est))))
+        rows.append(("learned: optimality gap (exact - certified), mean", float(ex.lower[i0] - cert.mean())))
+        b = outcome.budget
+        rows.append(("learning budget", f"{b.name}: {len(outcome.learned)} seeds x {b.episodes} episodes x {b.steps} steps"))
+    rows.append(("Storm cross-check", f"{outcome.storm.status}: {outcome.storm.detail}"))
+    for k, v in outcome.seconds.items():
+        rows.append((f"time: {k} (s)", round(float(v), 2)))
+    return Table(("quantity", "value"), tuple(rows), ident="headline")
+
+
+def _results(outcome: Outcome) -> Table:
+    """Per cell (grid) or per game state (otherwise), automaton in its initial state."""
+    prob = outcome.problem
+    P, model = prob.product, prob.model
+    q0 = int(P.dra.initial)
+    if model.grid is not None:
+        world, layout = model.grid.world, model.grid.layout
+        keys = [(f"{r}", f"{c}", ",".join(sorted(world.label((r, c))))) for r, c in world.cells()]
+        states = [layout.controller_state(cell) for cell in world.cells()]
+        head = ["row", "column", "labels"]
+    else:
+        game = model.game
+        states = [s for s in range(game.num_states) if game.owner[s] == Owner.CONTROLLER] or list(range(game.num_states))
+        keys = [(str(s), game.state_name(s)) for s in states]
+        head = ["state", "name"]
+    n = np.array([P.index.encode(s, q0) for s in states], dtype=np.int64)
+    ok = n >= 0
+    ns = np.where(ok, n, 0)
+
+    def col(arr):
+        if arr is None:
+            return [None] * len(states)
+        return [float(arr[j]) if k else None for j, k in zip(ns, ok)]
+
+    cols = {"exact_value": col(outcome.exact.lower)}
+    if outcome.exact.upper is not None:
+        cols["exact_upper"] = col(outcome.exact.upper)
+    if outcome.surrogate is not None:
+        cols["surrogate_value"] = col(outcome.surrogate.estimate)
+        cols["surrogate_greedy_certified"] = col(outcome.surrogate.lower)
+    if outcome.learned:
+        L = np.array([p.lower for p in outcome.learned])
+        Q = np.array([p.estimate if p.estimate is not None else np.full(P.num_states, np.nan) for p in outcome.learned])
+        with np.errstate(invalid="ignore"):
+            qmean = np.where(np.all(np.isnan(Q), axis=0), np.nan, np.nansum(Q, axis=0) / np.maximum(1, np.sum(~np.isnan(Q), axis=0)))
+        cols["learned_q_estimate"] = col(qmean)
+        cols["learned_certified"] = col(L.mean(axis=0))
+        cols["learned_certified_min"] = col(L.min(axis=0))
+        cols["gap"] = col(outcome.exact.lower - L.mean(axis=0))
+    rows = tuple(tuple(k) + tuple(c[i] for c in cols.values()) for i, k in enumerate(keys))
+    return Table(tuple(head) + tuple(cols), rows, title="per cell, automaton in its initial state", ident="results")
+
+
+def _claims_section(claims: Sequence[C.Claim]) -> Section:
+    rows = tuple((c.statement, c.strategy, c.holds, c.detail) for c in claims)
+    t = Table(("claim", "strategy", "holds", "numbers"), rows, ident="claims")
+    paras = ("Every verdict is computed from the strategies and values of this run; the thresholds: "
+             f"'first cells' = the first {C.FIRST_CELLS_FRACTION:.0%} of the path, 'most' = at least half, "
+             f"'a few cells' = at most {C.FEW_CELLS_FRACTION:.0%} of the cells, 'next to' = at least "
+             f"{C.NEAR_FRACTION:.0%} of the attacked cells within one cell of the danger zone or the goal. "
+             "Paths follow the controller's intended moves with the automaton advanced on the cell letters.",)
+    return Section("The paper's claims", paras, (t,))
+
+
+# -- the report -----------------------------------------------------------------------------------
+def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | None = None) -> tuple[Report, list[C.Claim]]:
+    """Draw the figures into ``out/figures``, judge the claims and assemble the :class:`Report`
+    (nothing else is written)."""
+    out = Path(out)
+    prob = outcome.problem
+    model = prob.model
+    sections: list[Section] = []
+    claims: list[C.Claim] = []
+    qs: dict[str, int] = {}
+    modes: list[PanelMode] = []
+    if model.grid is not None:
+        modes = panel_modes(model)
+        qs = {m.key: follow_word(prob.product.dra, m.word) for m in modes}
+        claims = _judge_claims(outcome, qs)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    extreme = _extreme_section(outcome, out, qs, modes) if model.grid is not None else _extreme_section_plain(outcome)
+    if extreme is not None:
+        sections.append(extreme)
+    if claims:
+        sections.append(_claims_section(claims))
+    sections += _draw_all(outcome, out, modes, qs)
+    head = _headline(outcome)
+    intro = (f"secplan reproduce of {getattr(model, 'name', 'the model')}: exact solution of the product game, "
+             "minimax-Q learning, and exact (certified) evaluation of the learned strategies.",)
+    man = dict(manifest or {})
+    man.setdefault("modes", {m.key: {"state": qs[m.key], "word": [sorted(l) for l in m.word]} for m in modes})
+    man.setdefault("claims", [{"key": c.key, "strategy": c.strategy, "holds": c.holds, "numbers": c.numbers}
+                              for c in claims])
+    man.setdefault("headline", {str(k): v for k, v in head.rows})
+    return Report(f"secplan reproduce: {getattr(model, 'name', '')}", head, tuple(sections), _results(outcome), man,
+                  intro), claims
+
+
+def _extreme_section_plain(outcome: Outcome) -> Section | None:
+    v0 = float(outcome.exact.lower[_init(outcome.problem)])
+    if EXTREME_TOLERANCE < v0 < 1 - EXTREME_TOLERANCE:
+        return None
+    which = 0 if v0 <= EXTREME_TOLERANCE else 1
+    return Section(f"Why the exact value is {which}", (f"The exact game value at the initial state is {which}.",))
+
+
+# -- computing an outcome --------------------------------------------------------------------------
+def greedy_from_table(product, table: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
+    """Greedy controller (max) and attacker (min) strategies and the value estimate V over
+    product states from a minimax-Q table ``table[q, r]`` (automaton state, game row); ties go
+    to the lowest choice index, as in the learner. V is NaN at nature states.
+
+    Examples
+    --------
+    >>> from models.game import GameBuilder
+    >>> from verify.automaton import DRA
+    >>> from verify.product import build_product
+    >>> b = GameBuilder(ap=["p"]); c = b.add_state(Owner.CONTROLLER); a = b.add_state(Owner.ATTACKER)
+    >>> n = b.add_state(Owner.NATURE)
+    >>> b.add_choice(c, "x", {a: 1.0}); b.add_choice(c, "y", {a: 1.0})
+    >>> b.add_choice(a, "u", {n: 1.0}); b.add_choice(a, "v", {n: 1.0}); b.add_choice(n, "t", {c: 1.0}, letter=())
+    >>> P = build_product(b.build(), DRA.from_function(("p",), 1, 0, 1, lambda q, l: (0, 0)))
+    >>> ctrl, att, V = greedy_from_table(P, np.array([[0.2, 0.7, 0.5, 0.5]]))
+    >>> ctrl.tolist(), att.tolist(), V[:2].tolist()
+    ([1, -1, -1], [-1, 0, -1], [0.7, 0.5])
+    """
+    owner = np.asarray(product.owner)
+    rs = np.asarray(product.row_start)
+    cs = product.choice_state
+    qv = np.asarray(table)[product.index.aut_state[cs], product.base_row]
+    sign_state = np.where(owner == Owner.ATTACKER, -1.0, 1.0)
+    key = sign_state[cs] * qv
+    best = np.maximum.reduceat(key, rs[:-1])
+    local = np.arange(rs[-1]) - rs[cs]
+    cand = np.where(key == best[cs], local, np.iinfo(np.int64).max)
+    first = np.minimum.reduceat(cand, rs[:-1])
+    ctrl = np.where(owner == Owner.CONTROLLER, first, -1).astype(np.int64)
+    att = np.where(owner == Owner.ATTACKER, first, -1).astype(np.int64)
+    V = np.where(owner == Owner.NATURE, np.nan, sign_state * best)
+    return ctrl, att, V
+
+
+def _seed_states(seed: int, n: int) -> list[int]:
+    """``n`` independent 64-bit stream states from one SeedSequence (STYLE 8)."""
+    return [int(c.generate_state(1, dtype=np.uint64)[0]) for c in np.random.SeedSequence(seed).spawn(n)]
+
+
+def _solve_exact(problem) -> tuple[StrategyPair, str, bool, float]:
+    """The exact game solution with its certificate."""
+    from verify.evaluation import certify
+
+    P = problem.product
+    t0 = time.perf_counter()
+    try:
+        from verify.solvers import solve_game  # type: ignore[attr-defined]
+    except ImportError:
+        solve_game = None
+    if solve_game is not None:
+        sol = solve_game(P)
+        ctrl, att = np.asarray(sol.controller), np.asarray(sol.attacker)
+        status = str(sol.status)
+    else:  # pragma: no cover - only while the exact solver is missing
+        from verify.solvers import solve_surrogate
+
+        s = solve_surrogate(P)
+        ctrl, att, status = s.controller, s.attacker, "surrogate-greedy (exact solver unavailable)"
+    cert = certify(P, ctrl, att)
+    certified = bool(cert.status == "certified")
+    pair = StrategyPair("exact optimal", cert.controller, cert.attacker, cert.lower, cert.upper, None)
+    return pair, f"{status}; certificate {cert.status} (max gap {cert.max_gap:.2e})", certified, time.perf_counter() - t0
+
+
+def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
+    from verify.evaluation import certify
+    from verify.solvers import solve_surrogate
+
+    h = problem.model.hyper
+    t0 = time.perf_counter()
+    s = solve_surrogate(problem.product, h.gamma, h.gamma_B, h.gamma_C)
+    cert = certify(problem.product, s.controller, s.attacker)
+    return (StrategyPair("surrogate greedy", s.controller, s.attacker, cert.lower, cert.upper, s.values),
+            time.perf_counter() - t0)
+
+
+def _learning_config(problem, budget: Budget):
+    from learning import MinimaxQConfig
+
+    changes: dict[str, Any] = {"episodes": budget.episodes, "steps": budget.steps}
+    if budget.name != "paper":
+        # a short run: the schedules reach their floor halfway through (the paper's 2^-15 per
+        # episode would leave alpha and epsilon near their start values)
+        h = problem.model.hyper
+        changes["alpha_decay"] = (h.alpha_start - h.alpha_end) / max(1.0, 0.5 * budget.episodes)
+        changes["epsilon_decay"] = (h.epsilon_start - h.epsilon_end) / max(1.0, 0.5 * budget.episodes)
+    return MinimaxQConfig.from_hyperparameters(problem.model.hyper, **changes)
+
+
+def _learn(problem, budget: Budget, seeds: int, seed: int,
+           progress: Callable[[str], None] | None) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any]]:
+    from learning import ProductEnvironment, new_values, run_fast
+    from verify.evaluation import certify, evaluate_controller
+
+    P = problem.product
+    i0 = _init(problem)
+    cfg = _learning_config(problem, budget)
+    env = ProductEnvironment.build(problem.model.game, P.dra)
+    marks = np.unique(np.linspace(0, budget.episodes, budget.checkpoints + 1).round().astype(np.int64))[1:]
+    pairs, cert_curve, est_curve = [], [], []
+    t0 = time.perf_counter()
+    t_learn = 0.0
+    for k, state in enumerate(_seed_states(seed, seeds)):
+        values = new_values(env, cfg)
+        start, cc, ec = 0, [], []
+        for stop in marks:
+            t1 = time.perf_counter()
+            state = run_fast(env, cfg, values, state, int(start), int(stop))
+            t_learn += time.perf_counter() - t1
+            start = stop
+            ctrl, att, V = greedy_from_table(P, values[0])
+            cc.append(float(evaluate_controller(P, ctrl).values[i0]))
+            ec.append(float(V[i0]))
+        cert = certify(P, ctrl, att)
+        pairs.append(StrategyPair(f"learned, seed {k}", ctrl, att, cert.lower, cert.upper, V))
+        cert_curve.append(cc)
+        est_curve.append(ec)
+        if progress:
+            progress(f"seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state")
+    curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve))
+    info = {"config": cfg.to_dict(), "seconds_minimax_q": t_learn}
+    return tuple(pairs), curve, time.perf_counter() - t0, info
+
+
+def _storm_check(problem, pair: StrategyPair) -> StormCheck:
+    """Hand Storm the MDP induced by the controller with the original formula and compare its
+    minimum satisfaction probability with secplan's certified value at the initial state."""
+    try:
+        from verify import storm_bridge  # type: ignore[attr-defined]
+    except ImportError as exc:
+        return StormCheck("skipped", f"verify.storm_bridge is not available ({exc})")
+    check = getattr(storm_bridge, "check_controller", None)
+    if check is None:
+        return StormCheck("skipped", "verify.storm_bridge has no check_controller")
+    try:
+        r = check(problem, pair.controller)
+    except ImportError as exc:
+        return StormCheck("skipped", f"stormpy is not installed ({exc})")
+    except Exception as exc:  # Storm is a cross-check: its failure is reported, not fatal
+        return StormCheck("failed", f"{type(exc).__name__}: {exc}")
+    ours = float(pair.lower[_init(problem)])
+    theirs = float(r)
+    diff = abs(ours - theirs)
+    status = "agrees" if diff <= 1e-6 else "disagrees"
+    return StormCheck(status, f"Storm Pmin = {theirs:.6f} vs secplan {ours:.6f} for the {pair.name} controller "
+                      "at the initial state", diff)
+
+
+def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
+            progress: Callable[[str], None] | None = None) -> Outcome:
+    """Solve, learn and evaluate: the numbers of a report."""
+    seeds = budget.seeds if seeds is None else int(seeds)
+    if seeds < 0:
+        raise ValueError(f"--seeds {seeds}: must be >= 0")
+    secs: dict[str, float] = {}
+    say = progress or (lambda m: None)
+    exact, status, certified, secs["exact solve and certificate"] = _solve_exact(problem)
+    say(f"exact: {status}")
+    surrogate = None
+    extra: dict[str, Any] = {}
+    if problem.product.num_pairs == 1:
+        surrogate, secs["surrogate solve and evaluation"] = _solve_surrogate(problem)
+    learned: tuple[StrategyPair, ...] = ()
+    curve = None
+    if seeds > 0:
+        learned, curve, secs["learning and evaluations"], extra["learning"] = _learn(problem, budget, seeds, seed, progress)
+    storm = _storm_check(problem, exact)
+    return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, storm, secs,
+                   tuple(range(seeds)), extra)
+
+
+def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | None = None,
+              controller: str | None = None, budget: str = "quick", seeds: int | None = None, seed: int = 0,
+              progress: Callable[[str], None] | None = None) -> ReproduceResult:
+    """Run the whole pipeline for ``model`` and write the report folder ``out``.
+
+    Raises
+    ------
+    ValueError
+        Unknown budget, a model or formula that cannot be loaded.
+    """
+    import argparse
+
+    from .commands._common import load_problem
+
+    if budget not in BUDGETS:
+        raise ValueError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
+    t0 = time.perf_counter()
+    out = Path(out)
+    ns = argparse.Namespace(model=model, ids=ids, formula=formula, automaton=None, controller=controller)
+    t1 = time.perf_counter()
+    problem = load_problem(ns)
+    t_load = time.perf_counter() - t1
+    outcome = compute(problem, BUDGETS[budget], seeds, seed, progress)
+    outcome.seconds["model, translation and product"] = t_load
+    outcome.seconds.update({k: outcome.seconds.pop(k) for k in list(outcome.seconds) if k != "model, translation and product"})
+    t2 = time.perf_counter()
+    manifest = _manifest(outcome, model, ids, formula, budget, seed)
+    report, claims = build_report(outcome, out, manifest)
+    paths = write_report(out, report)
+    total = time.perf_counter() - t0
+    return ReproduceResult("written", out, paths, tuple(claims), outcome, total)
+
+
+def _manifest(outcome: Outcome, model: str, ids: str, formula: str | None, budget: str, seed: int) -> dict[str, Any]:
+    import platform
+    from importlib import metadata
+
+    prob = outcome.problem
+    versions = {}
+    for pkg in ("secplan", "numpy", "scipy", "matplotlib", "numba", "stormpy", "spot"):
+        try:
+            versions[pkg] = metadata.version(pkg if pkg != "spot" else "spottl")
+        except metadata.PackageNotFoundError:
+            versions[pkg] = None
+    try:
+        from verify.hoa import to_hoa
+
+        hoa = to_hoa(prob.product.dra)
+    except Exception:  # pragma: no cover - the manifest is best effort on the HOA text
+        hoa = None
+    i0 = _init(prob)
+    return {
+        "command": {"model": model, "ids": ids, "formula": formula, "budget": budget, "seed": seed},
+        "formula": getattr(prob.objective, "formula", None) or getattr(prob.model, "formula", None),
+        "automaton_hoa": hoa,
+        "sizes": prob.product.sizes(),
+        "budget": dataclass_dict(outcome.budget),
+        "seed_entropy": seed,
+        "learning": outcome.extra.get("learning"),
+        "exact": {"value": float(outcome.exact.lower[i0]), "status": outcome.exact_status,
+                  "certified": outcome.certified},
+        "storm": dataclass_dict(outcome.storm),
+        "seconds": outcome.seconds,
+        "versions": versions,
+        "python": platform.python_version(),
+    }
+
+
+def dataclass_dict(obj: Any) -> dict[str, Any]:
+    import dataclasses
+
+    return dataclasses.asdict(obj)
