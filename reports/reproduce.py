@@ -617,7 +617,7 @@ def greedy_from_table(product, table: NDArray[np.float64]) -> tuple[NDArray[np.i
     >>> b.add_choice(c, "x", {a: 1.0}); b.add_choice(c, "y", {a: 1.0})
     >>> b.add_choice(a, "u", {n: 1.0}); b.add_choice(a, "v", {n: 1.0}); b.add_choice(n, "t", {c: 1.0}, letter=())
     >>> P = build_product(b.build(), DRA.from_function(("p",), 1, 0, 1, lambda q, l: (0, 0)))
-    >>> ctrl, att, V = greedy_from_table(P, np.array([[0.2, 0.7, 0.5, 0.5]]))
+    >>> ctrl, att, V = greedy_from_table(P, np.array([[0.2, 0.7, 0.5, 0.5, 0.0]]))
     >>> ctrl.tolist(), att.tolist(), V[:2].tolist()
     ([1, -1, -1], [-1, 0, -1], [0.7, 0.5])
     """
