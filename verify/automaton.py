@@ -35,6 +35,7 @@ __all__ = [
     "guard_mask",
     "mask_cubes",
     "MAX_ENUM_AP",
+    "StateBasedDRA",
 ]
 
 #: Most propositions for which letters are enumerated explicitly (2^k codes).
@@ -216,6 +217,144 @@ class DRA:
     def letter_of_code(self, code: int) -> frozenset[str]:
         return frozenset(a for i, a in enumerate(self.ap) if code >> i & 1)
 
+    def code_table(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Successor and marks over all ``2^k`` letter codes: arrays of shape ``(Q, 2^k)``; a
+        missing edge gives successor -1. Raises :class:`AutomatonError` for overlapping guards."""
+        k = len(self.ap)
+        dst = np.full((self.num_states, 1 << k), -1, dtype=np.int64)
+        marks = np.zeros((self.num_states, 1 << k), dtype=np.int64)
+        for q, es in enumerate(self.edges):
+            for e in es:
+                m = guard_mask(e.guard, k)
+                if (dst[q, m] >= 0).any():
+                    code = int(np.flatnonzero(m & (dst[q] >= 0))[0])
+                    raise AutomatonError(
+                        f"state {q} has several edges for letter {set(self.letter_of_code(code))}: not deterministic"
+                    )
+                dst[q, m] = e.dst
+                marks[q, m] = e.marks
+        return dst, marks
+
+    def is_complete(self) -> bool:
+        """Whether every state has an edge for every letter."""
+        return bool((self.code_table()[0] >= 0).all())
+
+    def complete(self) -> DRA:
+        """This automaton with missing edges sent to a new rejecting sink (its self-loop is in
+        every C_i); ``self`` when already complete.
+
+        Examples
+        --------
+        >>> a = DRA(ap=("p",), initial=0, num_pairs=1, edges=((Edge(((1, 0),), 0, inf_bit(0)),),))
+        >>> b = a.complete()
+        >>> b.num_states, b.step(0, set()), b.step(1, {"p"})
+        (2, (1, 0), (1, 1))
+        """
+        k = len(self.ap)
+        dst, _ = self.code_table()
+        if (dst >= 0).all():
+            return self
+        sink = self.num_states
+        states = []
+        for q, es in enumerate(self.edges):
+            missing = dst[q] < 0
+            extra = (Edge(mask_cubes(missing, k), sink, 0),) if missing.any() else ()
+            states.append(tuple(es) + extra)
+        all_fin = sum(fin_bit(i) for i in range(self.num_pairs))
+        states.append((Edge(((0, 0),), sink, all_fin),))
+        return DRA(ap=self.ap, initial=self.initial, num_pairs=self.num_pairs, edges=tuple(states), name=self.name)
+
+    def accepting_marks(self, marks: int) -> bool:
+        """Rabin condition on the set of marks seen infinitely often (a bitmask).
+
+        >>> a = DRA(ap=(), initial=0, num_pairs=2, edges=((Edge(((0, 0),), 0, 0),),))
+        >>> a.accepting_marks(inf_bit(1)), a.accepting_marks(inf_bit(0) | fin_bit(0))
+        (True, False)
+        """
+        return any(marks >> (2 * i + 1) & 1 and not marks >> (2 * i) & 1 for i in range(self.num_pairs))
+
+    def accepts_lasso(self, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterable[str]]) -> bool:
+        """Whether the run on the lasso word ``prefix · cycle^ω`` is accepting.
+
+        The prefix is read, then the cycle repeatedly until the state at the start of the cycle
+        repeats; the marks of the repeated part are the marks seen infinitely often.
+
+        Examples
+        --------
+        >>> a = DRA(ap=("p",), initial=0, num_pairs=1,
+        ...         edges=((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
+        >>> a.accepts_lasso([set()], [{"p"}, set()]), a.accepts_lasso([{"p"}], [set()])
+        (True, False)
+        """
+        if len(cycle) == 0:
+            raise ValueError("a lasso word needs a non-empty cycle")
+        q = self.initial
+        for letter in prefix:
+            q, _ = self.step(q, letter)
+        codes = [self.code(l) for l in cycle]
+        seen: dict[int, int] = {}
+        marks_per_round: list[int] = []
+        while q not in seen:
+            seen[q] = len(marks_per_round)
+            m = 0
+            for c in codes:
+                q, mk = self.step_code(q, c)
+                m |= mk
+            marks_per_round.append(m)
+        inf = 0
+        for m in marks_per_round[seen[q]:]:
+            inf |= m
+        return self.accepting_marks(inf)
+
+    def state_based(self) -> StateBasedDRA:
+        """A state-based view: states are pairs (q, marks of the edge that entered q), each
+        carrying its marks; the edges of the returned automaton carry their source's marks.
+
+        Examples
+        --------
+        >>> a = DRA(ap=("p",), initial=0, num_pairs=1,
+        ...         edges=((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
+        >>> v = a.state_based()
+        >>> v.origin.tolist(), v.marks.tolist()
+        ([0, 0], [0, 2])
+        """
+        k = len(self.ap)
+        dst, marks = self.code_table()
+        if (dst < 0).any():
+            raise AutomatonError("state_based() needs a complete automaton; call complete() first")
+        index: dict[tuple[int, int], int] = {(self.initial, 0): 0}
+        order = [(self.initial, 0)]
+        rows: list[list[tuple[int, int]]] = []
+        i = 0
+        while i < len(order):
+            q, _ = order[i]
+            succ = []
+            for d, m in zip(dst[q].tolist(), marks[q].tolist()):
+                key = (d, m)
+                if key not in index:
+                    index[key] = len(order)
+                    order.append(key)
+                succ.append(index[key])
+            rows.append(succ)
+            i += 1
+        states = []
+        for n, (q, m) in enumerate(order):
+            groups: dict[int, list[int]] = {}
+            for code, t in enumerate(rows[n]):
+                groups.setdefault(t, []).append(code)
+            es = []
+            for t, codes in groups.items():
+                mask = np.zeros(1 << k, dtype=bool)
+                mask[codes] = True
+                es.append(Edge(mask_cubes(mask, k), t, m))
+            states.append(tuple(es))
+        view = DRA(ap=self.ap, initial=0, num_pairs=self.num_pairs, edges=tuple(states), name=self.name)
+        return StateBasedDRA(
+            dra=view,
+            origin=np.array([q for q, _ in order], dtype=np.int64),
+            marks=np.array([m for _, m in order], dtype=np.int64),
+        )
+
     @staticmethod
     def from_function(
         ap: Sequence[str],
@@ -239,3 +378,22 @@ class DRA:
                 groups.setdefault((int(d), int(m)), []).append((code, full & ~code))
             states.append(tuple(Edge(tuple(cubes), d, m) for (d, m), cubes in groups.items()))
         return DRA(ap=ap, initial=initial, num_pairs=num_pairs, edges=tuple(states), name=name)
+
+
+@dataclass(frozen=True, eq=False)
+class StateBasedDRA:
+    """A state-based view of a DRA (:meth:`DRA.state_based`).
+
+    Attributes
+    ----------
+    dra : DRA
+        The view as a transition-based DRA whose edges carry the marks of their source state.
+    origin : int64 (n,)
+        The original automaton state of each view state.
+    marks : int64 (n,)
+        The acceptance marks of each view state (state-based acceptance).
+    """
+
+    dra: DRA
+    origin: NDArray[np.int64]
+    marks: NDArray[np.int64]

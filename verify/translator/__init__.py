@@ -1,14 +1,63 @@
-"""secplan's own LTL -> DRA translator (work in progress)."""
+"""secplan's own LTL -> DRA translator (DESIGN §5).
+
+The construction (:mod:`verify.translator.normalform`) works on hash-consed NNF formulas
+(:mod:`~verify.translator.formula`) whose automaton states are unfolded formulas modulo
+propositional equivalence, kept as BDDs (:mod:`~verify.translator.bdd`,
+:mod:`~verify.translator.afstate`); its components are breakpoint DCAs
+(:mod:`~verify.translator.breakpoint`) and round-robin DBAs (:mod:`~verify.translator.roundrobin`).
+The result is minimised by bisimulation (:mod:`verify.minimise`).
+
+References
+----------
+Esparza, Rubio, Sickert, *Efficient Normalization of Linear Temporal Logic*, J. ACM 2024;
+Esparza, Křetínský, Sickert, *One Theorem to Rule Them All*, J. ACM 2020.
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
 from ..automaton import DRA
+from ..minimise import minimise
+from .formula import Store, TranslationLimit, from_ast
+from .normalform import Limits, build_dra
 
-__all__ = ["translate_own"]
+__all__ = ["translate_own", "Limits", "TranslationLimit"]
 
 
-def translate_own(formula: Any, **options: Any) -> DRA:
-    """Not available yet: use ``translate(formula, backend="spot")``."""
-    raise NotImplementedError("the own LTL -> DRA translator is not finished yet; use backend='spot'")
+def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize: bool = True, **limits: Any) -> DRA:
+    """Translate an LTL formula (text or :mod:`verify.ltl` formula) into a complete DRA.
+
+    Parameters
+    ----------
+    formula : str or verify.ltl.Formula
+    max_states : int
+        Most automaton states explored before :class:`TranslationLimit` is raised.
+    minimize : bool
+        Minimise by bisimulation (default True).
+    **limits
+        Other fields of :class:`Limits` (``max_clauses``, ``max_guesses``, ``max_pairs``, ``max_ap``).
+
+    Raises
+    ------
+    verify.ltl.ParseError
+        The text does not parse.
+    TranslationLimit
+        The formula exceeds a limit (a ``ValueError``).
+
+    Examples
+    --------
+    >>> a = translate_own("GF b & GF c & FG d")
+    >>> a.num_states, a.num_pairs
+    (2, 1)
+    """
+    from ..ltl import atoms, parse  # noqa: PLC0415
+
+    f = parse(formula) if isinstance(formula, str) else formula
+    store = Store()
+    phi = from_ast(store, f)
+    aps = tuple(sorted(atoms(f)))
+    dra = build_dra(store, phi, aps, Limits(max_states=max_states, **limits))
+    text = formula if isinstance(formula, str) else str(formula)
+    dra = minimise(dra) if minimize else dra
+    return DRA(ap=dra.ap, initial=dra.initial, num_pairs=dra.num_pairs, edges=dra.edges, name=text)

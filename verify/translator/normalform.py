@@ -1,0 +1,343 @@
+"""LTL -> DRA: the normal-form construction with a Δ2 fast path and a Master-Theorem fallback.
+
+1. The formula (NNF, :mod:`verify.translator.formula`) is put in disjunctive normal form over
+   its *elements* (maximal subformulas that are not ``&``/``|``).
+2. Clauses whose elements are all co-safety are joined into one co-safety formula D, run as a
+   DFA whose accepting sink (tt) is merged into one accepting state ⊤ of the whole product: so
+   ``co-safety | one-pair formula`` keeps one pair.
+3. Clauses whose elements are all Σ2 or Π2 (the Δ2 fast path; every case-study formula) are
+   split as σ ∧ π (σ: the Σ2 elements, π: the Π2 elements that are not Σ2) and grouped by π;
+   a group gives one Rabin pair ``Fin(DCA(∨σ)) & Inf(DBA(π))``. The DCA is the breakpoint
+   construction (:mod:`verify.translator.breakpoint`); the DBA is a round robin
+   (:mod:`verify.translator.roundrobin`) when π is a conjunction of ``GF`` (co-safety), else
+   the complement of the DCA of ¬π. Clauses with σ = tt are joined into one Π2 disjunction.
+4. The remaining clauses (not Δ2) are joined into one formula ν, translated with the Master
+   Theorem: for every guess (X, Y) of the μ-subformulas under a ν-operator and the
+   ν-subformulas under a μ-operator, one pair ``Fin(DCA_1 ∪ DCA_3) & Inf(DBA_2)`` for the
+   three conditions (1) eventually af(ν, w)[X]ν holds, (2) GF ψ[Y]μ for ψ ∈ X, (3) FG ψ[X]ν
+   for ψ ∈ Y.
+5. All components run in one product, explored from the initial state; states where D is at
+   tt, or where some pair can no longer be rejected, are merged into ⊤; states where nothing
+   can accept any more are merged into ⊥. The result is minimised by bisimulation
+   (:func:`verify.minimise.minimise`), after dropping marks between SCCs and useless pairs.
+
+References
+----------
+Esparza, Rubio, Sickert, *Efficient Normalization of Linear Temporal Logic*, J. ACM 2024, and
+Sickert, Esparza, LICS 2020 (Δ2 normal form; the normal-form DRA of Owl's
+``NormalformDRAConstruction``); Esparza, Křetínský, Sickert, *One Theorem to Rule Them All*,
+J. ACM 2020, Theorem 14 (Master Theorem) and Section 6 (its DRA).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..automaton import DRA, Edge, fin_bit, inf_bit, mask_cubes
+from .afstate import AfSpace
+from .breakpoint import BreakpointDCA
+from .formula import AND, F, G, OR, Store, TranslationLimit
+from .roundrobin import RoundRobinDBA
+
+__all__ = ["build_dra", "Limits"]
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Limits of the construction; exceeding one raises :class:`TranslationLimit`."""
+
+    max_states: int = 20_000
+    """Most product states explored."""
+    max_clauses: int = 256
+    """Most DNF clauses."""
+    max_guesses: int = 256
+    """Most Master-Theorem guesses (X, Y) tried."""
+    max_pairs: int = 31
+    """Most Rabin pairs (HOA and the DRA class allow 31)."""
+    max_ap: int = 16
+    """Most atomic propositions (letters are enumerated: 2^k per state)."""
+
+
+# ---------------------------------------------------------------------------------------------
+# components: uniform interface initial() / table(i) -> (dst, marks) / universal(i) / dead(i)
+# ---------------------------------------------------------------------------------------------
+class _DFA:
+    """The co-safety disjunct D: af-states; tt is the accepting sink, ff the rejecting one."""
+
+    def __init__(self, space: AfSpace, formula: int) -> None:
+        self.space = space
+        self.states: list[int] = []
+        self._index: dict[int, int] = {}
+        self._table: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.init = self._id(space.of_formula(formula))
+
+    def _id(self, q: int) -> int:
+        i = self._index.get(q)
+        if i is None:
+            i = len(self.states)
+            self.states.append(q)
+            self._index[q] = i
+        return i
+
+    def initial(self) -> int:
+        return self.init
+
+    def table(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        r = self._table.get(i)
+        if r is None:
+            succ = self.space.successors(self.states[i])
+            uniq, inv = np.unique(succ, return_inverse=True)
+            ids = np.array([self._id(int(q)) for q in uniq.tolist()], dtype=np.int64)
+            r = (ids[inv.ravel()], np.zeros(succ.shape[0], dtype=np.int64))
+            self._table[i] = r
+        return r
+
+    def universal(self, i: int) -> bool:
+        return self.states[i] == 1
+
+    def dead(self, i: int) -> bool:
+        return self.states[i] == 0
+
+
+class _Complement:
+    """The DBA of a Π2 formula π: the breakpoint DCA of ¬π with its marks read as Inf."""
+
+    def __init__(self, dca: BreakpointDCA) -> None:
+        self.dca = dca
+
+    def initial(self) -> int:
+        return self.dca.initial()
+
+    def table(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        return self.dca.table(i)
+
+    def universal(self, i: int) -> bool:
+        return self.dca.dead(i)
+
+    def dead(self, i: int) -> bool:
+        return self.dca.universal(i)
+
+
+@dataclass
+class _Pair:
+    fins: list[int] = field(default_factory=list)  # component indices (marks mean C)
+    infs: list[int] = field(default_factory=list)  # component indices (marks mean B); [] = Inf(true)
+
+
+# ---------------------------------------------------------------------------------------------
+# DNF over elements
+# ---------------------------------------------------------------------------------------------
+def _dnf(s: Store, n: int, limit: int) -> list[frozenset[int]]:
+    k = s.kind[n]
+    if n == s.tt:
+        return [frozenset()]
+    if n == s.ff:
+        return []
+    if k == OR:
+        out: list[frozenset[int]] = []
+        for c in s.data[n]:
+            out.extend(_dnf(s, c, limit))
+            if len(out) > limit:
+                raise TranslationLimit(f"more than {limit} clauses in the disjunctive normal form")
+        return _absorb(out)
+    if k == AND:
+        acc: list[frozenset[int]] = [frozenset()]
+        for c in s.data[n]:
+            acc = _absorb([a | b for a in acc for b in _dnf(s, c, limit)])
+            if len(acc) > limit:
+                raise TranslationLimit(f"more than {limit} clauses in the disjunctive normal form")
+        return acc
+    return [frozenset([n])]
+
+
+def _absorb(cl: list[frozenset[int]]) -> list[frozenset[int]]:
+    uniq = sorted(set(cl), key=len)
+    out: list[frozenset[int]] = []
+    for c in uniq:
+        if not any(o <= c for o in out):
+            out.append(c)
+    return out
+
+
+def _is_gf_cosafety(s: Store, n: int) -> bool:
+    return s.kind[n] == G and s.kind[s.data[n]] == F and s.is_cosafety(s.data[s.data[n]])
+
+
+# ---------------------------------------------------------------------------------------------
+# the construction
+# ---------------------------------------------------------------------------------------------
+def build_dra(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limits()) -> DRA:
+    """Translate the NNF formula ``phi`` of ``s`` over ``aps`` into a (not yet minimised) DRA."""
+    if len(aps) > limits.max_ap:
+        raise TranslationLimit(f"{len(aps)} atomic propositions: at most {limits.max_ap} are supported")
+    space = AfSpace(s, aps)
+    comps: list[Any] = []
+    pairs: list[_Pair] = []
+    dfa: int | None = None
+
+    clauses = _dnf(s, phi, limits.max_clauses)
+    cosafe: list[int] = []
+    groups: dict[frozenset[int], list[int]] = {}
+    pi_only: list[int] = []
+    rest: list[int] = []
+    for cl in clauses:
+        if all(s.is_cosafety(e) for e in cl):
+            cosafe.append(s.conj(cl))
+        elif all(s.is_sigma2(e) or s.is_pi2(e) for e in cl):
+            sig = frozenset(e for e in cl if s.is_sigma2(e))
+            pi = frozenset(cl - sig)
+            if not sig:
+                pi_only.append(s.conj(pi))
+            else:
+                groups.setdefault(pi, []).append(s.conj(sig))
+        else:
+            rest.append(s.conj(cl))
+
+    if cosafe:
+        comps.append(_DFA(space, s.disj(cosafe)))
+        dfa = 0
+
+    def add(c: Any) -> int:
+        comps.append(c)
+        return len(comps) - 1
+
+    def dba(pi: list[int]) -> int:
+        if all(_is_gf_cosafety(s, e) for e in pi):
+            return add(RoundRobinDBA(space, [s.data[s.data[e]] for e in pi]))
+        neg = s.negate(s.conj(pi))
+        return add(_Complement(BreakpointDCA(space, neg)))
+
+    for pi, sigmas in groups.items():
+        p = _Pair(fins=[add(BreakpointDCA(space, s.disj(sigmas)))])
+        if pi:
+            p.infs.append(dba(sorted(pi)))
+        pairs.append(p)
+    if pi_only:
+        if len(pi_only) == 1:
+            elems = sorted(s.data[pi_only[0]]) if s.kind[pi_only[0]] == AND else [pi_only[0]]
+            pairs.append(_Pair(infs=[dba(elems)]))
+        else:
+            pairs.append(_Pair(infs=[add(_Complement(BreakpointDCA(space, s.negate(s.disj(pi_only)))))]))
+    if rest:
+        pairs.extend(_master_pairs(s, space, s.disj(rest), add, limits))
+    if len(pairs) > limits.max_pairs:
+        raise TranslationLimit(f"{len(pairs)} Rabin pairs needed (at most {limits.max_pairs})")
+    return _explore(space, comps, pairs, dfa, aps, limits)
+
+
+def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, limits: Limits) -> list[_Pair]:
+    mus, nus = s.fixpoints_in_scope(nu)
+    n_guess = 1 << (len(mus) + len(nus))
+    if n_guess > limits.max_guesses:
+        raise TranslationLimit(
+            f"the formula alternates too much: {len(mus) + len(nus)} fixpoint subformulas to guess "
+            f"({n_guess} guesses, at most {limits.max_guesses})"
+        )
+    out: list[_Pair] = []
+    seen: set[tuple[Any, ...]] = set()
+    for xbits in itertools.product((0, 1), repeat=len(mus)):
+        xs = frozenset(m for m, b in zip(mus, xbits) if b)
+        for ybits in itertools.product((0, 1), repeat=len(nus)):
+            ys = frozenset(m for m, b in zip(nus, ybits) if b)
+            gf = [s.mu_rewrite(p, ys) for p in sorted(xs)]
+            if s.ff in gf:
+                continue
+            gf = sorted({g for g in gf if g != s.tt})
+            fg = s.conj(s.nu_rewrite(p, xs) for p in ys)
+            if fg == s.ff:
+                continue
+            key = (xs, tuple(gf), fg)
+            if key in seen:
+                continue
+            seen.add(key)
+            proj = (lambda xs_: (lambda p: s.nu_rewrite(p, xs_)))(xs)
+            p = _Pair(fins=[add(BreakpointDCA(space, nu, proj=proj, sigma2=False))])
+            if fg != s.tt:
+                p.fins.append(add(BreakpointDCA(space, s.mk(F, s.mk(G, fg)))))
+            if gf:
+                p.infs.append(add(RoundRobinDBA(space, gf)))
+            out.append(p)
+    return out
+
+
+def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | None,
+             aps: tuple[str, ...], limits: Limits) -> DRA:
+    k = len(aps)
+    n_codes = 1 << k
+    npairs = max(len(pairs), 1 if dfa is not None else 0)
+    TOP, BOT = ("top",), ("bot",)
+    top_marks = sum(inf_bit(i) for i in range(npairs)) if npairs else 0
+    bot_marks = sum(fin_bit(i) for i in range(npairs))
+
+    def classify(t: tuple[int, ...]) -> tuple[int, ...] | tuple[str]:
+        if dfa is not None and comps[dfa].universal(t[dfa]):
+            return TOP
+        alive = dfa is not None and not comps[dfa].dead(t[dfa])
+        for p in pairs:
+            if any(comps[c].dead(t[c]) for c in p.fins + p.infs):
+                continue
+            alive = True
+            if all(comps[c].universal(t[c]) for c in p.fins + p.infs):
+                return TOP
+        return t if alive else BOT
+
+    index: dict[Any, int] = {}
+    order: list[Any] = []
+
+    def sid(t: Any) -> int:
+        i = index.get(t)
+        if i is None:
+            i = len(order)
+            if i >= limits.max_states:
+                raise TranslationLimit(f"more than {limits.max_states} automaton states")
+            index[t] = i
+            order.append(t)
+        return i
+
+    sid(classify(tuple(c.initial() for c in comps)))
+    rows: list[tuple[np.ndarray, np.ndarray]] = []
+    i = 0
+    while i < len(order):
+        t = order[i]
+        i += 1
+        if t is TOP or t is BOT:
+            rows.append((np.full(n_codes, index[t], dtype=np.int64),
+                         np.full(n_codes, top_marks if t is TOP else bot_marks, dtype=np.int64)))
+            continue
+        tabs = [c.table(x) for c, x in zip(comps, t)]
+        succ = np.stack([d for d, _ in tabs], axis=0)  # (ncomp, codes)
+        marks = np.zeros(n_codes, dtype=np.int64)
+        for j, p in enumerate(pairs):
+            fin = np.zeros(n_codes, dtype=bool)
+            for c in p.fins:
+                fin |= tabs[c][1] != 0
+            if p.infs:
+                inf = np.ones(n_codes, dtype=bool)
+                for c in p.infs:
+                    inf &= tabs[c][1] != 0
+                if len(p.infs) > 1:  # pragma: no cover - one Büchi component per pair
+                    raise AssertionError("several Büchi components in one pair")
+            else:
+                inf = np.ones(n_codes, dtype=bool)
+            marks |= np.where(fin, fin_bit(j), 0) | np.where(inf, inf_bit(j), 0)
+        if dfa is not None and not pairs:
+            marks[:] = 0
+        uniq, inv = np.unique(succ, axis=1, return_inverse=True)
+        ids = np.array([sid(classify(tuple(col))) for col in uniq.T.tolist()], dtype=np.int64)
+        rows.append((ids[inv.ravel()], marks))
+    states = []
+    for dst, mk in rows:
+        groups: dict[tuple[int, int], list[int]] = {}
+        for code, (d, m) in enumerate(zip(dst.tolist(), mk.tolist())):
+            groups.setdefault((d, m), []).append(code)
+        es = []
+        for (d, m), codes in groups.items():
+            mask = np.zeros(n_codes, dtype=bool)
+            mask[codes] = True
+            es.append(Edge(mask_cubes(mask, k), d, m))
+        states.append(tuple(es))
+    return DRA(ap=aps, initial=0, num_pairs=npairs, edges=tuple(states))

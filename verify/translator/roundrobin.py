@@ -1,0 +1,90 @@
+"""Deterministic Büchi automata for conjunctions ``GF ψ_1 & ... & GF ψ_n`` of co-safety ψ_i.
+
+One tracker at a time: the state (i, t) follows the af-state t of ``F ψ_i``. When t reaches tt,
+the tracker of ψ_{i+1} starts on the same letter (so several can finish on one letter); when
+the last one finishes, the edge is marked and ψ_1's tracker restarts on the next letter. A run
+is marked infinitely often iff every ψ_i holds infinitely often. ``GF b & GF c`` needs two
+states.
+
+References
+----------
+Owl's ``DeterministicConstructions.GfCoSafety`` (round robin over co-safety trackers);
+Esparza, Křetínský, Sickert, J. ACM 2020, Section 6 (condition 2 of the Master Theorem).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .afstate import AfSpace
+from .formula import F
+
+__all__ = ["RoundRobinDBA"]
+
+
+class RoundRobinDBA:
+    """DBA for ``GF ψ_1 & ... & GF ψ_n``; mark 1 on an edge means "accepting".
+
+    Examples
+    --------
+    >>> from verify.translator.formula import Store
+    >>> s = Store()
+    >>> sp = AfSpace(s, ("b", "c"))
+    >>> rr = RoundRobinDBA(sp, [s.lit("b"), s.lit("c")])
+    >>> dst, mk = rr.table(rr.initial())   # codes: {}, {b}, {c}, {b, c}
+    >>> len(rr.states), mk.tolist()
+    (2, [0, 0, 0, 1])
+    """
+
+    def __init__(self, space: AfSpace, psis: list[int]) -> None:
+        if not psis:
+            raise ValueError("a round robin needs at least one GF condition")
+        self.space = space
+        self.start = [space.of_formula(space.s.mk(F, p)) for p in psis]
+        self.n = len(psis)
+        self.states: list[tuple[int, int]] = []
+        self._index: dict[tuple[int, int], int] = {}
+        self._table: dict[int, tuple[NDArray[np.int64], NDArray[np.int64]]] = {}
+        self.init = self._id((0, self.start[0]))
+
+    def _id(self, st: tuple[int, int]) -> int:
+        i = self._index.get(st)
+        if i is None:
+            i = len(self.states)
+            self.states.append(st)
+            self._index[st] = i
+        return i
+
+    def initial(self) -> int:
+        return self.init
+
+    def table(self, q: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        r = self._table.get(q)
+        if r is not None:
+            return r
+        i, t = self.states[q]
+        sp = self.space
+        succ = sp.successors(t)
+        n_codes = succ.shape[0]
+        dst = np.empty(n_codes, dtype=np.int64)
+        mk = np.zeros(n_codes, dtype=np.int64)
+        for c in range(n_codes):
+            j, t2 = i, int(succ[c])
+            while t2 == 1:
+                j += 1
+                if j == self.n:
+                    mk[c] = 1
+                    j, t2 = 0, self.start[0]
+                    break
+                t2 = int(sp.successors(self.start[j])[c])
+            dst[c] = self._id((j, t2))
+        r = (dst, mk)
+        self._table[q] = r
+        return r
+
+    def universal(self, q: int) -> bool:
+        return False
+
+    def dead(self, q: int) -> bool:
+        return self.states[q][1] == 0
