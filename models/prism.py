@@ -182,35 +182,42 @@ def _to_game(file: str, model, prog, mtype: str, players: tuple[str, ...], ctrl:
         owner = np.full(S, Owner.CONTROLLER, dtype=np.int8)
     else:
         owner = np.full(S, Owner.NATURE, dtype=np.int8)
-    # choices and entries
-    row_start = np.empty(S + 1, dtype=np.int64)
-    trivial = tm.has_trivial_row_grouping
-    for s in range(S):
-        row_start[s] = s if trivial else tm.get_row_group_start(s)
-    row_start[S] = tm.nr_rows
-    R = int(row_start[S])
-    has_cl = model.has_choice_labeling()
+    # choices and entries (bulk: one pass over the matrix entries, row lengths per row)
+    R = int(tm.nr_rows)
+    if tm.has_trivial_row_grouping:
+        row_start = np.arange(S + 1, dtype=np.int64)
+    else:
+        row_start = np.fromiter((tm.get_row_group_start(s) for s in range(S)), dtype=np.int64, count=S)
+        row_start = np.append(row_start, R)
+    lengths = np.fromiter((len(tm.get_row(r)) for r in range(R)), dtype=np.int64, count=R)
+    entry_start = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
+    entries = list(tm)
+    successor = np.fromiter((e.column for e in entries), dtype=np.int64, count=len(entries))
+    probability = np.fromiter((float(e.value) for e in entries), dtype=np.float64, count=len(entries))
+    # action names: the command labels of every choice ("tau" for unlabelled commands)
+    row_labels: list[list[str]] = [[] for _ in range(R)]
+    if model.has_choice_labeling():
+        cl = model.choice_labeling
+        for name in sorted(cl.get_labels()):
+            for r in cl.get_choices(name):
+                row_labels[r].append(name)
     actions: dict[str, int] = {}
-    action = np.empty(R, dtype=np.int32)
-    entry_start = np.empty(R + 1, dtype=np.int64)
-    succ: list[int] = []
-    prob: list[float] = []
-    for r in range(R):
-        entry_start[r] = len(succ)
-        for e in tm.get_row(r):
-            succ.append(int(e.column))
-            prob.append(float(e.value()) if callable(e.value) else float(e.value))
-        names = sorted(model.choice_labeling.get_labels_of_choice(r)) if has_cl else []
-        action[r] = actions.setdefault("+".join(names) if names else "tau", len(actions))
-    entry_start[R] = len(succ)
-    # letters: L(s) on every entry leaving s
-    letters: dict[frozenset[str], int] = {}
-    state_letter = np.empty(S, dtype=np.int32)
-    for s in range(S):
-        lab = frozenset(model.labeling.get_labels_of_state(s)) - _STORM_LABELS
-        state_letter[s] = letters.setdefault(lab, len(letters))
+    action = np.fromiter(
+        (actions.setdefault("+".join(ls) if ls else "tau", len(actions)) for ls in row_labels), dtype=np.int32, count=R
+    )
+    # letters: L(s) on every entry leaving s (label sets as bit masks; one column per 62 labels)
+    mask = np.zeros((S, len(ap) // 62 + 1), dtype=np.int64)
+    for k, name in enumerate(ap):
+        if model.labeling.contains_label(name):
+            idx = np.fromiter(model.labeling.get_states(name), dtype=np.int64)
+            mask[idx, k // 62] |= np.int64(1) << (k % 62)
+    uniq, state_letter = np.unique(mask, axis=0, return_inverse=True)
+    state_letter = state_letter.reshape(-1)
+    letters = tuple(
+        frozenset(a for k, a in enumerate(ap) if (int(m[k // 62]) >> (k % 62)) & 1) for m in uniq
+    )
     choice_state = np.repeat(np.arange(S), np.diff(row_start))
-    letter = np.repeat(state_letter[choice_state], np.diff(entry_start)).astype(np.int32)
+    letter = np.repeat(state_letter.astype(np.int32)[choice_state], lengths).astype(np.int32)
     vals = model.state_valuations if model.has_state_valuations() else None
     names_ = tuple(f"state {s} {vals.to_string(s)}" if vals is not None else f"state {s}" for s in range(S))
     others = [p for p in players if p != ctrl]
@@ -220,10 +227,10 @@ def _to_game(file: str, model, prog, mtype: str, players: tuple[str, ...], ctrl:
         row_start=row_start,
         action=action,
         entry_start=entry_start,
-        successor=np.asarray(succ, dtype=np.int64),
-        probability=np.asarray(prob, dtype=np.float64),
+        successor=successor,
+        probability=probability,
         letter=letter,
-        letters=tuple(letters),
+        letters=letters,
         ap=ap,
         action_names=tuple(actions),
         initial=np.asarray(sorted(int(i) for i in model.initial_states), dtype=np.int64),

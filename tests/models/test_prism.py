@@ -124,3 +124,19 @@ def test_dtmc_is_a_nature_only_game():
 def test_missing_file():
     with pytest.raises(OSError):
         load("nope.smg")
+
+
+def test_many_labels(tmp_path):
+    """More labels than fit in one 62-bit mask: every state still gets exactly its labels."""
+    labels = "\n".join(f'label "l{k}" = x={k % 5};' for k in range(70))
+    p = tmp_path / "many.prism"
+    p.write_text(f"dtmc\nmodule m\n  x : [0..4] init 0;\n  [] true -> 0.5:(x'=mod(x+1,5)) + 0.5:(x'=x);\n"
+                 f"endmodule\n{labels}\n")
+    from models.prism import load_prism
+
+    g = load_prism(p).game
+    assert len(g.ap) == 70 and len(g.letters) == 5
+    for s in range(g.num_states):
+        x = int(re.search(r"x=(\d)", g.state_names[s]).group(1))
+        for e in g.entries(int(g.row_start[s])):
+            assert g.letter_of(e) == {f"l{k}" for k in range(70) if k % 5 == x}
