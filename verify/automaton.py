@@ -36,6 +36,8 @@ __all__ = [
     "mask_cubes",
     "MAX_ENUM_AP",
     "StateBasedDRA",
+    "bits_cubes",
+    "table_edges",
 ]
 
 #: Most propositions for which letters are enumerated explicitly (2^k codes).
@@ -86,18 +88,31 @@ def mask_cubes(mask: NDArray[np.bool_], k: int) -> tuple[Cube, ...]:
     >>> mask_cubes(np.ones(4, dtype=bool), 2)
     ((0, 0),)
     """
+    bits = int.from_bytes(np.packbits(np.asarray(mask, dtype=bool), bitorder="little").tobytes(), "little")
+    return bits_cubes(bits, k)
+
+
+def bits_cubes(bits: int, k: int) -> tuple[Cube, ...]:
+    """:func:`mask_cubes` of a letter set given as an int (bit ``code`` set iff letter ``code``
+    is in the set).
+
+    >>> bits_cubes(0b1010, 2), bits_cubes(0b0001, 2)
+    (((1, 0),), ((0, 3),))
+    """
     out: list[Cube] = []
 
-    def rec(m: NDArray[np.bool_], var: int, pos: int, neg: int) -> None:
-        if not m.any():
+    def rec(b: int, var: int, pos: int, neg: int) -> None:
+        if b == 0:
             return
-        if m.all():
+        n = 1 << (var + 1)
+        if b == (1 << n) - 1:
             out.append((pos, neg))
             return
-        half = m.shape[0] // 2
-        lo, hi = m[:half], m[half:]
+        half = n >> 1
+        lo = b & ((1 << half) - 1)
+        hi = b >> half
         both = lo & hi
-        if both.any():
+        if both:
             rec(both, var - 1, pos, neg)
             rec(hi & ~both, var - 1, pos | (1 << var), neg)
             rec(lo & ~both, var - 1, pos, neg | (1 << var))
@@ -105,8 +120,17 @@ def mask_cubes(mask: NDArray[np.bool_], k: int) -> tuple[Cube, ...]:
             rec(hi, var - 1, pos | (1 << var), neg)
             rec(lo, var - 1, pos, neg | (1 << var))
 
-    rec(np.asarray(mask, dtype=bool), k - 1, 0, 0)
+    rec(bits, k - 1, 0, 0)
     return tuple(out)
+
+
+def table_edges(dst_row: Sequence[int], marks_row: Sequence[int], k: int) -> tuple[Edge, ...]:
+    """Edges of one state from its successor and marks over all ``2^k`` letter codes (one edge
+    per (successor, marks), guards as disjoint cubes)."""
+    groups: dict[tuple[int, int], int] = {}
+    for code, key in enumerate(zip(dst_row, marks_row)):
+        groups[key] = groups.get(key, 0) | (1 << code)
+    return tuple(Edge(bits_cubes(b, k), int(d), int(m)) for (d, m), b in groups.items())
 
 
 @dataclass(frozen=True)
@@ -354,6 +378,27 @@ class DRA:
             origin=np.array([q for q, _ in order], dtype=np.int64),
             marks=np.array([m for _, m in order], dtype=np.int64),
         )
+
+    @staticmethod
+    def from_table(
+        ap: Sequence[str],
+        dst: NDArray[np.int64],
+        marks: NDArray[np.int64],
+        initial: int,
+        num_pairs: int,
+        name: str = "",
+    ) -> DRA:
+        """Build a DRA from successor and marks tables of shape ``(Q, 2^k)`` over letter codes.
+
+        >>> a = DRA.from_table(("p",), np.array([[0, 0]]), np.array([[0, 2]]), 0, 1)
+        >>> a.step(0, {"p"}), a.num_states
+        ((0, 2), 1)
+        """
+        ap = tuple(ap)
+        k = len(ap)
+        d, m = np.asarray(dst).tolist(), np.asarray(marks).tolist()
+        edges = tuple(table_edges(d[q], m[q], k) for q in range(len(d)))
+        return DRA(ap=ap, initial=int(initial), num_pairs=num_pairs, edges=edges, name=name)
 
     @staticmethod
     def from_function(

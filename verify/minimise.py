@@ -4,7 +4,8 @@
 * :func:`strip_transient_marks` removes the marks of edges that leave their strongly connected
   component: such an edge is taken at most once on a run, so its marks cannot influence a Rabin
   condition (which looks only at edges taken infinitely often).
-* :func:`drop_useless_pairs` removes pairs whose B set is empty or contained in their C set.
+* :func:`drop_useless_pairs` removes pairs whose B set is contained in their C set, and pairs
+  subsumed by another pair (a smaller C and a larger B).
 * :func:`minimise` applies the three, then merges states by the coarsest bisimulation that
   respects marks: states q, q' are equivalent iff for every letter their edges carry the same
   marks and lead to equivalent states (Moore's partition refinement on the letter table). Runs of
@@ -23,31 +24,13 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .automaton import DRA, AutomatonError, Edge, fin_bit, inf_bit, mask_cubes
+from .automaton import DRA, AutomatonError, fin_bit, inf_bit
 
-__all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise"]
+__all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables"]
 
 
 def _rebuild(dra: DRA, dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int | None = None) -> DRA:
-    k = len(dra.ap)
-    states = []
-    for q in range(dst.shape[0]):
-        groups: dict[tuple[int, int], list[int]] = {}
-        for code, (d, m) in enumerate(zip(dst[q].tolist(), marks[q].tolist())):
-            groups.setdefault((d, m), []).append(code)
-        es = []
-        for (d, m), codes in groups.items():
-            mask = np.zeros(1 << k, dtype=bool)
-            mask[codes] = True
-            es.append(Edge(mask_cubes(mask, k), d, m))
-        states.append(tuple(es))
-    return DRA(
-        ap=dra.ap,
-        initial=initial,
-        num_pairs=dra.num_pairs if num_pairs is None else num_pairs,
-        edges=tuple(states),
-        name=dra.name,
-    )
+    return DRA.from_table(dra.ap, dst, marks, initial, dra.num_pairs if num_pairs is None else num_pairs, dra.name)
 
 
 def _table(dra: DRA) -> tuple[np.ndarray, np.ndarray]:
@@ -69,6 +52,98 @@ def _reachable(dst: np.ndarray, initial: int) -> np.ndarray:
     return seen
 
 
+def _scc(dst: np.ndarray) -> np.ndarray:
+    n = dst.shape[0]
+    rows = np.repeat(np.arange(n), dst.shape[1])
+    g = csr_matrix((np.ones(rows.shape[0], dtype=np.int8), (rows, dst.ravel())), shape=(n, n))
+    return connected_components(g, directed=True, connection="strong")[1]
+
+
+# -- table-level operations: (dst, marks, initial, num_pairs) -> same ------------------------------
+Tables = tuple[np.ndarray, np.ndarray, int, int]
+
+
+def trim_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    keep = _reachable(dst, initial)
+    if keep.all():
+        return dst, marks, initial, num_pairs
+    new = np.cumsum(keep) - 1
+    return new[dst[keep]], marks[keep], int(new[initial]), num_pairs
+
+
+def strip_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    comp = _scc(dst)
+    transient = comp[:, None] != comp[dst]
+    return dst, np.where(transient, 0, marks), initial, num_pairs
+
+
+def drop_pairs_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    """Drop pairs with no edge in B_i outside C_i, and pairs identical to or subsumed by another
+    (C_j ⊆ C_i and B_j ⊇ B_i edge-wise: pair i accepts nothing that pair j does not)."""
+    fins = [(marks >> (2 * i)) & 1 != 0 for i in range(num_pairs)]
+    infs = [(marks >> (2 * i + 1)) & 1 != 0 for i in range(num_pairs)]
+    keep: list[int] = []
+    for i in range(num_pairs):
+        if not (infs[i] & ~fins[i]).any():
+            continue
+        subsumed = False
+        for j in range(num_pairs):
+            if j == i or not (infs[j] & ~fins[j]).any():
+                continue
+            if not (fins[j] & ~fins[i]).any() and not (infs[i] & ~infs[j]).any():
+                same = not (fins[i] & ~fins[j]).any() and not (infs[j] & ~infs[i]).any()
+                if not same or j < i:  # identical pairs: keep the first
+                    subsumed = True
+                    break
+        if not subsumed:
+            keep.append(i)
+    if len(keep) == num_pairs:
+        return dst, marks, initial, num_pairs
+    new = np.zeros_like(marks)
+    for j, i in enumerate(keep):
+        new |= np.where(fins[i], fin_bit(j), 0)
+        new |= np.where(infs[i], inf_bit(j), 0)
+    return dst, new, initial, len(keep)
+
+
+def quotient_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    """Quotient by the coarsest mark-respecting bisimulation (Moore's refinement)."""
+    n = dst.shape[0]
+    _, block = np.unique(marks, axis=0, return_inverse=True)
+    block = block.ravel()
+    count = int(block.max()) + 1
+    while True:
+        sig = np.concatenate([block[:, None], block[dst]], axis=1)
+        _, nb = np.unique(sig, axis=0, return_inverse=True)
+        nb = nb.ravel()
+        c = int(nb.max()) + 1
+        block = nb
+        if c == count:
+            break
+        count = c
+    if count == n:
+        return dst, marks, initial, num_pairs
+    # renumber blocks in order of first occurrence from the initial state's BFS order
+    order: dict[int, int] = {}
+    for q in range(n):
+        order.setdefault(int(block[q]), len(order))
+    ren = np.array([order[int(b)] for b in block], dtype=np.int64)
+    reps = np.zeros(count, dtype=np.int64)
+    for q in range(n - 1, -1, -1):
+        reps[ren[q]] = q
+    return ren[dst[reps]], marks[reps], int(ren[initial]), num_pairs
+
+
+def minimise_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    """:func:`minimise` on tables (shape ``(Q, 2^k)``); the translator's fast path."""
+    t = trim_tables(dst, marks, initial, num_pairs)
+    t = drop_pairs_tables(*strip_tables(*t))
+    t = quotient_tables(*t)
+    # merging states can make more marks transient and more pairs redundant: once more
+    t = quotient_tables(*drop_pairs_tables(*strip_tables(*t)))
+    return t
+
+
 def trim(dra: DRA) -> DRA:
     """The reachable part of ``dra``, states renumbered in increasing order of their old number.
 
@@ -78,51 +153,28 @@ def trim(dra: DRA) -> DRA:
     1
     """
     dst, marks = _table(dra)
-    keep = _reachable(dst, dra.initial)
-    if keep.all():
-        return dra
-    new = np.cumsum(keep) - 1
-    return _rebuild(dra, new[dst[keep]], marks[keep], int(new[dra.initial]))
-
-
-def _scc(dst: np.ndarray) -> np.ndarray:
-    n = dst.shape[0]
-    rows = np.repeat(np.arange(n), dst.shape[1])
-    g = csr_matrix((np.ones(rows.shape[0], dtype=np.int8), (rows, dst.ravel())), shape=(n, n))
-    return connected_components(g, directed=True, connection="strong")[1]
+    d, m, i, p = trim_tables(dst, marks, dra.initial, dra.num_pairs)
+    return dra if d.shape[0] == dst.shape[0] else _rebuild(dra, d, m, i, p)
 
 
 def strip_transient_marks(dra: DRA) -> DRA:
     """Remove the marks of edges between different strongly connected components."""
     dst, marks = _table(dra)
-    comp = _scc(dst)
-    transient = comp[:, None] != comp[dst]
-    if not (transient & (marks != 0)).any():
-        return dra
-    marks = np.where(transient, 0, marks)
-    return _rebuild(dra, dst, marks, dra.initial)
+    d, m, i, p = strip_tables(dst, marks, dra.initial, dra.num_pairs)
+    return dra if (m == marks).all() else _rebuild(dra, d, m, i, p)
 
 
 def drop_useless_pairs(dra: DRA) -> DRA:
-    """Remove pairs that can never accept: no edge is in B_i without also being in C_i."""
+    """Remove pairs that can never accept (no edge in B_i outside C_i) and pairs subsumed by
+    another pair."""
     dst, marks = _table(dra)
-    keep = []
-    for i in range(dra.num_pairs):
-        good = (marks & inf_bit(i) != 0) & (marks & fin_bit(i) == 0)
-        if good.any():
-            keep.append(i)
-    if len(keep) == dra.num_pairs:
-        return dra
-    new = np.zeros_like(marks)
-    for j, i in enumerate(keep):
-        new |= np.where(marks & fin_bit(i) != 0, fin_bit(j), 0)
-        new |= np.where(marks & inf_bit(i) != 0, inf_bit(j), 0)
-    return _rebuild(dra, dst, new, dra.initial, num_pairs=len(keep))
+    d, m, i, p = drop_pairs_tables(dst, marks, dra.initial, dra.num_pairs)
+    return dra if p == dra.num_pairs else _rebuild(dra, d, m, i, p)
 
 
 def minimise(dra: DRA) -> DRA:
     """Trim, strip transient marks, drop useless pairs, then quotient by the coarsest
-    mark-respecting bisimulation. The result accepts the same language.
+    mark-respecting bisimulation (twice: merging can expose more). Same language.
 
     Examples
     --------
@@ -135,30 +187,6 @@ def minimise(dra: DRA) -> DRA:
     >>> m.num_states, m.step(0, {"p"})
     (1, (0, 2))
     """
-    dra = drop_useless_pairs(strip_transient_marks(trim(dra)))
     dst, marks = _table(dra)
-    n = dst.shape[0]
-    # initial partition: by the marks row (Moore: by outputs)
-    _, block = np.unique(marks, axis=0, return_inverse=True)
-    block = block.ravel()
-    count = int(block.max()) + 1
-    while True:
-        sig = np.concatenate([block[:, None], block[dst], marks], axis=1)
-        _, nb = np.unique(sig, axis=0, return_inverse=True)
-        nb = nb.ravel()
-        c = int(nb.max()) + 1
-        block = nb
-        if c == count:
-            break
-        count = c
-    if count == n:
-        return dra
-    # renumber blocks in order of first occurrence (keeps the initial state's block first-ish)
-    order: dict[int, int] = {}
-    for q in range(n):
-        order.setdefault(int(block[q]), len(order))
-    ren = np.array([order[int(b)] for b in block], dtype=np.int64)
-    reps = np.zeros(count, dtype=np.int64)
-    for q in range(n - 1, -1, -1):
-        reps[ren[q]] = q
-    return _rebuild(dra, ren[dst[reps]], marks[reps], int(ren[dra.initial]))
+    d, m, i, p = minimise_tables(dst, marks, dra.initial, dra.num_pairs)
+    return _rebuild(dra, d, m, i, p)

@@ -18,9 +18,9 @@ from __future__ import annotations
 from typing import Any
 
 from ..automaton import DRA
-from ..minimise import minimise
+from ..minimise import minimise_tables
 from .formula import Store, TranslationLimit, from_ast
-from .normalform import Limits, build_dra
+from .normalform import Limits, build_tables
 
 __all__ = ["translate_own", "Limits", "TranslationLimit"]
 
@@ -57,7 +57,8 @@ def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize
     store = Store()
     phi = from_ast(store, f)
     aps = tuple(sorted(atoms(f)))
-    dra = build_dra(store, phi, aps, Limits(max_states=max_states, **limits))
+    tables = build_tables(store, phi, aps, Limits(max_states=max_states, **limits))
+    if minimize:
+        tables = minimise_tables(*tables)
     text = formula if isinstance(formula, str) else str(formula)
-    dra = minimise(dra) if minimize else dra
-    return DRA(ap=dra.ap, initial=dra.initial, num_pairs=dra.num_pairs, edges=dra.edges, name=text)
+    return DRA.from_table(aps, *tables, name=text)

@@ -37,13 +37,13 @@ from typing import Any
 
 import numpy as np
 
-from ..automaton import DRA, Edge, fin_bit, inf_bit, mask_cubes
+from ..automaton import DRA, fin_bit, inf_bit
 from .afstate import AfSpace
 from .breakpoint import BreakpointDCA
 from .formula import AND, F, G, OR, Store, TranslationLimit
 from .roundrobin import RoundRobinDBA
 
-__all__ = ["build_dra", "Limits"]
+__all__ = ["build_dra", "build_tables", "Limits"]
 
 
 @dataclass(frozen=True)
@@ -172,6 +172,12 @@ def _is_gf_cosafety(s: Store, n: int) -> bool:
 # ---------------------------------------------------------------------------------------------
 def build_dra(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limits()) -> DRA:
     """Translate the NNF formula ``phi`` of ``s`` over ``aps`` into a (not yet minimised) DRA."""
+    return DRA.from_table(aps, *build_tables(s, phi, aps, limits))
+
+
+def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limits()
+                 ) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """:func:`build_dra` as tables ``(dst, marks, initial, num_pairs)`` over letter codes."""
     if len(aps) > limits.max_ap:
         raise TranslationLimit(f"{len(aps)} atomic propositions: at most {limits.max_ap} are supported")
     space = AfSpace(s, aps)
@@ -265,7 +271,7 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, limits: Limits) -
 
 
 def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | None,
-             aps: tuple[str, ...], limits: Limits) -> DRA:
+             aps: tuple[str, ...], limits: Limits) -> tuple[np.ndarray, np.ndarray, int, int]:
     k = len(aps)
     n_codes = 1 << k
     npairs = max(len(pairs), 1 if dfa is not None else 0)
@@ -329,15 +335,6 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
         uniq, inv = np.unique(succ, axis=1, return_inverse=True)
         ids = np.array([sid(classify(tuple(col))) for col in uniq.T.tolist()], dtype=np.int64)
         rows.append((ids[inv.ravel()], marks))
-    states = []
-    for dst, mk in rows:
-        groups: dict[tuple[int, int], list[int]] = {}
-        for code, (d, m) in enumerate(zip(dst.tolist(), mk.tolist())):
-            groups.setdefault((d, m), []).append(code)
-        es = []
-        for (d, m), codes in groups.items():
-            mask = np.zeros(n_codes, dtype=bool)
-            mask[codes] = True
-            es.append(Edge(mask_cubes(mask, k), d, m))
-        states.append(tuple(es))
-    return DRA(ap=aps, initial=0, num_pairs=npairs, edges=tuple(states))
+    dst = np.stack([d for d, _ in rows])
+    mk = np.stack([m for _, m in rows])
+    return dst, mk, 0, npairs
