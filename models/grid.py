@@ -212,7 +212,10 @@ class GridLayout:
         return int(np.sum(self.cell_state >= 0))
 
     def controller_state(self, cell: Cell) -> int:
-        s = int(self.cell_state[cell])
+        r, c = int(cell[0]), int(cell[1])
+        if not (0 <= r < self.shape[0] and 0 <= c < self.shape[1]):
+            raise ValueError(f"cell {cell} lies outside the {self.shape[0]} x {self.shape[1]} grid")
+        s = int(self.cell_state[r, c])
         if s < 0:
             raise ValueError(f"cell {cell} is an obstacle")
         return s

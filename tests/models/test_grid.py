@@ -70,6 +70,9 @@ def test_next_to_an_obstacle():
     assert gg.game.counts()["controller"] == 8 and gg.layout.cell_state[1, 2] == -1
     with pytest.raises(ValueError, match="obstacle"):
         gg.layout.controller_state((1, 2))
+    for outside in ((-1, 0), (0, 3), (3, 0)):  # a negative index must not wrap around
+        with pytest.raises(ValueError, match="outside the 3 x 3 grid"):
+            gg.layout.controller_state(outside)
 
 
 def test_absorbing_cell():
