@@ -169,7 +169,8 @@ def test_deep_nesting_is_an_error_not_a_crash():
     text = "(" * 5000 + "a" + ")" * 5000
     with pytest.raises(ParseError, match="nested parentheses"):
         parse(text)
-    assert parse("(" * 50 + "a" + ")" * 50) == a
+    assert parse("(" * 900 + "a" + ")" * 900) == a
+    assert parse("a -> (" * 900 + "b" + ")" * 900).__class__ is Implies
 
 
 def test_long_chains_parse_without_recursion():

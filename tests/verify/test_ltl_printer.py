@@ -71,3 +71,16 @@ def test_storm_parses_to_storm_output(text):
     import stormpy
     props = stormpy.parse_properties(f"P=? [ {to_storm(parse(text))} ]")
     assert len(props) == 1
+
+
+def test_deep_formulas_do_not_recurse():
+    """Expanded bounded operators are thousands of levels deep; every pass is iterative."""
+    from verify.ltl.lasso import holds
+    from verify.ltl.nnf import nnf
+    from verify.ltl.simplify import simplify
+    f = parse("G(a -> F[0..800] b) & X[3000] !c")
+    g = expand_bounded(f)
+    assert parse(to_string(g)) == g
+    for h in (nnf(g), simplify(g)):
+        assert holds(h, [{"a"}], [set(), {"b"}]) and not holds(h, [{"a"}], [set()])
+    assert to_storm(g).count("X") == 3000 + 800

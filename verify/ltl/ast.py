@@ -3,7 +3,10 @@
 Every node is a frozen dataclass; two formulas are equal iff they have the same tree. ``And`` and
 ``Or`` are n-ary and flatten nested nodes of their own kind on construction, so
 ``And((a, And((b, c)))) == And((a, b, c))``. Hashes are computed once per node (children's hashes
-are cached), so formulas are cheap dictionary keys even when large.
+are cached), so formulas are cheap dictionary keys even when large; equality compares hashes
+first and walks the trees without recursion, so formulas thousands of levels deep (expanded
+bounded operators) work everywhere. Every pass in :mod:`verify.ltl` is bottom-up over
+:func:`subformulas`, never recursive.
 
 Bounded operators are kept as nodes so that printing round-trips: ``NextN(n, f)`` is ``X[n] f``,
 ``BoundedFinally(lo, hi, f)`` is ``F[lo..hi] f`` and ``BoundedGlobally(lo, hi, f)`` is
@@ -58,6 +61,16 @@ class FormulaLimitError(FormulaError):
     """A formula (or its bounded-operator expansion) exceeds a configured size limit."""
 
 
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
+def _field_names(cls: type) -> tuple[str, ...]:
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(f.name for f in fields(cls))
+    return names
+
+
 class Formula:
     """Base class of all LTL formula nodes."""
 
@@ -66,11 +79,36 @@ class Formula:
     _child_fields: ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "_h", hash((type(self).__name__,) + tuple(
-            getattr(self, f.name) for f in fields(self))))  # type: ignore[arg-type]
+        names = _field_names(type(self))
+        object.__setattr__(self, "_h", hash((type(self).__name__,) + tuple(getattr(self, n) for n in names)))
 
     def __hash__(self) -> int:
         return self._h  # type: ignore[attr-defined]
+
+    def __eq__(self, other: object) -> bool:
+        """Structural equality, iterative (deep formulas do not hit the recursion limit)."""
+        if self is other:
+            return True
+        if not isinstance(other, Formula):
+            return NotImplemented
+        stack: list[tuple[object, object]] = [(self, other)]
+        while stack:
+            x, y = stack.pop()
+            if x is y:
+                continue
+            if type(x) is not type(y) or x._h != y._h:  # type: ignore[attr-defined]
+                return False
+            for n in _field_names(type(x)):
+                a, b = getattr(x, n), getattr(y, n)
+                if isinstance(a, Formula):
+                    stack.append((a, b))
+                elif isinstance(a, tuple):
+                    if len(a) != len(b):
+                        return False
+                    stack.extend(zip(a, b))
+                elif a != b:
+                    return False
+        return True
 
     def __and__(self, other: Formula) -> Formula:
         return And((self, other))
@@ -96,27 +134,21 @@ def _check_int(value: object, where: str) -> None:
         raise FormulaError(f"{where}: expected a non-negative int, got {value!r}")
 
 
-@dataclass(frozen=True, eq=True, repr=True)
+@dataclass(frozen=True, eq=False)
 class TrueF(Formula):
     """The constant ``true``."""
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
 
-
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class FalseF(Formula):
     """The constant ``false``."""
-
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
 
 
 TRUE: Formula = TrueF()
 FALSE: Formula = FalseF()
 
 
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Atom(Formula):
     """An atomic proposition ``name`` (any non-empty string without ``"`` or a line break)."""
 
@@ -126,9 +158,6 @@ class Atom(Formula):
         if not isinstance(self.name, str) or not self.name or any(ch in self.name for ch in '"\n\r'):
             raise FormulaError(f"bad atomic proposition name {self.name!r}")
         Formula.__post_init__(self)
-
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
 
 
 def _unary(cls: type) -> type:
@@ -176,86 +205,65 @@ def _nary(cls: type) -> type:
 
 
 @_unary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Not(Formula):
     """``! arg``."""
 
     arg: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_nary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class And(Formula):
     """``args[0] & args[1] & ...`` (at least two arguments, flattened)."""
 
     args: tuple[Formula, ...]
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_nary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Or(Formula):
     """``args[0] | args[1] | ...`` (at least two arguments, flattened)."""
 
     args: tuple[Formula, ...]
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_binary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Implies(Formula):
     """``left -> right``."""
 
     left: Formula
     right: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_binary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Equiv(Formula):
     """``left <-> right``."""
 
     left: Formula
     right: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_binary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Xor(Formula):
     """``left xor right``."""
 
     left: Formula
     right: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_unary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Next(Formula):
     """``X arg``: arg holds at the next position."""
 
     arg: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
 
-
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class NextN(Formula):
     """``X[n] arg``: arg holds n positions ahead (``X[0] f`` is ``f``)."""
 
@@ -268,78 +276,57 @@ class NextN(Formula):
         _check_formula(self.arg, "NextN")
         Formula.__post_init__(self)
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_unary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Finally(Formula):
     """``F arg``: eventually."""
 
     arg: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_unary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Globally(Formula):
     """``G arg``: always."""
 
     arg: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_binary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Until(Formula):
     """``left U right`` (strong until)."""
 
     left: Formula
     right: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_binary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class Release(Formula):
     """``left R right`` (weak release, the dual of U)."""
 
     left: Formula
     right: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_binary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class WeakUntil(Formula):
     """``left W right`` = ``(left U right) | G left``."""
 
     left: Formula
     right: Formula
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
-
 
 @_binary
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class StrongRelease(Formula):
     """``left M right`` = ``right U (left & right)`` (the dual of W)."""
 
     left: Formula
     right: Formula
-
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
 
 
 def _bounded_post_init(self: Formula, name: str) -> None:
@@ -351,7 +338,7 @@ def _bounded_post_init(self: Formula, name: str) -> None:
     Formula.__post_init__(self)
 
 
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class BoundedFinally(Formula):
     """``F[lo..hi] arg``: arg holds at some position lo..hi steps ahead (both included).
 
@@ -366,11 +353,8 @@ class BoundedFinally(Formula):
     def __post_init__(self) -> None:
         _bounded_post_init(self, "F")
 
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
 
-
-@dataclass(frozen=True, eq=True)
+@dataclass(frozen=True, eq=False)
 class BoundedGlobally(Formula):
     """``G[lo..hi] arg``: arg holds at every position lo..hi steps ahead (both included)."""
 
@@ -381,9 +365,6 @@ class BoundedGlobally(Formula):
 
     def __post_init__(self) -> None:
         _bounded_post_init(self, "G")
-
-    def __hash__(self) -> int:
-        return self._h  # type: ignore[attr-defined]
 
 
 # --------------------------------------------------------------------------------------------

@@ -88,12 +88,11 @@ def evaluate(f: Formula, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterab
     succ = list(range(1, n)) + [len(u)]
     positions = range(n)
 
+    lu, lv = len(u), len(v)
+
     def ahead(k: int) -> list[int]:
-        """Position k successor steps ahead of every position."""
-        pos = list(positions)
-        for _ in range(k):
-            pos = [succ[p] for p in pos]
-        return pos
+        """The position k successor steps ahead of every position (closed form of succ^k)."""
+        return [i + k if i + k < n else lu + (i + k - lu) % lv for i in positions]
 
     val: dict[Formula, list[bool]] = {}
     for g in subformulas(f):

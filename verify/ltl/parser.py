@@ -65,6 +65,7 @@ verify.ltl.parser.ParseError: column 7: expected ')' but found end of formula in
 from __future__ import annotations
 
 import re
+import sys
 from dataclasses import dataclass
 
 from .ast import (
@@ -77,8 +78,8 @@ __all__ = ["parse", "ParseError", "DEFAULT_MAX_BOUND", "DEFAULT_MAX_DEPTH", "KEY
 
 #: Largest number accepted in ``X[n]``, ``F[i..j]``, ``G[i..j]`` and ``F<=k``.
 DEFAULT_MAX_BOUND = 10_000
-#: Deepest parenthesis nesting accepted.
-DEFAULT_MAX_DEPTH = 100
+#: Deepest parenthesis nesting accepted (the parser recurses about 5 frames per level).
+DEFAULT_MAX_DEPTH = 1000
 
 KEYWORDS = frozenset({"true", "false", "True", "False", "TRUE", "FALSE", "xor",
                       "U", "R", "V", "W", "M", "X", "F", "G"})
@@ -387,9 +388,16 @@ def parse(text: str, *, max_bound: int = DEFAULT_MAX_BOUND, max_depth: int = DEF
     if not isinstance(text, str):
         raise TypeError(f"parse() needs a str, got {type(text).__name__}")
     p = _Parser(text, max_bound, max_depth)
+    old_limit = sys.getrecursionlimit()
+    need = 8 * max_depth + 500  # Python 3.11 frames do not use the C stack, so this is safe
     try:
+        if need > old_limit:
+            sys.setrecursionlimit(need)
         return p.formula()
     except RecursionError:  # pragma: no cover - the depth limit should catch this first
         raise ParseError(text, 1, "a less deeply nested formula", "too deep a nesting") from None
     except FormulaError as e:  # a node rejected its arguments
         raise ParseError(text, p.peek().pos + 1, "a well-formed formula", str(e)) from None
+    finally:
+        if need > old_limit:
+            sys.setrecursionlimit(old_limit)
