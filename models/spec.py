@@ -356,6 +356,8 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
             for k, c in enumerate(cells):
                 if c in obstacles:
                     raise ctx.error(f"{key}[{k}]", f"cell {list(c)} is an obstacle and cannot carry labels")
+        if not cells:
+            raise ctx.error(key, f"label {lab!r} is on no cell (a grid's propositions are the labels of its cells)")
         for c in cells:
             cell_labels.setdefault(c, set()).add(lab)
     label_names = set(labels)

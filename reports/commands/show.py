@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import re
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     for line in summary_lines(model):
         print(line)
     if model.grid is not None:
-        out = Path(args.out) if args.out else Path(f"{model.name}.png")
+        out = Path(args.out) if args.out else Path(re.sub(r"[^A-Za-z0-9_.-]", "_", model.name) + ".png")
         write_atomic(out, render_grid_png(model.grid.world, title=model.name))
         print(f"picture: {out}")
     return 0

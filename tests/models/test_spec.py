@@ -168,6 +168,11 @@ def test_label_except_table(tmp_path):
     assert msg == "F line 11 (labels.w.except[1]): cell [9, 9] lies outside the 3 x 4 grid"
 
 
+def test_label_on_no_cell(tmp_path):
+    msg, _ = err(tmp_path, GOOD.replace("\ng = [[0, 3]]", "\ng = []"))
+    assert msg == "F line 10 (labels.g): label 'g' is on no cell (a grid's propositions are the labels of its cells)"
+
+
 def test_bad_hyperparameters(tmp_path):
     msg, _ = err(tmp_path, GOOD.replace("gamma = 0.95", "gamma = 1.5"))
     assert msg.startswith("F line 19 (hyper.gamma): hyperparameter gamma = 1.5 must lie in (0, 1)")
