@@ -169,3 +169,41 @@ def test_bad_input(w, k, p, msg):
 def test_chain_limit():
     with pytest.raises(ValueError, match="over the limit"):
         expected_steps_to_first_alarm(200, 100, 0.1)
+
+
+def _window_brute(word, w, k):
+    """Some window of w consecutive steps of the lasso has more than k anomalies (unrolled)."""
+    u, v = word
+    n = len(u) + len(v)
+    seq = list(u) + list(v) * (w + n)
+    return any(sum("anomaly" in seq[t + i] for i in range(w)) > k for t in range(n))
+
+
+@given(ids_lassos, st.integers(1, 5), st.integers(0, 3))
+def test_window_alarm_semantics(word, w, k):
+    from verify.ltl.ids import window_alarm
+    assert holds(window_alarm(w, k), *word) == _window_brute(word, w, k)
+
+
+@given(ids_lassos, st.integers(2, 6))
+def test_window_alarm_k1_is_nested_alarm(word, w):
+    from verify.ltl.ids import window_alarm
+    assert holds(window_alarm(w, 1), *word) == holds(alarm([w - 2]), *word)
+
+
+@requires_spot
+@pytest.mark.parametrize("w", [2, 3, 4, 5])
+def test_window_alarm_k1_equivalent_by_spot(w):
+    import spot
+    from verify.ltl.ids import window_alarm
+    assert spot.are_equivalent(spot.formula(to_spot(window_alarm(w, 1))), spot.formula(to_spot(alarm([w - 2]))))
+
+
+def test_window_alarm_limits():
+    from verify.ltl.ast import FALSE
+    from verify.ltl.ids import window_alarm
+    assert window_alarm(2, 2) == FALSE
+    with pytest.raises(ValueError, match="over the limit"):
+        window_alarm(60, 10)
+    with pytest.raises(ValueError, match="window"):
+        window_alarm(0, 1)

@@ -10,6 +10,8 @@ Builders (our reading of the paper's eq. (5)-(7), see below):
 * :func:`alarm` ``(windows=[m1, ..., mk])`` — eq. (5) and its nested form: the IDS raises an
   alarm when k + 1 anomalies occur, the (i+1)-th within ``m_i + 1`` steps after the i-th:
   ``F(u & X F<=m1 (u & X F<=m2 (u & ...)))``. ``m = 0`` counts *consecutive* anomalies.
+* :func:`window_alarm` ``(W, K)`` — the window IDS of the analysis: more than K anomalies in
+  some W consecutive steps (``window_alarm(W, 1)`` is equivalent to ``alarm([W - 2])``).
 * :func:`detect` ``(n)`` — eq. (6): after the alarm, an attack happens within the next n + 1
   rounds: ``X F<=n attack``.
 * :func:`combine` ``(alarm, detect)`` — eq. (7): the detection condition is attached at the
@@ -52,12 +54,15 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 from .ast import (
-    And, Atom, BoundedFinally, Finally, Formula, Next, NextN, Or, children, map_formula,
-    with_children,
+    FALSE, And, Atom, BoundedFinally, Finally, Formula, Next, NextN, Or, children, conj, disj,
+    map_formula, with_children,
 )
 
-__all__ = ["ANOMALY", "ATTACK", "alarm", "detect", "combine", "after_detection", "win",
-           "paper_ids", "ids_formula", "IDS_VARIANTS"]
+__all__ = ["ANOMALY", "ATTACK", "alarm", "window_alarm", "detect", "combine", "after_detection",
+           "win", "paper_ids", "ids_formula", "IDS_VARIANTS", "MAX_WINDOW_PATTERNS"]
+
+#: Largest number of anomaly patterns :func:`window_alarm` spells out.
+MAX_WINDOW_PATTERNS = 10_000
 
 ANOMALY = "anomaly"
 ATTACK = "attack"
@@ -103,6 +108,46 @@ def alarm(windows: Sequence[int] = (0,), anomaly: str = ANOMALY) -> Formula:
     for m in reversed(ws):
         body = And((u, Next(_within(m, body))))
     return Finally(body)
+
+
+def window_alarm(window: int, max_anomalies: int, anomaly: str = ANOMALY) -> Formula:
+    """The alarm of a window IDS: more than K anomalies within some W consecutive steps.
+
+    ``F( OR over position sets {0 = i_0 < i_1 < ... < i_K} within 0..W-1 of AND_j X^{i_j} u )``:
+    the window starts at the first of its K + 1 anomalies. For K = 1 this is
+    ``alarm([W - 2])`` (two anomalies at most W - 1 steps apart); it is the IDS whose false
+    alarms :mod:`verify.ltl.ids_analysis` counts.
+
+    Raises
+    ------
+    ValueError
+        W < 1, K < 0, or more than :data:`MAX_WINDOW_PATTERNS` patterns.
+
+    Examples
+    --------
+    >>> from verify.ltl.printer import to_string
+    >>> to_string(window_alarm(3, 1))
+    'F(anomaly & X anomaly | anomaly & X[2] anomaly)'
+    """
+    from itertools import combinations
+    from math import comb
+
+    if isinstance(window, bool) or not isinstance(window, int) or window < 1:
+        raise ValueError(f"the window W must be an integer >= 1, got {window!r}")
+    k = _check_count(max_anomalies, "the maximum number of anomalies K")
+    if k + 1 > window:
+        return FALSE  # more than K anomalies never fit in W steps
+    count = comb(window - 1, k)
+    if count > MAX_WINDOW_PATTERNS:
+        raise ValueError(f"a window IDS with W = {window}, K = {k} has {count} anomaly patterns, "
+                         f"over the limit of {MAX_WINDOW_PATTERNS}")
+    u = Atom(anomaly)
+
+    def at(i: int) -> Formula:
+        return u if i == 0 else Next(u) if i == 1 else NextN(i, u)
+
+    pats = [conj(*(at(i) for i in (0,) + rest)) for rest in combinations(range(1, window), k)]
+    return Finally(disj(*pats))
 
 
 def detect(n: int = 1, attack: str = ATTACK) -> Formula:
