@@ -510,11 +510,38 @@ def formula_atoms(formula: str) -> list[str]:
     return list(dict.fromkeys(out))
 
 
+def _check_brackets(ctx: _Ctx, formula: str, key: str) -> None:
+    """Balanced ``()`` and ``[]`` and closed double quotes (a lexical check: the formula is joined
+    into phi_win later, where an unbalanced part would be reported at a confusing column)."""
+    stack: list[tuple[str, int]] = []
+    pairs = {")": "(", "]": "["}
+    k = 0
+    while k < len(formula):
+        ch = formula[k]
+        if ch == '"':
+            j = formula.find('"', k + 1)
+            if j < 0:
+                raise ctx.error(key, f"column {k + 1}: the quote is never closed in {formula!r}")
+            k = j + 1
+            continue
+        if ch in "([":
+            stack.append((ch, k))
+        elif ch in ")]":
+            if not stack or stack[-1][0] != pairs[ch]:
+                raise ctx.error(key, f"column {k + 1}: {ch!r} closes nothing in {formula!r}")
+            stack.pop()
+        k += 1
+    if stack:
+        ch, k = stack[-1]
+        raise ctx.error(key, f"column {k + 1}: {ch!r} is never closed in {formula!r}")
+
+
 def _formula(ctx: _Ctx, v: object, key: str, labels: set[str]) -> str:
     if not isinstance(v, str):
         raise ctx.error(key, f"must be a string (an LTL formula), not {_kind(v)}")
     if not v.strip():
         raise ctx.error(key, "the formula is empty")
+    _check_brackets(ctx, v, key)
     known = labels | {ATTACK, ANOMALY}
     for a in formula_atoms(v):
         if a not in known:

@@ -14,6 +14,12 @@ from models.io import write_atomic
 __all__ = ["run", "summary_lines", "render_grid_png"]
 
 
+def _first(names, k: int = 5) -> str:
+    names = list(names)
+    more = f", ... ({len(names)} in all)" if len(names) > k else ""
+    return ", ".join(names[:k]) + more
+
+
 def summary_lines(model) -> list[str]:
     """The lines ``show`` prints for a :class:`models.model.Model`."""
 
@@ -26,7 +32,7 @@ def summary_lines(model) -> list[str]:
         f"choices: {c['choices']}",
         f"entries: {c['entries']}",
         f"atomic propositions: {', '.join(g.ap) if g.ap else '(none)'}",
-        f"initial states: {', '.join(g.state_name(int(s)) for s in np.atleast_1d(model.initial))}",
+        f"initial states: {_first(g.state_name(int(s)) for s in np.atleast_1d(model.initial))}",
     ]
     if model.players:
         roles = f"controller: {names[0]}" + (f", attacker: {names[1]}" if len(model.players) > 1 else "")

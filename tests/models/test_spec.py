@@ -141,6 +141,15 @@ def test_unknown_label_in_ids_variant(tmp_path):
     assert msg.startswith("F line 16 (formulas.ids.paper): unknown label 'u'")
 
 
+def test_unbalanced_formula_is_reported_where_written(tmp_path):
+    msg, _ = err(tmp_path, GOOD.replace('ids = "F(anomaly & X anomaly)"', 'ids = "F(anomaly & X anomaly"'))
+    assert msg == "F line 15 (formulas.ids): column 2: '(' is never closed in 'F(anomaly & X anomaly'"
+    msg, _ = err(tmp_path, GOOD.replace('task = "F g & G w"', 'task = "F g) & G[0..2 w"'))
+    assert msg == "F line 14 (formulas.task): column 4: ')' closes nothing in 'F g) & G[0..2 w'"
+    msg, _ = err(tmp_path, GOOD.replace('task = "F g & G w"', 'task = \'F "g & G w\''))
+    assert msg == "F line 14 (formulas.task): column 3: the quote is never closed in 'F \"g & G w'"
+
+
 def test_ids_table_needs_both_variants(tmp_path):
     text = GOOD.replace('ids = "F(anomaly & X anomaly)"', '[formulas.ids]\npaper = "F anomaly"')
     msg, _ = err(tmp_path, text)
