@@ -41,7 +41,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from models.game import Owner
 
-from .mdp import max_reachability, rabin_targets, streett_targets
+from .mdp import SparseMDP, max_reachability, rabin_targets, streett_targets
+from .mdp._sparse import arrays, forward_reach
 from .product import Product
 
 __all__ = [
@@ -200,7 +201,56 @@ def _opponent(product: Product, rows_local: NDArray[np.int64], player: Owner) ->
     return out
 
 
-def evaluate_controller(product: Product, controller: ArrayLike, method: str = "auto") -> Evaluation:
+def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, method: str):
+    """Target ECs + max reachability on the part of the product that ``allowed`` reaches from
+    ``states`` (everything when ``states`` is None); returns full-size values (NaN outside),
+    local rows, the reachability result and the region."""
+    N = product.num_states
+    if states is None:
+        model, marks, keep, rows_of = product, product.marks, None, None
+        sub_allowed = allowed
+    else:
+        start = np.asarray(states, dtype=bool)
+        if start.shape != (N,):
+            raise ValueError(f"states must be a boolean array over the {N} product states, got shape {start.shape}")
+        a = arrays(product, allowed)
+        keep = forward_reach(a, start, a.allowed)
+        rows_of = np.flatnonzero(a.allowed & keep[a.choice_state])  # kept global rows
+        col = np.cumsum(keep) - 1
+        nrows = np.bincount(col[a.choice_state[rows_of]], minlength=int(keep.sum()))
+        lo, hi = product.entry_start[rows_of], product.entry_start[rows_of + 1]
+        lens = hi - lo
+        ent = np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
+        model = SparseMDP(
+            np.concatenate([[0], np.cumsum(nrows)]).astype(np.int64),
+            np.concatenate([[0], np.cumsum(lens)]).astype(np.int64),
+            col[product.successor[ent]].astype(np.int64),
+            product.probability[ent],
+            product.marks[ent],
+        )
+        marks = model.marks
+        sub_allowed = None
+    if streett:
+        region = streett_targets(model, marks, product.num_pairs, sub_allowed)
+    else:
+        region = rabin_targets(model, marks, product.num_pairs, sub_allowed)
+    reach = max_reachability(model, region.states, sub_allowed, method=method)
+    local = np.where(region.states, region.strategy, reach.strategy)
+    if keep is None:
+        return reach.values.copy(), local, reach, region
+    values = np.full(N, np.nan)
+    values[keep] = reach.values
+    g = np.full(N, -1, dtype=np.int64)
+    ks = np.flatnonzero(keep)
+    ok = local >= 0
+    grow = rows_of[model.row_start[:-1][ok] + local[ok]]
+    g[ks[ok]] = grow - product.row_start[ks[ok]]
+    return values, g, reach, region
+
+
+def evaluate_controller(
+    product: Product, controller: ArrayLike, method: str = "auto", states: NDArray[np.bool_] | None = None
+) -> Evaluation:
     """Exact minimum satisfaction probability (L) of a fixed controller strategy at every product
     state, and the attacker's best response.
 
@@ -211,6 +261,9 @@ def evaluate_controller(product: Product, controller: ArrayLike, method: str = "
         Local choice index at controller states, -1 elsewhere.
     method : "auto", "lp" or "iterative"
         Reachability method (:func:`verify.mdp.max_reachability`).
+    states : bool (N,), optional
+        Evaluate only the part of the product that the fixed strategy (and any opponent) can
+        reach from these states; values are NaN and the strategy -1 elsewhere. Default: all.
 
     Examples
     --------
@@ -219,11 +272,9 @@ def evaluate_controller(product: Product, controller: ArrayLike, method: str = "
     t0 = time.perf_counter()
     allowed = allowed_choices(product, controller, Owner.CONTROLLER)
     # the attacker maximises the complement (Streett) of the Rabin condition
-    region = streett_targets(product, product.marks, product.num_pairs, allowed)
-    reach = max_reachability(product, region.states, allowed, method=method)
-    values = 1.0 - reach.values
+    p, rows, reach, region = _solve(product, allowed, states, True, method)
+    values = 1.0 - p
     values.setflags(write=False)
-    rows = np.where(region.states, region.strategy, reach.strategy)
     return Evaluation(
         status=reach.status,
         values=values,
@@ -235,9 +286,12 @@ def evaluate_controller(product: Product, controller: ArrayLike, method: str = "
     )
 
 
-def evaluate_attacker(product: Product, attacker: ArrayLike, method: str = "auto") -> Evaluation:
+def evaluate_attacker(
+    product: Product, attacker: ArrayLike, method: str = "auto", states: NDArray[np.bool_] | None = None
+) -> Evaluation:
     """Exact maximum satisfaction probability (U) against a fixed attacker strategy at every
-    product state, and the controller's best response (pure memoryless, optimal).
+    product state, and the controller's best response (pure memoryless, optimal). Parameters
+    as in :func:`evaluate_controller`.
 
     Examples
     --------
@@ -245,12 +299,11 @@ def evaluate_attacker(product: Product, attacker: ArrayLike, method: str = "auto
     """
     t0 = time.perf_counter()
     allowed = allowed_choices(product, attacker, Owner.ATTACKER)
-    region = rabin_targets(product, product.marks, product.num_pairs, allowed)
-    reach = max_reachability(product, region.states, allowed, method=method)
-    rows = np.where(region.states, region.strategy, reach.strategy)
+    values, rows, reach, region = _solve(product, allowed, states, False, method)
+    values.setflags(write=False)
     return Evaluation(
         status=reach.status,
-        values=reach.values,
+        values=values,
         strategy=_opponent(product, rows, Owner.CONTROLLER),
         fixed="attacker",
         strategy_optimal=True,
@@ -265,9 +318,11 @@ def certify(
     attacker: ArrayLike | None = None,
     tol: float = 1e-9,
     method: str = "auto",
+    states: NDArray[np.bool_] | None = None,
 ) -> Certificate:
     """Bounds L (fixed controller) and U (fixed attacker; default: L's best response) and
-    where they meet.
+    where they meet. With ``states``, only the part reachable from them is evaluated (see
+    :func:`evaluate_controller`; NaN elsewhere, not certified there).
 
     Examples
     --------
@@ -295,15 +350,20 @@ def certify(
     """
     t0 = time.perf_counter()
     sigma = validate_strategy(product, controller, Owner.CONTROLLER)
-    low = evaluate_controller(product, sigma, method=method)
-    tau = low.strategy if attacker is None else validate_strategy(product, attacker, Owner.ATTACKER)
-    up = evaluate_attacker(product, tau, method=method)
+    low = evaluate_controller(product, sigma, method=method, states=states)
+    if attacker is None:
+        tau = low.strategy
+        if states is not None:  # outside L's region any attacker choice will do
+            tau = np.where((product.owner == Owner.ATTACKER) & (tau < 0), 0, tau)
+    else:
+        tau = validate_strategy(product, attacker, Owner.ATTACKER)
+    up = evaluate_attacker(product, tau, method=method, states=states)
     gap = np.abs(up.values - low.values)
-    ok = gap <= tol
+    ok = gap <= tol  # NaN (not evaluated) compares False
     if low.status != "optimal" or up.status != "optimal":
         status = low.status if low.status != "optimal" else up.status
     else:
-        status = "certified" if ok.all() else "gap"
+        status = "certified" if ok[np.isfinite(gap)].all() else "gap"
     for arr in (gap, ok):
         arr.setflags(write=False)
     return Certificate(
@@ -311,7 +371,7 @@ def certify(
         lower=low.values,
         upper=up.values,
         certified=ok,
-        max_gap=float(gap.max()) if gap.size else 0.0,
+        max_gap=float(np.nanmax(gap)) if np.isfinite(gap).any() else 0.0,
         controller=sigma,
         attacker=np.asarray(tau, dtype=np.int64),
         lower_eval=low,

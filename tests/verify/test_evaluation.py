@@ -134,6 +134,15 @@ def test_evaluations_match_brute_force(P):
         # the returned best response attains it (one pair: memoryless suffices)
         assert ev.strategy_optimal
         assert np.allclose(induced_value(P, sigma, ev.strategy), ev.values, atol=1e-9)
+        # restricted to what sigma reaches from the first product state: same numbers there
+        start = np.zeros(P.num_states, dtype=bool)
+        start[0] = True
+        sub = evaluate_controller(P, sigma, method="lp", states=start)
+        seen = np.isfinite(sub.values)
+        assert seen[0] and np.allclose(sub.values[seen], ev.values[seen], atol=1e-9)
+        assert np.all(sub.strategy[~seen] == -1)
+        assert np.allclose(induced_value(P, sigma, np.where(sub.strategy < 0, ev.strategy, sub.strategy))[seen],
+                           ev.values[seen], atol=1e-9)
     for j, tau in enumerate(attackers):
         ev = evaluate_attacker(P, tau, method="iterative")
         assert np.allclose(ev.values, table[:, j].max(axis=0), atol=1e-9)

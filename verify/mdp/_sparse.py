@@ -104,6 +104,20 @@ def backward_reach(a: Arrays, goal: NDArray[np.bool_], choices: NDArray[np.bool_
     return reached, toward
 
 
+def forward_reach(a: Arrays, start: NDArray[np.bool_], choices: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(N,) states reachable from ``start`` along positive entries of ``choices``."""
+    N = a.num_states
+    e = a.positive & choices[a.entry_choice]
+    ss = np.flatnonzero(start)
+    rows = np.concatenate([a.entry_state[e] + 1, np.zeros(ss.size, dtype=np.int64)])
+    cols = np.concatenate([a.successor[e] + 1, ss + 1])
+    g = csr_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(N + 1, N + 1))
+    order = breadth_first_order(g, 0, directed=True, return_predecessors=False)
+    reached = np.zeros(N, dtype=bool)
+    reached[order[1:] - 1] = True
+    return reached
+
+
 def choice_toward(a: Arrays, choices: NDArray[np.bool_], toward: NDArray[np.int64]) -> NDArray[np.int64]:
     """(N,) a row in ``choices`` of every state ``s`` with ``toward[s] >= 0`` that has a positive
     entry to ``toward[s]`` (-1 elsewhere)."""
