@@ -35,7 +35,7 @@ import re
 from .ast import (
     And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula, Globally,
     Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
-    children, expand_bounded, subformulas, DEFAULT_SIZE_LIMIT,
+    DEFAULT_SIZE_LIMIT, children, expand_bounded, subformulas, with_children,
 )
 from .parser import KEYWORDS
 
@@ -165,7 +165,6 @@ def _basic(f: Formula) -> Formula:
         elif cs == children(g):
             r = g
         else:
-            from .ast import with_children
             r = with_children(g, cs)
         memo[g] = r
     return memo[f]
