@@ -6,7 +6,10 @@
   condition (which looks only at edges taken infinitely often).
 * :func:`drop_useless_pairs` removes pairs whose B set is contained in their C set, and pairs
   subsumed by another pair (a smaller C and a larger B).
-* :func:`minimise` applies the three, then merges states by the coarsest bisimulation that
+* :func:`normalise_scc_tables` rewrites the marks of each strongly connected component S: if
+  some pair accepts every cycle of S, every pair accepts S; a pair that accepts no cycle of S
+  gets C ⊇ S. This lets weak (obligation) disjuncts share a pair with the rest.
+* :func:`minimise` applies these, then merges states by the coarsest bisimulation that
   respects marks: states q, q' are equivalent iff for every letter their edges carry the same
   marks and lead to equivalent states (Moore's partition refinement on the letter table). Runs of
   equivalent states see the same marks, so the language is preserved.
@@ -26,7 +29,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .automaton import DRA, AutomatonError, fin_bit, inf_bit
 
-__all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables"]
+__all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables", "normalise_scc_tables"]
 
 
 def _rebuild(dra: DRA, dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int | None = None) -> DRA:
@@ -52,11 +55,69 @@ def _reachable(dst: np.ndarray, initial: int) -> np.ndarray:
     return seen
 
 
+def _tarjan(n: int, adj: list[list[int]]) -> np.ndarray:
+    """Strong component label of every state (iterative Tarjan; labels in reverse topological
+    order of discovery)."""
+    index = [-1] * n
+    low = [0] * n
+    on = [False] * n
+    comp = [-1] * n
+    stack: list[int] = []
+    counter = 0
+    ncomp = 0
+    for root in range(n):
+        if index[root] >= 0:
+            continue
+        work = [(root, 0)]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on[root] = True
+        while work:
+            v, i = work[-1]
+            nbrs = adj[v]
+            if i < len(nbrs):
+                work[-1] = (v, i + 1)
+                w = nbrs[i]
+                if index[w] < 0:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on[w] = True
+                    work.append((w, 0))
+                elif on[w] and index[w] < low[v]:
+                    low[v] = index[w]
+                continue
+            work.pop()
+            if work:
+                u = work[-1][0]
+                if low[v] < low[u]:
+                    low[u] = low[v]
+            if low[v] == index[v]:
+                while True:
+                    w = stack.pop()
+                    on[w] = False
+                    comp[w] = ncomp
+                    if w == v:
+                        break
+                ncomp += 1
+    return np.array(comp, dtype=np.int64)
+
+
+def _graph_scc(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    if n > 5000:
+        g = csr_matrix((np.ones(src.shape[0], dtype=np.int8), (src, dst)), shape=(n, n))
+        return connected_components(g, directed=True, connection="strong")[1]
+    keys = np.unique(src.astype(np.int64) * n + dst)
+    adj: list[list[int]] = [[] for _ in range(n)]
+    for a, b in zip((keys // n).tolist(), (keys % n).tolist()):
+        adj[a].append(b)
+    return _tarjan(n, adj)
+
+
 def _scc(dst: np.ndarray) -> np.ndarray:
     n = dst.shape[0]
-    rows = np.repeat(np.arange(n), dst.shape[1])
-    g = csr_matrix((np.ones(rows.shape[0], dtype=np.int8), (rows, dst.ravel())), shape=(n, n))
-    return connected_components(g, directed=True, connection="strong")[1]
+    return _graph_scc(n, np.repeat(np.arange(n), dst.shape[1]), dst.ravel())
 
 
 # -- table-level operations: (dst, marks, initial, num_pairs) -> same ------------------------------
@@ -134,13 +195,71 @@ def quotient_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs:
     return ren[dst[reps]], marks[reps], int(ren[initial]), num_pairs
 
 
+def _components(n: int, src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Strong components of the graph with the given edges, and for each state whether it lies
+    on a cycle (a component of two or more states, or a self-loop)."""
+    comp = _graph_scc(n, src, dst)
+    size = np.bincount(comp, minlength=n)
+    cyc = size[comp] > 1
+    loops = src[src == dst]
+    cyc[loops] = True
+    return comp, cyc
+
+
+def normalise_scc_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    """Per strongly connected component S: if some pair accepts every cycle of S, make every
+    pair accept S (no C, all B); else a pair that accepts no cycle of S gets C = S, B = ∅.
+    Only runs that end in S change marks, and their acceptance does not change; afterwards
+    pairs that only accept where another one does are subsumed (:func:`drop_pairs_tables`)."""
+    if num_pairs == 0:
+        return dst, marks, initial, num_pairs
+    n, L = dst.shape
+    scc = _scc(dst)
+    src_all = np.repeat(np.arange(n), L)
+    dst_all = dst.ravel()
+    m_all = marks.ravel()
+    internal = scc[src_all] == scc[dst_all]
+    n_scc = int(scc.max()) + 1
+    all_acc = np.zeros(n_scc, dtype=bool)
+    no_acc = np.zeros((num_pairs, n_scc), dtype=bool)
+    for i in range(num_pairs):
+        fin = (m_all >> (2 * i)) & 1 != 0
+        inf = (m_all >> (2 * i + 1)) & 1 != 0
+        # every cycle of S accepted: no internal C_i edge, and S without B_i edges is acyclic
+        has_fin = np.zeros(n_scc, dtype=bool)
+        has_fin[scc[src_all[internal & fin]]] = True
+        sel = internal & ~inf
+        _, cyc = _components(n, src_all[sel], dst_all[sel])
+        cyc_no_b = np.zeros(n_scc, dtype=bool)
+        cyc_no_b[scc[cyc]] = True
+        all_acc |= ~has_fin & ~cyc_no_b
+        # no cycle of S accepted: no B_i edge inside a component of S without C_i edges
+        sel = internal & ~fin
+        comp, _ = _components(n, src_all[sel], dst_all[sel])
+        good = sel & inf & (comp[src_all] == comp[dst_all])
+        some = np.zeros(n_scc, dtype=bool)
+        some[scc[src_all[good]]] = True
+        no_acc[i] = ~some
+    # trivial SCCs (no internal edge) are untouched by the rewrite: their edges are transient
+    accept_all = sum(inf_bit(i) for i in range(num_pairs))
+    new = m_all.copy()
+    s_of = scc[src_all]
+    acc_edge = internal & all_acc[s_of]
+    new[acc_edge] = accept_all
+    for i in range(num_pairs):
+        rej = internal & ~all_acc[s_of] & no_acc[i][s_of]
+        new[rej] = (new[rej] & ~(fin_bit(i) | inf_bit(i))) | fin_bit(i)
+    new = np.where(internal, new, 0)
+    return dst, new.reshape(n, L), initial, num_pairs
+
+
 def minimise_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
     """:func:`minimise` on tables (shape ``(Q, 2^k)``); the translator's fast path."""
     t = trim_tables(dst, marks, initial, num_pairs)
-    t = drop_pairs_tables(*strip_tables(*t))
+    t = drop_pairs_tables(*normalise_scc_tables(*t))
     t = quotient_tables(*t)
     # merging states can make more marks transient and more pairs redundant: once more
-    t = quotient_tables(*drop_pairs_tables(*strip_tables(*t)))
+    t = quotient_tables(*drop_pairs_tables(*normalise_scc_tables(*t)))
     return t
 
 

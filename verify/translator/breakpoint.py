@@ -100,16 +100,18 @@ class BreakpointDCA:
         all_, acc = self.states[i]
         sa = self.space.successors(all_)
         sc = self.space.successors(acc)
-        pairs = np.stack([sa, sc], axis=1)
-        uniq, inv = np.unique(pairs, axis=0, return_inverse=True)
-        dst = np.empty(uniq.shape[0], dtype=np.int64)
-        mk = np.empty(uniq.shape[0], dtype=np.int64)
-        for j, (a2, c2) in enumerate(uniq.tolist()):
-            st, m = self._settle(a2, c2)
-            dst[j] = self._id((st, m))
-            mk[j] = m
-        inv = inv.ravel()
-        r = (dst[inv], mk[inv])
+        memo: dict[tuple[int, int], tuple[int, int]] = {}
+        dst: list[int] = []
+        mk: list[int] = []
+        for key in zip(sa.tolist(), sc.tolist()):
+            v = memo.get(key)
+            if v is None:
+                st, m = self._settle(key[0], key[1])
+                v = (self._id((st, m)), m)
+                memo[key] = v
+            dst.append(v[0])
+            mk.append(v[1])
+        r = (np.array(dst, dtype=np.int64), np.array(mk, dtype=np.int64))
         self._table[i] = r
         return r
 

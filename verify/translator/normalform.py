@@ -90,9 +90,8 @@ class _DFA:
         r = self._table.get(i)
         if r is None:
             succ = self.space.successors(self.states[i])
-            uniq, inv = np.unique(succ, return_inverse=True)
-            ids = np.array([self._id(int(q)) for q in uniq.tolist()], dtype=np.int64)
-            r = (ids[inv.ravel()], np.zeros(succ.shape[0], dtype=np.int64))
+            ids = np.array([self._id(q) for q in succ.tolist()], dtype=np.int64)
+            r = (ids, np.zeros(succ.shape[0], dtype=np.int64))
             self._table[i] = r
         return r
 
@@ -332,9 +331,15 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             marks |= np.where(fin, fin_bit(j), 0) | np.where(inf, inf_bit(j), 0)
         if dfa is not None and not pairs:
             marks[:] = 0
-        uniq, inv = np.unique(succ, axis=1, return_inverse=True)
-        ids = np.array([sid(classify(tuple(col))) for col in uniq.T.tolist()], dtype=np.int64)
-        rows.append((ids[inv.ravel()], marks))
+        seen: dict[tuple[int, ...], int] = {}
+        row = []
+        for col in zip(*succ.tolist()):
+            j = seen.get(col)
+            if j is None:
+                j = sid(classify(col))
+                seen[col] = j
+            row.append(j)
+        rows.append((np.array(row, dtype=np.int64), marks))
     dst = np.stack([d for d, _ in rows])
     mk = np.stack([m for _, m in rows])
     return dst, mk, 0, npairs

@@ -1,0 +1,63 @@
+"""``secplan translate FORMULA [--backend own|spot] [--format hoa|json]``: LTL -> DRA (DESIGN §9).
+
+``--format hoa`` prints a complete deterministic automaton in HOA v1; ``--format json`` prints
+one object with ``ap``, ``initial``, ``states``, ``pairs``, ``acceptance`` (the HOA condition)
+and ``edges`` (``src``, ``dst``, ``label`` in HOA label syntax over AP indices, ``cubes`` as
+``[pos, neg]`` bitmasks over ``ap``, ``fin`` and ``inf``: the pairs whose C or B set holds the
+edge). A formula that does not parse, or exceeds the translator's limits, exits with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+__all__ = ["run", "dra_json"]
+
+
+def dra_json(dra) -> dict:
+    """The JSON object of ``--format json`` for a DRA."""
+    from verify.hoa import _guard_label, acceptance_string
+
+    k = len(dra.ap)
+    edges = []
+    for q, es in enumerate(dra.edges):
+        for e in es:
+            edges.append({
+                "src": q,
+                "dst": e.dst,
+                "label": _guard_label(e.guard, k),
+                "cubes": [[p, n] for p, n in e.guard],
+                "fin": [i for i in range(dra.num_pairs) if e.marks >> (2 * i) & 1],
+                "inf": [i for i in range(dra.num_pairs) if e.marks >> (2 * i + 1) & 1],
+            })
+    return {
+        "ap": list(dra.ap),
+        "initial": dra.initial,
+        "states": dra.num_states,
+        "pairs": dra.num_pairs,
+        "acceptance": acceptance_string(dra.num_pairs),
+        "edges": edges,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    """Translate ``args.formula`` with ``args.backend`` and print it in ``args.format``."""
+    from verify.hoa import to_hoa
+    from verify.spot_backend import SpotUnavailable
+    from verify.translate import translate
+
+    if not args.formula.strip():
+        raise ValueError("empty formula")
+    try:
+        dra = translate(args.formula, backend=args.backend)
+    except SpotUnavailable as exc:
+        print(f"secplan translate: error: {exc}", file=sys.stderr)
+        return 2
+    if args.format == "hoa":
+        sys.stdout.write(to_hoa(dra))
+    else:
+        from reports.commands._common import print_json
+
+        print_json(dra_json(dra))
+    return 0

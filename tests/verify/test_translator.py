@@ -1,0 +1,128 @@
+"""The own LTL -> DRA translator (verify/translator): case-study sizes (DESIGN §5), the lasso
+evaluator as oracle (no Spot), Spot language equivalence, one pair where Spot finds one, limits."""
+
+import time
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import requires_spot
+from tests.verify.ltl_strategies import formulas, lassos
+from verify.hoa import from_hoa, to_hoa
+from verify.ltl import parse, to_spot
+from verify.ltl.lasso import holds
+from verify.translate import translate
+from verify.translator import TranslationLimit, translate_own
+
+IDS1 = "F(anomaly & X anomaly & (X X attack | X X X attack))"
+IDS2 = "F(anomaly & X(anomaly & X F<=1(attack & X F attack)))"
+IDS2_REF = "F(anomaly & X anomaly & ((X X attack & X X X F attack) | (X X X attack & X X X X F attack)))"
+TASK1 = "GF b & GF c & FG d"
+TASK2 = "F(b & F(c & F(d & F e))) & G !a"
+# DESIGN §5: Spot 2.13's one-pair sizes, completed
+CASES = [(TASK1, 2), (TASK2, 6), (IDS1, 5), (IDS2, 6), (IDS2_REF, 6),
+         (f"({IDS1}) | ({TASK1})", 9), (f"({IDS1}) | ({TASK2})", 25),
+         (f"({IDS2}) | ({TASK1})", 11), (f"({IDS2}) | ({TASK2})", 31),
+         (f"({IDS2_REF}) | ({TASK1})", 11), (f"({IDS2_REF}) | ({TASK2})", 31)]
+
+
+@pytest.mark.parametrize("formula, states", CASES)
+def test_case_study_sizes_and_one_pair(formula, states):
+    a = translate(formula)
+    a.check()
+    assert (a.num_states, a.num_pairs) == (states, 1)
+
+
+def test_case_study_words():
+    """Hand-made words: the IDS fires on two anomalies followed by an attack within two steps."""
+    a = translate(f"({IDS1}) | ({TASK2})")
+    u, m = "anomaly", "attack"
+    assert a.accepts_lasso([{u}, {u}, set(), {m}], [set()])            # XXX attack
+    assert not a.accepts_lasso([{u}, {u}, set(), set(), {m}], [set()])  # too late
+    assert a.accepts_lasso([{"b"}, {"c"}, {"d"}, {"e"}], [set()])      # the task
+    assert not a.accepts_lasso([{"b"}, {"c"}, {"a"}, {"d"}, {"e"}], [set()])  # entered a
+    b = translate(TASK1)
+    assert b.accepts_lasso([], [{"b", "d"}, {"c", "d"}])
+    assert not b.accepts_lasso([], [{"b", "d"}, {"c"}])
+    assert not b.accepts_lasso([], [{"b", "d"}, {"d"}])
+
+
+def test_case_study_speed():
+    """DESIGN: each case-study formula in at most 20 ms (median of 3, warm; generous factor for
+    a loaded CI machine)."""
+    for formula, _ in CASES:
+        translate(formula)
+        ts = []
+        for _ in range(3):
+            t = time.perf_counter()
+            translate(formula)
+            ts.append(time.perf_counter() - t)
+        assert sorted(ts)[1] < 0.1, formula
+
+
+@settings(max_examples=60)
+@given(formulas(max_leaves=7), st.lists(lassos(), min_size=4, max_size=4))
+def test_translator_agrees_with_lasso_evaluator(f, words):
+    a = translate_own(f)
+    for u, v in words:
+        assert a.accepts_lasso(u, v) == holds(f, u, v), (str(f), u, v)
+
+
+@requires_spot
+@settings(max_examples=60)
+@given(formulas(max_leaves=8))
+def test_translator_equivalent_to_spot(f):
+    import spot
+
+    a = translate_own(f)
+    a.check()
+    ours = spot.automaton(to_hoa(a))
+    theirs = spot.translate(to_spot(f), "deterministic")
+    if not spot.are_equivalent(ours, theirs):
+        w = ours.exclusive_word(theirs)
+        pytest.fail(f"{f}: not equivalent to Spot; a word in exactly one language: {w}")
+
+
+@requires_spot
+@pytest.mark.parametrize("formula", [
+    "GF a & FG b", "G(a -> F b)", "(F a & G b) | (GF c & FG !a)",
+    "a U (b & G F c)", "G(a | X F b) & F G(c -> X c)", "FG a | FG b", "GF a | GF b",
+])
+def test_one_pair_when_spot_finds_one(formula):
+    import spot
+
+    dpa = spot.reduce_parity(spot.translate(formula, "parity min odd", "deterministic"))
+    assert from_hoa(dpa.to_str("hoa")).num_pairs == 1  # Spot: a one-pair DRA exists (notes §1)
+    a = translate_own(formula)
+    assert a.num_pairs == 1
+    assert spot.are_equivalent(spot.automaton(to_hoa(a)), formula)
+
+
+def test_two_pairs_for_streett_shape():
+    a = translate_own("GF a | FG b")
+    assert a.num_pairs == 2  # no one-pair DRA exists (notes §1)
+    assert a.accepts_lasso([], [{"a"}, set()]) and a.accepts_lasso([], [{"b"}])
+    assert not a.accepts_lasso([], [{"b"}, set()])
+
+
+def test_constants_and_formula_objects():
+    assert translate_own("true").accepts_lasso([], [set()])
+    f = translate_own("false")
+    assert f.num_pairs == 0 and not f.accepts_lasso([], [set()])
+    assert translate_own(parse("G a")).num_states == 2
+
+
+@pytest.mark.parametrize("text, message", [
+    ("", "column 1"), ("a U", "column"), ("(a & b", "expected '\\)'"), ("a ?? b", "column"), ("F[3..1] a", "lower bound"),
+])
+def test_bad_input(text, message):
+    with pytest.raises(ValueError, match=message):
+        translate_own(text)
+
+
+def test_state_limit_raises_instead_of_hanging():
+    with pytest.raises(TranslationLimit, match="more than 10 automaton states"):
+        translate_own(f"({IDS2}) | ({TASK2})", max_states=10)
+    with pytest.raises(TranslationLimit, match="atomic propositions"):
+        translate_own(" & ".join(f"F p{i}" for i in range(17)))
