@@ -142,7 +142,9 @@ class _KeyScanner:
         while True:
             self.ws(False)
             if self.peek() in ("'", '"'):
-                parts.append(self.string())
+                q = self.peek()
+                raw = self.string()
+                parts.append(tomllib.loads(f'k = "{raw}"')["k"] if q == '"' else raw)
             else:
                 m = re.compile(r"[A-Za-z0-9_-]+").match(self.t, self.i)
                 if not m:
@@ -180,8 +182,10 @@ class _KeyScanner:
                 if self.peek() in ("}", ""):
                     self.i += 1
                     return
-                sub = ".".join([path] + self.key())
-                self.reg(sub)
+                parts = self.key()
+                for k in range(1, len(parts) + 1):
+                    self.reg(".".join([path] + parts[:k]))
+                sub = ".".join([path] + parts)
                 self.ws()
                 if self.peek() == "=":
                     self.i += 1
@@ -197,7 +201,9 @@ class _KeyScanner:
             self.i = m.end() if m and m.end() > self.i else self.i + 1
 
     def document(self) -> dict[str, int]:
-        table: list[str] = []
+        table = ""
+        aot_count: dict[str, int] = {}  # arrays of tables: elements seen so far
+        aot_last: dict[str, str] = {}  # arrays of tables: path of the current element
         while True:
             self.ws()
             if self.i >= len(self.t):
@@ -205,8 +211,20 @@ class _KeyScanner:
             if self.peek() == "[":
                 double = self.t.startswith("[[", self.i)
                 self.i += 2 if double else 1
-                table = self.key()
-                self.reg(".".join(table))
+                parts = self.key()
+                path = ""
+                for k, part in enumerate(parts):
+                    path = f"{path}.{part}" if path else part
+                    self.reg(path)  # implicit super-tables start here too
+                    if k < len(parts) - 1 and path in aot_last:
+                        path = aot_last[path]
+                if double:
+                    n = aot_count.get(path, 0)
+                    aot_count[path] = n + 1
+                    aot_last[path] = f"{path}[{n}]"
+                    path = aot_last[path]
+                    self.reg(path)
+                table = path
                 j = self.t.find("\n", self.i)
                 self.i = len(self.t) if j < 0 else j
                 continue
@@ -215,8 +233,10 @@ class _KeyScanner:
                 j = self.t.find("\n", self.i)
                 self.i = len(self.t) if j < 0 else j
                 continue
-            path = ".".join(table + parts)
-            self.reg(path)
+            prefix = f"{table}." if table else ""
+            for k in range(1, len(parts) + 1):  # dotted keys define their prefixes here
+                self.reg(prefix + ".".join(parts[:k]))
+            path = prefix + ".".join(parts)
             self.ws(False)
             if self.peek() == "=":
                 self.i += 1

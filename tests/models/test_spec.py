@@ -223,7 +223,7 @@ def test_key_lines_scanner():
     assert lines["title"] == 2 and lines["a.b c"] == 3 and lines["a.b c.k"] == 4
     assert lines["a.b c.k[0]"] == 5 and lines["a.b c.k[0][1]"] == 5
     assert lines["a.b c.k[1].p"] == 6 and lines["a.b c.k[1].q"] == 7 and lines["a.b c.lit"] == 9
-    assert "line" not in lines and "a" not in lines
+    assert "line" not in lines and lines["a"] == 3  # an implicit table starts at its first header
 
 
 # -- any world survives a round trip ------------------------------------------------------------
@@ -254,3 +254,34 @@ def cases(draw):
 @given(cases())
 def test_round_trip_of_generated_specs(case):
     assert loads_spec(dumps_spec(case)) == case
+
+
+_keys = st.text("abcxyz_-", min_size=1, max_size=4) | st.sampled_from(["a b", "q.d", 'x"y', "[z]", "#"])
+_scalars = st.integers(-5, 5) | st.booleans() | st.text("ab =[]{}#\"'\n\\", max_size=6)
+_values = st.recursive(_scalars, lambda inner: st.lists(inner, max_size=3)
+                       | st.dictionaries(_keys, inner, min_size=1, max_size=3), max_leaves=8)
+
+
+def _paths(obj, prefix):
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            p = f"{prefix}.{k}" if prefix else k
+            yield p, k
+            yield from _paths(v, p)
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            yield from _paths(v, f"{prefix}[{i}]")
+
+
+@given(st.dictionaries(_keys, _values, min_size=1, max_size=4), st.booleans())
+def test_key_lines_finds_every_key(doc, multiline):
+    import tomli_w
+
+    text = tomli_w.dumps(doc, multiline_strings=multiline)
+    lines = key_lines(text)
+    src = text.split("\n")
+    for path, key in _paths(doc, ""):
+        assert path in lines, (path, text)
+        bare = key.replace("-", "").replace("_", "").isalnum()
+        if bare:  # the key's line names the key
+            assert key in src[lines[path] - 1], (path, lines[path], text)
