@@ -18,6 +18,7 @@ Model Checking*, Section 10.6.4 (product with a deterministic Rabin automaton).
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -130,6 +131,17 @@ class Product:
     @property
     def entry_choice(self) -> NDArray[np.int64]:
         return np.repeat(np.arange(self.num_choices, dtype=np.int64), np.diff(self.entry_start))
+
+    def digest(self) -> str:
+        """A SHA-256 of the product's structure and numbering (game digest, states, choices,
+        entries, marks, the (game state, automaton state) of every product state): strategy files
+        record it, so a strategy is never applied to a differently numbered product."""
+        h = hashlib.sha256(self.game.digest().encode())
+        for arr in (self.owner, self.row_start, self.entry_start, self.successor, self.probability, self.marks,
+                    self.base_row, self.index.game_state, self.index.aut_state, self.initial):
+            h.update(np.ascontiguousarray(arr).tobytes())
+        h.update(repr((self.dra.num_states, self.dra.num_pairs, self.dra.initial)).encode())
+        return h.hexdigest()
 
     def sizes(self) -> dict[str, int]:
         return {
