@@ -20,9 +20,9 @@ from typing import Any
 from ..automaton import DRA
 from ..minimise import minimise_tables
 from .formula import Store, TranslationLimit, from_ast
-from .normalform import Limits, build_tables
+from .normalform import Limits, build_tables, fast_path
 
-__all__ = ["translate_own", "Limits", "TranslationLimit"]
+__all__ = ["translate_own", "fast_path_applies", "Limits", "TranslationLimit"]
 
 
 def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize: bool = True, **limits: Any) -> DRA:
@@ -62,3 +62,17 @@ def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize
         tables = minimise_tables(*tables)
     text = formula if isinstance(formula, str) else str(formula)
     return DRA.from_table(aps, *tables, name=text)
+
+
+def fast_path_applies(formula: Any) -> bool:
+    """Whether the Δ2 fast path translates ``formula`` (every clause of its disjunctive normal
+    form is co-safety over safety or safety over co-safety), i.e. no Master-Theorem guessing.
+
+    >>> fast_path_applies("GF b & GF c & FG d"), fast_path_applies("G(a U F G b)")
+    (True, False)
+    """
+    from ..ltl import parse  # noqa: PLC0415
+
+    f = parse(formula) if isinstance(formula, str) else formula
+    store = Store()
+    return fast_path(store, from_ast(store, f))

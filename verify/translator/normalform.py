@@ -43,7 +43,7 @@ from .breakpoint import BreakpointDCA
 from .formula import AND, F, G, OR, Store, TranslationLimit
 from .roundrobin import RoundRobinDBA
 
-__all__ = ["build_dra", "build_tables", "Limits"]
+__all__ = ["build_dra", "build_tables", "fast_path", "Limits"]
 
 
 @dataclass(frozen=True)
@@ -169,6 +169,15 @@ def _is_gf_cosafety(s: Store, n: int) -> bool:
 # ---------------------------------------------------------------------------------------------
 # the construction
 # ---------------------------------------------------------------------------------------------
+def fast_path(s: Store, phi: int, limits: Limits = Limits()) -> bool:
+    """Whether every DNF clause of ``phi`` is Δ2 (all elements Σ2 or Π2): no Master Theorem."""
+    try:
+        clauses = _dnf(s, phi, limits.max_clauses)
+    except TranslationLimit:
+        return False
+    return all(all(s.is_sigma2(e) or s.is_pi2(e) for e in cl) for cl in clauses)
+
+
 def build_dra(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limits()) -> DRA:
     """Translate the NNF formula ``phi`` of ``s`` over ``aps`` into a (not yet minimised) DRA."""
     return DRA.from_table(aps, *build_tables(s, phi, aps, limits))
