@@ -43,6 +43,8 @@ __all__ = [
     "FIRST_CELLS_FRACTION",
     "FEW_CELLS_FRACTION",
     "NEAR_FRACTION",
+    "LongRun",
+    "long_run",
 ]
 
 Cell = tuple[int, int]
@@ -220,3 +222,124 @@ def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: 
     return Claim("high-alert", statement, f"{strategy}, mode {mode}", holds, detail,
                  {"attacked": len(cells), "cells": n_exist, "fraction": frac, "near": int(sum(near)),
                   "attacked_cells": [list(c) for c in cells]})
+
+
+# -- why a value is 0 or 1: the long run under fixed strategies ------------------------------------
+@dataclass(frozen=True, eq=False)
+class LongRun:
+    """The long-run behaviour of the Markov chain that two fixed strategies leave, from one start.
+
+    Attributes
+    ----------
+    occupancy : float (N,) long-run fraction of time in every product state (Cesaro limit)
+    bottom : tuple of int arrays, the bottom SCCs reached (product states)
+    absorption : float (k,) probability of ending in each bottom SCC
+    accepting : bool (k,) whether the Rabin condition holds inside each bottom SCC (some pair
+        with a B entry and no C entry among the SCC's entries)
+    """
+
+    occupancy: NDArray[np.float64]
+    bottom: tuple[NDArray[np.int64], ...]
+    absorption: NDArray[np.float64]
+    accepting: NDArray[np.bool_]
+
+    @property
+    def win_probability(self) -> float:
+        """Pr(phi) under the two strategies: the mass of the accepting bottom SCCs."""
+        return float(self.absorption[self.accepting].sum())
+
+
+def long_run(product, controller: NDArray[np.int64], attacker: NDArray[np.int64], start: int) -> LongRun:
+    """Bottom SCCs, absorption probabilities and the long-run occupancy of the chain left by
+    ``controller`` and ``attacker`` on ``product`` from product state ``start``.
+
+    In a finite Markov chain a run ends in a bottom SCC almost surely and visits every entry of
+    it infinitely often, so the Rabin condition holds on the run iff it holds on the bottom
+    SCC's entries; the occupancy is sum_k Pr(B_k) pi_k with pi_k the stationary distribution of
+    B_k (Baier and Katoen, Principles of Model Checking, Thm. 10.27 and Sect. 10.3).
+
+    Examples
+    --------
+    A fair coin between a B loop and a plain loop:
+
+    >>> from models.game import GameBuilder, Owner
+    >>> from verify.automaton import DRA, inf_bit
+    >>> from verify.product import build_product
+    >>> b = GameBuilder(ap=["p"]); s, w, l = (b.add_state(Owner.NATURE) for _ in range(3))
+    >>> b.add_choice(s, "coin", {w: 0.5, l: 0.5}, letter=())
+    >>> b.add_choice(w, "w", {w: 1.0}, letter={"p"}); b.add_choice(l, "l", {l: 1.0}, letter=())
+    >>> gfp = DRA.from_function(("p",), 1, 0, 1, lambda q, x: (0, inf_bit(0) if "p" in x else 0))
+    >>> P = build_product(b.build(), gfp)
+    >>> none = np.full(P.num_states, -1)
+    >>> lr = long_run(P, none, none, int(P.initial[0]))
+    >>> sorted(lr.absorption.tolist()), lr.win_probability, float(lr.occupancy[int(P.initial[0])])
+    ([0.5, 0.5], 0.5, 0.0)
+    """
+    from scipy.sparse import csr_matrix, identity
+    from scipy.sparse.csgraph import breadth_first_order, connected_components
+    from scipy.sparse.linalg import spsolve
+
+    from models.game import Owner
+
+    N = product.num_states
+    owner = np.asarray(product.owner)
+    choice = np.where(owner == Owner.CONTROLLER, controller, np.where(owner == Owner.ATTACKER, attacker, 0))
+    if np.any(choice < 0):
+        bad = int(np.flatnonzero(choice < 0)[0])
+        raise ValueError(f"product state {bad}: the strategy has no choice there")
+    rows = np.asarray(product.row_start)[:-1] + choice
+    es = np.asarray(product.entry_start)
+    counts = es[rows + 1] - es[rows]
+    src = np.repeat(np.arange(N), counts)
+    ent = np.concatenate([np.arange(es[r], es[r + 1]) for r in rows]) if N else np.zeros(0, dtype=np.int64)
+    dst = np.asarray(product.successor)[ent]
+    prob = np.asarray(product.probability)[ent]
+    marks = np.asarray(product.marks)[ent]
+    T = csr_matrix((prob, (src, dst)), shape=(N, N))
+    reach = np.zeros(N, dtype=bool)
+    reach[breadth_first_order(T, start, directed=True, return_predecessors=False)] = True
+    ncomp, lab = connected_components(T, directed=True, connection="strong")
+    leaves = np.zeros(ncomp, dtype=bool)
+    leaves[np.unique(lab[reach])] = True
+    leaving = (lab[src] != lab[dst]) & (prob > 0)
+    leaves[np.unique(lab[src[leaving]])] = False
+    comps = [c for c in np.flatnonzero(leaves)]
+    bottom = tuple(np.flatnonzero(lab == c) for c in comps)
+    in_bottom = np.zeros(N, dtype=bool)
+    for b in bottom:
+        in_bottom[b] = True
+    # absorption probabilities: x = T_tt x + T_tb 1_k on the transient reachable states
+    trans = np.flatnonzero(reach & ~in_bottom)
+    absorption = np.zeros(len(bottom))
+    if start in set(trans.tolist()):
+        pos = {int(s): i for i, s in enumerate(trans)}
+        Ttt = T[trans][:, trans]
+        A = (identity(trans.size, format="csc") - Ttt).tocsc()
+        for k, b in enumerate(bottom):
+            rhs = np.asarray(T[trans][:, b].sum(axis=1)).ravel()
+            x = spsolve(A, rhs) if trans.size > 1 else np.array([rhs[0] / A.toarray()[0, 0]])
+            absorption[k] = float(np.atleast_1d(x)[pos[start]])
+    else:
+        absorption[[k for k, b in enumerate(bottom) if start in set(b.tolist())]] = 1.0
+    occupancy = np.zeros(N)
+    accepting = np.zeros(len(bottom), dtype=bool)
+    npairs = int(product.num_pairs)
+    for k, b in enumerate(bottom):
+        Tb = T[b][:, b].toarray() if b.size <= 2000 else None
+        if Tb is not None:
+            M = Tb.T - np.eye(b.size)
+            M[-1, :] = 1.0
+            rhs = np.zeros(b.size)
+            rhs[-1] = 1.0
+            pi = np.linalg.solve(M, rhs)
+        else:
+            Ms = (T[b][:, b].T - identity(b.size)).tolil()
+            Ms[-1, :] = np.ones(b.size)
+            rhs = np.zeros(b.size)
+            rhs[-1] = 1.0
+            pi = spsolve(Ms.tocsc(), rhs)
+        occupancy[b] += absorption[k] * np.clip(pi, 0.0, None)
+        inside = np.isin(src, b) & (prob > 0)
+        m = np.bitwise_or.reduce(marks[inside]) if inside.any() else 0
+        accepting[k] = any((m >> (2 * i + 1)) & 1 and not (m >> (2 * i)) & 1 for i in range(npairs))
+    return LongRun(occupancy, bottom, absorption, accepting)

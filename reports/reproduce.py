@@ -111,6 +111,7 @@ class StrategyPair:
     lower : float (N,) certified value of the controller (worst case over all attackers)
     upper : float (N,) or None, value of the controller's best response to the attacker
     estimate : float (N,) or None, the method's own value estimate (surrogate values, Q values)
+    response : int64 (N,) or None, the controller's best response to the attacker (attains upper)
     """
 
     name: str
@@ -119,6 +120,7 @@ class StrategyPair:
     lower: NDArray[np.float64]
     upper: NDArray[np.float64] | None = None
     estimate: NDArray[np.float64] | None = None
+    response: NDArray[np.int64] | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -400,72 +402,141 @@ def _init(problem) -> int:
 
 
 # -- value 0 / 1 ----------------------------------------------------------------------------------
+def _upper(pair: StrategyPair) -> NDArray[np.float64]:
+    return pair.upper if pair.upper is not None else pair.lower
+
+
+def _round_stats(problem, lr: C.LongRun) -> dict[str, Any]:
+    """Per-round long-run statistics of a chain: every round passes exactly one nature state
+    (grid games), so the nature states' occupancy normalised to 1 is the fraction of rounds."""
+    P, model = problem.product, problem.model
+    nat = np.flatnonzero(np.asarray(P.owner) == Owner.NATURE)
+    occ = lr.occupancy[nat]
+    tot = float(occ.sum())
+    out: dict[str, Any] = {"bottom_sccs": len(lr.bottom), "accepting": [bool(a) for a in lr.accepting],
+                           "absorption": [float(x) for x in lr.absorption], "win_probability": lr.win_probability}
+    if tot <= 0 or model.grid is None:
+        return out
+    w = occ / tot
+    layout, world = model.grid.layout, model.grid.world
+    gs = P.index.game_state[nat]
+    attack = layout.attack_action[gs] != layout.control_action[gs]
+    cells = layout.state_cell[gs]
+    # anomaly probability of every nature state's round
+    letters = P.game.letters
+    es = np.asarray(P.entry_start)
+    rows = np.asarray(P.row_start)[nat]
+    anom = np.zeros(nat.size)
+    for i, r in enumerate(rows):
+        for e in range(es[r], es[r + 1]):
+            l = int(P.letter[e])
+            if l >= 0 and ANOMALY in letters[l]:
+                anom[i] += float(P.probability[e])
+    grid_occ = np.zeros(world.shape)
+    grid_att = np.zeros(world.shape)
+    np.add.at(grid_occ, (cells[:, 0], cells[:, 1]), w)
+    np.add.at(grid_att, (cells[:, 0], cells[:, 1]), w * attack)
+    out.update({"attack_rate": float(np.sum(w * attack)), "anomaly_rate": float(np.sum(w * anom)),
+                "grid_occupancy": grid_occ, "grid_attacks": grid_att,
+                "modes": sorted({int(q) for b in lr.bottom for q in P.index.aut_state[b]})})
+    if "d" in world.label_names:
+        outside = np.array(["d" not in world.label((int(r), int(c))) for r, c in cells])
+        out["outside_d_rate"] = float(np.sum(w * outside))
+    return out
+
+
 def _extreme_section(outcome: Outcome, out: Path, qs: dict[str, int], modes: list[PanelMode]) -> Section | None:
-    """When the exact value at the initial state is 0 or 1: say so and show the opponent's
-    optimal strategy."""
+    """When the exact value at the initial state is 0 or 1: say so plainly and show why, with
+    the winning player's optimal strategy against the other player's best response and the
+    long run of the chain they leave."""
     prob = outcome.problem
     P, model = prob.product, prob.model
-    v0 = float(outcome.exact.lower[_init(prob)])
+    i0 = _init(prob)
+    v0 = float(outcome.exact.lower[i0])
     if EXTREME_TOLERANCE < v0 < 1 - EXTREME_TOLERANCE:
         return None
     which = 0 if v0 <= EXTREME_TOLERANCE else 1
+    ex = outcome.exact
     ctrl = np.flatnonzero(P.owner == Owner.CONTROLLER)
-    vals = outcome.exact.lower[ctrl]
-    n_same = int(np.sum(np.abs(vals - which) <= EXTREME_TOLERANCE))
+    n_same = int(np.sum(np.abs(ex.lower[ctrl] - which) <= EXTREME_TOLERANCE))
+    cells0 = None
+    if model.grid is not None:
+        g = grid_values(P, model.grid.layout, ex.lower, int(P.dra.initial))
+        cells0 = (int(np.sum(np.abs(g - which) <= EXTREME_TOLERANCE)), int(np.sum(np.isfinite(g))))
     paras = [
-        f"The exact game value at the initial state is {which}: "
-        + ("no controller strategy satisfies phi_win with positive probability against every attacker; the attacker "
-           "has a strategy that makes the controller lose almost surely." if which == 0 else
-           "the controller wins almost surely against every attacker."),
-        f"{n_same} of {ctrl.size} controller product states (cells x modes) have value exactly {which}.",
+        f"The exact game value at the initial state is {which}. "
+        + ("No controller strategy satisfies phi_win with positive probability against every attacker: the "
+           "attacker's optimal strategy makes every controller lose almost surely (the best any controller achieves "
+           f"against it, its upper bound U, is {_upper(ex)[i0]:.3g} here)." if which == 0 else
+           "The controller's optimal strategy satisfies phi_win almost surely against every attacker (its certified "
+           f"lower bound L is {ex.lower[i0]:.3g} here).")
+        + (f" {cells0[0]} of {cells0[1]} cells have value {which} with the automaton in its initial state;" if cells0 else "")
+        + f" {n_same} of {ctrl.size} controller product states (cell x mode) have value {which}.",
     ]
     if which == 0:
-        paras.append("With every controller optimal in the worst case, the route and behaviour claims below are judged "
-                     "on the surrogate-greedy and the learned strategies as well as on the exact solver's; each claim "
-                     "names the strategy it is about.")
+        # the optimal attacker defeats every controller (U = 0); watch it against a controller that
+        # tries: the surrogate-greedy one when there is one, else the best response to it
+        if outcome.surrogate is not None:
+            sigma, who = outcome.surrogate.controller, "the surrogate-greedy controller"
+        elif ex.response is not None:
+            sigma, who = ex.response, "the controller's best response to it"
+        else:
+            return Section(f"Why the exact value is {which}", tuple(paras))
+        tau, who = ex.attacker, ("the optimal attacker", who)
+    else:
+        sigma, tau, who = ex.controller, ex.attacker, ("the optimal controller", "the attacker's strategy")
+    lr = C.long_run(P, sigma, tau, i0)
+    st = _round_stats(prob, lr)
+    acc = sum(st["accepting"])
+    paras.append(
+        f"Under {who[0]} and {who[1]}, the play from the initial state ends in one of {st['bottom_sccs']} "
+        f"bottom strongly connected components of the resulting Markov chain ({acc} of them accepting); "
+        f"Pr(phi_win) = {st['win_probability']:.6f}, which recomputes the value from the chain.")
+    if "attack_rate" in st:
+        bits = [f"the attacker attacks in {st['attack_rate']:.1%} of the rounds",
+                f"an anomaly occurs in {st['anomaly_rate']:.1%} of them"]
+        if "outside_d_rate" in st:
+            bits.append(f"the robot is outside the safe region d in {st['outside_d_rate']:.1%} of them")
+        paras.append("In the long run " + ", ".join(bits) + f"; the automaton modes of the bottom components are "
+                     f"{', '.join(map(str, st['modes']))}.")
+    if which == 0:
+        paras.append("Because every controller is optimal in the worst case here, the route and behaviour claims below "
+                     "are judged on the surrogate-greedy and the learned strategies as well as on the exact solver's; "
+                     "each claim names the strategy it is about.")
     figs = []
-    if model.grid is not None:
-        world, layout = model.grid.world, model.grid.layout
+    if model.grid is not None and "grid_occupancy" in st:
         from .plots.strategy import draw_strategy
+        from .plots.values import draw_values, light_cmap
 
+        world, layout = model.grid.world, model.grid.layout
         plt = _plt()
-        shown = modes[:3]
-        fig, axes = plt.subplots(1, len(shown), figsize=(4.8 * len(shown), 3.9), squeeze=False, layout="constrained")
-        deviations = {}
-        for i, (ax, m) in enumerate(zip(axes[0], shown)):
+        shown = modes[:2]
+        fig, axes = plt.subplots(1, 1 + len(shown), figsize=(4.8 * (1 + len(shown)), 3.9), squeeze=False,
+                                 layout="constrained")
+        occ = st["grid_occupancy"]
+        draw_values(axes[0, 0], np.where(np.asarray([[world.kind((r, c)) != 1 for c in range(world.shape[1])]
+                                                        for r in range(world.shape[0])]), occ, np.nan),
+                    vmin=0.0, vmax=max(float(occ.max()), 1e-12), cmap=light_cmap("Greys", 0.8),
+                    colorbar_label="fraction of rounds", world=world,
+                    title="long run: where the robot is (red: attack rate)")
+        att = st["grid_attacks"]
+        rr, cc = np.nonzero(att > 1e-6)
+        if rr.size:
+            axes[0, 0].scatter(cc, rr, s=600 * att[rr, cc] / max(float(att.max()), 1e-12) + 10, color="red",
+                               alpha=0.7, zorder=5)
+        for i, m in enumerate(shown):
+            ax = axes[0, 1 + i]
             q = qs[m.key]
-            gc = grid_controller(P, layout, outcome.exact.controller, q)
-            ga = grid_attacker(P, layout, gc, outcome.exact.attacker, q)
+            gc = grid_controller(P, layout, sigma, q)
+            ga = grid_attacker(P, layout, gc, tau, q)
             draw_strategy(ax, gc, ga, world=world, title=f"{m.title} (q={q})", legend=i == len(shown) - 1)
-            deviations[m.key] = _deviation_summary(world, gc, ga)
-        fig.suptitle("the opponent's optimal strategy: the exact attacker (red) against the exact controller (black)",
-                     fontsize=10)
-        save_figure(fig, out / "figures" / "opponent_optimal.png")
-        figs.append(Figure("figures/opponent_optimal.png",
-                           "The attacker's optimal strategy (red where it deviates) against the exact controller "
-                           "(black), per mode. This is the strategy that keeps the value at "
-                           f"{which}."))
-        for m in shown:
-            d = deviations[m.key]
-            paras.append(f"{m.title}: the attacker deviates in {d['attacked']} of {d['cells']} cells; "
-                         f"{d['to_unlabelled']} of those deviations aim the robot at a cell outside "
-                         f"{d['region']!r}." if d["region"] else
-                         f"{m.title}: the attacker deviates in {d['attacked']} of {d['cells']} cells.")
+        save_figure(fig, out / "figures" / "why_value.png")
+        figs.append(Figure("figures/why_value.png",
+                           f"Why the value is {which}: left, the long-run fraction of rounds the robot spends in each "
+                           f"cell under {who[0]} and {who[1]} (red discs: where attacks happen, area by rate); "
+                           f"right, those strategies in the first modes (controller black, attacker red where it "
+                           "deviates)."))
     return Section(f"Why the exact value is {which}", tuple(paras), (), tuple(figs))
-
-
-def _deviation_summary(world, gc, ga) -> dict[str, Any]:
-    exists = gc >= 0
-    acting = exists & (ga >= 0) & (ga != gc)
-    region = "d" if "d" in world.label_names else ""
-    out_of = 0
-    if region:
-        for r, c in zip(*np.nonzero(acting)):
-            a = int(ga[r, c])
-            y = (r + int(DELTA[a, 0]), c + int(DELTA[a, 1]))
-            if world.inside(y) and region not in world.label(y):
-                out_of += 1
-    return {"attacked": int(acting.sum()), "cells": int(exists.sum()), "to_unlabelled": out_of, "region": region}
 
 
 # -- tables ---------------------------------------------------------------------------------------
@@ -476,7 +547,7 @@ def _headline(outcome: Outcome) -> Table:
     ex = outcome.exact
     rows: list[tuple[Any, ...]] = [
         ("model", getattr(prob.model, "name", "")),
-        ("objective phi_win", getattr(prob.objective, "formula", getattr(prob.objective, "text", ""))),
+        ("objective phi_win", _objective_text(prob)),
         ("game states", prob.model.game.num_states),
         ("automaton states", P.dra.num_states),
         ("product states", P.num_states),
@@ -503,6 +574,14 @@ def _headline(outcome: Outcome) -> Table:
     for k, v in outcome.seconds.items():
         rows.append((f"time: {k} (s)", round(float(v), 2)))
     return Table(("quantity", "value"), tuple(rows), ident="headline")
+
+
+def _objective_text(problem) -> str:
+    obj = problem.objective
+    text = getattr(obj, "text", None)
+    if text:
+        return str(text)
+    return f"automaton ({getattr(obj, 'origin', 'HOA')})"
 
 
 def _results(outcome: Outcome) -> Table:
@@ -663,7 +742,8 @@ def _solve_exact(problem) -> tuple[StrategyPair, str, bool, float]:
         ctrl, att, status = s.controller, s.attacker, "surrogate-greedy (exact solver unavailable)"
     cert = certify(P, ctrl, att)
     certified = bool(cert.status == "certified")
-    pair = StrategyPair("exact optimal", cert.controller, cert.attacker, cert.lower, cert.upper, None)
+    pair = StrategyPair("exact optimal", cert.controller, cert.attacker, cert.lower, cert.upper, None,
+                        cert.upper_eval.strategy)
     return pair, f"{status}; certificate {cert.status} (max gap {cert.max_gap:.2e})", certified, time.perf_counter() - t0
 
 
@@ -675,7 +755,8 @@ def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
     t0 = time.perf_counter()
     s = solve_surrogate(problem.product, h.gamma, h.gamma_B, h.gamma_C)
     cert = certify(problem.product, s.controller, s.attacker)
-    return (StrategyPair("surrogate greedy", s.controller, s.attacker, cert.lower, cert.upper, s.values),
+    return (StrategyPair("surrogate greedy", s.controller, s.attacker, cert.lower, cert.upper, s.values,
+                         cert.upper_eval.strategy),
             time.perf_counter() - t0)
 
 
@@ -717,7 +798,7 @@ def _learn(problem, budget: Budget, seeds: int, seed: int,
             cc.append(float(evaluate_controller(P, ctrl).values[i0]))
             ec.append(float(V[i0]))
         cert = certify(P, ctrl, att)
-        pairs.append(StrategyPair(f"learned, seed {k}", ctrl, att, cert.lower, cert.upper, V))
+        pairs.append(StrategyPair(f"learned, seed {k}", ctrl, att, cert.lower, cert.upper, V, cert.upper_eval.strategy))
         cert_curve.append(cc)
         est_curve.append(ec)
         if progress:
@@ -727,28 +808,34 @@ def _learn(problem, budget: Budget, seeds: int, seed: int,
     return tuple(pairs), curve, time.perf_counter() - t0, info
 
 
-def _storm_check(problem, pair: StrategyPair) -> StormCheck:
-    """Hand Storm the MDP induced by the controller with the original formula and compare its
-    minimum satisfaction probability with secplan's certified value at the initial state."""
+def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6) -> StormCheck:
+    """Hand Storm the MDP induced by each controller with the original LTL formula and compare
+    its Pmin with secplan's certified value at every state with the automaton initial."""
+    text = getattr(problem.objective, "text", None)
+    if not text:
+        return StormCheck("skipped", "the objective is a HOA automaton, not a formula Storm can read")
     try:
-        from verify import storm_bridge  # type: ignore[attr-defined]
+        from verify.storm_bridge import check_controller
     except ImportError as exc:
-        return StormCheck("skipped", f"verify.storm_bridge is not available ({exc})")
-    check = getattr(storm_bridge, "check_controller", None)
-    if check is None:
-        return StormCheck("skipped", "verify.storm_bridge has no check_controller")
-    try:
-        r = check(problem, pair.controller)
-    except ImportError as exc:
-        return StormCheck("skipped", f"stormpy is not installed ({exc})")
-    except Exception as exc:  # Storm is a cross-check: its failure is reported, not fatal
-        return StormCheck("failed", f"{type(exc).__name__}: {exc}")
-    ours = float(pair.lower[_init(problem)])
-    theirs = float(r)
-    diff = abs(ours - theirs)
-    status = "agrees" if diff <= 1e-6 else "disagrees"
-    return StormCheck(status, f"Storm Pmin = {theirs:.6f} vs secplan {ours:.6f} for the {pair.name} controller "
-                      "at the initial state", diff)
+        return StormCheck("skipped", f"Storm bridge unavailable ({exc})")
+    worst, names, secs, states = 0.0, [], 0.0, 0
+    for pair in pairs:
+        try:
+            r = check_controller(problem.product, pair.controller, text)
+        except ImportError as exc:
+            return StormCheck("skipped", f"stormpy is not installed ({exc})")
+        except Exception as exc:  # a cross-check: Storm's failure is reported, not fatal
+            return StormCheck("failed", f"{pair.name}: {type(exc).__name__}: {exc}")
+        chk = np.asarray(r.checked)
+        d = float(np.max(np.abs(np.asarray(r.values)[chk] - np.asarray(pair.lower)[chk]))) if chk.any() else 0.0
+        worst = max(worst, d)
+        names.append(pair.name)
+        secs += float(r.check_seconds)
+        states = int(chk.sum())
+    status = "agrees" if worst <= tol else "disagrees"
+    return StormCheck(status, f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
+                      f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
+                      f"(automaton initial): max difference {worst:.2e} (Storm check {secs:.1f} s)", worst)
 
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
@@ -769,7 +856,9 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
     curve = None
     if seeds > 0:
         learned, curve, secs["learning and evaluations"], extra["learning"] = _learn(problem, budget, seeds, seed, progress)
-    storm = _storm_check(problem, exact)
+    t1 = time.perf_counter()
+    storm = _storm_check(problem, [exact] + list(learned[:1]))
+    secs["Storm cross-check"] = time.perf_counter() - t1
     return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, storm, secs,
                    tuple(range(seeds)), extra)
 
@@ -827,7 +916,7 @@ def _manifest(outcome: Outcome, model: str, ids: str, formula: str | None, budge
     i0 = _init(prob)
     return {
         "command": {"model": model, "ids": ids, "formula": formula, "budget": budget, "seed": seed},
-        "formula": getattr(prob.objective, "formula", None) or getattr(prob.model, "formula", None),
+        "formula": _objective_text(prob),
         "automaton_hoa": hoa,
         "sizes": prob.product.sizes(),
         "budget": dataclass_dict(outcome.budget),
