@@ -189,13 +189,19 @@ def build_product(game: Game, dra: DRA, initial: NDArray[np.int64] | None = None
     # reachability over the complete product graph of (s, q) pairs, node id s * Q + q
     src_node = (src_state[:, None] * Q + qs[None, :]).ravel()
     dst_node = (game.successor[:, None] * Q + dst_q).ravel()
-    keep = np.repeat(game.probability > 0, Q)
+    # every entry is an edge, probability-0 ones too: the product keeps all entries of a kept
+    # row, so their targets must exist (the analyses ignore probability-0 entries)
     # one BFS from a virtual root (node 0) joined to every initial pair; real nodes shifted by 1
-    init_states = game.initial if initial is None else np.asarray(initial, dtype=np.int64)
+    init_states = game.initial if initial is None else np.atleast_1d(np.asarray(initial, dtype=np.int64))
+    if init_states.size == 0:
+        raise ValueError("build_product: no initial game state given")
+    bad = (init_states < 0) | (init_states >= S)
+    if bad.any():
+        raise ValueError(f"build_product: initial game state {int(init_states[bad][0])} is out of range 0..{S - 1}")
     root = init_states * Q + dra.initial
     roots = np.unique(root)
-    rows = np.concatenate([src_node[keep] + 1, np.zeros(roots.size, dtype=np.int64)])
-    cols = np.concatenate([dst_node[keep] + 1, roots + 1])
+    rows = np.concatenate([src_node + 1, np.zeros(roots.size, dtype=np.int64)])
+    cols = np.concatenate([dst_node + 1, roots + 1])
     graph = csr_matrix((np.ones(rows.size, dtype=np.float32), (rows, cols)), shape=(S * Q + 1, S * Q + 1))
     order = breadth_first_order(graph, 0, directed=True, return_predecessors=False)[1:] - 1
     order = order.astype(np.int64)
@@ -216,7 +222,8 @@ def build_product(game: Game, dra: DRA, initial: NDArray[np.int64] | None = None
     entry_q = np.repeat(row_q, nent)
     succ_node = game.successor[base_entry] * Q + dst_q[base_entry, entry_q]
     successor = table[succ_node]
-    assert np.all(successor >= 0), "product successor outside the reachable set"
+    if np.any(successor < 0):  # pragma: no cover - cannot happen: every entry was explored
+        raise AssertionError("product successor outside the reachable set")
     marks = mark_q[base_entry, entry_q].astype(np.int64)
     index = ProductIndex(gs, qa, table.reshape(S, Q))
     prod_init = table[root]
