@@ -116,3 +116,50 @@ def test_high_alert_counts_only_deviations_and_their_places():
     many = np.where(np.arange(25).reshape(5, 5) % 3 == 0, W, E)
     c = check_high_alert(w, ctrl, many, [(2, 2)], [(4, 0)], "hand", "high alert")
     assert c.numbers["attacked"] == 9 and c.holds is False  # 36 % of the cells is not "few"
+
+
+def test_long_run_absorption_and_stationary_distribution_by_hand():
+    """s0 --0.3--> loop A (B marks: accepting), --0.7--> s1 <-> s2 (a 2-cycle without B)."""
+    from models.game import GameBuilder
+    from reports.claims import long_run
+    from verify.automaton import inf_bit
+
+    b = GameBuilder(ap=["p"])
+    s0, a, s1, s2 = (b.add_state(Owner.NATURE) for _ in range(4))
+    b.add_choice(s0, "go", {a: 0.3, s1: 0.7}, letter=())
+    b.add_choice(a, "loop", {a: 1.0}, letter={"p"})
+    b.add_choice(s1, "to2", {s2: 1.0}, letter=())
+    b.add_choice(s2, "to1", {s1: 1.0}, letter=())
+    dra = DRA.from_function(("p",), 1, 0, 1, lambda q, l: (0, inf_bit(0) if "p" in l else 0))
+    P = build_product(b.build(initial=s0), dra)
+    none = np.full(P.num_states, -1)
+    lr = long_run(P, none, none, P.index.encode(s0, 0))
+    by_acc = dict(zip(lr.accepting.tolist(), lr.absorption.tolist()))
+    assert by_acc == {True: pytest.approx(0.3), False: pytest.approx(0.7)}
+    assert lr.win_probability == pytest.approx(0.3)
+    occ = {s: lr.occupancy[P.index.encode(s, 0)] for s in (s0, a, s1, s2)}
+    assert occ[s0] == 0 and occ[a] == pytest.approx(0.3) and occ[s1] == pytest.approx(0.35) == occ[s2]
+
+
+def test_round_stats_of_a_reversing_attacker_on_a_corridor():
+    """1 x 2 corridor, controller always E, attacker always W: from (0,1) the robot goes W with
+    0.8 (perpendicular moves are blocked), then stays in (0,0) for ever (W and N/S blocked), so
+    in the long run every round is an attack with an anomaly, at (0,0)."""
+    import types
+
+    from reports.claims import long_run
+    from reports.reproduce import _round_stats
+
+    gg = compile_grid(GridWorld((1, 2), labels={(0, 1): {"d"}}, initial=(0, 1)))
+    dra = DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, 0))
+    P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))
+    ctrl = np.where(P.owner == Owner.CONTROLLER, E, -1)
+    att = np.where(P.owner == Owner.ATTACKER, W, -1)
+    start = P.index.encode(gg.layout.controller_state((0, 1)), 0)
+    lr = long_run(P, ctrl, att, start)
+    prob = types.SimpleNamespace(product=P, model=types.SimpleNamespace(grid=gg))
+    st = _round_stats(prob, lr)
+    assert st["attack_rate"] == pytest.approx(1.0) and st["anomaly_rate"] == pytest.approx(1.0)
+    assert st["outside_d_rate"] == pytest.approx(1.0)  # (0,0) is not in d
+    assert st["grid_occupancy"].tolist() == [[pytest.approx(1.0), 0.0]]
+    assert st["win_probability"] == 0.0 and st["bottom_sccs"] == 1
