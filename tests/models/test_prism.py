@@ -140,3 +140,58 @@ def test_many_labels(tmp_path):
         x = int(re.search(r"x=(\d)", g.state_names[s]).group(1))
         for e in g.entries(int(g.row_start[s])):
             assert g.letter_of(e) == {f"l{k}" for k in range(70) if k % 5 == x}
+
+
+# -- random turn-based games written as PRISM text, imported back ---------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+@st.composite
+def smg_texts(draw):
+    n = draw(st.integers(2, 6))
+    owner = [0, 1] + draw(st.lists(st.integers(0, 1), min_size=n - 2, max_size=n - 2))
+    moves = {}  # (state, action) -> {successor: eighths}
+    for s in range(n):
+        for k in range(draw(st.integers(1, 3))):
+            succ = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=3, unique=True))
+            cuts = sorted(draw(st.lists(st.integers(1, 7), min_size=len(succ) - 1, max_size=len(succ) - 1, unique=True)))
+            parts = [b - a for a, b in zip([0] + cuts, cuts + [8])]
+            moves[(s, f"a{s}_{k}")] = dict(zip(succ, parts))
+    labels = {f"l{j}": draw(st.sets(st.integers(0, n - 1))) for j in range(2)}
+    lines = ["smg"]
+    for p in (0, 1):
+        acts = ", ".join(f"[{a}]" for (s, a) in moves if owner[s] == p)
+        lines += [f"player p{p}", f"  {acts}", "endplayer"]
+    lines += ["module m", f"  s : [0..{n - 1}] init 0;"]
+    for (s, a), dist in moves.items():
+        rhs = " + ".join(f"{q}/8:(s'={t})" for t, q in dist.items())
+        lines.append(f"  [{a}] s={s} -> {rhs};")
+    lines.append("endmodule")
+    for name, states in labels.items():
+        lines.append(f'label "{name}" = ' + (" | ".join(f"s={x}" for x in sorted(states)) or "false") + ";")
+    return "\n".join(lines) + "\n", n, owner, moves, labels
+
+
+@settings(max_examples=40)
+@given(smg_texts(), st.booleans())
+def test_random_smg_round_trip(tmp_path_factory, case, swap):
+    from models.prism import load_prism
+
+    text, n, owner, moves, labels = case
+    p = tmp_path_factory.mktemp("smg") / "g.smg"
+    p.write_text(text)
+    g = load_prism(p, controller="p1" if swap else None).game
+    st_ = by_value(g)
+    reached = set(st_)  # Storm builds the reachable part only
+    assert 0 in reached and g.initial.tolist() == [st_[0]]
+    ctrl = 1 if swap else 0
+    for v in reached:
+        s = st_[v]
+        assert int(g.owner[s]) == (Owner.CONTROLLER if owner[v] == ctrl else Owner.ATTACKER)
+        want = {a: {st_[t]: q / 8 for t, q in d.items()} for (x, a), d in moves.items() if x == v}
+        assert choices(g, s) == want
+        for r in g.choices(s):
+            for e in g.entries(r):
+                assert g.letter_of(e) == {name for name, xs in labels.items() if v in xs}
