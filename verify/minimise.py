@@ -6,9 +6,11 @@
   condition (which looks only at edges taken infinitely often).
 * :func:`drop_useless_pairs` removes pairs whose B set is contained in their C set, and pairs
   subsumed by another pair (a smaller C and a larger B).
-* :func:`normalise_scc_tables` rewrites the marks of each strongly connected component S: if
-  some pair accepts every cycle of S, every pair accepts S; a pair that accepts no cycle of S
-  gets C ⊇ S. This lets weak (obligation) disjuncts share a pair with the rest.
+* :func:`normalise_scc_tables` rewrites the marks per strongly connected component S: if some
+  pair accepts every cycle of S, every pair accepts S; a pair that accepts no cycle of S gets
+  C ⊇ S; then pairs that are *alive* (accept some but not all cycles) in disjoint sets of SCCs
+  are merged into one pair. This lets weak (obligation) disjuncts and disjuncts that exclude
+  each other share one pair.
 * :func:`minimise` applies these, then merges states by the coarsest bisimulation that
   respects marks: states q, q' are equivalent iff for every letter their edges carry the same
   marks and lead to equivalent states (Moore's partition refinement on the letter table). Runs of
@@ -207,10 +209,11 @@ def _components(n: int, src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, n
 
 
 def normalise_scc_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
-    """Per strongly connected component S: if some pair accepts every cycle of S, make every
-    pair accept S (no C, all B); else a pair that accepts no cycle of S gets C = S, B = ∅.
-    Only runs that end in S change marks, and their acceptance does not change; afterwards
-    pairs that only accept where another one does are subsumed (:func:`drop_pairs_tables`)."""
+    """Per strongly connected component S: if some pair accepts every cycle of S, every pair
+    accepts S (no C, all B); else pairs that accept no cycle of S are ignored there, and pairs
+    alive in disjoint sets of SCCs are merged (in each SCC the merged pair copies its alive
+    member's marks, or rejects). A run's acceptance depends only on the SCC it ends in and the
+    marks inside it, which this keeps: the language is unchanged."""
     if num_pairs == 0:
         return dst, marks, initial, num_pairs
     n, L = dst.shape
@@ -240,17 +243,36 @@ def normalise_scc_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_p
         some = np.zeros(n_scc, dtype=bool)
         some[scc[src_all[good]]] = True
         no_acc[i] = ~some
-    # trivial SCCs (no internal edge) are untouched by the rewrite: their edges are transient
-    accept_all = sum(inf_bit(i) for i in range(num_pairs))
-    new = m_all.copy()
-    s_of = scc[src_all]
-    acc_edge = internal & all_acc[s_of]
-    new[acc_edge] = accept_all
+    # Pairs alive (accepting some but not every cycle) in disjoint sets of SCCs are merged into
+    # one pair: in each SCC the merged pair copies the marks of its one alive member.
+    alive = ~no_acc & ~all_acc[None, :]
+    groups: list[list[int]] = []
+    used: list[np.ndarray] = []
     for i in range(num_pairs):
-        rej = internal & ~all_acc[s_of] & no_acc[i][s_of]
-        new[rej] = (new[rej] & ~(fin_bit(i) | inf_bit(i))) | fin_bit(i)
+        if not alive[i].any():
+            continue
+        for g, u in enumerate(used):
+            if not (u & alive[i]).any():
+                groups[g].append(i)
+                used[g] = u | alive[i]
+                break
+        else:
+            groups.append([i])
+            used.append(alive[i].copy())
+    if not groups:
+        groups, used = [[]], [np.zeros(n_scc, dtype=bool)]
+    s_of = scc[src_all]
+    new = np.zeros_like(m_all)
+    for g, members in enumerate(groups):
+        bits = np.full(m_all.shape[0], fin_bit(g), dtype=np.int64)  # default: reject
+        for i in members:
+            here = alive[i][s_of]
+            old = m_all[here]
+            bits[here] = np.where(old & fin_bit(i), fin_bit(g), 0) | np.where(old & inf_bit(i), inf_bit(g), 0)
+        bits[all_acc[s_of]] = inf_bit(g)
+        new |= bits
     new = np.where(internal, new, 0)
-    return dst, new.reshape(n, L), initial, num_pairs
+    return dst, new.reshape(n, L), initial, len(groups)
 
 
 def minimise_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
