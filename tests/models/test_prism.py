@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from models.game import Owner
 from tests.conftest import requires_stormpy
@@ -144,8 +146,6 @@ def test_many_labels(tmp_path):
 
 # -- random turn-based games written as PRISM text, imported back ---------------------------------
 
-from hypothesis import given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
 
 
 @st.composite
