@@ -122,8 +122,8 @@ def format_cell(v: Any, digits: int = 4) -> str:
 _CSS = """
 body { font-family: sans-serif; max-width: 1100px; margin: 1.5em auto; padding: 0 1em; color: #222; }
 table { border-collapse: collapse; margin: 0.6em 0 1.2em 0; font-size: 0.9em; }
-th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: right; }
-th { background: #eee; } td:first-child, th:first-child { text-align: left; }
+th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; vertical-align: top; }
+th { background: #eee; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
 td.yes { color: #060; font-weight: bold; } td.no { color: #a00; font-weight: bold; }
 figure { display: inline-block; margin: 0.5em 1em 1em 0; vertical-align: top; max-width: 100%; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
@@ -145,6 +145,8 @@ def _html_table(t: Table) -> str:
             cls = ""
             if isinstance(v, (bool, np.bool_)):
                 cls = ' class="yes"' if v else ' class="no"'
+            elif isinstance(v, (int, float, np.integer, np.floating)):
+                cls = ' class="num"'
             cells.append(f"<td{cls}>{html.escape(format_cell(v))}</td>")
         out.append("<tr>" + "".join(cells) + "</tr>")
     out.append("</tbody></table>")
