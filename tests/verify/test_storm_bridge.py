@@ -1,0 +1,213 @@
+"""Our exact evaluations against Storm's LTL check of the same induced MDP (within 1e-6)."""
+
+import numpy as np
+import pytest
+from hypothesis import given
+
+from models.game import GameBuilder, Owner
+from tests.conftest import requires_stormpy
+from verify.automaton import DRA
+from verify.evaluation import evaluate_attacker, evaluate_controller
+from verify.product import build_product
+from verify.strategy_io import greedy_strategies
+
+from .test_evaluation import random_products
+
+pytestmark = requires_stormpy
+
+TOL = 1e-6
+
+
+def _agree(ours, storm):
+    chk = storm.checked
+    assert chk.any()
+    assert np.all(np.isfinite(ours[chk]))
+    d = np.abs(ours[chk] - storm.values[chk])
+    assert d.max() <= TOL, f"max difference {d.max()} at product state {np.flatnonzero(chk)[d.argmax()]}"
+
+
+def _case(name, ids="paper"):
+    from models.model import load_model
+    from verify.translate import translate
+
+    m = load_model(name, ids=ids)
+    dra = translate(m.formula, backend="own")
+    return m, build_product(m.game, dra, initial=np.arange(m.game.num_states))
+
+
+@pytest.mark.parametrize("name,ids", [("surveillance", "paper"), ("surveillance", "reference"), ("sequence", "paper")])
+def test_case_studies_fixed_strategies(name, ids):
+    from verify.storm_bridge import check_attacker, check_controller
+
+    m, P = _case(name, ids)
+    north = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    low = evaluate_controller(P, north)
+    _agree(low.values, check_controller(P, north, m.formula))
+    up = evaluate_attacker(P, low.strategy)
+    _agree(up.values, check_attacker(P, low.strategy, m.formula))
+    # a greedy controller of U (a different, less trivial strategy) and the greedy attacker
+    gc, ga = greedy_strategies(P, 0.5 * (low.values + up.values))
+    low2 = evaluate_controller(P, gc)
+    _agree(low2.values, check_controller(P, gc, m.formula))
+    _agree(evaluate_attacker(P, ga).values, check_attacker(P, ga, m.formula))
+    n0 = P.index.encode(int(m.game.initial[0]), P.dra.initial)
+    assert 0.0 <= low2.values[n0] <= 1.0
+
+
+def _fragment_game():
+    """Silent fragments with a random silent branch before an attacker decision and two
+    attacker decisions in a row: c -> nature h (silent 1/2, 1/2) -> attacker x1 | attacker x2;
+    x2 -> attacker x3 (silent) -> lettered moves. Letters: p on 'good' moves."""
+    b = GameBuilder(ap=["p"])
+    c = b.add_state(Owner.CONTROLLER, "c")
+    h = b.add_state(Owner.NATURE, "h")
+    x1 = b.add_state(Owner.ATTACKER, "x1")
+    x2 = b.add_state(Owner.ATTACKER, "x2")
+    x3 = b.add_state(Owner.ATTACKER, "x3")
+    d = b.add_state(Owner.CONTROLLER, "d")
+    b.add_choice(c, "go", {h: 1.0})
+    b.add_choice(c, "wait", {c: 0.5, d: 0.5}, letter=())
+    b.add_choice(h, "coin", {x1: 0.5, x2: 0.5})
+    b.add_choice(x1, "good", {c: 0.7, d: 0.3}, letter={"p"})
+    b.add_choice(x1, "bad", {d: 1.0}, letter=())
+    b.add_choice(x2, "on", {x3: 1.0})
+    b.add_choice(x2, "off", {c: 1.0}, letter={"p"})
+    b.add_choice(x3, "p", {d: 1.0}, letter={"p"})
+    b.add_choice(x3, "q", {c: 0.4, d: 0.6}, letter=())
+    b.add_choice(d, "back", {c: 1.0}, letter=())
+    b.add_choice(d, "p", {d: 1.0}, letter={"p"})
+    return b.build(initial=c)
+
+
+@pytest.mark.parametrize("formula", ["GF p", "FG !p", "F(p & X p)", "GF p & FG !p | X p"])
+def test_composite_silent_fragments(formula):
+    from verify.storm_bridge import check_attacker, check_controller, induced_mdp
+    from verify.translate import translate
+
+    game = _fragment_game()
+    P = build_product(game, translate(formula, backend="own"), initial=np.arange(game.num_states))
+    for sigma in ([0, 0], [0, 1], [1, 0], [1, 1]):
+        ctrl = np.full(P.num_states, -1)
+        for n in range(P.num_states):
+            s, _ = P.index.decode(n)
+            if s == 0:
+                ctrl[n] = sigma[0]
+            elif s == 5:
+                ctrl[n] = sigma[1]
+        low = evaluate_controller(P, ctrl)
+        _agree(low.values, check_controller(P, ctrl, formula))
+        _agree(evaluate_attacker(P, low.strategy).values, check_attacker(P, low.strategy, formula))
+    # from c under "go" the fragment has 2 (x1) x 3 (x2: off, or on then p/q) = 6 composite decisions
+    go = np.where(P.index.game_state == 0, 0, np.where(P.index.game_state == 5, 0, -1))
+    mdp = induced_mdp(P, go, Owner.CONTROLLER)
+    n0 = P.index.encode(0, P.dra.initial)
+    pre = mdp.pre_state[n0]
+    assert mdp.row_start[pre + 1] - mdp.row_start[pre] == 6
+
+
+def test_parenthesised_for_storm():
+    """'X p & q' is (X p) & q; Storm's parser would read X(p & q) without full parentheses."""
+    from verify.storm_bridge import check_controller, storm_formula
+    from verify.translate import translate
+
+    b = GameBuilder(ap=["p", "q"])
+    s0 = b.add_state(Owner.NATURE)
+    s1 = b.add_state(Owner.NATURE)
+    b.add_choice(s0, "a", {s1: 1.0}, letter={"q"})
+    b.add_choice(s1, "a", {s1: 1.0}, letter={"p"})
+    game = b.build(initial=s0)
+    f = "X p & q"
+    P = build_product(game, translate(f, backend="own"))
+    none = np.full(P.num_states, -1)
+    ours = evaluate_controller(P, none).values
+    assert ours[P.initial[0]] == 1.0  # word q p p ...: q now and p next
+    st = check_controller(P, none, f)
+    assert st.values[P.initial[0]] == pytest.approx(1.0, abs=TOL)
+    assert "(X (" in storm_formula(f)
+
+
+def _random_game(rng, n_cells):
+    """A grid-like random game: controller -> attacker (silent) -> nature (lettered), plus two
+    absorbing traps (letters {}, {x}, {y, z}) that nature enters with small probability, so that
+    values are not only 0 and 1."""
+    b = GameBuilder(ap=["x", "y", "z"])
+    letters = [(), ("x",), ("y",), ("x", "y"), ("z",), ("x", "z")]
+    traps = [b.add_state(Owner.NATURE, f"trap{i}") for i in range(3)]
+    for t, l in zip(traps, [(), ("x",), ("y", "z")]):
+        b.add_choice(t, "stay", {t: 1.0}, letter=l)
+    C = [b.add_state(Owner.CONTROLLER) for _ in range(n_cells)]
+    A = [[b.add_state(Owner.ATTACKER) for _ in range(2)] for _ in range(n_cells)]
+    Nn = [[[b.add_state(Owner.NATURE) for _ in range(2)] for _ in range(2)] for _ in range(n_cells)]
+    for i in range(n_cells):
+        for a in range(2):
+            b.add_choice(C[i], f"c{a}", {A[i][a]: 1.0})
+            for k in range(2):
+                b.add_choice(A[i][a], f"a{k}", {Nn[i][a][k]: 1.0})
+                succ = [C[int(t)] for t in rng.choice(n_cells, size=3, replace=False)] + [traps[int(rng.integers(3))]]
+                w = np.concatenate([rng.integers(4, 12, size=3), rng.integers(0, 2, size=1)])
+                b.add_choice(
+                    Nn[i][a][k], "m",
+                    [(t, float(wi) / w.sum(), letters[int(rng.integers(len(letters)))]) for t, wi in zip(succ, w)],
+                )
+    return b.build(initial=C[0])
+
+
+@pytest.mark.parametrize("seed,formula", [(1, "GF x & FG !y"), (2, "(GF x -> GF y) & FG !z"), (3, "F(x & X(y & X z)) | GF y")])
+def test_random_induced_mdps_with_formulas(seed, formula):
+    from verify.storm_bridge import check_attacker, check_controller
+    from verify.translate import translate
+
+    rng = np.random.default_rng(seed)
+    game = _random_game(rng, 60)
+    P = build_product(game, translate(formula, backend="own"), initial=np.arange(game.num_states))
+    assert 300 <= P.num_states <= 3000
+    ctrl = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 2, P.num_states), -1)
+    low = evaluate_controller(P, ctrl)
+    _agree(low.values, check_controller(P, ctrl, formula))
+    att = np.where(P.owner == Owner.ATTACKER, rng.integers(0, 2, P.num_states), -1)
+    up = evaluate_attacker(P, att)
+    _agree(up.values, check_attacker(P, att, formula))
+    assert np.mean((up.values > 1e-6) & (up.values < 1 - 1e-6)) > 0.2  # not merely qualitative
+
+
+@pytest.mark.parametrize("seed,pairs", [(4, 1), (5, 2), (6, 3)])
+def test_random_induced_mdps_with_rabin_pairs(seed, pairs):
+    """Random DRAs with several pairs: Storm checks the product's Rabin condition as LTL over
+    mark labels (Streett for the attacker: memoryless strategies do not suffice there)."""
+    from verify.storm_bridge import check_attacker, check_controller
+
+    rng = np.random.default_rng(seed)
+    game = _random_game(rng, 50)
+    ap = ("x", "y", "z")
+    # C_i on a fifth of the edges, B_i on half of them
+    marks = np.zeros((3, 8), dtype=np.int64)
+    for i in range(pairs):
+        marks |= (rng.random((3, 8)) < 0.2).astype(np.int64) << (2 * i)
+        marks |= (rng.random((3, 8)) < 0.5).astype(np.int64) << (2 * i + 1)
+    tab = rng.integers(0, 3, size=(3, 8)), marks
+
+    def delta(q, letter):
+        code = sum(1 << i for i, a in enumerate(ap) if a in letter)
+        return int(tab[0][q, code]), int(tab[1][q, code])
+
+    dra = DRA.from_function(ap, 3, 0, pairs, delta)
+    P = build_product(game, dra, initial=np.arange(game.num_states))
+    assert P.num_states <= 2000
+    ctrl = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 2, P.num_states), -1)
+    low = evaluate_controller(P, ctrl)
+    _agree(low.values, check_controller(P, ctrl, None))
+    att = np.where(P.owner == Owner.ATTACKER, rng.integers(0, 2, P.num_states), -1)
+    up = evaluate_attacker(P, att)
+    _agree(up.values, check_attacker(P, att, None))
+    frac = lambda v: np.mean((v > 1e-6) & (v < 1 - 1e-6))  # noqa: E731
+    assert max(frac(low.values), frac(up.values)) > 0.2  # not merely qualitative
+
+
+@given(random_products(num_pairs=2))
+def test_two_pairs_tiny_against_storm(P):
+    from verify.storm_bridge import check_attacker, check_controller
+
+    sigma = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    _agree(evaluate_controller(P, sigma, method="iterative").values, check_controller(P, sigma, None))
+    tau = np.where(P.owner == Owner.ATTACKER, 1, -1)
+    _agree(evaluate_attacker(P, tau, method="iterative").values, check_attacker(P, tau, None))
