@@ -1,0 +1,136 @@
+"""``secplan evaluate``: numbers on a hand-solved grid, strategy files and their errors."""
+
+import argparse
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from models.game import Owner
+
+# 1 x 2 grid, g on the absorbing right cell; phi_win = F attack | X g. From (0,0) the second
+# letter holds g iff the first move reached (0,1); attacking makes phi_win true, so the attacker
+# never attacks: always-E is worth 0.8 (slip 0.2 into the walls), always-N 0.1 (the E slip).
+SPEC = """\
+name = "tiny"
+[grid]
+shape = [1, 2]
+slip = 0.2
+initial = [0, 0]
+absorbing = [[0, 1]]
+[labels]
+g = [[0, 1]]
+[formulas]
+task = "X g"
+ids = "F attack"
+"""
+
+
+def _problem(spec: Path):
+    from reports.commands._common import load_problem
+
+    ns = argparse.Namespace(model=str(spec), ids="paper", controller=None, formula=None, automaton=None)
+    return load_problem(ns)
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "reports.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.fixture()
+def tiny(tmp_path):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(SPEC)
+    return spec, _problem(spec)
+
+
+def _write(problem, d, action, attacker=None):
+    from verify.strategy_io import write_strategy
+
+    P = problem.product
+    ctrl = np.where(P.owner == Owner.CONTROLLER, action, -1)
+    return write_strategy(d, P, ctrl, attacker, model="tiny", formula=problem.objective.text, source="test")
+
+
+def test_always_east_is_optimal(tiny, tmp_path):
+    spec, problem = tiny
+    d = _write(problem, tmp_path / "east", 2)
+    r = _cli("evaluate", str(spec), "--strategy", str(d), "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["value"] == pytest.approx(0.8, abs=1e-9)
+    assert out["lower"] == pytest.approx(0.8, abs=1e-9) and out["upper"] == pytest.approx(0.8, abs=1e-9)
+    assert out["certified"] is True
+    assert out["optimal"] is None or out["optimal"] == pytest.approx(0.8, abs=1e-9)
+    assert np.allclose(out["cell_values"], [[0.8, 1.0]], atol=1e-9)
+    assert out["product_states"] == problem.product.num_states
+
+
+def test_always_north_has_a_gap(tiny, tmp_path):
+    spec, problem = tiny
+    d = _write(problem, tmp_path / "north", 0)
+    r = _cli("evaluate", str(spec), "--strategy", str(d), "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["value"] == pytest.approx(0.1, abs=1e-9)
+    assert out["upper"] == pytest.approx(0.8, abs=1e-9)  # the controller's best reply to "never attack"
+    assert out["certified"] is False and out["gap"] == pytest.approx(0.7, abs=1e-9)
+    text = _cli("evaluate", str(spec), "--strategy", str(d))
+    assert text.returncode == 0 and "0.100000" in text.stdout and "not certified" in text.stdout
+
+
+def test_file_attacker_is_used(tiny, tmp_path):
+    spec, problem = tiny
+    P = problem.product
+    # an attacker that always substitutes W: every attack makes phi_win true, so U = 1
+    att = np.where(P.owner == Owner.ATTACKER, 3, -1)
+    d = _write(problem, tmp_path / "eastw", 2, att)
+    out = json.loads(_cli("evaluate", str(spec), "--strategy", str(d), "--json").stdout)
+    assert out["attacker"] == "file"
+    assert out["lower"] == pytest.approx(0.8, abs=1e-9) and out["upper"] == pytest.approx(1.0, abs=1e-9)
+
+
+def test_roundtrip_and_greedy(tiny, tmp_path):
+    from verify.evaluation import evaluate_controller
+    from verify.strategy_io import greedy_strategies, load_strategy, write_greedy
+
+    _, problem = tiny
+    P = problem.product
+    low = evaluate_controller(P, np.where(P.owner == Owner.CONTROLLER, 0, -1))
+    d = write_greedy(tmp_path / "g", P, low.values, model="tiny", formula=problem.objective.text)
+    sf = load_strategy(d, P)
+    c, a = greedy_strategies(P, low.values)
+    assert np.array_equal(sf.controller, c) and np.array_equal(sf.attacker, a)
+    assert sf.manifest["schema"] == "secplan.strategy" and sf.manifest["source"] == "greedy"
+    assert sf.manifest["product"]["states"] == P.num_states
+    assert sf.manifest["automaton"]["hoa"].startswith("HOA: v1")
+    assert sorted(p.name for p in Path(d).iterdir()) == ["manifest.json", "strategy.npz"]
+
+
+def test_errors_exit_2(tiny, tmp_path):
+    spec, problem = tiny
+    r = _cli("evaluate", str(spec), "--strategy", str(tmp_path / "nowhere"), "--json")
+    assert r.returncode == 2 and "no such strategy directory" in r.stderr
+    # a strategy for another model: the case study
+    d = _write(problem, tmp_path / "east", 2)
+    r = _cli("evaluate", "surveillance", "--strategy", str(d), "--json")
+    assert r.returncode == 2 and "game_digest" in r.stderr
+    # a different objective on the same grid: the product differs
+    r = _cli("evaluate", str(spec), "--formula", "GF g", "--strategy", str(d), "--json")
+    assert r.returncode == 2 and "product_digest" in r.stderr
+    # broken manifest
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "manifest.json").write_text("{not json")
+    (bad / "strategy.npz").write_bytes(b"")
+    r = _cli("evaluate", str(spec), "--strategy", str(bad))
+    assert r.returncode == 2 and "manifest.json: not valid JSON: line 1" in r.stderr
+    # out-of-range choice inside the archive
+    from verify.strategy_io import load_strategy
+
+    np.savez(d / "strategy.npz", controller=np.full(problem.product.num_states, 7))
+    with pytest.raises(ValueError, match=r"strategy.npz: controller strategy at product state \d+ \(game state"):
+        load_strategy(d, problem.product)
