@@ -15,12 +15,16 @@ Esparza, Křetínský, Sickert, *One Theorem to Rule Them All*, J. ACM 2020.
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 from ..automaton import DRA
 from ..minimise import minimise_tables
 from .formula import Store, TranslationLimit, from_ast
 from .normalform import Limits, build_tables, fast_path
+
+#: Python recursion limit while translating (formula depth ~ limit / 4: X[n] chains, F[0..k]).
+_RECURSION_LIMIT = 6000
 
 __all__ = ["translate_own", "fast_path_applies", "Limits", "TranslationLimit"]
 
@@ -57,9 +61,18 @@ def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize
     store = Store()
     phi = from_ast(store, f)
     aps = tuple(sorted(atoms(f)))
-    tables = build_tables(store, phi, aps, Limits(max_states=max_states, **limits))
-    if minimize:
-        tables = minimise_tables(*tables)
+    old_limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(old_limit, _RECURSION_LIMIT))
+    try:
+        tables = build_tables(store, phi, aps, Limits(max_states=max_states, **limits))
+        if minimize:
+            tables = minimise_tables(*tables)
+    except RecursionError:
+        raise TranslationLimit(
+            "formula nested too deeply for the translator (long X[n] or bounded-operator chains)"
+        ) from None
+    finally:
+        sys.setrecursionlimit(old_limit)
     text = formula if isinstance(formula, str) else str(formula)
     return DRA.from_table(aps, *tables, name=text)
 

@@ -32,7 +32,7 @@ class BDD:
     frozenset({0, 1})
     """
 
-    def __init__(self, max_nodes: int = 2_000_000) -> None:
+    def __init__(self, max_nodes: int = 500_000) -> None:
         self.v: list[int] = [1 << 30, 1 << 30]
         self.lo: list[int] = [0, 1]
         self.hi: list[int] = [0, 1]

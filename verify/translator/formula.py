@@ -57,7 +57,7 @@ class Store:
     (True, 'F a')
     """
 
-    def __init__(self, max_nodes: int = 200_000) -> None:
+    def __init__(self, max_nodes: int = 20_000) -> None:
         self.kind: list[int] = []
         self.data: list[Any] = []
         self._index: dict[tuple[int, Any], int] = {}
@@ -121,9 +121,11 @@ class Store:
         if kind == X:
             if a in (tt, ff):
                 return a
-            if self.kind[a] == AND:
+            # X distributes over & and | (exposes clauses); only over small nodes, so that long
+            # chains such as F[0..k] stay linear in k
+            if self.kind[a] == AND and len(self.data[a]) <= 4:
                 return self.conj(self.mk(X, c) for c in self.data[a])
-            if self.kind[a] == OR:
+            if self.kind[a] == OR and len(self.data[a]) <= 4:
                 return self.disj(self.mk(X, c) for c in self.data[a])
             return self._intern(X, a)
         if kind == F:
@@ -433,13 +435,13 @@ def from_ast(store: Store, f: Any) -> int:
             # F[lo..hi] f = X^lo (f | X(f | ...)) with hi-lo X's inside; G dually
             inner = go(g.arg, neg)
             is_or = isinstance(g, A.BoundedFinally) != neg
-            r = inner
-            for _ in range(g.hi - g.lo):
-                nx = s.mk(X, r)
-                r = s.disj((inner, nx)) if is_or else s.conj((inner, nx))
+            shifted = inner
             for _ in range(g.lo):
-                r = s.mk(X, r)
-            return r
+                shifted = s.mk(X, shifted)
+            terms = [shifted]
+            for _ in range(g.hi - g.lo):
+                terms.append(s.mk(X, terms[-1]))
+            return s.disj(terms) if is_or else s.conj(terms)
         kinds = {A.Until: (U, R), A.Release: (R, U), A.WeakUntil: (W, M), A.StrongRelease: (M, W)}
         for cls, (pos, dual) in kinds.items():
             if isinstance(g, cls):

@@ -32,6 +32,7 @@ J. ACM 2020, Theorem 14 (Master Theorem) and Section 6 (its DRA).
 from __future__ import annotations
 
 import itertools
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -60,6 +61,8 @@ class Limits:
     """Most Rabin pairs (HOA and the DRA class allow 31)."""
     max_ap: int = 16
     """Most atomic propositions (letters are enumerated: 2^k per state)."""
+    max_seconds: float = 60.0
+    """Most seconds spent exploring the product."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -193,7 +196,11 @@ def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limi
     pairs: list[_Pair] = []
     dfa: int | None = None
 
-    clauses = _dnf(s, phi, limits.max_clauses)
+    try:
+        clauses = _dnf(s, phi, limits.max_clauses)
+    except TranslationLimit:
+        # too many clauses: the whole formula is one clause (one element) of its class
+        clauses = [frozenset([phi])]
     cosafe: list[int] = []
     groups: dict[frozenset[int], list[int]] = {}
     pi_only: list[int] = []
@@ -313,11 +320,14 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
         return i
 
     sid(classify(tuple(c.initial() for c in comps)))
+    deadline = time.monotonic() + limits.max_seconds
     rows: list[tuple[np.ndarray, np.ndarray]] = []
     i = 0
     while i < len(order):
         t = order[i]
         i += 1
+        if i % 64 == 0 and time.monotonic() > deadline:
+            raise TranslationLimit(f"translation took more than {limits.max_seconds:g} s ({i} states so far)")
         if t is TOP or t is BOT:
             rows.append((np.full(n_codes, index[t], dtype=np.int64),
                          np.full(n_codes, top_marks if t is TOP else bot_marks, dtype=np.int64)))
