@@ -1,0 +1,240 @@
+"""The fast minimax-Q kernel: the update of ``learning.minimax_q.run_reference`` in numba.
+
+Same loop, same SplitMix64 stream, same arithmetic in the same order, compiled with
+``@njit(cache=True)``; with the same stream state it leaves the same value table, bit for bit
+(``tests/learning/test_kernel.py``). See :mod:`learning.minimax_q` for the update and the
+episode structure. Single-threaded and deterministic: the whole case-study table (< 1 MB) stays
+in cache, and one core reaches the throughput the benchmarks ask for (``benchmarks/learner.py``).
+
+References
+----------
+Bozkurt, Wang, Pajic, ICRA 2021, Algorithm 1; Lam, Pitrou, Seibert, "Numba: a LLVM-based Python
+JIT compiler", LLVM-HPC 2015.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from .config import MinimaxQConfig
+from .environment import ProductEnvironment
+
+__all__ = ["run_fast", "splitmix_next", "splitmix_stream"]
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_MIX1 = np.uint64(0xBF58476D1CE4E5B9)
+_MIX2 = np.uint64(0x94D049BB133111EB)
+_S30 = np.uint64(30)
+_S27 = np.uint64(27)
+_S31 = np.uint64(31)
+_S11 = np.uint64(11)
+_TO_UNIT = 2.0**-53
+
+
+@njit(cache=True, inline="always")
+def splitmix_next(state: np.uint64) -> tuple[np.uint64, float]:
+    """One SplitMix64 step: the new state and a uniform float in [0, 1) (see random_stream)."""
+    state = state + _GOLDEN
+    z = state
+    z = (z ^ (z >> _S30)) * _MIX1
+    z = (z ^ (z >> _S27)) * _MIX2
+    z = z ^ (z >> _S31)
+    return state, float(z >> _S11) * _TO_UNIT
+
+
+@njit(cache=True)
+def splitmix_stream(state: np.uint64, n: int) -> NDArray[np.float64]:
+    """The first ``n`` uniforms of the stream from ``state`` (for tests)."""
+    out = np.empty(n)
+    for i in range(n):
+        state, out[i] = splitmix_next(state)
+    return out
+
+
+@njit(cache=True)
+def _episodes(
+    values, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class,
+    starts, skip, forced, learn_nature, k0, k1, T, sched, anneal, state,
+):  # pragma: no cover - compiled
+    # sched = [alpha_start, alpha_end, alpha_decay, eps_start, eps_end, eps_decay]
+    # anneal = [episodes (0: off), g0, gB0, gC0, g, gB, gC]
+    P = values.shape[0]
+    Q = values.shape[1]
+    nstarts = starts.shape[0]
+    rewards = np.zeros(3)
+    discount = np.zeros(3)
+    A = anneal[0]
+    for k in range(k0, k1):
+        # -- schedules (the same expressions as MinimaxQConfig) --
+        alpha = max(sched[0] - k * sched[2], sched[1])
+        epsilon = max(sched[3] - k * sched[5], sched[4])
+        if A > 0 and k < A:
+            w = k / A
+            g = anneal[1] + (anneal[4] - anneal[1]) * w
+            gb = anneal[2] + (anneal[5] - anneal[2]) * w
+            gc = anneal[3] + (anneal[6] - anneal[3]) * w
+        else:
+            g, gb, gc = anneal[4], anneal[5], anneal[6]
+        rewards[1] = 1.0 - gb
+        discount[0] = g
+        discount[1] = gb
+        discount[2] = gc
+        # -- reset --
+        state, u = splitmix_next(state)
+        s = starts[int(u * nstarts)]
+        state, u = splitmix_next(state)
+        q = int(u * Q)
+        p = 0
+        if P > 1:
+            state, u = splitmix_next(state)
+            p = int(u * P)
+        pending_row = -1
+        pending_q = -1
+        R = 0.0
+        D = 1.0
+        nature_row = -1
+        nature_q = -1
+        nature_r = 0.0
+        nature_d = 1.0
+        t = 0
+        while True:
+            o = owner[s]
+            r0 = row_start[s]
+            nchoice = row_start[s + 1] - r0
+            skipped = o == 1 and skip[s, q]
+            best = forced[s] if skipped else 0
+            v = values[p, q, r0 + best]
+            if o == 0:
+                for c in range(1, nchoice):
+                    x = values[p, q, r0 + c]
+                    if x > v:
+                        best = c
+                        v = x
+            elif o == 1 and not skipped:
+                for c in range(1, nchoice):
+                    x = values[p, q, r0 + c]
+                    if x < v:
+                        best = c
+                        v = x
+            if nature_row >= 0:
+                old = values[p, nature_q, nature_row]
+                values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
+                nature_row = -1
+            stop_here = t >= T and (o != 2 or learn_nature)
+            if pending_row >= 0 and (o != 2 or stop_here):
+                old = values[p, pending_q, pending_row]
+                values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
+                pending_row = -1
+            if stop_here:
+                break
+            c = best
+            if o != 2 and not skipped:
+                state, u = splitmix_next(state)
+                if u < epsilon:
+                    state, u = splitmix_next(state)
+                    c = int(u * nchoice)
+            row = r0 + c
+            if o != 2:
+                pending_row = row
+                pending_q = q
+                R = 0.0
+                D = 1.0
+            lo = entry_start[row]
+            hi = entry_start[row + 1]
+            e = lo
+            if hi - lo > 1:
+                state, u = splitmix_next(state)
+                u = u * cumulative[hi - 1]
+                while e < hi - 1 and u >= cumulative[e]:
+                    e += 1
+            l = letter[e]
+            r_e = 0.0
+            d_e = 1.0
+            if l >= 0:
+                cls = entry_class[p, q, l]
+                r_e = rewards[cls]
+                d_e = discount[cls]
+                R = R + D * r_e
+                D = D * d_e
+                t += 1
+            if o == 2 and learn_nature:
+                nature_row = row
+                nature_q = q
+                nature_r = r_e
+                nature_d = d_e
+            if l >= 0:
+                q = aut_next[q, l]
+            s = successor[e]
+    return state
+
+
+class _Arrays:
+    """The environment's arrays in the dtypes the kernel is compiled for (cached per env)."""
+
+    def __init__(self, env: ProductEnvironment, config: MinimaxQConfig) -> None:
+        g = env.game
+        self.owner = np.ascontiguousarray(g.owner, dtype=np.int64)
+        self.row_start = np.ascontiguousarray(g.row_start, dtype=np.int64)
+        self.entry_start = np.ascontiguousarray(g.entry_start, dtype=np.int64)
+        self.successor = np.ascontiguousarray(g.successor, dtype=np.int64)
+        self.cumulative = np.ascontiguousarray(env.cumulative, dtype=np.float64)
+        self.letter = np.ascontiguousarray(g.letter, dtype=np.int64)
+        self.aut_next = np.ascontiguousarray(env.aut_next, dtype=np.int64)
+        self.entry_class = np.ascontiguousarray(env.entry_class, dtype=np.int64)
+        self.starts = np.ascontiguousarray(env.starts, dtype=np.int64)
+        if config.skip_attacker:
+            skip, forced = env.attacker_skip(config.attack_ap)
+        else:
+            skip = np.zeros((g.num_states, env.num_aut_states), dtype=bool)
+            forced = np.full(g.num_states, -1, dtype=np.int64)
+        self.skip = np.ascontiguousarray(skip, dtype=np.bool_)
+        self.forced = np.ascontiguousarray(forced, dtype=np.int64)
+
+
+def run_fast(
+    env: ProductEnvironment,
+    config: MinimaxQConfig,
+    values: NDArray[np.float64],
+    rng_state: int,
+    start_episode: int = 0,
+    stop_episode: int | None = None,
+) -> int:
+    """The numba twin of :func:`learning.minimax_q.run_reference` (same signature, same result).
+
+    Examples
+    --------
+    >>> from learning.minimax_q import new_values, run_reference
+    >>> from models.game import GameBuilder, Owner
+    >>> from verify.automaton import DRA, Edge, inf_bit
+    >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
+    >>> b.add_choice(s, "stay", {s: 1.0}, letter={"p"}); b.add_choice(s, "leave", {t: 0.5, s: 0.5}, letter=())
+    >>> b.add_choice(t, "dead", {t: 1.0}, letter=())
+    >>> dra = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
+    >>> env = ProductEnvironment.build(b.build(), dra); cfg = MinimaxQConfig(episodes=50, steps=64)
+    >>> v1, v2 = new_values(env, cfg), new_values(env, cfg)
+    >>> run_reference(env, cfg, v1, 3) == run_fast(env, cfg, v2, 3), np.array_equal(v1, v2)
+    (True, True)
+    """
+    arr = _Arrays(env, config)
+    stop = config.episodes if stop_episode is None else stop_episode
+    if values.shape != (env.num_pairs, env.num_aut_states, env.game.num_choices) or values.dtype != np.float64:
+        raise ValueError(f"values must be float64 of shape {(env.num_pairs, env.num_aut_states, env.game.num_choices)}")
+    if not values.flags.c_contiguous:
+        raise ValueError("values must be C-contiguous (it is updated in place)")
+    sched = np.array(
+        [config.alpha_start, config.alpha_end, config.alpha_decay, config.epsilon_start, config.epsilon_end, config.epsilon_decay]
+    )
+    a, f = config.anneal_from, config.final
+    anneal = np.array(
+        [float(config.anneal_episodes) if a is not None else 0.0]
+        + ([a.gamma, a.gamma_B, a.gamma_C] if a is not None else [0.0, 0.0, 0.0])
+        + [f.gamma, f.gamma_B, f.gamma_C]
+    )
+    state = _episodes(
+        values, arr.owner, arr.row_start, arr.entry_start, arr.successor, arr.cumulative, arr.letter,
+        arr.aut_next, arr.entry_class, arr.starts, arr.skip, arr.forced, env.nature_cycles,
+        int(start_episode), int(stop), int(config.steps), sched, anneal, np.uint64(rng_state),
+    )
+    return int(state)

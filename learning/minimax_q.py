@@ -1,0 +1,198 @@
+"""Turn-based minimax-Q on the product game: the plain reference loop (DESIGN §8, STYLE 7).
+
+The controller maximises and the attacker minimises the discounted surrogate of Prop. 1. Values
+are kept per (game choice, automaton state) -- and per Rabin pair with ``multi_pair`` -- in one
+float64 array ``values[p, q, r]`` of shape ``(P, Q, R_game)``: ``values[p].T`` is the (R_game, Q)
+Q-table. V at a player state is the max (controller) or min (attacker) of its choices' values.
+The learner never reads a probability: nature moves are sampled, one entry at a time.
+
+The update (the same in :func:`run_reference` and the numba kernel ``learning.kernel``): when a
+player at product state (s, q) has taken choice r, the environment is sampled through silent
+entries and nature states until the next player state (s', q'), collecting the sampled reward R
+and discount D of those entries (R = 0, D = 1 when they are all silent). Then
+
+    Q(r, q) <- (1 - alpha) Q(r, q) + alpha (R + D V(s', q')).
+
+For the grid game this is the attacker's update ``Q_att(x, a, q, a') <- ... r + d V(x', q')``
+after a round, and the controller's own sample backup ``Q_ctl(x, q, a) <- ... V_att((x, a), q)``
+(R = 0, D = 1; the attacker state is reached deterministically). Its fixed point is exactly the
+surrogate's Bellman equation V(ctl) = max_a V(att), V(att) = min_a' sum_x' p (r + d V(x')), so
+minimax-Q converges to the values that ``verify``'s surrogate solver computes (under the usual
+step-size and exploration conditions; Littman 1994). Because nature states are sampled one
+entry at a time, R + D V is an unbiased sample of the backup.
+
+An episode starts at a uniformly random controller state (a random cell) with a uniformly random
+automaton state (and pair) and runs T time steps (lettered entries; for the grid, T rounds);
+it ends at the first player state at or after step T, after that state's backups.
+
+Games whose nature states can cycle among themselves (``ProductEnvironment.nature_cycles``;
+never a grid) could keep a player's backup pending forever. There nature choices get values too
+(a nature state's V is its only choice's), learned by the one-step sample backup
+``Q(n, q) <- ... r + d V(next)``, and an episode ends right at step T, backing the pending
+player choice up with R + D V(current state). Every fixed point is still the surrogate's
+Bellman equation.
+
+Exploration: epsilon-greedy for both players, one uniform draw u: if u < epsilon a second draw
+picks a choice uniformly, else the greedy one (ties: the lowest index). Attacker-turn skipping
+(``skip_attacker``): where every attack would complete the IDS the attacker plays its no-attack
+choice and its V is that choice's value. Several Rabin pairs (``multi_pair``): the pair index is
+drawn at the start of each episode and stays in the state; the greedy controller commits to one
+pair per start, so its value is a lower bound on the game value (Bozkurt et al. 2020).
+
+All randomness comes from one SplitMix64 stream (``learning.random_stream``), so the kernel
+reproduces this loop bit for bit.
+
+References
+----------
+Littman, "Markov games as a framework for multi-agent reinforcement learning", ICML 1994
+(minimax-Q); Bozkurt, Wang, Pajic, ICRA 2021, Algorithm 1 and Prop. 1; Bozkurt, Wang, Zavlanos,
+Pajic, ICRA 2020 (several Rabin pairs with the pair index in the state).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from models.game import Owner
+
+from .config import MinimaxQConfig
+from .environment import ProductEnvironment
+from .random_stream import SplitMix64
+
+__all__ = ["new_values", "run_reference"]
+
+
+def new_values(env: ProductEnvironment, config: MinimaxQConfig) -> NDArray[np.float64]:
+    """A zero value table of shape (P, Q, R_game) (P = 1 unless ``config.multi_pair``).
+
+    Raises
+    ------
+    ValueError
+        If the automaton has several Rabin pairs and ``multi_pair`` is off.
+    """
+    P = env.num_pairs
+    if P > 1 and not config.multi_pair:
+        raise ValueError(
+            f"the automaton has {P} Rabin pairs; minimax-Q handles one pair, or several with "
+            "multi_pair=True (pair index in the state, a lower bound)"
+        )
+    return np.zeros((P, env.num_aut_states, env.game.num_choices), dtype=np.float64)
+
+
+def run_reference(
+    env: ProductEnvironment,
+    config: MinimaxQConfig,
+    values: NDArray[np.float64],
+    rng_state: int,
+    start_episode: int = 0,
+    stop_episode: int | None = None,
+) -> int:
+    """Run episodes ``start_episode .. stop_episode - 1`` of minimax-Q in plain Python.
+
+    ``values`` (from :func:`new_values`) is updated in place. Returns the stream state after
+    the last episode (pass it back to continue).
+
+    Examples
+    --------
+    A controller that can stay in ``p`` forever or leave for a dead end wins GF p:
+
+    >>> from models.game import GameBuilder
+    >>> from verify.automaton import DRA, Edge, inf_bit
+    >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
+    >>> b.add_choice(s, "stay", {s: 1.0}, letter={"p"}); b.add_choice(s, "leave", {t: 1.0}, letter=())
+    >>> b.add_choice(t, "dead", {t: 1.0}, letter=())
+    >>> dra = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
+    >>> env = ProductEnvironment.build(b.build(), dra)
+    >>> cfg = MinimaxQConfig(episodes=200, steps=100)
+    >>> v = new_values(env, cfg); _ = run_reference(env, cfg, v, 1)
+    >>> bool(v[0, 0, 0] > 0.9 > v[0, 0, 1])
+    True
+    """
+    # -- setup: the game's arrays as plain lookups (the loop below reads only these) ----------
+    game = env.game
+    owner, row_start, successor, letter = game.owner, game.row_start, game.successor, game.letter
+    aut_next, entry_class = env.aut_next, env.entry_class
+    P, Q = values.shape[0], values.shape[1]
+    if config.skip_attacker:
+        skip, forced = env.attacker_skip(config.attack_ap)
+    else:
+        skip, forced = np.zeros((game.num_states, Q), dtype=bool), np.full(game.num_states, -1)
+    learn_nature = env.nature_cycles  # nature chains that may never return to a player
+    rng = SplitMix64(rng_state)
+    stop = config.episodes if stop_episode is None else stop_episode
+    T = config.steps
+
+    for k in range(start_episode, stop):
+        # -- schedules for episode k ------------------------------------------------------------
+        alpha = config.alpha(k)
+        epsilon = config.epsilon(k)
+        discounts = config.discounts(k)
+        rewards, discount = discounts.tables()  # Prop. 1: R and Gamma per entry class
+
+        # -- reset: random cell, random automaton state, random pair ----------------------------
+        s, q = env.reset(rng)
+        p = int(rng.random() * P) if P > 1 else 0
+        pending_row, pending_q = -1, -1  # the last player choice, waiting for its backup
+        R, D = 0.0, 1.0  # reward and discount collected since that choice
+        nature_row, nature_q = -1, -1  # the last nature choice, waiting for its one-step backup
+        nature_r, nature_d = 0.0, 1.0
+        t = 0
+
+        while True:
+            # -- V(s, q): max (controller) or min (attacker) over the choices; a nature state's
+            #    value is its only choice's
+            r0 = int(row_start[s])
+            nchoice = int(row_start[s + 1]) - r0
+            skipped = owner[s] == Owner.ATTACKER and skip[s, q]
+            best = int(forced[s]) if skipped else 0  # skipped: the attacker does not attack
+            v = values[p, q, r0 + best]
+            if owner[s] != Owner.NATURE and not skipped:
+                for c in range(1, nchoice):
+                    x = values[p, q, r0 + c]
+                    if (x > v) if owner[s] == Owner.CONTROLLER else (x < v):
+                        best, v = c, x
+
+            # -- minimax-Q backups ---------------------------------------------------------------
+            if nature_row >= 0:  # nature's one-step sample backup r + d V(s, q)
+                old = values[p, nature_q, nature_row]
+                values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
+                nature_row = -1
+            stop_here = t >= T and (owner[s] != Owner.NATURE or learn_nature)
+            if pending_row >= 0 and (owner[s] != Owner.NATURE or stop_here):
+                # the player's choice: R + D V(next player state) (or V of the nature state
+                # where the episode ends)
+                old = values[p, pending_q, pending_row]
+                values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
+                pending_row = -1
+            if stop_here:
+                break
+
+            # -- choice: epsilon-greedy for the players, the only one for nature ------------------
+            if owner[s] == Owner.NATURE or skipped:
+                c = best
+            elif rng.random() < epsilon:
+                c = int(rng.random() * nchoice)
+            else:
+                c = best
+            row = r0 + c
+            if owner[s] != Owner.NATURE:
+                pending_row, pending_q = row, q
+                R, D = 0.0, 1.0
+
+            # -- environment: sample an entry, advance the automaton, collect reward/discount -----
+            e = env.sample_entry(row, rng)
+            l = int(letter[e])
+            r_e, d_e = 0.0, 1.0  # silent entry
+            if l >= 0:
+                cls = int(entry_class[p, q, l])
+                r_e, d_e = rewards[cls], discount[cls]
+                R = R + D * r_e
+                D = D * d_e
+                t += 1
+            if owner[s] == Owner.NATURE and learn_nature:
+                nature_row, nature_q, nature_r, nature_d = row, q, r_e, d_e
+            if l >= 0:
+                q = int(aut_next[q, l])
+            s = int(successor[e])
+    return rng.state
