@@ -1,0 +1,308 @@
+"""Exact values and optimal strategies of the product game: strategy improvement for the controller.
+
+The controller maximises and the attacker minimises the probability of the product's Rabin
+condition (DESIGN §7). One iteration:
+
+1. **Evaluate** the current pure memoryless controller strategy sigma exactly
+   (:func:`verify.evaluation.evaluate_controller`: attacker MDP, end components, LP or policy
+   iteration): L(n), the attacker's best response.
+2. **Improve** locally: at a controller state switch to a row whose value
+   ``Q_L(row) = sum_e p(e) L(succ(e))`` exceeds L(n) by more than ``tol``.
+3. If no row improves, **escape**: solve the qualitative parity game restricted to the
+   *value-preserving* rows (controller and attacker rows with Q_L = L, all nature rows). If the
+   controller wins it almost surely from a state with L < 1, switch to the qualitative strategy
+   there (the attacker can only leave the neutral rows towards higher L, and inside them the
+   controller wins almost surely), and go to 1. Otherwise sigma is optimal: the local step
+   alone stalls on parity objectives (a self-loop without B and a detour through B both have
+   value 0 under the loop).
+
+The result is finished by the certificate of :func:`verify.evaluation.certify`: the attacker's
+best response tau to the final sigma is evaluated in turn (U = best controller response to
+tau); L = U at a state certifies the value there and the optimality of both strategies.
+
+Priorities come from the marks (:func:`verify.solvers.qualitative.rabin_priorities`). A product
+with several Rabin pairs is first turned into a parity (Rabin-chain) product with the index
+appearance record (:mod:`verify.solvers.parity`), where pure memoryless strategies are optimal
+for both players; values and strategies are mapped back to the original product states (the
+value of (s, q) does not depend on the record, so any record reached with q is used).
+
+References
+----------
+Chatterjee and Henzinger, "Strategy improvement for stochastic Rabin and Streett games",
+CONCUR 2006; Hahn, Schewe, Turrini, Zhang, "Synthesising strategy improvement and recursive
+algorithms for solving 2.5 player parity games", VMCAI 2017 (arXiv:1607.01474), the escape step
+on value-preserving edges; Hoffman and Karp, Management Science 1966 (strategy iteration);
+Chatterjee, Jurdzinski, Henzinger, SODA 2004 (pure memoryless optimal strategies).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from models.game import Owner
+
+from .qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
+
+__all__ = ["GameSolution", "solve_game", "improve_once", "reach_warm_start"]
+
+
+@dataclass(frozen=True, eq=False)
+class GameSolution:
+    """Values and optimal strategies of the product game.
+
+    Attributes
+    ----------
+    status : str
+        "certified" (L = U within ``tol`` at every product state), "gap" (somewhere not; see
+        ``max_gap``), "not_converged" (iteration limit) or an evaluation status.
+    values : float64 (N,)
+        The game value (L of the final controller strategy) at every product state.
+    controller, attacker : int64 (N,)
+        Optimal pure memoryless strategies (local choice indices, -1 at other owners' states).
+    lower, upper : float64 (N,)
+        L of ``controller`` and U of ``attacker``.
+    certified : bool (N,)
+    max_gap : float
+    iterations : int
+        Evaluations of controller strategies.
+    escapes : int
+        Improvements that came from the qualitative escape step.
+    qualitative : QualitativeSolution
+        Almost-sure regions of the full game.
+    seconds : float
+    """
+
+    status: str
+    values: NDArray[np.float64]
+    controller: NDArray[np.int64]
+    attacker: NDArray[np.int64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    certified: NDArray[np.bool_]
+    max_gap: float
+    iterations: int
+    escapes: int
+    qualitative: QualitativeSolution
+    seconds: float
+
+
+def _row_values(product, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    ec = np.repeat(np.arange(product.num_choices), np.diff(product.entry_start))
+    return np.bincount(ec, weights=product.probability * values[product.successor], minlength=product.num_choices)
+
+
+def improve_once(
+    product, strategy: NDArray[np.int64], values: NDArray[np.float64], tol: float, player: int = Owner.CONTROLLER
+) -> tuple[NDArray[np.int64], int]:
+    """The local improvement step: at every state of ``player`` switch to its best row (highest
+    ``Q(row) = sum_e p(e) values(succ(e))`` for the controller, lowest for the attacker) where
+    that row beats ``values`` by more than ``tol``. Returns the new strategy and the number of
+    switches."""
+    sign = 1.0 if int(player) == Owner.CONTROLLER else -1.0
+    q = sign * _row_values(product, values)
+    v = sign * np.asarray(values)
+    rs = product.row_start
+    nrows = np.diff(rs)
+    best = np.maximum.reduceat(q, rs[:-1])
+    local = np.arange(product.num_choices) - np.repeat(rs[:-1], nrows)
+    hit = q >= np.repeat(best, nrows)
+    first = np.full(product.num_states, -1, dtype=np.int64)
+    idx = np.flatnonzero(hit)[::-1]
+    first[np.repeat(np.arange(product.num_states), nrows)[idx]] = local[idx]
+    mine = product.owner == int(player)
+    switch = mine & (best > v + tol)
+    return np.where(switch, first, strategy).astype(np.int64), int(switch.sum())
+
+
+def reach_warm_start(product, qual: QualitativeSolution, sweeps: int = 1000, tol: float = 1e-8) -> NDArray[np.int64]:
+    """A starting controller strategy: the qualitative almost-sure strategy on the controller's
+    region, elsewhere greedy for the value of reaching that region, approximated from below by
+    at most ``sweeps`` rounds of value iteration (only a heuristic start: its values are never
+    reported, strategy improvement and the certificate decide)."""
+    rs = product.row_start
+    nrows = np.diff(rs)
+    N, R = product.num_states, product.num_choices
+    ec = np.repeat(np.arange(R), np.diff(product.entry_start))
+    from scipy.sparse import csr_matrix
+
+    M = csr_matrix((product.probability, (ec, product.successor)), shape=(R, N))
+    win, lose = qual.controller_region, qual.attacker_region
+    att = product.owner == Owner.ATTACKER
+    v = win.astype(np.float64)
+    for _ in range(sweeps):
+        q = M @ v
+        hi = np.maximum.reduceat(q, rs[:-1])
+        lo = np.minimum.reduceat(q, rs[:-1])
+        vn = np.where(att, lo, hi)
+        vn = np.where(win, 1.0, np.where(lose, 0.0, vn))
+        done = float(np.max(np.abs(vn - v))) <= tol if N else True
+        v = vn
+        if done:
+            break
+    q = M @ v
+    best = np.maximum.reduceat(q, rs[:-1])
+    local = np.arange(R) - np.repeat(rs[:-1], nrows)
+    hit = q >= np.repeat(best, nrows) - 1e-12
+    first = np.full(N, -1, dtype=np.int64)
+    idx = np.flatnonzero(hit)[::-1]
+    first[np.repeat(np.arange(N), nrows)[idx]] = local[idx]
+    ctrl = product.owner == Owner.CONTROLLER
+    sigma = np.where(win & (qual.controller >= 0), qual.controller, first)
+    return np.where(ctrl, sigma, -1).astype(np.int64)
+
+
+def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
+    q = _row_values(product, lower)
+    cs = np.repeat(np.arange(product.num_states), np.diff(product.row_start))
+    own = product.owner[cs]
+    return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= tol)
+
+
+def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArray[np.int64], tol: float,
+             max_iterations: int, method: str, say: Callable[[str], None]):
+    """Strategy improvement for one player (the controller maximises L of its strategy, the
+    attacker minimises U of its strategy). Returns (status, strategy, last evaluation,
+    iterations, escapes)."""
+    from verify.evaluation import evaluate_attacker, evaluate_controller
+
+    is_ctrl = int(player) == Owner.CONTROLLER
+    evaluate = evaluate_controller if is_ctrl else evaluate_attacker
+    mine = product.owner == int(player)
+    iterations = escapes = 0
+    status = "optimal"
+    while True:
+        ev = evaluate(product, strategy, method=method)
+        iterations += 1
+        if ev.status != "optimal":
+            return ev.status, strategy, ev, iterations, escapes
+        v = ev.values
+        new, switched = improve_once(product, strategy, v, tol, player)
+        how = "improved"
+        if switched == 0:
+            # escape step on the value-preserving rows (Hahn et al. 2017; Chatterjee-Henzinger 2006)
+            q = solve_qualitative(product, priority, allowed=_neutral_rows(product, v, tol))
+            region = q.controller_region if is_ctrl else q.attacker_region
+            qs = q.controller if is_ctrl else q.attacker
+            open_ = (v < 1.0 - tol) if is_ctrl else (v > tol)
+            if np.any(region & mine & open_):
+                take = region & mine & (qs >= 0)
+                new = np.where(take, qs, strategy).astype(np.int64)
+                switched = int(np.sum(new != strategy))
+                escapes += 1
+                how = "escaped"
+        say(f"iteration {iterations}: {how if switched else 'stable'}, {switched} switches, "
+            f"mean value {float(v.mean()) if v.size else 0.0:.6f}")
+        if switched == 0:
+            return status, strategy, ev, iterations, escapes
+        if iterations >= max_iterations:
+            return "not_converged", strategy, ev, iterations, escapes
+        strategy = new
+
+
+def solve_game(
+    product,
+    controller: ArrayLike | None = None,
+    *,
+    tol: float = 1e-9,
+    max_iterations: int = 500,
+    method: str = "iterative",
+    progress: Callable[[str], None] | None = None,
+) -> GameSolution:
+    """Solve the product game exactly by strategy improvement and certify the result.
+
+    Parameters
+    ----------
+    product : verify.product.Product
+    controller : int array (N,), optional
+        Warm start (e.g. a learned greedy strategy); default :func:`reach_warm_start` (the
+        qualitative almost-sure strategy on the controller's region, greedy for reaching it
+        elsewhere).
+    tol : float
+        Improvement threshold, neutrality tolerance and certificate tolerance.
+    max_iterations : int
+    method : reachability method of the evaluations ("iterative": policy iteration with sparse
+        LU, the default, about five times faster than "lp" on the case studies; "lp"; "auto")
+    progress : callable, optional
+        Called with a short message after every iteration (the CLI prints it on stderr).
+
+    Returns
+    -------
+    GameSolution
+
+    Raises
+    ------
+    ValueError
+        A warm start that does not fit the product.
+
+    Examples
+    --------
+    DESIGN §7's stalling game: controller state s may loop without B or go to t, and t returns
+    to s through B. Under the loop every value is 0 and no single switch looks better; the
+    escape step finds value 1.
+
+    >>> from models.game import GameBuilder, Owner
+    >>> from verify.automaton import DRA, Edge, inf_bit
+    >>> from verify.product import build_product
+    >>> b = GameBuilder(ap=["p"])
+    >>> s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
+    >>> b.add_choice(s, "loop", {s: 1.0}, letter=()); b.add_choice(s, "go", {t: 1.0}, letter=())
+    >>> b.add_choice(t, "back", {s: 1.0}, letter={"p"})
+    >>> gfp = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
+    >>> P = build_product(b.build(initial=s), gfp)
+    >>> sol = solve_game(P, controller=np.array([0, -1]))
+    >>> sol.status, sol.values.tolist(), sol.controller.tolist(), sol.escapes
+    ('certified', [1.0, 1.0], [1, -1], 1)
+    """
+    from verify.evaluation import certify, validate_strategy
+
+    if product.num_pairs > 1:
+        from .parity import solve_rabin_game
+
+        return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
+    t0 = time.perf_counter()
+    priority = rabin_priorities(product.marks, product.num_pairs)
+    qual = solve_qualitative(product, priority)
+    if controller is None:
+        sigma = reach_warm_start(product, qual)
+    else:
+        sigma = validate_strategy(product, controller, Owner.CONTROLLER)
+    say = progress or (lambda msg: None)
+    status, sigma, ev, it_c, esc_c = _improve(product, Owner.CONTROLLER, sigma, priority, tol, max_iterations, method,
+                                              lambda m: say("controller " + m))
+    # The attacker's best response to an optimal sigma need not be an optimal attacker strategy
+    # (against another controller strategy it may lose more). Start from it, with the
+    # qualitative strategy on the attacker's almost-sure region, and certify; on a gap, improve
+    # the attacker the same way (the dual iteration) and certify again.
+    att = product.owner == Owner.ATTACKER
+    tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
+    cert = certify(product, sigma, attacker=tau, tol=tol, method=method)
+    it_a = esc_a = 0
+    if status == "optimal" and cert.status == "gap":
+        say(f"certificate gap {cert.max_gap:.3g}: improving the attacker")
+        st_a, tau, _, it_a, esc_a = _improve(product, Owner.ATTACKER, tau, priority, tol, max_iterations, method,
+                                              lambda m: say("attacker " + m))
+        cert = certify(product, sigma, attacker=tau, tol=tol, method=method)
+        if st_a != "optimal":
+            status = st_a
+    if status == "optimal":
+        status = cert.status
+    iterations, escapes = it_c + it_a, esc_c + esc_a
+    return GameSolution(
+        status=status,
+        values=cert.lower,
+        controller=cert.controller,
+        attacker=cert.attacker,
+        lower=cert.lower,
+        upper=cert.upper,
+        certified=cert.certified,
+        max_gap=cert.max_gap,
+        iterations=iterations,
+        escapes=escapes,
+        qualitative=qual,
+        seconds=time.perf_counter() - t0,
+    )
