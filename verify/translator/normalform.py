@@ -11,8 +11,9 @@
    construction (:mod:`verify.translator.breakpoint`); the DBA is a round robin
    (:mod:`verify.translator.roundrobin`) when π is a conjunction of ``GF`` (co-safety), else
    the complement of the DCA of ¬π. Clauses with σ = tt are joined into one Π2 disjunction.
-4. The remaining clauses (not Δ2) are joined into one formula ν, translated with the Master
-   Theorem: for every guess (X, Y) of the μ-subformulas under a ν-operator and the
+4. The remaining clauses (not Δ2) are split into their Σ2 elements σ and the rest ν and
+   grouped by ν (σs ORed); ν is translated with the Master Theorem, each pair also requiring
+   the DCA of σ: for every guess (X, Y) of the μ-subformulas under a ν-operator and the
    ν-subformulas under a μ-operator, one pair ``Fin(DCA_1 ∪ DCA_3) & Inf(DBA_2)`` for the
    three conditions (1) eventually af(ν, w)[X]ν holds, (2) GF ψ[Y]μ for ψ ∈ X, (3) FG ψ[X]ν
    for ψ ∈ Y.
@@ -39,6 +40,7 @@ from typing import Any
 import numpy as np
 
 from ..automaton import DRA, fin_bit, inf_bit
+from ..minimise import _graph_scc, minimise_tables
 from .afstate import AfSpace
 from .breakpoint import BreakpointDCA
 from .formula import AND, F, G, OR, Store, TranslationLimit
@@ -124,10 +126,46 @@ class _Complement:
         return self.dca.universal(i)
 
 
+class _TableDRA:
+    """A prebuilt one-pair DRA as a component (marks: bit 0 = C, bit 1 = B); a state is dead
+    when no accepting cycle is reachable from it."""
+
+    def __init__(self, dst: np.ndarray, marks: np.ndarray, initial: int) -> None:
+        self.dst, self.marks, self.init = dst, marks, initial
+        n, L = dst.shape
+        src = np.repeat(np.arange(n), L)
+        d, m = dst.ravel(), marks.ravel()
+        ok = (m & 1) == 0
+        comp = _graph_scc(n, src[ok], d[ok])
+        good_edge = ok & ((m & 2) != 0) & (comp[src] == comp[d])
+        alive = np.zeros(n, dtype=bool)
+        alive[src[good_edge]] = True
+        # backwards closure: states that reach an accepting cycle
+        changed = True
+        while changed:
+            nxt = alive | alive[dst].any(axis=1)
+            changed = bool((nxt != alive).any())
+            alive = nxt
+        self.alive = alive
+
+    def initial(self) -> int:
+        return self.init
+
+    def table(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        return self.dst[i], self.marks[i]
+
+    def universal(self, i: int) -> bool:
+        return False
+
+    def dead(self, i: int) -> bool:
+        return not self.alive[i]
+
+
 @dataclass
 class _Pair:
     fins: list[int] = field(default_factory=list)  # component indices (marks mean C)
     infs: list[int] = field(default_factory=list)  # component indices (marks mean B); [] = Inf(true)
+    rabin: list[int] = field(default_factory=list)  # prebuilt one-pair DRAs (bit 0: C, bit 1: B)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -204,7 +242,7 @@ def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limi
     cosafe: list[int] = []
     groups: dict[frozenset[int], list[int]] = {}
     pi_only: list[int] = []
-    rest: list[int] = []
+    rest_groups: dict[frozenset[int], list[int]] = {}
     for cl in clauses:
         if all(s.is_cosafety(e) for e in cl):
             cosafe.append(s.conj(cl))
@@ -216,7 +254,8 @@ def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limi
             else:
                 groups.setdefault(pi, []).append(s.conj(sig))
         else:
-            rest.append(s.conj(cl))
+            sig = frozenset(e for e in cl if s.is_sigma2(e))
+            rest_groups.setdefault(frozenset(cl - sig), []).append(s.conj(sig))
 
     if cosafe:
         comps.append(_DFA(space, s.disj(cosafe)))
@@ -243,50 +282,86 @@ def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limi
             pairs.append(_Pair(infs=[dba(elems)]))
         else:
             pairs.append(_Pair(infs=[add(_Complement(BreakpointDCA(space, s.negate(s.disj(pi_only)))))]))
-    if rest:
-        pairs.extend(_master_pairs(s, space, s.disj(rest), add, limits))
+    for others, sigmas in rest_groups.items():
+        sigma = s.disj(sigmas)
+        pairs.extend(_master_pairs(s, space, s.conj(others), add, comps.__getitem__, limits,
+                                   None if sigma == s.tt else sigma))
+        if len(pairs) > limits.max_pairs:
+            raise TranslationLimit(f"{len(pairs)} Rabin pairs needed (at most {limits.max_pairs})")
     if len(pairs) > limits.max_pairs:
         raise TranslationLimit(f"{len(pairs)} Rabin pairs needed (at most {limits.max_pairs})")
     return _explore(space, comps, pairs, dfa, aps, limits)
 
 
-def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, limits: Limits) -> list[_Pair]:
+def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, limits: Limits,
+                  sigma: int | None = None) -> list[_Pair]:
+    """Master-Theorem pairs of ``nu`` (each conjoined with the Σ2 formula ``sigma`` if given).
+
+    Guesses: X ⊆ μ-subformulas under a ν-operator, Y ⊆ ν-subformulas under a μ-operator. A
+    μ-formula ψ and its dual ¬ψ are *tied*: on every word exactly one of GF ψ and FG ¬ψ holds,
+    so the canonical guess (X = {ψ : GF ψ}, Y = {ψ : FG ψ}), which the Master Theorem needs for
+    completeness, has ψ ∈ X iff ¬ψ ∉ Y; one bit decides both."""
     mus, nus = s.fixpoints_in_scope(nu)
-    n_guess = 1 << (len(mus) + len(nus))
-    if n_guess > limits.max_guesses:
+    nu_set = set(nus)
+    tied = [(m, s.negate(m)) for m in mus if s.negate(m) in nu_set]
+    tied_nu = {d for _, d in tied}
+    free_mu = [m for m in mus if s.negate(m) not in nu_set]
+    free_nu = [d for d in nus if d not in tied_nu]
+    nbits = len(tied) + len(free_mu) + len(free_nu)
+    if (1 << nbits) > limits.max_guesses:
         raise TranslationLimit(
-            f"the formula alternates too much: {len(mus) + len(nus)} fixpoint subformulas to guess "
-            f"({n_guess} guesses, at most {limits.max_guesses})"
+            f"the formula alternates too much: {nbits} fixpoint subformulas to guess "
+            f"({1 << nbits} guesses, at most {limits.max_guesses})"
         )
+    sigma_comp: int | None = None
     out: list[_Pair] = []
     seen: set[tuple[Any, ...]] = set()
-    for xbits in itertools.product((0, 1), repeat=len(mus)):
-        xs = frozenset(m for m, b in zip(mus, xbits) if b)
-        for ybits in itertools.product((0, 1), repeat=len(nus)):
-            ys = frozenset(m for m, b in zip(nus, ybits) if b)
-            gf = [s.mu_rewrite(p, ys) for p in sorted(xs)]
-            if s.ff in gf:
-                continue
-            gf = sorted({g for g in gf if g != s.tt})
-            fg = s.conj(s.nu_rewrite(p, xs) for p in ys)
-            if fg == s.ff:
-                continue
-            key = (xs, tuple(gf), fg)
-            if key in seen:
-                continue
-            seen.add(key)
-            proj = (lambda xs_: (lambda p: s.nu_rewrite(p, xs_)))(xs)
-            p = _Pair(fins=[add(BreakpointDCA(space, nu, proj=proj, sigma2=False))])
-            if fg != s.tt:
-                p.fins.append(add(BreakpointDCA(space, s.mk(F, s.mk(G, fg)))))
-            if gf:
-                p.infs.append(add(RoundRobinDBA(space, gf)))
-            out.append(p)
+    for bits in itertools.product((0, 1), repeat=nbits):
+        bt, bm, bn = bits[:len(tied)], bits[len(tied):len(tied) + len(free_mu)], bits[len(tied) + len(free_mu):]
+        xs = frozenset([m for (m, _), b in zip(tied, bt) if b] + [m for m, b in zip(free_mu, bm) if b])
+        ys = frozenset([d for (_, d), b in zip(tied, bt) if not b] + [d for d, b in zip(free_nu, bn) if b])
+        gf = [s.mu_rewrite(p, ys) for p in sorted(xs)]
+        if s.ff in gf:
+            continue
+        gf = sorted({g for g in gf if g != s.tt})
+        fg = s.conj(s.nu_rewrite(p, xs) for p in ys)
+        if fg == s.ff:
+            continue
+        # condition (1) only depends on xs through the rewritten obligations of af(nu)
+        key = (xs, tuple(gf), fg)
+        if key in seen:
+            continue
+        seen.add(key)
+        proj = (lambda xs_: (lambda p: s.nu_rewrite(p, xs_)))(xs)
+        p = _Pair(fins=[add(BreakpointDCA(space, nu, proj=proj, sigma2=False))])
+        if fg != s.tt:
+            p.fins.append(add(BreakpointDCA(space, s.mk(F, s.mk(G, fg)))))
+        if sigma is not None:
+            if sigma_comp is None:
+                sigma_comp = add(BreakpointDCA(space, sigma))
+            p.fins.append(sigma_comp)
+        if gf:
+            p.infs.append(add(RoundRobinDBA(space, gf)))
+        # build the pair's own automaton, minimised; drop it when its language is empty
+        local = _Pair(fins=list(range(len(p.fins))), infs=list(range(len(p.fins), len(p.fins) + len(p.infs))))
+        tables = _explore(space, [comps_of(c) for c in p.fins + p.infs], [local], None, space.aps, limits)
+        dst, mk, init, npairs = minimise_tables(*tables)
+        if npairs == 0:
+            continue
+        out.append(_Pair(rabin=[add(_TableDRA(dst, mk, init))]))
+        if len(out) > limits.max_pairs:
+            raise TranslationLimit(f"more than {limits.max_pairs} Rabin pairs needed")
     return out
 
 
 def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | None,
              aps: tuple[str, ...], limits: Limits) -> tuple[np.ndarray, np.ndarray, int, int]:
+    # only the components some pair (or the DFA) reads take part in the product
+    used = sorted({c for p in pairs for c in p.fins + p.infs + p.rabin} | ({dfa} if dfa is not None else set()))
+    where = {c: j for j, c in enumerate(used)}
+    comps = [comps[c] for c in used]
+    pairs = [_Pair([where[c] for c in p.fins], [where[c] for c in p.infs], [where[c] for c in p.rabin]) for p in pairs]
+    dfa = where[dfa] if dfa is not None else None
     k = len(aps)
     n_codes = 1 << k
     npairs = max(len(pairs), 1 if dfa is not None else 0)
@@ -299,10 +374,11 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             return TOP
         alive = dfa is not None and not comps[dfa].dead(t[dfa])
         for p in pairs:
-            if any(comps[c].dead(t[c]) for c in p.fins + p.infs):
+            cs = p.fins + p.infs + p.rabin
+            if any(comps[c].dead(t[c]) for c in cs):
                 continue
             alive = True
-            if all(comps[c].universal(t[c]) for c in p.fins + p.infs):
+            if all(comps[c].universal(t[c]) for c in cs):
                 return TOP
         return t if alive else BOT
 
@@ -339,14 +415,14 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             fin = np.zeros(n_codes, dtype=bool)
             for c in p.fins:
                 fin |= tabs[c][1] != 0
-            if p.infs:
-                inf = np.ones(n_codes, dtype=bool)
-                for c in p.infs:
-                    inf &= tabs[c][1] != 0
-                if len(p.infs) > 1:  # pragma: no cover - one Büchi component per pair
-                    raise AssertionError("several Büchi components in one pair")
-            else:
-                inf = np.ones(n_codes, dtype=bool)
+            inf = np.ones(n_codes, dtype=bool)
+            for c in p.infs:
+                inf &= tabs[c][1] != 0
+            for c in p.rabin:
+                fin |= (tabs[c][1] & 1) != 0
+                inf &= (tabs[c][1] & 2) != 0
+            if len(p.infs) + len(p.rabin) > 1:  # pragma: no cover - one Büchi component per pair
+                raise AssertionError("several Büchi components in one pair")
             marks |= np.where(fin, fin_bit(j), 0) | np.where(inf, inf_bit(j), 0)
         if dfa is not None and not pairs:
             marks[:] = 0
