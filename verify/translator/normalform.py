@@ -127,19 +127,21 @@ class _Complement:
 
 
 class _TableDRA:
-    """A prebuilt one-pair DRA as a component (marks: bit 0 = C, bit 1 = B); a state is dead
-    when no accepting cycle is reachable from it."""
+    """A prebuilt DRA as a component (its marks as in :mod:`verify.automaton`); a state is dead
+    when no accepting cycle of any of its pairs is reachable from it (then every pair that reads
+    this component is treated as dead there, which is exact for the pairs it accepts with)."""
 
     def __init__(self, dst: np.ndarray, marks: np.ndarray, initial: int) -> None:
         self.dst, self.marks, self.init = dst, marks, initial
         n, L = dst.shape
         src = np.repeat(np.arange(n), L)
         d, m = dst.ravel(), marks.ravel()
-        ok = (m & 1) == 0
-        comp = _graph_scc(n, src[ok], d[ok])
-        good_edge = ok & ((m & 2) != 0) & (comp[src] == comp[d])
         alive = np.zeros(n, dtype=bool)
-        alive[src[good_edge]] = True
+        for i in range(max(1, int(m.max()).bit_length() // 2 + 1)):
+            ok = (m & fin_bit(i)) == 0
+            comp = _graph_scc(n, src[ok], d[ok])
+            good_edge = ok & ((m & inf_bit(i)) != 0) & (comp[src] == comp[d])
+            alive[src[good_edge]] = True
         # backwards closure: states that reach an accepting cycle
         changed = True
         while changed:
@@ -165,7 +167,8 @@ class _TableDRA:
 class _Pair:
     fins: list[int] = field(default_factory=list)  # component indices (marks mean C)
     infs: list[int] = field(default_factory=list)  # component indices (marks mean B); [] = Inf(true)
-    rabin: list[int] = field(default_factory=list)  # prebuilt one-pair DRAs (bit 0: C, bit 1: B)
+    rabin: list[int] = field(default_factory=list)  # a prebuilt DRA: its pair ``sub`` (bits 2 sub, 2 sub + 1)
+    sub: int = 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -314,7 +317,7 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, li
             f"({1 << nbits} guesses, at most {limits.max_guesses})"
         )
     sigma_comp: int | None = None
-    out: list[_Pair] = []
+    built: list[tuple[np.ndarray, np.ndarray, int, int]] = []
     seen: set[tuple[Any, ...]] = set()
     for bits in itertools.product((0, 1), repeat=nbits):
         bt, bm, bn = bits[:len(tied)], bits[len(tied):len(tied) + len(free_mu)], bits[len(tied) + len(free_mu):]
@@ -348,10 +351,47 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, li
         dst, mk, init, npairs = minimise_tables(*tables)
         if npairs == 0:
             continue
-        out.append(_Pair(rabin=[add(_TableDRA(dst, mk, init))]))
-        if len(out) > limits.max_pairs:
+        built.append((dst, mk, init, npairs))
+    if not built:
+        return []
+    # fold the pairs into one automaton, minimising after each product: pairs alive in
+    # disjoint SCCs merge and subsumed pairs go, which keeps the count low
+    acc = built[0]
+    for nxt in built[1:]:
+        if acc[3] + nxt[3] > limits.max_pairs:
             raise TranslationLimit(f"more than {limits.max_pairs} Rabin pairs needed")
-    return out
+        acc = minimise_tables(*_product_tables(acc, nxt, limits))
+    c = add(_TableDRA(*acc[:3]))
+    return [_Pair(rabin=[c], sub=i) for i in range(acc[3])]
+
+
+def _product_tables(a: tuple[np.ndarray, np.ndarray, int, int], b: tuple[np.ndarray, np.ndarray, int, int],
+                    limits: Limits) -> tuple[np.ndarray, np.ndarray, int, int]:
+    """Reachable product of two DRA tables; the pairs of ``b`` follow those of ``a``."""
+    da, ma, ia, pa = a
+    db, mb, ib, pb = b
+    shift = 2 * pa
+    index = {(ia, ib): 0}
+    order = [(ia, ib)]
+    rows_d: list[list[int]] = []
+    rows_m: list[np.ndarray] = []
+    i = 0
+    while i < len(order):
+        qa, qb = order[i]
+        i += 1
+        row = []
+        for key in zip(da[qa].tolist(), db[qb].tolist()):
+            j = index.get(key)
+            if j is None:
+                j = len(order)
+                if j >= limits.max_states:
+                    raise TranslationLimit(f"more than {limits.max_states} automaton states")
+                index[key] = j
+                order.append(key)
+            row.append(j)
+        rows_d.append(row)
+        rows_m.append(ma[qa] | (mb[qb] << shift))
+    return np.array(rows_d, dtype=np.int64), np.stack(rows_m), 0, pa + pb
 
 
 def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | None,
@@ -360,7 +400,8 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
     used = sorted({c for p in pairs for c in p.fins + p.infs + p.rabin} | ({dfa} if dfa is not None else set()))
     where = {c: j for j, c in enumerate(used)}
     comps = [comps[c] for c in used]
-    pairs = [_Pair([where[c] for c in p.fins], [where[c] for c in p.infs], [where[c] for c in p.rabin]) for p in pairs]
+    pairs = [_Pair([where[c] for c in p.fins], [where[c] for c in p.infs], [where[c] for c in p.rabin], p.sub)
+             for p in pairs]
     dfa = where[dfa] if dfa is not None else None
     k = len(aps)
     n_codes = 1 << k
@@ -419,8 +460,8 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             for c in p.infs:
                 inf &= tabs[c][1] != 0
             for c in p.rabin:
-                fin |= (tabs[c][1] & 1) != 0
-                inf &= (tabs[c][1] & 2) != 0
+                fin |= (tabs[c][1] & fin_bit(p.sub)) != 0
+                inf &= (tabs[c][1] & inf_bit(p.sub)) != 0
             if len(p.infs) + len(p.rabin) > 1:  # pragma: no cover - one Büchi component per pair
                 raise AssertionError("several Büchi components in one pair")
             marks |= np.where(fin, fin_bit(j), 0) | np.where(inf, inf_bit(j), 0)
