@@ -1,0 +1,82 @@
+"""The fast kernel and the reference loop: same stream, same Q-table; convergence to the
+surrogate values computed by exact value iteration."""
+
+import numpy as np
+import pytest
+
+from learning.config import MinimaxQConfig
+from learning.environment import Discounts, ProductEnvironment
+from learning.kernel import run_fast, splitmix_stream
+from learning.minimax_q import new_values, run_reference
+from learning.random_stream import SplitMix64, stream_state
+from models.game import Owner
+from tests.learning.helpers_learning import nature_cycle_game, random_dra, small_grid, surrogate_values
+
+
+def test_stream_identical_in_python_and_numba():
+    state = stream_state(2024)
+    g = SplitMix64(state)
+    py = [g.random() for _ in range(1000)]
+    nb = splitmix_stream(np.uint64(state), 1000)
+    assert py == nb.tolist()
+    # Vigna's reference outputs from state 0 (splitmix64.c)
+    g0 = SplitMix64(0)
+    assert [g0.next() for _ in range(3)] == [0xE220A8397B1DCDAF, 0x6E789E6AA1B965F4, 0x06C45D188009454F]
+
+
+@pytest.mark.parametrize(
+    "options",
+    [
+        dict(),
+        dict(skip_attacker=True),
+        dict(multi_pair=True, anneal_from=Discounts(0.9, 0.8, 0.7), anneal_episodes=5),
+    ],
+)
+def test_reference_and_kernel_give_the_same_table_on_a_grid(options):
+    gg = small_grid()
+    pairs = 2 if options.get("multi_pair") else 1
+    dra = random_dra(gg.game.ap, 4, pairs, seed=3)
+    env = ProductEnvironment.build(gg.game, dra)
+    cfg = MinimaxQConfig(episodes=12, steps=200, **options)
+    v1, v2 = new_values(env, cfg), new_values(env, cfg)
+    s1 = run_reference(env, cfg, v1, stream_state(11))
+    s2 = run_fast(env, cfg, v2, stream_state(11))
+    assert s1 == s2
+    assert np.count_nonzero(v1) > 50  # the run did learn something
+    assert np.array_equal(v1, v2)
+
+
+def test_reference_and_kernel_agree_with_nature_cycles_and_split_runs():
+    game = nature_cycle_game()
+    dra = random_dra(game.ap, 3, 1, seed=5)
+    env = ProductEnvironment.build(game, dra)
+    assert env.nature_cycles
+    cfg = MinimaxQConfig(episodes=30, steps=50)
+    v1, v2 = new_values(env, cfg), new_values(env, cfg)
+    s1 = run_reference(env, cfg, v1, 99)
+    # the kernel in two halves (as a resumed run does)
+    mid = run_fast(env, cfg, v2, 99, 0, 13)
+    s2 = run_fast(env, cfg, v2, mid, 13, 30)
+    assert s1 == s2 and np.array_equal(v1, v2)
+
+
+def test_kernel_converges_to_the_surrogate_values():
+    """On a 2 x 2 grid with a 3-state automaton whose edges carry C and B marks, the kernel's
+    Q-values at every (player choice, automaton state) match exact value iteration of the
+    surrogate (Prop. 1) within 0.03."""
+    gg = small_grid((2, 2))
+    dra = random_dra(gg.game.ap, 3, 1, seed=8)
+    disc = Discounts(0.9, 0.8, 0.7)
+    P, V, Qr = surrogate_values(gg.game, dra, disc.gamma, disc.gamma_B, disc.gamma_C)
+    assert 0.05 < V.max() and V.min() < V.max() - 0.05  # the instance is not trivial
+    env = ProductEnvironment.build(gg.game, dra)
+    cfg = MinimaxQConfig(
+        episodes=3000, steps=256, final=disc, alpha_start=0.3, alpha_end=0.005, alpha_decay=1e-4,
+        epsilon_start=1.0, epsilon_end=1.0,  # uniform exploration of both players
+    )
+    values = new_values(env, cfg)
+    run_fast(env, cfg, values, stream_state(1))
+    player = np.isin(P.owner[P.choice_state], [Owner.CONTROLLER, Owner.ATTACKER])
+    learned = values[0, P.index.aut_state[P.choice_state], P.base_row]
+    err = np.abs(learned - Qr)[player]
+    assert err.max() < 0.03, err.max()
