@@ -121,3 +121,63 @@ def test_rabin_strategy_reaches_b_through_earlier_target():
     t = rabin_targets(m, m.marks, 2)
     assert t.states.all()
     assert t.strategy[2] == 1
+
+
+# -- against a direct set-based implementation of the definition --------------------------------
+
+from hypothesis import given  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+
+def _reference_mecs(m, allowed):
+    """Iterate: SCCs (by reachability closure) of the graph of the remaining choices; drop the
+    choices that leave their SCC; until nothing changes. Returns a set of frozensets."""
+    n = m.num_states
+    choices = {s: [r for r in range(m.row_start[s], m.row_start[s + 1]) if allowed[r]] for s in range(n)}
+
+    def succ(r):
+        return {int(m.successor[e]) for e in range(m.entry_start[r], m.entry_start[r + 1]) if m.probability[e] > 0}
+
+    while True:
+        reach = {s: {s} for s in range(n)}
+        changed = True
+        while changed:
+            changed = False
+            for s in range(n):
+                for r in choices[s]:
+                    for t in succ(r):
+                        if not reach[t] <= reach[s]:
+                            reach[s] |= reach[t]
+                            changed = True
+        comp = {s: frozenset(t for t in reach[s] if s in reach[t]) for s in range(n)}
+        new = {s: [r for r in choices[s] if succ(r) <= comp[s]] for s in range(n)}
+        alive = {s for s in range(n) if new[s]}
+        new = {s: [r for r in new[s] if succ(r) <= alive] if s in alive else [] for s in range(n)}
+        if new == choices:
+            return {comp[s] for s in range(n) if choices[s]}, {r for s in range(n) for r in choices[s]}
+        choices = new
+
+
+@st.composite
+def mdps(draw):
+    n = draw(st.integers(1, 6))
+    rows = []
+    for _ in range(n):
+        chs = []
+        for _ in range(draw(st.integers(1, 3))):
+            succ = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=3, unique=True))
+            chs.append({t: 1.0 / len(succ) for t in succ})
+        rows.append(chs)
+    m = SparseMDP.from_rows(rows)
+    allowed = np.array(draw(st.lists(st.booleans(), min_size=m.num_choices, max_size=m.num_choices)))
+    return m, allowed
+
+
+@given(mdps())
+def test_mecs_match_reference(ma):
+    m, allowed = ma
+    ec = maximal_end_components(m, allowed)
+    want, want_choices = _reference_mecs(m, allowed)
+    got = {frozenset(x.tolist()) for x in ec.members()}
+    assert got == want
+    assert set(np.flatnonzero(ec.choices).tolist()) == want_choices

@@ -25,7 +25,17 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ._sparse import any_per_choice, arrays
+from ._sparse import arrays
+
+
+def _gather(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Concatenation of the ranges ptr[n]:ptr[n+1] for ``nodes``."""
+    lo, hi = ptr[nodes], ptr[nodes + 1]
+    lens = hi - lo
+    total = int(lens.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    return np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(total, dtype=np.int64)
 
 __all__ = ["EndComponents", "maximal_end_components"]
 
@@ -101,33 +111,52 @@ def maximal_end_components(
     (2, [0, 0, 1], [True, True, False, True])
     """
     a = arrays(model, allowed)
-    N, R = a.num_states, a.num_choices
+    N = a.num_states
     pos = a.positive
     alive_s = np.ones(N, dtype=bool) if states is None else np.asarray(states, dtype=bool).copy()
     if alive_s.shape != (N,):
         raise ValueError(f"states must be a boolean array over the {N} states, got shape {alive_s.shape}")
     alive_c = a.allowed & alive_s[a.choice_state]
     src, dst = a.entry_state, a.successor
-    labels = np.full(N, -1, dtype=np.int64)
+    cs = a.choice_state
+    # reverse index of the positive entries by successor, for local propagation of removals
+    e_pos = np.flatnonzero(pos)
+    e_pos = e_pos[np.argsort(dst[e_pos], kind="stable")]
+    ptr = np.searchsorted(dst[e_pos], np.arange(N + 1))
+    remaining = np.bincount(cs[alive_c], minlength=N).astype(np.int64)
+
+    def drop_choices(ch: NDArray[np.int64]) -> NDArray[np.int64]:
+        """Remove live choices ``ch``; return the states left without choices (now dead)."""
+        ch = ch[alive_c[ch]]
+        alive_c[ch] = False
+        st, cnt = np.unique(cs[ch], return_counts=True)
+        remaining[st] -= cnt
+        dead = st[(remaining[st] == 0) & alive_s[st]]
+        alive_s[dead] = False
+        return dead
+
+    def propagate(dead: NDArray[np.int64]) -> None:
+        """Choices entering a dead state die; states without choices die; until stable."""
+        while dead.size:
+            ents = e_pos[_gather(ptr, dead)]
+            dead = drop_choices(np.unique(a.entry_choice[ents]))
+
+    first_dead = alive_s & (remaining == 0)
+    alive_s &= ~first_dead
+    propagate(np.flatnonzero(~alive_s))
     it = 0
     while True:
         it += 1
-        # choices with a positive entry leaving the live states cannot be in an EC
-        alive_c &= ~any_per_choice(a, pos & ~alive_s[dst])
-        alive_s &= np.bincount(a.choice_state[alive_c], minlength=N) > 0
-        alive_c &= alive_s[a.choice_state]
-        e = pos & alive_c[a.entry_choice] & alive_s[dst]
+        e = pos & alive_c[a.entry_choice]
         g = csr_matrix((np.ones(int(e.sum()), dtype=np.int8), (src[e], dst[e])), shape=(N, N))
         _, lab = connected_components(g, directed=True, connection="strong")
         lab = np.where(alive_s, lab, -1)
         # a choice must keep every positive successor inside its state's SCC
-        leave = any_per_choice(a, pos & alive_c[a.entry_choice] & (lab[dst] != lab[src]))
-        new_c = alive_c & ~leave
-        new_s = alive_s & (np.bincount(a.choice_state[new_c], minlength=N) > 0)
-        if not leave.any() and np.array_equal(new_s, alive_s):
+        leave = np.unique(a.entry_choice[e & (lab[dst] != lab[src])])
+        if leave.size == 0:
             labels = lab
             break
-        alive_c, alive_s = new_c & new_s[a.choice_state], new_s
+        propagate(drop_choices(leave))
     # renumber 0..count-1 in order of first state
     live = labels >= 0
     uniq, first = np.unique(labels[live], return_index=True)

@@ -44,7 +44,7 @@ from .precomputation import _target, prob0_min_with_strategy, prob1_max_with_str
 
 __all__ = ["ReachabilityResult", "max_reachability", "min_reachability"]
 
-LP_LIMIT = 20_000
+LP_LIMIT = 2_000
 
 
 @dataclass(frozen=True, eq=False)
