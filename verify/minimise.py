@@ -46,6 +46,18 @@ def _table(dra: DRA) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _reachable(dst: np.ndarray, initial: int) -> np.ndarray:
+    if dst.size <= 20_000:
+        rows = dst.tolist()
+        mark = [False] * dst.shape[0]
+        mark[initial] = True
+        todo = [initial]
+        while todo:
+            q = todo.pop()
+            for x in rows[q]:
+                if not mark[x]:
+                    mark[x] = True
+                    todo.append(x)
+        return np.array(mark, dtype=bool)
     seen = np.zeros(dst.shape[0], dtype=bool)
     seen[initial] = True
     frontier = [initial]
@@ -110,11 +122,10 @@ def _graph_scc(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     if n > 5000:
         g = csr_matrix((np.ones(src.shape[0], dtype=np.int8), (src, dst)), shape=(n, n))
         return connected_components(g, directed=True, connection="strong")[1]
-    keys = np.unique(src.astype(np.int64) * n + dst)
-    adj: list[list[int]] = [[] for _ in range(n)]
-    for a, b in zip((keys // n).tolist(), (keys % n).tolist()):
-        adj[a].append(b)
-    return _tarjan(n, adj)
+    adj_sets: list[set[int]] = [set() for _ in range(n)]
+    for a, b in zip(src.tolist(), dst.tolist()):
+        adj_sets[a].add(b)
+    return _tarjan(n, [list(x) for x in adj_sets])
 
 
 def _scc(dst: np.ndarray) -> np.ndarray:
@@ -169,9 +180,37 @@ def drop_pairs_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pair
     return dst, new, initial, len(keep)
 
 
+def _quotient_small(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    """:func:`quotient_tables` with Python dictionaries (faster on small automata)."""
+    n = dst.shape[0]
+    d = dst.tolist()
+    m = [tuple(r) for r in marks.tolist()]
+    ids: dict[object, int] = {}
+    block = [ids.setdefault(r, len(ids)) for r in m]
+    count = len(ids)
+    while True:
+        ids = {}
+        nb = [ids.setdefault((block[q], *[block[x] for x in d[q]]), len(ids)) for q in range(n)]
+        block = nb
+        if len(ids) == count:
+            break
+        count = len(ids)
+    if count == n:
+        return dst, marks, initial, num_pairs
+    reps = [-1] * count
+    for q in range(n):
+        if reps[block[q]] < 0:
+            reps[block[q]] = q
+    bl = np.array(block, dtype=np.int64)
+    rp = np.array(reps, dtype=np.int64)
+    return bl[dst[rp]], marks[rp], int(bl[initial]), num_pairs
+
+
 def quotient_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
     """Quotient by the coarsest mark-respecting bisimulation (Moore's refinement)."""
     n = dst.shape[0]
+    if n * dst.shape[1] <= 20_000:
+        return _quotient_small(dst, marks, initial, num_pairs)
     _, block = np.unique(marks, axis=0, return_inverse=True)
     block = block.ravel()
     count = int(block.max()) + 1
@@ -279,9 +318,11 @@ def minimise_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs:
     """:func:`minimise` on tables (shape ``(Q, 2^k)``); the translator's fast path."""
     t = trim_tables(dst, marks, initial, num_pairs)
     t = drop_pairs_tables(*normalise_scc_tables(*t))
+    n0 = t[0].shape[0]
     t = quotient_tables(*t)
-    # merging states can make more marks transient and more pairs redundant: once more
-    t = quotient_tables(*drop_pairs_tables(*normalise_scc_tables(*t)))
+    if t[0].shape[0] < n0:
+        # merging states can make more marks transient and more pairs redundant: once more
+        t = quotient_tables(*drop_pairs_tables(*normalise_scc_tables(*t)))
     return t
 
 
