@@ -1,0 +1,90 @@
+"""``secplan solve MODEL [--formula LTL | --automaton FILE.hoa] [--ids ...] [--controller P] [--json]``:
+the exact game value, optimal strategies of both players and the L = U certificate (DESIGN §7, §9).
+
+The product is built from every game state with the automaton in its initial state
+(:func:`reports.commands._common.load_problem`), solved by strategy improvement
+(:func:`verify.solvers.solve_game`) and certified at every product state. ``value``, ``lower``,
+``upper`` and ``certified`` refer to the model's initial state; ``cell_values`` (grid models) is
+the value from every cell with the automaton in its initial state (null for obstacles). Progress
+goes to stderr, the result to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from typing import Any
+
+__all__ = ["run", "solve_problem"]
+
+TOL = 1e-9
+
+
+def solve_problem(problem: Any, progress=None) -> tuple[dict[str, Any], Any]:
+    """The JSON object of ``solve --json`` for a loaded problem, and the solution."""
+    from reports.commands._common import cell_values, initial_product_state
+    from verify.solvers import solve_game
+
+    t0 = time.perf_counter()
+    P = problem.product
+    sol = solve_game(P, tol=TOL, progress=progress)
+    n0 = initial_product_state(problem)
+    out = {
+        "model": getattr(problem.model, "name", None),
+        "formula": getattr(problem.objective, "text", None),
+        "value": float(sol.values[n0]),
+        "lower": float(sol.lower[n0]),
+        "upper": float(sol.upper[n0]),
+        "certified": bool(sol.certified[n0]),
+        "status": sol.status,
+        "max_gap": float(sol.max_gap),
+        "certified_states": int(sol.certified.sum()),
+        "controller_almost_sure_states": int(sol.qualitative.controller_region.sum()),
+        "attacker_almost_sure_states": int(sol.qualitative.attacker_region.sum()),
+        "iterations": int(sol.iterations),
+        "escapes": int(sol.escapes),
+        "game_states": int(P.game.num_states),
+        "product_states": int(P.num_states),
+        "automaton_states": int(P.dra.num_states),
+        "rabin_pairs": int(P.num_pairs),
+        "cell_values": cell_values(problem, sol.values),
+        "seconds": time.perf_counter() - t0,
+    }
+    return out, sol
+
+
+def _progress(msg: str) -> None:
+    print(f"secplan solve: {msg}", file=sys.stderr, flush=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    from reports.commands._common import load_problem, print_json
+
+    t0 = time.perf_counter()
+    problem = load_problem(args)
+    P = problem.product
+    _progress(f"product: {P.num_states} states ({P.game.num_states} game states x {P.dra.num_states} automaton states)")
+    out, _ = solve_problem(problem, progress=_progress)
+    out["seconds"] = time.perf_counter() - t0
+    if args.json:
+        print_json(out)
+        return 0
+    print(f"model: {out['model']}")
+    if out["formula"]:
+        print(f"objective: {out['formula']}")
+    print(f"product: {out['product_states']} states = reachable part of {out['game_states']} game states "
+          f"x {out['automaton_states']} automaton states ({out['rabin_pairs']} Rabin pair(s))")
+    print(f"value at the initial state: {out['value']:.6f}")
+    state = "certified" if out["certified"] else f"NOT certified (lower {out['lower']:.6f}, upper {out['upper']:.6f})"
+    print(f"initial state: {state}; every state: {out['certified_states']}/{out['product_states']} certified, "
+          f"max gap {out['max_gap']:.3g} ({out['status']})")
+    print(f"almost-sure regions: controller {out['controller_almost_sure_states']}, "
+          f"attacker {out['attacker_almost_sure_states']} product states")
+    grid = out["cell_values"]
+    if grid is not None:
+        print("value from every cell (automaton in its initial state):")
+        for row in grid:
+            print("  " + " ".join("   -  " if v is None else f"{v:6.4f}" for v in row))
+    print(f"{out['iterations']} strategy evaluations, {out['escapes']} escape steps, {out['seconds']:.2f} s")
+    return 0
