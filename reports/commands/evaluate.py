@@ -9,6 +9,8 @@ U = L at the model's initial state (then the controller is optimal there). ``val
 initial state: exact, hence certified whatever U is. ``optimal`` is the game value from the exact
 solver (:mod:`verify.solvers`) when it is available, else null. ``cell_values`` (grid models)
 is L from every cell with the automaton in its initial state.
+
+``optimal`` is null when the solver is missing or did not certify the value at the initial state.
 """
 
 from __future__ import annotations
@@ -24,19 +26,17 @@ __all__ = ["run", "evaluate_problem", "game_value"]
 TOL = 1e-9
 
 
-def game_value(product: Any) -> np.ndarray | None:
-    """The game value at every product state from the exact solver, or ``None`` when no exact
+def game_value(product: Any) -> Any | None:
+    """The exact game solution (:func:`verify.solvers.solve_game`), or ``None`` when no exact
     solver is installed (the import is lazy)."""
     try:
         from verify import solvers
     except ImportError:  # pragma: no cover
         return None
     solve = getattr(solvers, "solve_game", None)
-    if solve is None:
+    if solve is None:  # pragma: no cover - solver not yet available
         return None
-    result = solve(product)
-    values = getattr(result, "values", None)
-    return None if values is None else np.asarray(values, dtype=float)
+    return solve(product)
 
 
 def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True) -> dict[str, Any]:
@@ -52,8 +52,10 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
     n0 = initial_product_state(problem)
     optimal = None
     if with_optimal:
-        gv = game_value(P)
-        optimal = None if gv is None else float(gv[n0])
+        sol = game_value(P)
+        # the game value only where the solver certified it (L = U of its own strategies)
+        if sol is not None and bool(np.asarray(sol.certified)[n0]):
+            optimal = float(np.asarray(sol.values)[n0])
     low, up = float(cert.lower[n0]), float(cert.upper[n0])
     return {
         "model": problem.model.name,
