@@ -64,7 +64,7 @@ def test_always_east_is_optimal(tiny, tmp_path):
     assert out["value"] == pytest.approx(0.8, abs=1e-9)
     assert out["lower"] == pytest.approx(0.8, abs=1e-9) and out["upper"] == pytest.approx(0.8, abs=1e-9)
     assert out["certified"] is True
-    assert out["optimal"] is None or out["optimal"] == pytest.approx(0.8, abs=1e-9)
+    assert out["optimal"] == pytest.approx(0.8, abs=1e-9)  # the game value (exact solver), by hand
     assert np.allclose(out["cell_values"], [[0.8, 1.0]], atol=1e-9)
     assert out["product_states"] == problem.product.num_states
 

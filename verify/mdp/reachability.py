@@ -31,13 +31,14 @@ import contextlib
 import os
 import sys as _sysmod
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import csr_matrix, identity
-from scipy.sparse.linalg import spsolve
+from scipy.sparse.linalg import MatrixRankWarning, spsolve
 
 from ._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
 from .precomputation import _target, prob0_min_with_strategy, prob1_max_with_strategy
@@ -54,8 +55,8 @@ class ReachabilityResult:
     Attributes
     ----------
     status : str
-        "optimal", "inaccurate" (LP solved inaccurately and the polish did not settle),
-        "not_converged" (iteration limit) or "solver_error".
+        "optimal", "not_converged" (iteration limit) or "solver_error" (a singular policy
+        evaluation; values NaN). An inaccurate or failed LP is repaired by policy iteration.
     values : float64 (N,)
     strategy : int64 (N,)
         Local choice index of an optimal pure memoryless strategy at every state with an
@@ -168,27 +169,23 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
         use_lp = method == "lp" or (method == "auto" and sys.m <= lp_limit)
         policy = None
         if use_lp:
-            v_lp, lp_status = _lp(sys, maximize)
+            v_lp, _lp_status = _lp(sys, maximize)  # "inaccurate" LP values are polished below
             if v_lp is not None:
                 used = "lp"
                 policy = _extract(a, sys, v_lp, maximize, yes, tol=1e-9)
-                if lp_status != "optimal":
-                    status = "inaccurate"
-            else:
-                status = "solver_error"
-        if policy is None:
+        if policy is None:  # policy iteration from scratch (also when the LP failed)
             if maximize:  # attractor of the value-1 states: proper on the maybe states
                 _, toward = backward_reach(a, yes, a.allowed, sources=maybe)
                 policy = choice_toward(a, a.allowed, toward)[sys.states]
             else:
                 policy = first[sys.states]
-        v, policy, iters, converged = _policy_iteration(sys, policy, maximize, tol, max_iterations)
-        if converged and status == "inaccurate":
-            status = "optimal"
-        if not converged:
-            status = "not_converged"
-        if status == "solver_error":
+        try:
+            # exact evaluation of the (LP-extracted) strategy, improved until no choice is
+            # better by more than tol
+            v, policy, iters, converged = _policy_iteration(sys, policy, maximize, tol, max_iterations)
             status = "optimal" if converged else "not_converged"
+        except _Singular:
+            v, iters, status = np.full(sys.m, np.nan), 0, "solver_error"
         values[sys.states] = v
         rows[sys.states] = policy
         q = sys.q(values)
@@ -310,8 +307,19 @@ def _evaluate(sys: _System, policy_rows: NDArray[np.int64]) -> NDArray[np.float6
     """Exact value of a proper policy on the maybe states: (I - P_mm) v = b."""
     pos = np.searchsorted(sys.rows, policy_rows)  # index into sys.rows
     M = identity(sys.m, format="csr") - sys.Pm[pos]
-    v = spsolve(M.tocsc(), sys.b[pos])
-    return np.atleast_1d(np.asarray(v, dtype=float))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", MatrixRankWarning)
+        try:
+            v = np.atleast_1d(np.asarray(spsolve(M.tocsc(), sys.b[pos]), dtype=float))
+        except MatrixRankWarning:
+            raise _Singular() from None
+    if not np.all(np.isfinite(v)):
+        raise _Singular()
+    return v
+
+
+class _Singular(ArithmeticError):
+    """A policy evaluation system was singular (an improper policy): a bug, reported as a status."""
 
 
 def _policy_iteration(sys: _System, policy: NDArray[np.int64], maximize: bool, tol: float, max_iterations: int):
