@@ -81,7 +81,7 @@ def fast_path_applies(formula: Any) -> bool:
     """Whether the Δ2 fast path translates ``formula`` (every clause of its disjunctive normal
     form is co-safety over safety or safety over co-safety), i.e. no Master-Theorem guessing.
 
-    >>> fast_path_applies("GF b & GF c & FG d"), fast_path_applies("G(a U F G b)")
+    >>> fast_path_applies("GF b & GF c & FG d"), fast_path_applies("G(a -> (b U G c))")
     (True, False)
     """
     from ..ltl import parse  # noqa: PLC0415

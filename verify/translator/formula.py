@@ -15,10 +15,13 @@ U/R    (left, right)                   until / release
 W/M    (left, right)                   weak until / strong release
 =====  ==============================  ===================================================
 
-Constructors fold constants and apply a few equivalences that keep formulas small and expose
-more of the boolean structure to the clause-level construction: ``X`` distributes over ``&``
-and ``|``, ``F`` over ``|``, ``G`` over ``&``, ``F F g = F g``, ``G G g = G g``,
-``tt U b = F b``, ``ff R b = G b``, and so on.
+Constructors fold constants and apply equivalences that keep formulas small, lower their
+alternation and expose more of the boolean structure to the clause-level construction: ``X``
+distributes over ``&`` and ``|``, ``F`` over ``|``, ``G`` over ``&``, ``F F g = F g``,
+``tt U b = F b``, ``F(a U b) = F b``, ``F(a W b) = F b | FG a``, ``F(a R b) = F(a & b) | FG b``,
+``G(a U b) = G(a | b) & GF b``, ``G(a M b) = G b & GF(a & b)``, suffix-invariant formulas
+(GF, FG) are pulled out of F and G, and so on (Babiak et al., TACAS 2012, Section 4; Spot's
+``ltl_simplifier``).
 
 Syntactic classes (Manna-Pnueli hierarchy): *co-safety* (Σ1, only F, U, M, X), *safety* (Π1,
 only G, R, W, X), Σ2 (co-safety over safety) and Π2 (safety over co-safety).
@@ -129,24 +132,54 @@ class Store:
                 return self.disj(self.mk(X, c) for c in self.data[a])
             return self._intern(X, a)
         if kind == F:
-            if a in (tt, ff) or self.kind[a] == F:
+            ka = self.kind[a]
+            if a in (tt, ff) or ka == F or self.is_suspendable(a):
                 return a
-            if self.kind[a] == OR:
+            if ka == OR:
                 return self.disj(self.mk(F, c) for c in self.data[a])
-            if self.kind[a] == U:  # F(a U b) = F b
+            if ka == U:  # F(a U b) = F b
                 return self.mk(F, self.data[a][1])
-            if self.kind[a] == M:  # F(a M b) = F(a & b)
+            if ka == M:  # F(a M b) = F(a & b)
                 return self.mk(F, self.conj((self.data[a][0], self.data[a][1])))
+            if ka == W:  # F(a W b) = F b | F G a
+                x, y = self.data[a]
+                return self.disj((self.mk(F, y), self.mk(F, self.mk(G, x))))
+            if ka == R:  # F(a R b) = F(a & b) | F G b
+                x, y = self.data[a]
+                return self.disj((self.mk(F, self.conj((x, y))), self.mk(F, self.mk(G, y))))
+            if ka == AND:
+                kids = self.data[a]
+                susp = [c for c in kids if self.is_suspendable(c)]
+                if susp:  # F(x & s) = F x & s for a suffix-invariant s
+                    rest = self.conj(c for c in kids if not self.is_suspendable(c))
+                    return self.conj([self.mk(F, rest), *susp])
+                if all(self.kind[c] == G for c in kids):  # F(G x & G y) = FG x & FG y
+                    return self.conj(self.mk(F, c) for c in kids)
             return self._intern(F, a)
         if kind == G:
-            if a in (tt, ff) or self.kind[a] == G:
+            ka = self.kind[a]
+            if a in (tt, ff) or ka == G or self.is_suspendable(a):
                 return a
-            if self.kind[a] == AND:
+            if ka == AND:
                 return self.conj(self.mk(G, c) for c in self.data[a])
-            if self.kind[a] == R:  # G(a R b) = G b
+            if ka == R:  # G(a R b) = G b
                 return self.mk(G, self.data[a][1])
-            if self.kind[a] == W:  # G(a W b) = G(a | b)
+            if ka == W:  # G(a W b) = G(a | b)
                 return self.mk(G, self.disj((self.data[a][0], self.data[a][1])))
+            if ka == U:  # G(a U b) = G(a | b) & G F b
+                x, y = self.data[a]
+                return self.conj((self.mk(G, self.disj((x, y))), self.mk(G, self.mk(F, y))))
+            if ka == M:  # G(a M b) = G b & G F(a & b)
+                x, y = self.data[a]
+                return self.conj((self.mk(G, y), self.mk(G, self.mk(F, self.conj((x, y))))))
+            if ka == OR:
+                kids = self.data[a]
+                susp = [c for c in kids if self.is_suspendable(c)]
+                if susp:  # G(x | s) = G x | s for a suffix-invariant s
+                    rest = self.disj(c for c in kids if not self.is_suspendable(c))
+                    return self.disj([self.mk(G, rest), *susp])
+                if all(self.kind[c] == F for c in kids):  # G(F x | F y) = GF x | GF y
+                    return self.disj(self.mk(G, c) for c in kids)
             return self._intern(G, a)
         assert b is not None
         if kind == U:
@@ -281,6 +314,24 @@ class Store:
 
     def is_pi2(self, n: int) -> bool:
         return self._cls(n)[3]
+
+    def is_suspendable(self, n: int) -> bool:
+        """Syntactically suffix-invariant (w ⊨ n iff every suffix does): G F x, F G x, and
+        boolean combinations and X of those."""
+        key = ("susp", n)
+        r = self._cache.get(key)
+        if r is None:
+            k = self.kind[n]
+            if k == G:
+                r = self.kind[self.data[n]] == F
+            elif k == F:
+                r = self.kind[self.data[n]] == G
+            elif k in (AND, OR, X):
+                r = all(self.is_suspendable(c) for c in self.children(n))
+            else:
+                r = False
+            self._cache[key] = r
+        return r
 
     def is_mu(self, n: int) -> bool:
         return self.kind[n] in _MU
