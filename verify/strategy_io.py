@@ -39,6 +39,7 @@ import io
 import json
 import os
 import platform
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -225,8 +226,8 @@ def load_strategy(directory: str | os.PathLike[str], product: Product | None = N
     try:
         with np.load(npath, allow_pickle=False) as z:
             arrays = {k: np.asarray(z[k]) for k in z.files}
-    except (ValueError, OSError) as exc:
-        raise StrategyFileError(f"{npath}: not a readable numpy archive ({exc})") from None
+    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
+        raise StrategyFileError(f"{npath}: not a readable numpy archive ({exc or type(exc).__name__})") from None
     if "controller" not in arrays:
         raise StrategyFileError(f"{npath}: no array 'controller' (has {sorted(arrays)})")
     ctrl, att = arrays["controller"], arrays.get("attacker")

@@ -128,6 +128,14 @@ def test_errors_exit_2(tiny, tmp_path):
     (bad / "strategy.npz").write_bytes(b"")
     r = _cli("evaluate", str(spec), "--strategy", str(bad))
     assert r.returncode == 2 and "manifest.json: not valid JSON: line 1" in r.stderr
+    # a manifest without its archive, then a broken archive
+    good = _write(problem, tmp_path / "good", 2)
+    (good / "strategy.npz").unlink()
+    r = _cli("evaluate", str(spec), "--strategy", str(good))
+    assert r.returncode == 2 and "missing strategy.npz" in r.stderr
+    (good / "strategy.npz").write_bytes(b"PK\x03\x04 not really a zip")
+    r = _cli("evaluate", str(spec), "--strategy", str(good))
+    assert r.returncode == 2 and "strategy.npz: not a readable numpy archive" in r.stderr
     # out-of-range choice inside the archive
     from verify.strategy_io import load_strategy
 
