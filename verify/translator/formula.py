@@ -182,6 +182,24 @@ class Store:
                     return self.disj(self.mk(G, c) for c in kids)
             return self._intern(G, a)
         assert b is not None
+        # a suffix-invariant operand s (GF, FG, ...) holds everywhere or nowhere:
+        # s U b = b | (s & F b), s W b = b | s, s R b = G b | (s & b), s M b = s & b;
+        # a U s = s, a W s = s | G a, a R s = s, a M s = s & F a
+        if kind in (U, W, R, M) and a not in (tt, ff) and b not in (tt, ff):
+            if self.is_suspendable(a):
+                if kind == U:
+                    return self.disj((b, self.conj((a, self.mk(F, b)))))
+                if kind == W:
+                    return self.disj((b, a))
+                if kind == R:
+                    return self.disj((self.mk(G, b), self.conj((a, b))))
+                return self.conj((a, b))
+            if self.is_suspendable(b):
+                if kind in (U, R):
+                    return b
+                if kind == W:
+                    return self.disj((b, self.mk(G, a)))
+                return self.conj((b, self.mk(F, a)))
         if kind == U:
             if b in (tt, ff) or a == ff or a == b:
                 return b
