@@ -318,6 +318,7 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, li
         )
     sigma_comp: int | None = None
     built: list[tuple[np.ndarray, np.ndarray, int, int]] = []
+    seen_aut: set[bytes] = set()
     seen: set[tuple[Any, ...]] = set()
     for bits in itertools.product((0, 1), repeat=nbits):
         bt, bm, bn = bits[:len(tied)], bits[len(tied):len(tied) + len(free_mu)], bits[len(tied) + len(free_mu):]
@@ -351,7 +352,10 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, li
         dst, mk, init, npairs = minimise_tables(*tables)
         if npairs == 0:
             continue
-        built.append((dst, mk, init, npairs))
+        canon = _canonical(dst, mk, init)
+        if canon[2] not in seen_aut:
+            seen_aut.add(canon[2])
+            built.append((canon[0], canon[1], 0, npairs))
     if not built:
         return []
     # fold the pairs into one automaton, minimising after each product: pairs alive in
@@ -363,6 +367,26 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, li
         acc = minimise_tables(*_product_tables(acc, nxt, limits))
     c = add(_TableDRA(*acc[:3]))
     return [_Pair(rabin=[c], sub=i) for i in range(acc[3])]
+
+
+def _canonical(dst: np.ndarray, marks: np.ndarray, initial: int) -> tuple[np.ndarray, np.ndarray, bytes]:
+    """Tables renumbered in breadth-first order from the initial state, with a key that is
+    equal for isomorphic automata."""
+    order = [initial]
+    new = {initial: 0}
+    rows = dst.tolist()
+    i = 0
+    while i < len(order):
+        for x in rows[order[i]]:
+            if x not in new:
+                new[x] = len(order)
+                order.append(x)
+        i += 1
+    ren = np.full(dst.shape[0], -1, dtype=np.int64)
+    ren[order] = np.arange(len(order))
+    d = ren[dst[order]]
+    m = marks[order]
+    return d, m, d.tobytes() + b"|" + m.tobytes()
 
 
 def _product_tables(a: tuple[np.ndarray, np.ndarray, int, int], b: tuple[np.ndarray, np.ndarray, int, int],
