@@ -61,8 +61,8 @@ def test_case_study_speed():
         assert sorted(ts)[1] < 0.1, formula
 
 
-@settings(max_examples=60)
-@given(formulas(max_leaves=7), st.lists(lassos(), min_size=4, max_size=4))
+@settings(max_examples=200)
+@given(formulas(max_leaves=9), st.lists(lassos(), min_size=4, max_size=4))
 def test_translator_agrees_with_lasso_evaluator(f, words):
     a = translate_own(f)
     for u, v in words:
@@ -70,8 +70,8 @@ def test_translator_agrees_with_lasso_evaluator(f, words):
 
 
 @requires_spot
-@settings(max_examples=60)
-@given(formulas(max_leaves=8))
+@settings(max_examples=200)
+@given(formulas(max_leaves=10))
 def test_translator_equivalent_to_spot(f):
     import spot
 
@@ -126,3 +126,48 @@ def test_state_limit_raises_instead_of_hanging():
         translate_own(f"({IDS2}) | ({TASK2})", max_states=10)
     with pytest.raises(TranslationLimit, match="atomic propositions"):
         translate_own(" & ".join(f"F p{i}" for i in range(17)))
+
+
+@requires_spot
+@settings(max_examples=80)
+@given(formulas(max_leaves=10))
+def test_internal_nnf_and_rewrites_are_equivalences(f):
+    """Stage check (notes §3, property 4): the NNF conversion and the constructor rewrites of
+    verify/translator/formula.py preserve the language."""
+    import spot
+
+    from verify.translator.formula import Store, from_ast
+
+    s = Store()
+    text = s.show(from_ast(s, f))
+    assert spot.are_equivalent(spot.formula(text), spot.formula(to_spot(f))), (str(f), text)
+
+
+NON_DELTA2 = ["G(a -> (b U G c))", "F(a & G(b U c)) | G(!a)", "G(F a U G b)", "(a U G b) U c",
+              "F(!Xc W (b xor FX(d | XXa)))", "G((c U b) xor X(G(Fa M a) R c))", "GF(a U (F(!b W c) xor FX!G!c))"]
+
+
+@pytest.mark.parametrize("formula", NON_DELTA2)
+def test_master_theorem_fallback_on_lassos(formula):
+    from verify.translator import fast_path_applies
+
+    f = parse(formula)
+    a = translate_own(f)
+    a.check()
+    letters = [frozenset(x) for x in ([], ["a"], ["b"], ["c"], ["a", "b"], ["b", "c"], ["a", "c"], ["d"], ["a", "b", "c"])]
+    import random
+
+    rng = random.Random(7)
+    for _ in range(300):
+        u = [rng.choice(letters) for _ in range(rng.randint(0, 3))]
+        v = [rng.choice(letters) for _ in range(rng.randint(1, 4))]
+        assert a.accepts_lasso(u, v) == holds(f, u, v), (formula, u, v)
+    assert isinstance(fast_path_applies(f), bool)
+
+
+@requires_spot
+@pytest.mark.parametrize("formula", NON_DELTA2)
+def test_master_theorem_fallback_equivalent_to_spot(formula):
+    import spot
+
+    assert spot.are_equivalent(spot.automaton(to_hoa(translate_own(formula))), formula)
