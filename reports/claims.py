@@ -43,6 +43,7 @@ __all__ = [
     "FIRST_CELLS_FRACTION",
     "FEW_CELLS_FRACTION",
     "NEAR_FRACTION",
+    "RIGHT_LOWER_MARGIN",
     "LongRun",
     "long_run",
 ]
@@ -53,6 +54,8 @@ FIRST_CELLS_FRACTION = 0.5
 """'The first cells of the path': the first half of its cells (the target excluded), at least one."""
 FEW_CELLS_FRACTION = 0.2
 """'Only a few cells': at most this fraction of the cells that exist in the mode."""
+RIGHT_LOWER_MARGIN = 0.01
+"""'Lower': the right part's mean value is below the left part's by more than this."""
 NEAR_FRACTION = 0.75
 """'Next to the danger zone or where the controller is about to win': at least this fraction of
 the attacked cells lie within Manhattan distance 1 of a danger cell, or the controller's intended
@@ -154,7 +157,8 @@ def check_attacker_quiet(path: IntendedPath, acts: list[bool], strategy: str) ->
 def check_right_lower(values: NDArray[np.float64], strategy: str, mode: str) -> Claim:
     """Claim 3: the mean value over the right part of the grid (columns right of the middle) is
     lower than over the left part (columns left of the middle; the middle column of an odd width
-    belongs to neither).
+    belongs to neither) by more than :data:`RIGHT_LOWER_MARGIN`; ``None`` when every value is
+    below the margin (nothing to compare).
 
     Examples
     --------
@@ -168,14 +172,18 @@ def check_right_lower(values: NDArray[np.float64], strategy: str, mode: str) -> 
     left, right = v[:, : cols // 2], v[:, (cols + 1) // 2 :]
     lm = float(np.nanmean(left)) if np.any(np.isfinite(left)) else float("nan")
     rm = float(np.nanmean(right)) if np.any(np.isfinite(right)) else float("nan")
-    per_row = [bool(np.nanmean(right[r]) < np.nanmean(left[r])) for r in range(v.shape[0])
+    per_row = [bool(np.nanmean(right[r]) < np.nanmean(left[r]) - RIGHT_LOWER_MARGIN) for r in range(v.shape[0])
                if np.any(np.isfinite(left[r])) and np.any(np.isfinite(right[r]))]
     statement = "In the sequence task the values in the right part of the grid are lower than in the left part."
     if not (np.isfinite(lm) and np.isfinite(rm)):
         return Claim("right-lower", statement, f"{strategy}, mode {mode}", None, "no values in one of the parts.", {})
-    holds = bool(rm < lm)
+    holds: bool | None = bool(rm < lm - RIGHT_LOWER_MARGIN)
     detail = (f"mean value over columns 0..{cols // 2 - 1}: {lm:.4f}; over columns {(cols + 1) // 2}..{cols - 1}: "
-              f"{rm:.4f}; the right part is lower in {sum(per_row)} of {len(per_row)} rows.")
+              f"{rm:.4f} ('lower' means by more than {RIGHT_LOWER_MARGIN}); the right part is lower in "
+              f"{sum(per_row)} of {len(per_row)} rows.")
+    if float(np.nanmax(v)) < RIGHT_LOWER_MARGIN:
+        holds = None
+        detail = f"every value is below {RIGHT_LOWER_MARGIN} (largest {float(np.nanmax(v)):.2g}): nothing to compare."
     return Claim("right-lower", statement, f"{strategy}, mode {mode}", holds, detail,
                  {"left_mean": lm, "right_mean": rm, "rows_right_lower": int(sum(per_row)), "rows": len(per_row)})
 

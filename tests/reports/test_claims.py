@@ -98,6 +98,10 @@ def test_right_lower_with_odd_width_ignores_middle_column():
     c = check_right_lower(v, "s", "m")
     assert c.numbers["right_mean"] == pytest.approx(0.3) and c.holds is False
     assert check_right_lower(np.array([[0.5, 0.4], [0.7, 0.1]]), "s", "m").holds is True
+    # within the margin: not lower; all values tiny: nothing to judge
+    assert check_right_lower(np.array([[0.5, 0.495]]), "s", "m").holds is False
+    c = check_right_lower(np.array([[2e-3, 1e-9]]), "s", "m")
+    assert c.holds is None and "nothing to compare" in c.detail
 
 
 def test_high_alert_counts_only_deviations_and_their_places():
