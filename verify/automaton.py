@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -99,28 +100,29 @@ def bits_cubes(bits: int, k: int) -> tuple[Cube, ...]:
     >>> bits_cubes(0b1010, 2), bits_cubes(0b0001, 2)
     (((1, 0),), ((0, 3),))
     """
+    return _cubes(bits, k - 1)
+
+
+@lru_cache(maxsize=1 << 16)
+def _cubes(b: int, var: int) -> tuple[Cube, ...]:
+    """Disjoint cubes (over variables 0..var) covering the letter set ``b`` of 2^(var+1) codes."""
+    if b == 0:
+        return ()
+    n = 1 << (var + 1)
+    if b == (1 << n) - 1:
+        return ((0, 0),)
+    half = n >> 1
+    lo = b & ((1 << half) - 1)
+    hi = b >> half
+    both = lo & hi
+    bit = 1 << var
     out: list[Cube] = []
-
-    def rec(b: int, var: int, pos: int, neg: int) -> None:
-        if b == 0:
-            return
-        n = 1 << (var + 1)
-        if b == (1 << n) - 1:
-            out.append((pos, neg))
-            return
-        half = n >> 1
-        lo = b & ((1 << half) - 1)
-        hi = b >> half
-        both = lo & hi
-        if both:
-            rec(both, var - 1, pos, neg)
-            rec(hi & ~both, var - 1, pos | (1 << var), neg)
-            rec(lo & ~both, var - 1, pos, neg | (1 << var))
-        else:
-            rec(hi, var - 1, pos | (1 << var), neg)
-            rec(lo, var - 1, pos, neg | (1 << var))
-
-    rec(bits, k - 1, 0, 0)
+    if both:
+        out.extend(_cubes(both, var - 1))
+        hi &= ~both
+        lo &= ~both
+    out.extend((p | bit, q) for p, q in _cubes(hi, var - 1))
+    out.extend((p, q | bit) for p, q in _cubes(lo, var - 1))
     return tuple(out)
 
 

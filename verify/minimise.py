@@ -122,6 +122,9 @@ def _graph_scc(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     if n > 5000:
         g = csr_matrix((np.ones(src.shape[0], dtype=np.int8), (src, dst)), shape=(n, n))
         return connected_components(g, directed=True, connection="strong")[1]
+    if src.shape[0] > 1000:
+        keys = np.unique(src.astype(np.int64) * n + dst)
+        src, dst = keys // n, keys % n
     adj_sets: list[set[int]] = [set() for _ in range(n)]
     for a, b in zip(src.tolist(), dst.tolist()):
         adj_sets[a].add(b)

@@ -87,9 +87,32 @@ class AfSpace:
                 for c in s.data[p]:
                     r = b.OR(r, self.xbdd(c))
             else:
-                r = b.var(self.obligation(p))
+                chain = self._lit_chain(p)
+                if chain is not None and not chain[1]:
+                    # X^k !a = !(X^k a): one variable for both polarities keeps states canonical
+                    r = b.NOT(b.var(self.obligation(chain[0])))
+                else:
+                    r = b.var(self.obligation(p))
             self._xbdd[p] = r
         return r
+
+    def _lit_chain(self, p: int) -> tuple[int, bool] | None:
+        """For p = X^k l with l a literal: (X^k of the positive literal, polarity of l)."""
+        s = self.s
+        k = 0
+        q = p
+        while s.kind[q] == X:
+            q = s.data[q]
+            k += 1
+        if s.kind[q] != LIT:
+            return None
+        name, pos = s.data[q]
+        if pos:
+            return p, True
+        r = s.lit(name, True)
+        for _ in range(k):
+            r = s.mk(X, r)
+        return r, False
 
     def unfold(self, n: int) -> int:
         """BDD of the unfolding of formula ``n``."""

@@ -122,7 +122,7 @@ class Store:
         """Build a temporal node with constant folding and small equivalences."""
         tt, ff = self.tt, self.ff
         if kind == X:
-            if a in (tt, ff):
+            if a in (tt, ff) or self.is_suspendable(a):  # X s = s for suffix-invariant s
                 return a
             # X distributes over & and | (exposes clauses); only over small nodes, so that long
             # chains such as F[0..k] stay linear in k
@@ -137,6 +137,8 @@ class Store:
                 return a
             if ka == OR:
                 return self.disj(self.mk(F, c) for c in self.data[a])
+            if ka == X:  # F X g = X F g
+                return self.mk(X, self.mk(F, self.data[a]))
             if ka == U:  # F(a U b) = F b
                 return self.mk(F, self.data[a][1])
             if ka == M:  # F(a M b) = F(a & b)
@@ -162,6 +164,8 @@ class Store:
                 return a
             if ka == AND:
                 return self.conj(self.mk(G, c) for c in self.data[a])
+            if ka == X:  # G X g = X G g
+                return self.mk(X, self.mk(G, self.data[a]))
             if ka == R:  # G(a R b) = G b
                 return self.mk(G, self.data[a][1])
             if ka == W:  # G(a W b) = G(a | b)
@@ -201,13 +205,15 @@ class Store:
                     return self.disj((b, self.mk(G, a)))
                 return self.conj((b, self.mk(F, a)))
         if kind == U:
-            if b in (tt, ff) or a == ff or a == b:
+            if b in (tt, ff) or a == ff or a == b or self.kind[b] == F:  # a U F b = F b
                 return b
             if a == tt:
                 return self.mk(F, b)
+            if self.kind[a] == G:  # G a U b = b | (G a & F b)
+                return self.disj((b, self.conj((a, self.mk(F, b)))))
             return self._intern(U, (a, b))
         if kind == R:
-            if b in (tt, ff) or a == tt or a == b:
+            if b in (tt, ff) or a == tt or a == b or self.kind[b] == G:  # a R G b = G b
                 return b
             if a == ff:
                 return self.mk(G, b)
@@ -219,6 +225,8 @@ class Store:
                 return b
             if b == ff:
                 return self.mk(G, a)
+            if self.kind[a] == G:  # G a W b = b | G a
+                return self.disj((b, a))
             return self._intern(W, (a, b))
         if kind == M:
             if b == ff or a == ff:

@@ -233,6 +233,11 @@ def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limi
     if len(aps) > limits.max_ap:
         raise TranslationLimit(f"{len(aps)} atomic propositions: at most {limits.max_ap} are supported")
     space = AfSpace(s, aps)
+    n_codes = 1 << len(aps)
+    q0 = space.unfold(phi)
+    if q0 < 2:  # propositionally true or false already: one state
+        marks = inf_bit(0) if q0 == 1 else 0
+        return np.zeros((1, n_codes), dtype=np.int64), np.full((1, n_codes), marks, dtype=np.int64), 0, int(q0)
     comps: list[Any] = []
     pairs: list[_Pair] = []
     dfa: int | None = None
