@@ -131,6 +131,21 @@ def main(argv=None) -> int:
               f"status {cert.status})")
         ok &= line("3. 30 x 30 sequence: product + one strategy (L and U)", t3 - t1, "s", 60.0)
         ok &= line("3. peak memory (ru_maxrss)", rss, "GiB", 4.0)
+        if not args.skip_storm:
+            from verify.storm_bridge import check_controller
+
+            q0 = big.index.aut_state == d.initial
+            t_ours, ev = median_time(lambda: evaluate_controller(big, sigma, states=q0), args.runs)
+            checks = [check_controller(big, sigma, seq.formula) for _ in range(max(1, min(args.runs, 3)))]
+            t_storm = statistics.median(c.check_seconds for c in checks)
+            st = checks[0]
+            diff = float(np.nanmax(np.abs(st.values - ev.values)[st.checked]))
+            print(f"30 x 30 sequence, always East: Storm MDP {st.storm_states} states (built in "
+                  f"{st.build_seconds:.1f} s); ours on {int(np.isfinite(ev.values).sum())} product states; "
+                  f"max |ours - Storm| = {diff:.2e}")
+            line("   ours (L, same induced part) 30 x 30", t_ours, "s")
+            line("   Storm Pmin check 30 x 30", t_storm, "s")
+            ok &= line("4. ratio ours / Storm 30 x 30 sequence/always East", t_ours / t_storm, "x", 1.0)
     print("all figures within their limits" if ok else "SOME FIGURES EXCEED THEIR LIMITS")
     return 0 if ok else 1
 

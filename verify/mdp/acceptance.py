@@ -125,9 +125,17 @@ def accepting_end_components(
     target = np.zeros(N, dtype=bool)
     rows = np.full(N, -1, dtype=np.int64)
     pair_of = np.full(N, -1, dtype=np.int64)
+    # every EC that avoids some choices lies inside a MEC of all allowed choices and uses only
+    # that MEC's choices: decompose once, then refine inside it per pair
+    base = maximal_end_components(model, a.allowed)
     for i, (fin, inf) in enumerate(pairs):
-        bad = any_per_choice(a, pos & ((mk & int(fin)) != 0)) if fin else np.zeros(a.num_choices, dtype=bool)
-        mec = maximal_end_components(model, a.allowed & ~bad)
+        if base.count == 0:
+            break
+        if fin:
+            bad = any_per_choice(a, pos & ((mk & int(fin)) != 0))
+            mec = maximal_end_components(model, base.choices & ~bad, states=base.in_ec)
+        else:
+            mec = base
         if mec.count == 0:
             continue
         inf_entry = pos if inf is None else pos & ((mk & int(inf)) != 0)
