@@ -271,6 +271,12 @@ class ProductEnvironment:
         forced : int64 (S,)
             Local index of the no-attack choice of every attacker state (-1 where none).
         """
+        cache = self.__dict__.setdefault("_skip_cache", {})
+        if attack not in cache:
+            cache[attack] = self._attacker_skip(attack)
+        return cache[attack]
+
+    def _attacker_skip(self, attack: str) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
         g = self.game
         S, Q = g.num_states, self.dra.num_states
         skip = np.zeros((S, Q), dtype=bool)

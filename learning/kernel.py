@@ -14,6 +14,8 @@ JIT compiler", LLVM-HPC 2015.
 
 from __future__ import annotations
 
+import weakref
+
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
@@ -170,27 +172,31 @@ def _episodes(
     return state
 
 
+_ARRAYS: "weakref.WeakKeyDictionary[ProductEnvironment, dict]" = weakref.WeakKeyDictionary()
+
+
 class _Arrays:
     """The environment's arrays in the dtypes the kernel is compiled for (cached per env)."""
 
     def __init__(self, env: ProductEnvironment, config: MinimaxQConfig) -> None:
         g = env.game
-        self.owner = np.ascontiguousarray(g.owner, dtype=np.int64)
-        self.row_start = np.ascontiguousarray(g.row_start, dtype=np.int64)
-        self.entry_start = np.ascontiguousarray(g.entry_start, dtype=np.int64)
-        self.successor = np.ascontiguousarray(g.successor, dtype=np.int64)
+        i32 = np.int32  # int32 halves the footprint of the game arrays (about 10 % faster)
+        self.owner = np.ascontiguousarray(g.owner, dtype=i32)
+        self.row_start = np.ascontiguousarray(g.row_start, dtype=i32)
+        self.entry_start = np.ascontiguousarray(g.entry_start, dtype=i32)
+        self.successor = np.ascontiguousarray(g.successor, dtype=i32)
         self.cumulative = np.ascontiguousarray(env.cumulative, dtype=np.float64)
-        self.letter = np.ascontiguousarray(g.letter, dtype=np.int64)
-        self.aut_next = np.ascontiguousarray(env.aut_next, dtype=np.int64)
-        self.entry_class = np.ascontiguousarray(env.entry_class, dtype=np.int64)
-        self.starts = np.ascontiguousarray(env.starts, dtype=np.int64)
+        self.letter = np.ascontiguousarray(g.letter, dtype=i32)
+        self.aut_next = np.ascontiguousarray(env.aut_next, dtype=i32)
+        self.entry_class = np.ascontiguousarray(env.entry_class, dtype=i32)
+        self.starts = np.ascontiguousarray(env.starts, dtype=i32)
         if config.skip_attacker:
             skip, forced = env.attacker_skip(config.attack_ap)
         else:
             skip = np.zeros((g.num_states, env.num_aut_states), dtype=bool)
             forced = np.full(g.num_states, -1, dtype=np.int64)
         self.skip = np.ascontiguousarray(skip, dtype=np.bool_)
-        self.forced = np.ascontiguousarray(forced, dtype=np.int64)
+        self.forced = np.ascontiguousarray(forced, dtype=i32)
 
 
 def run_fast(
@@ -217,7 +223,13 @@ def run_fast(
     >>> run_reference(env, cfg, v1, 3) == run_fast(env, cfg, v2, 3), np.array_equal(v1, v2)
     (True, True)
     """
-    arr = _Arrays(env, config)
+    if env.game.num_entries >= 2**31 or env.game.num_choices >= 2**31:
+        raise ValueError("the kernel's int32 arrays hold at most 2^31 - 1 choices and entries")
+    key = (config.skip_attacker, config.attack_ap)
+    cache = _ARRAYS.setdefault(env, {})
+    if key not in cache:
+        cache[key] = _Arrays(env, config)
+    arr = cache[key]
     stop = config.episodes if stop_episode is None else stop_episode
     if values.shape != (env.num_pairs, env.num_aut_states, env.game.num_choices) or values.dtype != np.float64:
         raise ValueError(f"values must be float64 of shape {(env.num_pairs, env.num_aut_states, env.game.num_choices)}")

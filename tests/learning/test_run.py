@@ -1,0 +1,111 @@
+"""Runs: checkpoints, resume equals an uninterrupted run, curves, strategy files."""
+
+import json
+
+import numpy as np
+import pytest
+
+from learning.checkpoint import CheckpointError, load_checkpoint
+from learning.config import MinimaxQConfig
+from learning.environment import ProductEnvironment
+from learning.kernel import run_fast
+from learning.minimax_q import new_values
+from learning.random_stream import stream_state
+from learning.run import checkpoint_marks, learn
+from models.game import Owner
+from tests.learning.helpers_learning import small_grid
+from verify.automaton import DRA, inf_bit
+from verify.evaluation import evaluate_controller
+from verify.product import build_product
+from verify.strategy_io import load_strategy
+
+
+def _problem():
+    gg = small_grid()
+    # GF b, one pair: B on every letter with b
+    dra = DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, inf_bit(0) if "b" in l else 0))
+    P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))
+    return gg, P
+
+
+CFG = MinimaxQConfig(episodes=40, steps=64, alpha_decay=0.01, epsilon_decay=0.01)
+
+
+def test_run_writes_strategy_curve_and_checkpoint(tmp_path):
+    gg, P = _problem()
+    calls = []
+    res = learn(P, tmp_path / "run", CFG, seed=3, checkpoints=4, model="grid", formula="GF b",
+                cell_state=gg.layout.cell_state, progress=lambda *a: calls.append(a), chunk_steps=64 * 7)
+    assert res.status == "done" and res.episode == 40
+    assert sum(c[2] for c in calls) == 40 * 64 and calls[-1][:2] == (40, 40)
+    # the table is exactly the kernel's from the run's seed
+    env = ProductEnvironment.build(P.game, P.dra)
+    v = new_values(env, CFG)
+    run_fast(env, CFG, v, stream_state(np.random.SeedSequence(3)))
+    assert np.array_equal(v, res.values)
+    # strategy files load against the product; the curve's last point is their certified value
+    sf = load_strategy(tmp_path / "run", P)
+    assert np.array_equal(sf.controller, res.controller) and np.array_equal(sf.attacker, res.attacker)
+    assert sf.manifest["extra"]["seed"] == 3 and sf.manifest["source"] == "minimax-q"
+    L = evaluate_controller(P, res.controller).values
+    q0 = P.index.table[:, P.dra.initial]
+    ctl = np.flatnonzero(P.game.owner == Owner.CONTROLLER)
+    assert res.curve["episodes"].tolist() == [10, 20, 30, 40]
+    assert np.allclose(res.curve["certified"][-1][ctl], L[q0[ctl]])
+    # without an IDS the attacker keeps the robot away from b forever (it executes the move away
+    # from b, whose slips are perpendicular): GF b has value 0 from every cell
+    assert np.allclose(L[q0[ctl]], 0.0)
+    doc = json.loads((tmp_path / "run" / "curve.json").read_text())
+    assert len(doc["cell_certified"]) == 4 and len(doc["cell_certified"][0]) == 3
+    assert doc["certified_at_initial"][-1] == pytest.approx(0.0)
+    with np.load(tmp_path / "run" / "curve.npz", allow_pickle=False) as z:
+        assert z["certified"].shape == (4, P.game.num_states)
+
+
+def test_resume_gives_the_uninterrupted_result(tmp_path):
+    _, P = _problem()
+    full = learn(P, tmp_path / "a", CFG, seed=5, checkpoints=4)
+    part = learn(P, tmp_path / "b", CFG, seed=5, checkpoints=4, until=15)
+    assert part.status == "stopped" and part.episode == 20
+    assert not (tmp_path / "b" / "strategy.npz").exists()
+    ck = load_checkpoint(tmp_path / "b", P)
+    assert ck.episode == 20 and ck.curve_episodes.tolist() == [10, 20]
+    rest = learn(P, tmp_path / "b", CFG, seed=5, checkpoints=4, resume=True)
+    assert rest.status == "done" and rest.episode == 40
+    assert np.array_equal(rest.values, full.values)
+    assert np.array_equal(rest.curve["certified"], full.curve["certified"], equal_nan=True)
+    assert np.array_equal(load_strategy(tmp_path / "b", P).controller, full.controller)
+    # resuming to more episodes continues the same stream
+    more = learn(P, tmp_path / "b", CFG.replace(episodes=50), seed=5, checkpoints=5, resume=True)
+    env = ProductEnvironment.build(P.game, P.dra)
+    v = new_values(env, CFG)
+    run_fast(env, CFG, v, stream_state(np.random.SeedSequence(5)), 0, 50)
+    assert more.episode == 50 and np.array_equal(more.values, v)
+
+
+def test_resume_refuses_a_foreign_checkpoint(tmp_path):
+    _, P = _problem()
+    learn(P, tmp_path / "r", CFG, seed=1, checkpoints=2, until=1)
+    with pytest.raises(CheckpointError, match="seed"):
+        learn(P, tmp_path / "r", CFG, seed=2, checkpoints=2, resume=True)
+    with pytest.raises(CheckpointError, match="config"):
+        learn(P, tmp_path / "r", CFG.replace(steps=32), seed=1, checkpoints=2, resume=True)
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        learn(P, tmp_path / "empty", CFG, seed=1, resume=True)
+    gg = small_grid()
+    other = DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, inf_bit(0) if "c" in l else 0))
+    P2 = build_product(gg.game, other, initial=np.arange(gg.game.num_states))
+    with pytest.raises(CheckpointError, match="product_digest"):
+        learn(P2, tmp_path / "r", CFG, seed=1, resume=True)
+    # an interrupted write (manifest and arrays disagree) is detected
+    m = json.loads((tmp_path / "r" / "checkpoint.json").read_text())
+    m["episode"] += 1
+    (tmp_path / "r" / "checkpoint.json").write_text(json.dumps(m))
+    with pytest.raises(CheckpointError, match="interrupted"):
+        load_checkpoint(tmp_path / "r", P)
+
+
+def test_checkpoint_marks():
+    assert checkpoint_marks(2**19, 8).tolist() == [2**16 * k for k in range(1, 9)]
+    with pytest.raises(ValueError):
+        checkpoint_marks(10, 0)
