@@ -721,30 +721,20 @@ def _seed_states(seed: int, n: int) -> list[int]:
     return [int(c.generate_state(1, dtype=np.uint64)[0]) for c in np.random.SeedSequence(seed).spawn(n)]
 
 
-def _solve_exact(problem) -> tuple[StrategyPair, str, bool, float]:
-    """The exact game solution with its certificate."""
-    from verify.evaluation import certify
+def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tuple[StrategyPair, str, bool, float]:
+    """The exact game solution (strategy improvement) with its L = U certificate, exactly as
+    ``secplan solve`` computes it (same tolerance, no warm start)."""
+    from verify.solvers import solve_game
 
-    P = problem.product
+    from .commands.solve import TOL
+
     t0 = time.perf_counter()
-    try:
-        from verify.solvers import solve_game  # type: ignore[attr-defined]
-    except ImportError:
-        solve_game = None
-    if solve_game is not None:
-        sol = solve_game(P)
-        ctrl, att = np.asarray(sol.controller), np.asarray(sol.attacker)
-        status = str(sol.status)
-    else:  # pragma: no cover - only while the exact solver is missing
-        from verify.solvers import solve_surrogate
-
-        s = solve_surrogate(P)
-        ctrl, att, status = s.controller, s.attacker, "surrogate-greedy (exact solver unavailable)"
-    cert = certify(P, ctrl, att)
-    certified = bool(cert.status == "certified")
-    pair = StrategyPair("exact optimal", cert.controller, cert.attacker, cert.lower, cert.upper, None,
-                        cert.upper_eval.strategy)
-    return pair, f"{status}; certificate {cert.status} (max gap {cert.max_gap:.2e})", certified, time.perf_counter() - t0
+    sol = solve_game(problem.product, tol=TOL, progress=progress)
+    pair = StrategyPair("exact optimal", np.asarray(sol.controller), np.asarray(sol.attacker),
+                        np.asarray(sol.values), np.asarray(sol.upper), None, None)
+    status = (f"{sol.status} ({sol.iterations} strategy evaluations, {sol.escapes} escapes; "
+              f"{int(np.sum(sol.certified))} of {sol.certified.size} states certified, max gap {sol.max_gap:.2e})")
+    return pair, status, bool(sol.status == "certified"), time.perf_counter() - t0
 
 
 def _solve_surrogate(problem) -> tuple[StrategyPair, float]:

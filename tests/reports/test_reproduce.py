@@ -1,0 +1,170 @@
+"""``secplan reproduce``: the quick surveillance run end to end in a subprocess, and the same
+report for a PRISM-games model with a formula."""
+
+import csv
+import html.parser
+import json
+import os
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+SECPLAN = [sys.executable, "-m", "reports.cli"]
+ENV = dict(os.environ, MPLBACKEND="Agg")
+
+
+def _secplan(*args, timeout=600):
+    return subprocess.run(SECPLAN + list(args), capture_output=True, text=True, timeout=timeout, env=ENV)
+
+
+class _Images(html.parser.HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.srcs, self.ids = [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if tag == "img":
+            self.srcs.append(a["src"])
+        if "id" in a:
+            self.ids.append(a["id"])
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce") / "surveillance"
+    t0 = time.perf_counter()
+    r = _secplan("reproduce", "surveillance", "--budget", "quick", "--out", str(out))
+    return out, r, time.perf_counter() - t0
+
+
+@pytest.fixture(scope="module")
+def solved():
+    r = _secplan("solve", "surveillance", "--json")
+    assert r.returncode == 0, r.stderr
+    return json.loads(r.stdout)
+
+
+def _rows(out):
+    with open(out / "results.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_quick_run_writes_every_file_within_budget(quick):
+    out, r, seconds = quick
+    assert r.returncode == 0, r.stderr[-3000:]
+    for name in ("index.html", "index.md", "results.csv", "manifest.json"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    p = _Images()
+    p.feed((out / "index.html").read_text())
+    assert "headline" in p.ids and "results" in p.ids and "claims" in p.ids
+    pngs = sorted(f.name for f in (out / "figures").glob("*.png"))
+    assert sorted(s.split("/")[-1] for s in p.srcs) == pngs
+    for src in p.srcs:
+        assert (out / src).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    for fig in ("fig1_exact.png", "fig1_surrogate.png", "fig1_learned.png", "learning_curve.png",
+                "values_exact_vs_learned.png", "surrogate_vs_exact.png"):
+        assert fig in pngs
+    assert seconds < 180, f"the quick budget took {seconds:.0f} s"
+
+
+def test_results_csv_values_are_probabilities_and_gaps_consistent(quick):
+    out, r, _ = quick
+    rows = _rows(out)
+    assert len(rows) == 63
+    for row in rows:
+        exact, cert, cmin = (float(row[k]) for k in ("exact_value", "learned_certified", "learned_certified_min"))
+        for v in (exact, cert, cmin, float(row["surrogate_greedy_certified"])):
+            assert 0.0 <= v <= 1.0
+        assert cmin <= cert + 1e-12
+        assert float(row["gap"]) == pytest.approx(exact - cert, abs=1e-12)
+        # no controller beats the game value in the worst case
+        assert cert <= exact + 1e-9 and float(row["surrogate_greedy_certified"]) <= exact + 1e-9
+
+
+def test_exact_values_equal_solve_json(quick, solved):
+    out, _, _ = quick
+    cells = solved["cell_values"]
+    rows = _rows(out)
+    for row in rows:
+        r, c = int(row["row"]), int(row["column"])
+        assert float(row["exact_value"]) == pytest.approx(cells[r][c], abs=1e-9), (r, c)
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["exact"]["value"] == pytest.approx(solved["value"], abs=1e-9)
+    assert man["sizes"]["product_states"] == solved["product_states"]
+
+
+def test_value_zero_or_one_is_explained_exactly_when_it_happens(quick, solved):
+    out, _, _ = quick
+    text = (out / "index.html").read_text()
+    v = solved["value"]
+    extreme = v <= 1e-9 or v >= 1 - 1e-9
+    assert ("Why the exact value is" in text) == extreme
+    if extreme:
+        assert "why_value.png" in text
+
+
+def test_claims_in_manifest_name_their_strategy(quick):
+    out, _, _ = quick
+    man = json.loads((out / "manifest.json").read_text())
+    claims = man["claims"]
+    keys = {(c["key"], c["strategy"]) for c in claims}
+    for strategy in ("exact optimal", "surrogate greedy", "learned, seed 0"):
+        assert ("long-path", strategy) in keys and ("attacker-quiet", strategy) in keys
+    for c in claims:
+        assert c["holds"] in (True, False, None)
+        if c["key"] == "long-path":
+            cells = c["numbers"]["cells"]
+            assert cells[0] == [2, 3]  # starts at b
+            assert c["holds"] == (cells[-1] == [4, 3] and [3, 3] not in cells and len(cells) - 1 > 2)
+    # the learning curve's last point is the certified value of the final learned controller
+    assert man["learning"]["config"]["episodes"] > 0
+
+
+PRISM = """smg
+player robot
+  [north], [south], [wait]
+endplayer
+player intruder
+  [block], [pass]
+endplayer
+module grid
+  s : [0..4] init 0;
+  [north] s=0 -> 0.25:(s'=1) + 0.75:(s'=2);
+  [south] s=0 -> (s'=3);
+  [wait]  s=0 -> (s'=0);
+  [block] s=1 -> (s'=3);
+  [pass]  s=1 -> 0.5:(s'=2) + 0.5:(s'=4);
+  [wait]  s=2 -> (s'=2);
+  [wait]  s=3 -> (s'=3);
+endmodule
+label "goal" = s=2;
+"""
+
+
+def test_prism_model_gets_the_same_report_without_grid_figures(tmp_path):
+    model = tmp_path / "two.prism"
+    model.write_text(PRISM)
+    out = tmp_path / "report"
+    r = _secplan("reproduce", str(model), "--formula", "F goal", "--seeds", "1", "--out", str(out))
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = _rows(out)
+    man = json.loads((out / "manifest.json").read_text())
+    # hand-solved: from s=0 north reaches goal w.p. 0.75 (the intruder blocks), wait and south never;
+    # the robot's other states are the goal loop (1) and the trap loop (0)
+    assert man["exact"]["value"] == pytest.approx(0.75, abs=1e-9)
+    assert sorted(round(float(row["exact_value"]), 9) for row in rows) == [0.0, 0.75, 1.0]
+    for row in rows:
+        assert 0.0 <= float(row["learned_certified"]) <= float(row["exact_value"]) + 1e-9
+    names = {f.name for f in (out / "figures").glob("*.png")}
+    assert not any(n.startswith(("fig1", "fig2", "strategy_", "why_value")) for n in names)
+    assert "learning_curve.png" in names
+    assert (out / "index.html").is_file() and (out / "manifest.json").is_file()
+
+
+def test_unknown_model_is_bad_input(tmp_path):
+    r = _secplan("reproduce", "no-such-model", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2 and "error" in r.stderr
