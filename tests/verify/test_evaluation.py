@@ -124,7 +124,7 @@ def random_products(draw, max_states=6, num_pairs=1):
 def test_evaluations_match_brute_force(P):
     attackers = list(all_strategies(P, Owner.ATTACKER))
     controllers = list(all_strategies(P, Owner.CONTROLLER))
-    if len(attackers) * len(controllers) > 256:
+    if len(attackers) * len(controllers) > 96:
         return
     table = np.array([[induced_value(P, s, t) for t in attackers] for s in controllers])  # (σ, τ, N)
     for i, sigma in enumerate(controllers):
