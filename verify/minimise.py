@@ -322,11 +322,26 @@ def minimise_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs:
     t = trim_tables(dst, marks, initial, num_pairs)
     t = drop_pairs_tables(*normalise_scc_tables(*t))
     n0 = t[0].shape[0]
-    t = quotient_tables(*t)
+    t = _quotient_best(*t)
     if t[0].shape[0] < n0:
         # merging states can make more marks transient and more pairs redundant: once more
-        t = quotient_tables(*drop_pairs_tables(*normalise_scc_tables(*t)))
+        t = _quotient_best(*drop_pairs_tables(*normalise_scc_tables(*t)))
     return t
+
+
+def _quotient_best(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    """The smaller of two quotients: marks of edges between SCCs (taken at most once, so any
+    marks give the same language) set to none, or to every B set."""
+    a = quotient_tables(dst, marks, initial, num_pairs)
+    if num_pairs == 0 or a[0].shape[0] == 1:
+        return a
+    scc = _scc(dst)
+    transient = scc[:, None] != scc[dst]
+    if not transient.any():
+        return a
+    all_inf = sum(inf_bit(i) for i in range(num_pairs))
+    b = quotient_tables(dst, np.where(transient, all_inf, marks), initial, num_pairs)
+    return b if b[0].shape[0] < a[0].shape[0] else a
 
 
 def trim(dra: DRA) -> DRA:

@@ -496,6 +496,16 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             marks |= np.where(fin, fin_bit(j), 0) | np.where(inf, inf_bit(j), 0)
         if dfa is not None and not pairs:
             marks[:] = 0
+        if len(comps) <= 3 and int(succ.max(initial=0)) < (1 << 20):
+            # one int64 key per letter: unique successor tuples in one numpy call
+            key = succ[0].copy()
+            for j in range(1, len(comps)):
+                key |= succ[j] << (20 * j)
+            uniq, first, inv = np.unique(key, return_index=True, return_inverse=True)
+            ids = np.array([sid(classify(tuple(int(x) for x in succ[:, f]))) for f in first.tolist()],
+                           dtype=np.int64)
+            rows.append((ids[inv.ravel()], marks))
+            continue
         seen: dict[tuple[int, ...], int] = {}
         row = []
         for col in zip(*succ.tolist()):
