@@ -56,6 +56,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     p.add_argument("--checkpoints", type=int, default=8, help="number of checkpoints (learning-curve points)")
+    p.add_argument("--skip-attacker", action="store_true",
+                   help="skip the attacker's turn where every attack completes the IDS (the paper's option)")
+    p.add_argument("--discounts", metavar="G,GB,GC", default=None,
+                   help="gamma, gamma_B, gamma_C (default: the model's, the paper's 0.999,0.99,0.9)")
+    p.add_argument("--anneal-from", metavar="G,GB,GC", default=None,
+                   help="discount annealing: start from these discounts and raise them linearly")
+    p.add_argument("--anneal-episodes", type=int, default=None,
+                   help="episodes of discount annealing (default: half the episodes)")
     p.add_argument("--out", metavar="DIR", required=True)
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")
