@@ -28,7 +28,7 @@ References
 de Alfaro, PhD thesis, Stanford 1997 (accepting end components); Chatterjee, Jurdzinski,
 Henzinger, "Quantitative stochastic parity games", SODA 2004 (pure memoryless optimal
 strategies); Chatterjee, de Alfaro, Henzinger, ICALP 2005 (Streett objectives need memory);
-Bozkurt, Wang, Pajic, ICRA 2021 (the product game); /work notes "solver-algorithms" §5.
+Bozkurt, Wang, Pajic, ICRA 2021 (the product game).
 """
 
 from __future__ import annotations

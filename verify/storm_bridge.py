@@ -22,7 +22,7 @@ of the two models correspond (a composite decision is a scheduler on one fragmen
 ``P_opt[X phi]`` at the unlabelled pre-state of ``n0`` equals the optimum of ``phi`` from
 ``n0`` -- comparable with our value at product states whose automaton state is the initial one.
 
-Storm settings (notes/storm.md §2, §4): the sound environment with interval iteration and an
+Storm settings: the sound environment with interval iteration and an
 absolute precision; ``Pmin`` on the LTL formula (never ``Pmin`` with ``HOA:``, which silently
 maximises); no LTL scheduler extraction (it crashes on some models); the formula printed fully
 parenthesised (Storm's parser binds X, F, G weaker than &).
