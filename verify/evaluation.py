@@ -221,10 +221,13 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         lo, hi = product.entry_start[rows_of], product.entry_start[rows_of + 1]
         lens = hi - lo
         ent = np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
+        succ = product.successor[ent]
+        # only probability-0 entries can leave the kept part: point them at their own state
+        own = col[a.choice_state[np.repeat(rows_of, lens)]]
         model = SparseMDP(
             np.concatenate([[0], np.cumsum(nrows)]).astype(np.int64),
             np.concatenate([[0], np.cumsum(lens)]).astype(np.int64),
-            col[product.successor[ent]].astype(np.int64),
+            np.where(keep[succ], col[succ], own).astype(np.int64),
             product.probability[ent],
             product.marks[ent],
         )

@@ -237,3 +237,20 @@ def test_strategy_validation_messages():
         evaluate_attacker(P, np.full(5, 0.5))
     lifted = lift_game_strategy(P, np.array([0, -1, -1, -1, -1]), Owner.CONTROLLER)
     assert lifted[P.index.encode(0, 0)] == 0 and (lifted >= 0).sum() == 1
+
+
+def test_restricted_evaluation_with_probability_zero_exit():
+    # nature 0 -> {1: 1, 2: 0}; 2 is only reachable through the probability-0 entry
+    b = GameBuilder(ap=["p"])
+    n0 = b.add_state(Owner.NATURE)
+    n1 = b.add_state(Owner.NATURE)
+    n2 = b.add_state(Owner.NATURE)
+    b.add_choice(n2, "a", {n2: 1.0}, letter=())
+    b.add_choice(n0, "a", [(n1, 1.0, ("p",)), (n2, 0.0, ())])
+    b.add_choice(n1, "a", {n1: 1.0}, letter={"p"})
+    P = build_product(b.build(initial=[n2, n0]), _gfp())
+    start = np.zeros(P.num_states, dtype=bool)
+    start[P.index.encode(n0, 0)] = True
+    ev = evaluate_controller(P, np.full(P.num_states, -1), states=start)
+    assert ev.values[P.index.encode(n0, 0)] == 1.0
+    assert np.isnan(ev.values[P.index.encode(n2, 0)])
