@@ -55,7 +55,6 @@ __all__ = [
     "build_report",
     "reproduce",
     "compute",
-    "greedy_from_table",
     "EXTREME_TOLERANCE",
 ]
 
@@ -392,8 +391,16 @@ def _draw_all(outcome: Outcome, out: Path, modes: list[PanelMode], qs: dict[str,
         save_figure(fig, figdir / "surrogate_vs_exact.png")
         figs.append(Figure("figures/surrogate_vs_exact.png", "Every controller product state: the value of the "
                            "discounted surrogate of Prop. 1 (what minimax-Q converges to) against the exact value."))
-    if figs:
-        sections.append(Section("Learning and the surrogate", (), (), tuple(figs)))
+    paras = []
+    runs = (outcome.extra.get("learning") or {}).get("runs")
+    if runs:
+        b = outcome.budget
+        paras.append(f"Learning: {len(runs)} minimax-Q runs of {b.episodes} episodes x {b.steps} steps ({b.name} budget), "
+                     f"seeds {', '.join(map(str, outcome.extra['learning']['seeds']))} (derived from one SeedSequence). "
+                     f"Each run's checkpoint and greedy strategies are in {', '.join(runs)}; "
+                     "`secplan evaluate MODEL --strategy DIR/runs/seed-0` re-checks one.")
+    if figs or paras:
+        sections.append(Section("Learning and the surrogate", tuple(paras), (), tuple(figs)))
     return sections
 
 
@@ -681,41 +688,6 @@ def _extreme_section_plain(outcome: Outcome) -> Section | None:
 
 
 # -- computing an outcome --------------------------------------------------------------------------
-def greedy_from_table(product, table: NDArray[np.float64]) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
-    """Greedy controller (max) and attacker (min) strategies and the value estimate V over
-    product states from a minimax-Q table ``table[q, r]`` (automaton state, game row); ties go
-    to the lowest choice index, as in the learner. V is NaN at nature states.
-
-    Examples
-    --------
-    >>> from models.game import GameBuilder
-    >>> from verify.automaton import DRA
-    >>> from verify.product import build_product
-    >>> b = GameBuilder(ap=["p"]); c = b.add_state(Owner.CONTROLLER); a = b.add_state(Owner.ATTACKER)
-    >>> n = b.add_state(Owner.NATURE)
-    >>> b.add_choice(c, "x", {a: 1.0}); b.add_choice(c, "y", {a: 1.0})
-    >>> b.add_choice(a, "u", {n: 1.0}); b.add_choice(a, "v", {n: 1.0}); b.add_choice(n, "t", {c: 1.0}, letter=())
-    >>> P = build_product(b.build(), DRA.from_function(("p",), 1, 0, 1, lambda q, l: (0, 0)))
-    >>> ctrl, att, V = greedy_from_table(P, np.array([[0.2, 0.7, 0.5, 0.5, 0.0]]))
-    >>> ctrl.tolist(), att.tolist(), V[:2].tolist()
-    ([1, -1, -1], [-1, 0, -1], [0.7, 0.5])
-    """
-    owner = np.asarray(product.owner)
-    rs = np.asarray(product.row_start)
-    cs = product.choice_state
-    qv = np.asarray(table)[product.index.aut_state[cs], product.base_row]
-    sign_state = np.where(owner == Owner.ATTACKER, -1.0, 1.0)
-    key = sign_state[cs] * qv
-    best = np.maximum.reduceat(key, rs[:-1])
-    local = np.arange(rs[-1]) - rs[cs]
-    cand = np.where(key == best[cs], local, np.iinfo(np.int64).max)
-    first = np.minimum.reduceat(cand, rs[:-1])
-    ctrl = np.where(owner == Owner.CONTROLLER, first, -1).astype(np.int64)
-    att = np.where(owner == Owner.ATTACKER, first, -1).astype(np.int64)
-    V = np.where(owner == Owner.NATURE, np.nan, sign_state * best)
-    return ctrl, att, V
-
-
 def _seed_states(seed: int, n: int) -> list[int]:
     """``n`` independent 64-bit stream states from one SeedSequence (STYLE 8)."""
     return [int(c.generate_state(1, dtype=np.uint64)[0]) for c in np.random.SeedSequence(seed).spawn(n)]
@@ -763,38 +735,46 @@ def _learning_config(problem, budget: Budget):
     return MinimaxQConfig.from_hyperparameters(problem.model.hyper, **changes)
 
 
-def _learn(problem, budget: Budget, seeds: int, seed: int,
+def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None,
            progress: Callable[[str], None] | None) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any]]:
-    from learning import ProductEnvironment, new_values, run_fast
-    from verify.evaluation import certify, evaluate_controller
+    """``seeds`` runs of :func:`learning.run.learn` (each writes its run directory under
+    ``runs_dir``, so ``secplan evaluate --strategy`` can read it), then the exact certificate of
+    every learned pair."""
+    import tempfile
+
+    from learning.run import learn
+    from verify.evaluation import certify
 
     P = problem.product
-    i0 = _init(problem)
+    g0 = int(problem.model.game.initial[0])
     cfg = _learning_config(problem, budget)
-    env = ProductEnvironment.build(problem.model.game, P.dra)
-    marks = np.unique(np.linspace(0, budget.episodes, budget.checkpoints + 1).round().astype(np.int64))[1:]
-    pairs, cert_curve, est_curve = [], [], []
+    cell_state = problem.model.grid.layout.cell_state if problem.model.grid is not None else None
+    text = getattr(problem.objective, "text", None)
+    pairs, cert_curve, est_curve, run_seeds, marks = [], [], [], [], np.zeros(0, dtype=np.int64)
     t0 = time.perf_counter()
     t_learn = 0.0
-    for k, state in enumerate(_seed_states(seed, seeds)):
-        values = new_values(env, cfg)
-        start, cc, ec = 0, [], []
-        for stop in marks:
-            t1 = time.perf_counter()
-            state = run_fast(env, cfg, values, state, int(start), int(stop))
-            t_learn += time.perf_counter() - t1
-            start = stop
-            ctrl, att, V = greedy_from_table(P, values[0])
-            cc.append(float(evaluate_controller(P, ctrl).values[i0]))
-            ec.append(float(V[i0]))
-        cert = certify(P, ctrl, att)
-        pairs.append(StrategyPair(f"learned, seed {k}", ctrl, att, cert.lower, cert.upper, V, cert.upper_eval.strategy))
-        cert_curve.append(cc)
-        est_curve.append(ec)
-        if progress:
-            progress(f"seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state")
+    with tempfile.TemporaryDirectory() as tmp:
+        base = runs_dir if runs_dir is not None else Path(tmp)
+        for k, s in enumerate(_seed_states(seed, seeds)):
+            s = int(s % 2**63)  # an int seed for learn's own SeedSequence, derived from ours
+            res = learn(P, base / f"seed-{k}", cfg, seed=s, checkpoints=budget.checkpoints,
+                        model=str(getattr(problem.model, "name", "")), formula=text, cell_state=cell_state)
+            t_learn += res.seconds_learning
+            marks = np.asarray(res.curve["episodes"], dtype=np.int64)
+            cc = np.asarray(res.curve["certified"], dtype=float)[:, g0]
+            ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
+            cert = certify(P, res.controller, res.attacker)
+            pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
+                                      res.estimate, cert.upper_eval.strategy))
+            cert_curve.append(cc)
+            est_curve.append(ec)
+            run_seeds.append(s)
+            if progress:
+                progress(f"learned, seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state "
+                         f"({res.seconds_learning:.1f} s of minimax-Q)")
     curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve))
-    info = {"config": cfg.to_dict(), "seconds_minimax_q": t_learn}
+    info = {"config": cfg.to_dict(), "seeds": run_seeds, "seconds_minimax_q": t_learn,
+            "runs": [f"runs/seed-{k}" for k in range(seeds)] if runs_dir is not None else None}
     return tuple(pairs), curve, time.perf_counter() - t0, info
 
 
@@ -829,8 +809,9 @@ def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6) -> S
 
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
-            progress: Callable[[str], None] | None = None) -> Outcome:
-    """Solve, learn and evaluate: the numbers of a report."""
+            progress: Callable[[str], None] | None = None, runs_dir: str | Path | None = None) -> Outcome:
+    """Solve, learn and evaluate: the numbers of a report. Learning runs are written under
+    ``runs_dir`` (``seed-0``, ``seed-1``, ...) when given."""
     seeds = budget.seeds if seeds is None else int(seeds)
     if seeds < 0:
         raise ValueError(f"--seeds {seeds}: must be >= 0")
@@ -845,7 +826,8 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
     learned: tuple[StrategyPair, ...] = ()
     curve = None
     if seeds > 0:
-        learned, curve, secs["learning and evaluations"], extra["learning"] = _learn(problem, budget, seeds, seed, progress)
+        learned, curve, secs["learning and evaluations"], extra["learning"] = _learn(
+            problem, budget, seeds, seed, Path(runs_dir) if runs_dir is not None else None, progress)
     t1 = time.perf_counter()
     storm = _storm_check(problem, [exact] + list(learned[:1]))
     secs["Storm cross-check"] = time.perf_counter() - t1
@@ -875,7 +857,7 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
     t1 = time.perf_counter()
     problem = load_problem(ns)
     t_load = time.perf_counter() - t1
-    outcome = compute(problem, BUDGETS[budget], seeds, seed, progress)
+    outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs")
     outcome.seconds["model, translation and product"] = t_load
     outcome.seconds.update({k: outcome.seconds.pop(k) for k in list(outcome.seconds) if k != "model, translation and product"})
     t2 = time.perf_counter()
