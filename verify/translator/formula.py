@@ -205,7 +205,7 @@ class Store:
                     return self.disj((b, self.mk(G, a)))
                 return self.conj((b, self.mk(F, a)))
         if kind == U:
-            if b in (tt, ff) or a == ff or a == b or self.kind[b] == F:  # a U F b = F b
+            if b in (tt, ff) or a == ff or a == b or self._all_kind(b, F, OR):  # a U F b = F b
                 return b
             if a == tt:
                 return self.mk(F, b)
@@ -213,7 +213,7 @@ class Store:
                 return self.disj((b, self.conj((a, self.mk(F, b)))))
             return self._intern(U, (a, b))
         if kind == R:
-            if b in (tt, ff) or a == tt or a == b or self.kind[b] == G:  # a R G b = G b
+            if b in (tt, ff) or a == tt or a == b or self._all_kind(b, G, AND):  # a R G b = G b
                 return b
             if a == ff:
                 return self.mk(G, b)
@@ -340,6 +340,11 @@ class Store:
 
     def is_pi2(self, n: int) -> bool:
         return self._cls(n)[3]
+
+    def _all_kind(self, n: int, kind: int, nary: int) -> bool:
+        """n is a ``kind`` node, or an ``nary`` node of ``kind`` nodes (F x | F y, G x & G y)."""
+        k = self.kind[n]
+        return k == kind or (k == nary and all(self.kind[c] == kind for c in self.data[n]))
 
     def is_suspendable(self, n: int) -> bool:
         """Syntactically suffix-invariant (w ⊨ n iff every suffix does): G F x, F G x, and

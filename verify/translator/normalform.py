@@ -213,6 +213,11 @@ def _is_gf_cosafety(s: Store, n: int) -> bool:
 # ---------------------------------------------------------------------------------------------
 # the construction
 # ---------------------------------------------------------------------------------------------
+def _dropped_before(keep: list[int], i: int) -> set[int]:
+    """Clauses before ``i`` that were dropped (they cannot justify dropping another one)."""
+    return set(range(i)) - set(keep)
+
+
 def fast_path(s: Store, phi: int, limits: Limits = Limits()) -> bool:
     """Whether every DNF clause of ``phi`` is Δ2 (all elements Σ2 or Π2): no Master Theorem."""
     try:
@@ -247,6 +252,18 @@ def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limi
     except TranslationLimit:
         # too many clauses: the whole formula is one clause (one element) of its class
         clauses = [frozenset([phi])]
+    if 1 < len(clauses) <= 32:
+        # drop a clause whose unfolding propositionally implies another clause's (then the
+        # clause implies the other one: G b | F b is F b); the components cannot see this
+        b = space.bdd
+        us = [space.unfold(s.conj(cl)) for cl in clauses]
+        keep = []
+        for i, ui in enumerate(us):
+            implied = any(j != i and b.AND(ui, b.NOT(us[j])) == 0 and (us[i] != us[j] or j < i)
+                          for j in range(len(us)) if j not in _dropped_before(keep, i))
+            if not implied:
+                keep.append(i)
+        clauses = [clauses[i] for i in keep]
     cosafe: list[int] = []
     groups: dict[frozenset[int], list[int]] = {}
     pi_only: list[int] = []
