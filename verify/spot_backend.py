@@ -16,7 +16,6 @@ automaton*, RAIRO 1999 (minimal parity index).
 
 from __future__ import annotations
 
-import re
 from typing import Any
 
 from .automaton import DRA
@@ -53,19 +52,18 @@ def have_spot() -> bool:
     return True
 
 
-_BOUNDED_F = re.compile(r"F\s*<=\s*(\d+)")
-
-
 def to_spot_syntax(formula: Any) -> str:
-    """Spot's text of a formula: a string (``F<=k`` rewritten to ``F[0..k]``) or a secplan
-    formula object (printed with :func:`verify.ltl.to_spot` when available, else ``str``)."""
-    if isinstance(formula, str):
-        return _BOUNDED_F.sub(r"F[0..\1]", formula)
-    try:
-        from .ltl import to_spot  # type: ignore[attr-defined]  # noqa: PLC0415
-    except ImportError:  # pragma: no cover - depends on the LTL package's progress
-        return _BOUNDED_F.sub(r"F[0..\1]", str(formula))
-    return str(to_spot(formula))
+    """Spot's text of a formula: a string is parsed with :func:`verify.ltl.parse` (so syntax
+    errors name the column, and ``F<=k`` means ``F[0..k]``) and printed with
+    :func:`verify.ltl.to_spot`, as is a secplan formula object.
+
+    >>> to_spot_syntax("F<=1 a")
+    'F[0..1] "a"'
+    """
+    from .ltl import parse, to_spot  # noqa: PLC0415
+
+    f = parse(formula) if isinstance(formula, str) else formula
+    return str(to_spot(f))
 
 
 def _parse(text: str) -> Any:

@@ -33,7 +33,7 @@ def test_case_study_sizes(formula, states):
 def test_two_pairs_when_needed_and_bad_formula():
     a = translate("GF a | FG b", backend="spot")
     assert (a.num_states, a.num_pairs) == (1, 2)
-    with pytest.raises(ValueError, match="cannot parse"):
+    with pytest.raises(ValueError, match="column 7"):
         translate("a U (b", backend="spot")
 
 
