@@ -324,9 +324,17 @@ class _Singular(ArithmeticError):
 
 def _policy_iteration(sys: _System, policy: NDArray[np.int64], maximize: bool, tol: float, max_iterations: int):
     it = 0
+    prev: tuple[NDArray[np.float64], NDArray[np.int64]] | None = None
     while True:
         it += 1
         v = _evaluate(sys, policy)
+        if prev is not None:
+            # a real improvement raises (lowers) the switched values by more than tol; if no
+            # value moved by tol/10 the switch came from rounding noise: keep the previous policy
+            gain = (v - prev[0]) if maximize else (prev[0] - v)
+            if gain.max() <= tol / 10:
+                return prev[0], prev[1], it, True
+        prev = (v, policy)
         q = sys.Pm @ v + sys.b  # (rows,)
         cur = q[np.searchsorted(sys.rows, policy)]
         better = (q > cur[sys.row_owner] + tol) if maximize else (q < cur[sys.row_owner] - tol)
