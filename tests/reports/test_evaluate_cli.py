@@ -142,3 +142,22 @@ def test_errors_exit_2(tiny, tmp_path):
     np.savez(d / "strategy.npz", controller=np.full(problem.product.num_states, 7))
     with pytest.raises(ValueError, match=r"strategy.npz: controller strategy at product state \d+ \(game state"):
         load_strategy(d, problem.product)
+
+
+def test_prism_model_without_cells(tmp_path):
+    """tests/models/data/two_players.smg with GF goal: north reaches goal with 3/4 unless the
+    intruder blocks the remaining 1/4 (it does): 0.75, the game value; no cells."""
+    from reports.commands._common import load_problem
+    from verify.strategy_io import write_strategy
+
+    smg = str(Path(__file__).parents[1] / "models" / "data" / "two_players.smg")
+    ns = argparse.Namespace(model=smg, ids="paper", controller=None, formula="GF goal", automaton=None)
+    problem = load_problem(ns)
+    P = problem.product
+    north = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    d = write_strategy(tmp_path / "n", P, north, model="two_players", formula="GF goal")
+    r = _cli("evaluate", smg, "--formula", "GF goal", "--strategy", str(d), "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["value"] == pytest.approx(0.75, abs=1e-9) and out["certified"] is True
+    assert out["cell_values"] is None
