@@ -55,12 +55,15 @@ class EndComponents:
         Number of MECs.
     iterations : int
         SCC rounds used.
+    status : str
+        "ok" (the decomposition is exact; it has no failure mode).
     """
 
     labels: NDArray[np.int64]
     choices: NDArray[np.bool_]
     count: int
     iterations: int
+    status: str = "ok"
 
     @property
     def in_ec(self) -> NDArray[np.bool_]:
