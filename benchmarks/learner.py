@@ -4,8 +4,10 @@ Runs :func:`learning.run_reference` and :func:`learning.run_fast` side by side (
 ``--repeats`` times, each on its own fresh table, both from the same episode index so both see
 the same epsilon) on a case study's product and prints, each on its own line: the product's
 sizes, the value table's memory for both case studies, the median steps per second of each
-implementation (one step = one round = one lettered entry), the median of the per-repeat
-ratios, and with ``--full`` the wall time of the paper's whole budget (2^19 episodes of 2^10
+implementation (one step = one round = one lettered entry) per wall-clock second and per
+CPU second of this process (``time.process_time``; on a shared machine the second is the
+implementation's own speed, the first what it got), the median of the per-repeat ratios, and
+with ``--full`` the wall time of the paper's whole budget (2^19 episodes of 2^10
 steps) with the kernel. The kernel's compilation is cached (``cache=True``) and warmed up
 before timing.
 
@@ -40,6 +42,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="episode index to time from (alpha/epsilon follow the schedule there)")
     ap.add_argument("--skip-attacker", action="store_true")
     ap.add_argument("--full", action="store_true", help="also time the paper's full budget with the kernel")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="kernel worker threads for the timings (Hogwild!, see learning.kernel)")
     args = ap.parse_args(argv)
 
     import numpy as np
@@ -60,32 +64,40 @@ def main(argv: list[str] | None = None) -> int:
     T = cfg.steps
     k0 = args.start_episode
     state = stream_state(np.random.SeedSequence(0))
-    run_fast(env, cfg, new_values(env, cfg), state, k0, k0 + 1)  # warm-up (loads the cached compilation)
-    ref, fast, ratio = [], [], []
+    fstate = state if args.threads == 1 else [stream_state(c) for c in np.random.SeedSequence(0).spawn(args.threads)]
+    run_fast(env, cfg, new_values(env, cfg), fstate, k0, k0 + 1)  # warm-up (loads the cached compilation)
+
+    def timed(fn, n):
+        v = new_values(env, cfg)
+        t, c = time.perf_counter(), time.process_time()
+        fn(v)
+        return n * T / (time.perf_counter() - t), n * T / max(time.process_time() - c, 1e-9)
+
+    ref, fast, ratio, ref_cpu, fast_cpu, ratio_cpu = [], [], [], [], [], []
     for _ in range(args.repeats):
-        v = new_values(env, cfg)
-        t = time.perf_counter()
-        run_reference(env, cfg, v, state, k0, k0 + args.ref_episodes)
-        r = args.ref_episodes * T / (time.perf_counter() - t)
-        v = new_values(env, cfg)
-        t = time.perf_counter()
-        run_fast(env, cfg, v, state, k0, k0 + args.fast_episodes)
-        f = args.fast_episodes * T / (time.perf_counter() - t)
+        r, rc = timed(lambda v: run_reference(env, cfg, v, state, k0, k0 + args.ref_episodes), args.ref_episodes)
+        f, fc = timed(lambda v: run_fast(env, cfg, v, fstate, k0, k0 + args.fast_episodes), args.fast_episodes)
         ref.append(r)
         fast.append(f)
         ratio.append(f / r)
-    print(f"reference loop: median {statistics.median(ref):,.0f} steps/s over {args.repeats} repeats "
-          f"(min {min(ref):,.0f}, max {max(ref):,.0f}; {args.ref_episodes} x {T} steps each)")
-    print(f"numba kernel:   median {statistics.median(fast):,.0f} steps/s over {args.repeats} repeats "
-          f"(min {min(fast):,.0f}, max {max(fast):,.0f}; {args.fast_episodes} x {T} steps each)")
-    print(f"ratio kernel/reference: median {statistics.median(ratio):,.0f} (min {min(ratio):,.0f}, max {max(ratio):,.0f})")
+        ref_cpu.append(rc)
+        fast_cpu.append(fc)
+        ratio_cpu.append(fc / rc)
+    med = statistics.median
+    print(f"reference loop: median {med(ref):,.0f} steps/s wall, {med(ref_cpu):,.0f} steps per CPU second "
+          f"over {args.repeats} repeats (wall min {min(ref):,.0f}, max {max(ref):,.0f}; {args.ref_episodes} x {T} steps each)")
+    print(f"numba kernel:   median {med(fast):,.0f} steps/s wall, {med(fast_cpu):,.0f} steps per CPU second "
+          f"over {args.repeats} repeats (wall min {min(fast):,.0f}, max {max(fast):,.0f}; {args.fast_episodes} x {T} steps each, "
+          f"{args.threads} thread{'s' if args.threads > 1 else ''})")
+    print(f"ratio kernel/reference: median {med(ratio):,.0f} wall (min {min(ratio):,.0f}, max {max(ratio):,.0f}), "
+          f"{med(ratio_cpu):,.0f} CPU")
     if args.full:
         v = new_values(env, cfg)
-        t = time.perf_counter()
-        run_fast(env, cfg, v, state, 0, cfg.episodes)
-        dt = time.perf_counter() - t
+        t, c = time.perf_counter(), time.process_time()
+        run_fast(env, cfg, v, fstate, 0, cfg.episodes)
+        dt, dc = time.perf_counter() - t, time.process_time() - c
         print(f"full paper budget ({cfg.episodes} episodes x {T} steps = {cfg.episodes * T:,} steps): "
-              f"{dt:.1f} s, {cfg.episodes * T / dt:,.0f} steps/s")
+              f"{dt:.1f} s wall ({cfg.episodes * T / dt:,.0f} steps/s), {dc:.1f} CPU seconds")
     return 0
 
 

@@ -5,7 +5,7 @@ Format (schema ``secplan.learning-checkpoint`` version 1)::
     DIR/checkpoint.npz     loaded with allow_pickle=False
         values             float64 (P, Q, R_game)  the minimax-Q table (learning.minimax_q)
         episode            int64 (1,)              episodes done
-        stream             uint64 (1,)             SplitMix64 state after them
+        stream             uint64 (W,)             SplitMix64 state(s) after them (W = threads)
         curve_episodes     int64 (K,)              learning-curve points so far (learning.run)
         curve_certified    float64 (K, S)          certified value of the greedy controller at (s, q0)
         curve_estimate     float64 (K, S)          the table's own estimate V(s, q0)
@@ -61,7 +61,8 @@ class Checkpoint:
 
     values: NDArray[np.float64]
     episode: int
-    stream: int
+    stream: int | list[int]
+    """One state (one thread) or one per worker thread."""
     curve_episodes: NDArray[np.int64]
     curve_certified: NDArray[np.float64]
     curve_estimate: NDArray[np.float64]
@@ -94,7 +95,7 @@ def save_checkpoint(
     *,
     values: NDArray[np.float64],
     episode: int,
-    stream: int,
+    stream: int | list[int],
     curve: dict[str, NDArray[Any]],
     config: dict[str, Any],
     seed: int,
@@ -111,7 +112,7 @@ def save_checkpoint(
         buf,
         values=np.asarray(values, dtype=np.float64),
         episode=np.array([episode], dtype=np.int64),
-        stream=np.array([stream], dtype=np.uint64),
+        stream=np.array([stream] if isinstance(stream, int) else list(stream), dtype=np.uint64),
         curve_episodes=np.asarray(curve["episodes"], dtype=np.int64),
         curve_certified=np.asarray(curve["certified"], dtype=np.float64),
         curve_estimate=np.asarray(curve["estimate"], dtype=np.float64),
@@ -175,7 +176,7 @@ def load_checkpoint(directory: str | os.PathLike[str], product: Product) -> Chec
     return Checkpoint(
         values=values,
         episode=episode,
-        stream=int(arrays["stream"][0]),
+        stream=int(arrays["stream"][0]) if arrays["stream"].size == 1 else [int(x) for x in arrays["stream"]],
         curve_episodes=arrays["curve_episodes"].astype(np.int64),
         curve_certified=arrays["curve_certified"].astype(np.float64),
         curve_estimate=arrays["curve_estimate"].astype(np.float64),

@@ -74,6 +74,9 @@ class MinimaxQConfig:
     """The proposition that marks an attack (for ``skip_attacker``)."""
     multi_pair: bool = False
     """Several Rabin pairs: the pair index joins the state (a lower bound, see ``minimax_q``)."""
+    threads: int = 1
+    """Worker threads of the kernel; above 1 they share the table without locks (not
+    reproducible bit for bit, see ``learning.kernel.run_fast``)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 0 or self.steps < 1:
@@ -82,6 +85,8 @@ class MinimaxQConfig:
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise ValueError(f"{name} = {v!r} must lie in [0, 1]")
+        if self.threads < 1:
+            raise ValueError(f"threads = {self.threads} must be at least 1")
         if self.anneal_from is not None and self.anneal_episodes < 1:
             raise ValueError("discount annealing needs anneal_episodes >= 1")
 

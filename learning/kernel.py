@@ -15,9 +15,10 @@ JIT compiler", LLVM-HPC 2015.
 from __future__ import annotations
 
 import weakref
+from collections.abc import Sequence
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 from numpy.typing import NDArray
 
 from .config import MinimaxQConfig
@@ -58,8 +59,9 @@ def splitmix_stream(state: np.uint64, n: int) -> NDArray[np.float64]:
 @njit(cache=True)
 def _episodes(
     values, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class,
-    starts, skip, forced, learn_nature, k0, k1, T, sched, anneal, state,
+    starts, skip, forced, learn_nature, k0, k1, stride, T, sched, anneal, state,
 ):  # pragma: no cover - compiled
+    # episodes k0, k0 + stride, ... below k1, one after the other, on one stream
     # sched = [alpha_start, alpha_end, alpha_decay, eps_start, eps_end, eps_decay]
     # anneal = [episodes (0: off), g0, gB0, gC0, g, gB, gC]
     P = values.shape[0]
@@ -68,7 +70,7 @@ def _episodes(
     rewards = np.zeros(3)
     discount = np.zeros(3)
     A = anneal[0]
-    for k in range(k0, k1):
+    for k in range(k0, k1, stride):
         # -- schedules (the same expressions as MinimaxQConfig) --
         alpha = max(sched[0] - k * sched[2], sched[1])
         epsilon = max(sched[3] - k * sched[5], sched[4])
@@ -175,6 +177,24 @@ def _episodes(
 _ARRAYS: "weakref.WeakKeyDictionary[ProductEnvironment, dict]" = weakref.WeakKeyDictionary()
 
 
+@njit(cache=True, parallel=True)
+def _episodes_parallel(
+    values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_, entry_class_,
+    starts_, skip_, forced_, learn_nature_, first, last, steps_, schedule_, annealing_, states,
+):  # pragma: no cover - compiled
+    # worker w runs episodes first + w, first + w + W, ... on its own stream states[w]; all
+    # workers update the one shared table without locks (Hogwild!)
+    W = states.shape[0]
+    out = states.copy()
+    for w in prange(W):
+        out[w] = _episodes(
+            values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_,
+            entry_class_, starts_, skip_, forced_, learn_nature_, first + w, last, W, steps_,
+            schedule_, annealing_, states[w],
+        )
+    return out
+
+
 class _Arrays:
     """The environment's arrays in the dtypes the kernel is compiled for (cached per env)."""
 
@@ -203,11 +223,18 @@ def run_fast(
     env: ProductEnvironment,
     config: MinimaxQConfig,
     values: NDArray[np.float64],
-    rng_state: int,
+    rng_state: int | Sequence[int],
     start_episode: int = 0,
     stop_episode: int | None = None,
-) -> int:
+) -> int | list[int]:
     """The numba twin of :func:`learning.minimax_q.run_reference` (same signature, same result).
+
+    With a sequence of W > 1 stream states (``config.threads`` workers, one stream each, e.g.
+    spawned from the run's SeedSequence) the episodes are dealt round-robin to W threads
+    (episode k to worker ``(k - start_episode) % W``) that update the one shared table without
+    locks (Hogwild!, Niu et al. 2011): the same schedules and updates, but the interleaving of
+    the workers' updates -- hence the table -- depends on thread timing and is not reproducible
+    bit for bit. Returns the new state(s) in the form given.
 
     Examples
     --------
@@ -244,9 +271,18 @@ def run_fast(
         + ([a.gamma, a.gamma_B, a.gamma_C] if a is not None else [0.0, 0.0, 0.0])
         + [f.gamma, f.gamma_B, f.gamma_C]
     )
-    state = _episodes(
+    common = (
         values, arr.owner, arr.row_start, arr.entry_start, arr.successor, arr.cumulative, arr.letter,
         arr.aut_next, arr.entry_class, arr.starts, arr.skip, arr.forced, env.nature_cycles,
-        int(start_episode), int(stop), int(config.steps), sched, anneal, np.uint64(rng_state),
     )
-    return int(state)
+    if isinstance(rng_state, (int, np.integer)):
+        state = _episodes(*common, int(start_episode), int(stop), 1, int(config.steps), sched, anneal, np.uint64(rng_state))
+        return int(state)
+    states = np.array([int(x) for x in rng_state], dtype=np.uint64)
+    if states.size == 0:
+        raise ValueError("rng_state: an empty sequence of stream states")
+    if states.size == 1:
+        states[0] = _episodes(*common, int(start_episode), int(stop), 1, int(config.steps), sched, anneal, states[0])
+    else:
+        states = _episodes_parallel(*common, int(start_episode), int(stop), int(config.steps), sched, anneal, states)
+    return [int(x) for x in states]

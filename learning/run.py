@@ -20,7 +20,9 @@ initial state.
 
 Determinism: the stream state is part of the checkpoint and the kernel is deterministic, so a
 resumed run ends with exactly the table of an uninterrupted one (tested), and chunking does not
-change the result.
+change the result. With ``config.threads`` W > 1 the W workers draw from streams spawned from
+the run's SeedSequence and share the table without locks (see ``learning.kernel.run_fast``): the
+result then depends on thread timing.
 
 References
 ----------
@@ -181,7 +183,11 @@ def learn(
         }
     else:
         values = new_values(env, config)
-        episode, state, seconds = 0, stream_state(np.random.SeedSequence(seed)), 0.0
+        ss = np.random.SeedSequence(seed)
+        state: int | list[int] = (
+            stream_state(ss) if config.threads == 1 else [stream_state(c) for c in ss.spawn(config.threads)]
+        )
+        episode, seconds = 0, 0.0
 
     marks = [int(m) for m in checkpoint_marks(config.episodes, checkpoints) if m > episode]
     chunk = max(1, chunk_steps // config.steps)

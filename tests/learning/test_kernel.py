@@ -80,3 +80,23 @@ def test_kernel_converges_to_the_surrogate_values():
     learned = values[0, P.index.aut_state[P.choice_state], P.base_row]
     err = np.abs(learned - Qr)[player]
     assert err.max() < 0.03, err.max()
+
+
+def test_two_worker_threads_share_the_table_and_still_converge():
+    """Hogwild! workers (not bit-reproducible): the same convergence check as above."""
+    gg = small_grid((2, 2))
+    dra = random_dra(gg.game.ap, 3, 1, seed=8)
+    disc = Discounts(0.9, 0.8, 0.7)
+    P, V, Qr = surrogate_values(gg.game, dra, disc.gamma, disc.gamma_B, disc.gamma_C)
+    env = ProductEnvironment.build(gg.game, dra)
+    cfg = MinimaxQConfig(
+        episodes=3000, steps=256, final=disc, alpha_start=0.3, alpha_end=0.005, alpha_decay=1e-4,
+        epsilon_start=1.0, epsilon_end=1.0, threads=2,
+    )
+    values = new_values(env, cfg)
+    states = [stream_state(c) for c in np.random.SeedSequence(1).spawn(2)]
+    out = run_fast(env, cfg, values, states)
+    assert isinstance(out, list) and len(out) == 2 and out != states
+    player = np.isin(P.owner[P.choice_state], [Owner.CONTROLLER, Owner.ATTACKER])
+    learned = values[0, P.index.aut_state[P.choice_state], P.base_row]
+    assert np.abs(learned - Qr)[player].max() < 0.03

@@ -1,0 +1,52 @@
+"""Hypothesis: on random small turn-based games (player choices with distributions, nature
+chains, silent entries, one or two Rabin pairs, with or without skipping and annealing) the
+kernel and the reference loop leave the same table from the same stream."""
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from learning.config import MinimaxQConfig
+from learning.environment import Discounts, ProductEnvironment
+from learning.kernel import run_fast
+from learning.minimax_q import new_values, run_reference
+from models.game import GameBuilder, Owner
+from tests.learning.helpers_learning import random_dra
+
+
+@st.composite
+def games(draw):
+    owners = [Owner.CONTROLLER] + draw(st.lists(st.sampled_from(list(Owner)), min_size=1, max_size=5))
+    n = len(owners)
+    nature = [i for i, o in enumerate(owners) if o == Owner.NATURE]
+    b = GameBuilder(ap=["p", "attack"])
+    for o in owners:
+        b.add_state(o)
+    letters = [(), ("p",), ("attack",), ("p", "attack")]
+    for s, o in enumerate(owners):
+        k = 1 if o == Owner.NATURE else draw(st.integers(1, 3))
+        for c in range(k):
+            m = draw(st.integers(1, min(3, n)))
+            succ = draw(st.lists(st.integers(0, n - 1), min_size=m, max_size=m, unique=True))
+            w = draw(st.lists(st.integers(1, 5), min_size=m, max_size=m))
+            entries = []
+            for t, wt in zip(succ, w):
+                # silent only from a player into a nature state: no silent cycles
+                silent = o != Owner.NATURE and t in nature and draw(st.booleans())
+                entries.append((t, wt / sum(w), None if silent else letters[draw(st.integers(0, 3))]))
+            b.add_choice(s, f"a{c}", entries)
+    return b.build(initial=0)
+
+
+@given(games(), st.integers(1, 3), st.integers(1, 2), st.booleans(), st.booleans(), st.integers(0, 2**63))
+def test_kernel_equals_reference_on_random_games(game, nq, pairs, skip, anneal, seed):
+    dra = random_dra(game.ap, nq, pairs, seed=seed % 1000)
+    env = ProductEnvironment.build(game, dra)
+    extra = dict(anneal_from=Discounts(0.5, 0.6, 0.4), anneal_episodes=3) if anneal else {}
+    cfg = MinimaxQConfig(episodes=5, steps=25, skip_attacker=skip, multi_pair=pairs > 1,
+                         alpha_decay=0.05, epsilon_decay=0.05, **extra)
+    v1, v2 = new_values(env, cfg), new_values(env, cfg)
+    s1 = run_reference(env, cfg, v1, seed)
+    s2 = run_fast(env, cfg, v2, seed)
+    assert s1 == s2
+    assert np.array_equal(v1, v2)
