@@ -262,8 +262,9 @@ def evaluate_controller(
     product : Product
     controller : int array (N,)
         Local choice index at controller states, -1 elsewhere.
-    method : "auto", "lp" or "iterative"
-        Reachability method (:func:`verify.mdp.max_reachability`).
+    method : "auto", "lp", "iterative" or "interval"
+        Reachability method (:func:`verify.mdp.max_reachability`); "interval" gives values
+        within 1e-10 (sound bounds) without linear solves, the others exact values.
     states : bool (N,), optional
         Evaluate only the part of the product that the fixed strategy (and any opponent) can
         reach from these states; values are NaN and the strategy -1 elsewhere. Default: all.

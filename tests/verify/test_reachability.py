@@ -34,7 +34,7 @@ def test_prob01_cases():
     assert prob0_max(GAMBLE, T, allowed).tolist() == [False, False, True, False, True, False]
 
 
-@pytest.mark.parametrize("method", ["lp", "iterative"])
+@pytest.mark.parametrize("method", ["lp", "iterative", "interval"])
 def test_values_hand_solved(method):
     r = max_reachability(GAMBLE, T, method=method)
     assert r.status == "optimal"
@@ -46,7 +46,7 @@ def test_values_hand_solved(method):
     assert r.strategy[0] == 0 and r.strategy[4] == 1
 
 
-@pytest.mark.parametrize("method", ["lp", "iterative"])
+@pytest.mark.parametrize("method", ["lp", "iterative", "interval"])
 def test_end_component_in_maybe_region(method):
     # 0 <-> 1 is an EC; 0 may exit to {goal: .3, sink: .7}, 1 may exit to {goal: .6, sink: .4}.
     # Pmax = 0.6 at both (stay in the EC until 1, then exit); Pmin = 0 (stay forever).
@@ -119,12 +119,16 @@ def test_against_brute_force(mt):
                 P[s, m.successor[e]] += m.probability[e]
         vals.append(_chain_reach(P, t))
     vals = np.array(vals)
-    for method in ("lp", "iterative"):
-        hi = max_reachability(m, t, method=method)
-        lo = min_reachability(m, t, method=method)
+    for method in ("lp", "iterative", "interval"):
+        hi = max_reachability(m, t, method=method, max_iterations=100_000)
+        lo = min_reachability(m, t, method=method, max_iterations=100_000)
         assert hi.status == lo.status == "optimal"
         assert np.allclose(hi.values, vals.max(axis=0), atol=1e-9)
         assert np.allclose(lo.values, vals.min(axis=0), atol=1e-9)
+        # sound bounds (equal to the values for the exact methods)
+        for res, want in ((hi, vals.max(axis=0)), (lo, vals.min(axis=0))):
+            assert np.all(res.lower <= want + 1e-12) and np.all(want <= res.upper + 1e-12)
+            assert np.all(res.upper - res.lower <= 1e-10 + 1e-15)
         # the returned strategies attain the values
         for res in (hi, lo):
             pol = res.strategy
@@ -133,11 +137,13 @@ def test_against_brute_force(mt):
                 r = m.row_start[s] + pol[s]
                 for e in range(m.entry_start[r], m.entry_start[r + 1]):
                     P[s, m.successor[e]] += m.probability[e]
-            assert np.allclose(_chain_reach(P, t), res.values, atol=1e-9)
+            assert np.allclose(_chain_reach(P, t), res.values, atol=1e-9 if method != "interval" else 1e-7)
 
 
 def test_validation_messages():
     with pytest.raises(ValueError, match="target must be a boolean array over the 6 states"):
         max_reachability(GAMBLE, np.array([True]))
+    r = max_reachability(GAMBLE, T, method="interval", max_iterations=1)
+    assert r.status == "not_converged" and r.upper[3] - r.lower[3] > 0.1  # 3 -> 0 needs two sweeps
     with pytest.raises(ValueError, match="method must be"):
         max_reachability(GAMBLE, T, method="vi")

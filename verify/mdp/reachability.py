@@ -15,14 +15,21 @@ states with value 0 and 1 are fixed, and only the remaining ("maybe") states are
   Prob0E states leaves no end component among the maybe states, so every strategy is proper.
   It stops when no choice improves a value by more than ``tol``; the values are then those of
   an actual strategy and a fixpoint of the Bellman operator, hence the optimum (up to ``tol``).
-- ``method="auto"``: LP up to ``lp_limit`` maybe states, else iterative.
+- ``method="interval"``: interval iteration (bounds from below and above, vectorised Jacobi
+  sweeps) after collapsing the maximal end components among the maybe states (Pmax); no linear
+  solve, so it scales to models whose LU factors would not fit. Stops when the bounds are
+  ``epsilon`` apart; ``lower``/``upper`` of the result are sound bounds, the strategy is greedy
+  up to that gap.
+- ``method="auto"``: LP up to ``lp_limit`` maybe states, else policy iteration.
 
 References
 ----------
 Puterman, *Markov Decision Processes*, 1994, Sections 6.4 (policy iteration) and 6.9 (LP);
 Baier and Katoen, *Principles of Model Checking*, 2008, Thm. 10.105 (the LP for Pmax);
 Forejt, Kwiatkowska, Norman, Parker, SFM 2011, Section 4.2 (precomputation, LP, policy
-iteration for reachability).
+iteration for reachability); Baier, Klein, Leuschner, Parker, Wunderlich, "Ensuring the
+reliability of your model checker: interval iteration for Markov decision processes", CAV 2017;
+Haddad and Monmege, "Interval iteration algorithm for MDPs and IMDPs", TCS 2018.
 """
 
 from __future__ import annotations
@@ -67,7 +74,10 @@ class ReachabilityResult:
         Largest Bellman residual of ``values`` over the maybe states.
     seconds : float
     method : str
-        "lp" or "iterative" (what actually produced the strategy).
+        "lp", "iterative" or "interval" (what actually produced the strategy).
+    lower, upper : float64 (N,)
+        Sound bounds on the values: from interval iteration (``method="interval"``; then
+        ``values`` is their midpoint), else equal to ``values``.
     """
 
     status: str
@@ -77,6 +87,8 @@ class ReachabilityResult:
     residual: float
     seconds: float
     method: str
+    lower: NDArray[np.float64] | None = None
+    upper: NDArray[np.float64] | None = None
 
 
 def max_reachability(
@@ -87,6 +99,7 @@ def max_reachability(
     tol: float = 1e-12,
     max_iterations: int = 10_000,
     lp_limit: int = LP_LIMIT,
+    epsilon: float = 1e-10,
 ) -> ReachabilityResult:
     """Maximal probability of reaching ``target`` from every state, and a maximising strategy.
 
@@ -96,9 +109,15 @@ def max_reachability(
     target : bool (N,)
     allowed : bool (R,), optional
         The choices the player may use (default: all).
-    method : "auto", "lp" or "iterative"
+    method : "auto", "lp", "iterative" or "interval"
     tol : float
         Policy iteration switches only on improvements larger than this.
+    max_iterations : int
+        Policy-iteration rounds, or interval-iteration sweeps.
+    lp_limit : int
+        ``"auto"`` uses the LP up to this many maybe states, policy iteration above.
+    epsilon : float
+        Interval iteration stops when the bounds are at most this far apart (absolute).
 
     Examples
     --------
@@ -113,7 +132,7 @@ def max_reachability(
     >>> float(max_reachability(m, np.array([False, True, False, False]), method="iterative").values[0])
     0.75
     """
-    return _solve(model, target, allowed, True, method, tol, max_iterations, lp_limit)
+    return _solve(model, target, allowed, True, method, tol, max_iterations, lp_limit, epsilon)
 
 
 def min_reachability(
@@ -124,6 +143,7 @@ def min_reachability(
     tol: float = 1e-12,
     max_iterations: int = 10_000,
     lp_limit: int = LP_LIMIT,
+    epsilon: float = 1e-10,
 ) -> ReachabilityResult:
     """Minimal probability of reaching ``target`` from every state, and a minimising strategy.
 
@@ -135,15 +155,15 @@ def min_reachability(
     >>> r.values.round(12).tolist(), r.strategy.tolist()
     ([0.5, 1.0, 0.0, 0.75], [0, 0, 0, 0])
     """
-    return _solve(model, target, allowed, False, method, tol, max_iterations, lp_limit)
+    return _solve(model, target, allowed, False, method, tol, max_iterations, lp_limit, epsilon)
 
 
 # -- implementation ------------------------------------------------------------------------------
 
 
-def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_limit) -> ReachabilityResult:
-    if method not in ("auto", "lp", "iterative"):
-        raise ValueError(f"method must be 'auto', 'lp' or 'iterative', not {method!r}")
+def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_limit, epsilon=1e-10) -> ReachabilityResult:
+    if method not in ("auto", "lp", "iterative", "interval"):
+        raise ValueError(f"method must be 'auto', 'lp', 'iterative' or 'interval', not {method!r}")
     t0 = time.perf_counter()
     a = arrays(model, allowed)
     t = _target(a, target)
@@ -164,7 +184,20 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
     values = np.zeros(N)
     values[yes] = 1.0
     status, iters, residual, used = "optimal", 0, 0.0, "iterative"
-    if maybe.any():
+    lower = upper = None
+    if maybe.any() and method == "interval":
+        lo, hi, policy, iters, converged = _interval(a, maybe, yes, maximize, epsilon, max_iterations)
+        status, used = ("optimal" if converged else "not_converged"), "interval"
+        v = 0.5 * (lo + hi)
+        sysi = _System(a, maybe, yes)
+        values[maybe] = v
+        rows[maybe] = policy
+        residual = float(np.max(np.abs(_best(sysi, sysi.q(values), maximize) - v)))
+        lower, upper = values.copy(), values.copy()
+        lower[maybe], upper[maybe] = lo, hi
+        for arr in (lower, upper):
+            arr.setflags(write=False)
+    elif maybe.any():
         sys = _System(a, maybe, yes)
         use_lp = method == "lp" or (method == "auto" and sys.m <= lp_limit)
         policy = None
@@ -195,7 +228,84 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
     values.setflags(write=False)
     strategy = to_local(a, rows)
     strategy.setflags(write=False)
-    return ReachabilityResult(status, values, strategy, iters, residual, time.perf_counter() - t0, used)
+    if lower is None:
+        lower = upper = values
+    return ReachabilityResult(status, values, strategy, iters, residual, time.perf_counter() - t0, used, lower, upper)
+
+
+def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterations: int):
+    """Interval iteration on the maybe states (Baier et al., CAV 2017; Haddad and Monmege, 2018).
+
+    For Pmax the maximal end components inside the maybe states are collapsed first (each keeps
+    only its exits), so that iterating from above converges to the least fixpoint too; for Pmin,
+    removing the Prob0E states left no end component among the maybe states. Returns lower and
+    upper bounds (gap at most ``epsilon`` when converged) and rows of an epsilon-greedy strategy
+    (for Pmax, among the choices optimal up to the gap, one that moves toward the value-1 states).
+    """
+    from .end_components import maximal_end_components
+
+    N = a.num_states
+    states = np.flatnonzero(maybe)
+    node = np.full(N, -1, dtype=np.int64)
+    node[states] = np.arange(states.size)
+    inner = np.zeros(a.num_choices, dtype=bool)
+    if maximize:
+        ec = maximal_end_components(a, a.allowed & maybe[a.choice_state], states=maybe)
+        if ec.count:
+            inec = ec.labels >= 0
+            # non-EC states keep their own node; each MEC is one node
+            single = maybe & ~inec
+            node[:] = -1
+            node[single] = np.arange(int(single.sum()))
+            node[inec] = int(single.sum()) + ec.labels[inec]
+            inner = ec.choices
+    K = int(node.max()) + 1
+    qrows = np.flatnonzero(a.allowed & maybe[a.choice_state] & ~inner)
+    owner = node[a.choice_state[qrows]]
+    order = np.argsort(owner, kind="stable")
+    qrows, owner = qrows[order], owner[order]
+    lo_, hi_ = a.entry_start[qrows], a.entry_start[qrows + 1]
+    lens = hi_ - lo_
+    ent = np.repeat(lo_ - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
+    erow = np.repeat(np.arange(qrows.size), lens)
+    succ, p = a.successor[ent], a.probability[ent]
+    inm = maybe[succ]
+    Pq = csr_matrix((p[inm], (erow[inm], node[succ[inm]])), shape=(qrows.size, K))
+    b = np.bincount(erow, weights=np.where(yes[succ], p, 0.0), minlength=qrows.size)
+    group = np.searchsorted(owner, np.arange(K + 1))
+    red = np.maximum if maximize else np.minimum
+    x = np.zeros(K)
+    y = np.ones(K)
+    it, converged = 0, False
+    while it < max_iterations:
+        it += 1
+        x = np.maximum(x, red.reduceat(Pq @ x + b, group[:-1]))  # monotone from below
+        y = np.minimum(y, red.reduceat(Pq @ y + b, group[:-1]))  # monotone from above
+        if float(np.max(y - x)) <= epsilon:
+            converged = True
+            break
+    lo, hi = x[node[states]], y[node[states]]
+    # strategy: choices optimal w.r.t. the lower bound up to the gap
+    sysf = _System(a, maybe, yes)
+    full = np.zeros(N)
+    full[yes] = 1.0
+    full[states] = lo
+    q = sysf.q(full)
+    best = _best(sysf, q, maximize)
+    gap = float(np.max(hi - lo)) + 1e-15
+    ok = np.abs(q - best[sysf.row_owner]) <= 2 * gap
+    okc = np.zeros(a.num_choices, dtype=bool)
+    okc[sysf.rows[ok]] = True
+    if maximize:
+        _, toward = backward_reach(a, yes, okc, sources=maybe)
+        pol = choice_toward(a, okc, toward)[states]
+        miss = pol < 0
+        if miss.any():
+            _, toward2 = backward_reach(a, yes, a.allowed, sources=maybe)
+            pol[miss] = choice_toward(a, a.allowed, toward2)[states][miss]
+    else:
+        pol = first_choice(a, okc)[states]
+    return lo, hi, pol, it, converged
 
 
 class _System:
