@@ -3,7 +3,8 @@
 Prints, each on its own line:
 
 * the eight case-study formulas (DESIGN §3/§5): states and pairs of ours and Spot's DRA (both
-  complete), and our time (median of 5, warm);
+  complete), and our time (median of 7 warm runs, wall clock and CPU time: on a shared machine
+  the CPU time is the stable figure);
 * on random formulas (``spot.randltl``, 3 and 4 atomic propositions, tree size up to 20):
   how many are language-equivalent to Spot (``spot.are_equivalent`` through HOA), the formulas
   we could not finish (with the reason), the median state ratio ours/Spot where the Δ2 fast path
@@ -63,21 +64,25 @@ def main(argv: list[str] | None = None) -> int:
              ("ids2|task1", f"({ids2}) | ({task1})"), ("ids2|task2", f"({ids2}) | ({task2})")]
     design.update({cases[4][1]: 9, cases[5][1]: 25, cases[6][1]: 11, cases[7][1]: 31})
     print("== case studies (complete automata) ==")
-    worst_case_ms = 0.0
+    worst_case_ms = worst_cpu_ms = 0.0
     for name, f in cases:
         translate_own(f)
-        ts = []
-        for _ in range(5):
-            t = time.perf_counter()
+        ts, cpu = [], []
+        for _ in range(7):
+            t, c = time.perf_counter(), time.process_time()
             a = translate_own(f)
             ts.append(time.perf_counter() - t)
+            cpu.append(time.process_time() - c)
         b = spot_translate(f)
         ms = statistics.median(ts) * 1e3
+        cpu_ms = statistics.median(cpu) * 1e3
         worst_case_ms = max(worst_case_ms, ms)
+        worst_cpu_ms = max(worst_cpu_ms, cpu_ms)
         eq = spot.are_equivalent(spot.automaton(to_hoa(a)), spot.formula(f.replace("F<=1", "F[0..1]")))
         print(f"{name:11s} ours {a.num_states:3d} states {a.num_pairs} pair(s)  spot {b.num_states:3d} states "
-              f"{b.num_pairs} pair(s)  DESIGN {design[f]:3d}  equivalent {eq}  time {ms:6.2f} ms")
-    print(f"case studies: slowest {worst_case_ms:.2f} ms (target <= 20 ms)")
+              f"{b.num_pairs} pair(s)  DESIGN {design[f]:3d}  equivalent {eq}  time {ms:6.2f} ms (CPU {cpu_ms:6.2f} ms)")
+    print(f"case studies: slowest {worst_case_ms:.2f} ms wall, {worst_cpu_ms:.2f} ms CPU (target <= 20 ms; "
+          "median of 7 warm runs)")
 
     print(f"== random formulas: randltl, tree size <= {args.max_size}, {args.n} per AP count, seed {args.seed} ==")
     total = equivalent = 0

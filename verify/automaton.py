@@ -398,8 +398,23 @@ class DRA:
         """
         ap = tuple(ap)
         k = len(ap)
-        d, m = np.asarray(dst).tolist(), np.asarray(marks).tolist()
-        edges = tuple(table_edges(d[q], m[q], k) for q in range(len(d)))
+        dst = np.asarray(dst, dtype=np.int64)
+        marks = np.asarray(marks, dtype=np.int64)
+        if k <= 4:
+            d, m = dst.tolist(), marks.tolist()
+            edges = tuple(table_edges(d[q], m[q], k) for q in range(len(d)))
+        else:  # group letters with numpy, one bitset per (successor, marks)
+            stride = int(marks.max(initial=0)) + 1
+            keys = dst * stride + marks
+            states = []
+            for q in range(dst.shape[0]):
+                uniq, inv = np.unique(keys[q], return_inverse=True)
+                es = []
+                for g, key in enumerate(uniq.tolist()):
+                    bits = int.from_bytes(np.packbits(inv == g, bitorder="little").tobytes(), "little")
+                    es.append(Edge(bits_cubes(bits, k), key // stride, key % stride))
+                states.append(tuple(es))
+            edges = tuple(states)
         return DRA(ap=ap, initial=int(initial), num_pairs=num_pairs, edges=edges, name=name)
 
     @staticmethod

@@ -456,18 +456,41 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
     top_marks = sum(inf_bit(i) for i in range(npairs)) if npairs else 0
     bot_marks = sum(fin_bit(i) for i in range(npairs))
 
+    pair_comps = [p.fins + p.infs + p.rabin for p in pairs]
+    comp_pairs: list[list[int]] = [[] for _ in comps]
+    for j, cs in enumerate(pair_comps):
+        for c in cs:
+            comp_pairs[c].append(j)
+
+    cls_memo: dict[tuple[int, ...], Any] = {}
+
     def classify(t: tuple[int, ...]) -> tuple[int, ...] | tuple[str]:
-        if dfa is not None and comps[dfa].universal(t[dfa]):
+        r = cls_memo.get(t)
+        if r is None:
+            r = cls_memo[t] = _classify(t)
+        return r
+
+    def _classify(t: tuple[int, ...]) -> tuple[int, ...] | tuple[str]:
+        """⊤, ⊥, or the tuple with the components of dead pairs frozen (-1), so that they stop
+        multiplying states."""
+        if dfa is not None and t[dfa] >= 0 and comps[dfa].universal(t[dfa]):
             return TOP
-        alive = dfa is not None and not comps[dfa].dead(t[dfa])
-        for p in pairs:
-            cs = p.fins + p.infs + p.rabin
-            if any(comps[c].dead(t[c]) for c in cs):
+        alive = dfa is not None and t[dfa] >= 0 and not comps[dfa].dead(t[dfa])
+        dead = []
+        for cs in pair_comps:
+            d = any(t[c] < 0 or comps[c].dead(t[c]) for c in cs)
+            dead.append(d)
+            if d:
                 continue
             alive = True
             if all(comps[c].universal(t[c]) for c in cs):
                 return TOP
-        return t if alive else BOT
+        if not alive:
+            return BOT
+        if any(dead):
+            t = tuple(-1 if (x >= 0 and c != dfa and comp_pairs[c] and all(dead[j] for j in comp_pairs[c]))
+                      else x for c, x in enumerate(t))
+        return t
 
     index: dict[Any, int] = {}
     order: list[Any] = []
@@ -482,6 +505,7 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             order.append(t)
         return i
 
+    frozen = (np.full(n_codes, -1, dtype=np.int64), np.zeros(n_codes, dtype=np.int64))
     sid(classify(tuple(c.initial() for c in comps)))
     deadline = time.monotonic() + limits.max_seconds
     rows: list[tuple[np.ndarray, np.ndarray]] = []
@@ -495,10 +519,13 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             rows.append((np.full(n_codes, index[t], dtype=np.int64),
                          np.full(n_codes, top_marks if t is TOP else bot_marks, dtype=np.int64)))
             continue
-        tabs = [c.table(x) for c, x in zip(comps, t)]
+        tabs = [c.table(x) if x >= 0 else frozen for c, x in zip(comps, t)]
         succ = np.stack([d for d, _ in tabs], axis=0)  # (ncomp, codes)
         marks = np.zeros(n_codes, dtype=np.int64)
         for j, p in enumerate(pairs):
+            if any(t[c] < 0 for c in pair_comps[j]):
+                marks |= fin_bit(j)  # a dead pair
+                continue
             fin = np.zeros(n_codes, dtype=bool)
             for c in p.fins:
                 fin |= tabs[c][1] != 0
@@ -513,14 +540,13 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
             marks |= np.where(fin, fin_bit(j), 0) | np.where(inf, inf_bit(j), 0)
         if dfa is not None and not pairs:
             marks[:] = 0
-        if len(comps) <= 3 and int(succ.max(initial=0)) < (1 << 20):
+        if len(comps) <= 3 and int(succ.max(initial=0)) < (1 << 20) - 1:
             # one int64 key per letter: unique successor tuples in one numpy call
-            key = succ[0].copy()
+            key = succ[0] + 1
             for j in range(1, len(comps)):
-                key |= succ[j] << (20 * j)
+                key |= (succ[j] + 1) << (20 * j)
             uniq, first, inv = np.unique(key, return_index=True, return_inverse=True)
-            ids = np.array([sid(classify(tuple(int(x) for x in succ[:, f]))) for f in first.tolist()],
-                           dtype=np.int64)
+            ids = np.array([sid(classify(tuple(col))) for col in succ[:, first].T.tolist()], dtype=np.int64)
             rows.append((ids[inv.ravel()], marks))
             continue
         seen: dict[tuple[int, ...], int] = {}
