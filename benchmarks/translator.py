@@ -93,6 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     one_pair_fast = one_pair_fast_ok = 0
     t_ours: list[float] = []
     t_spot: list[float] = []
+    timed: list[str] = []
     slowest = (0.0, "")
     for k, aps in ((3, ["a", "b", "c"]), (4, ["a", "b", "c", "d"])):
         for f in spot.randltl(aps, n=args.n, seed=args.seed + k, tree_size=(1, args.max_size)):
@@ -107,6 +108,7 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             dt = time.perf_counter() - t
             t_ours.append(dt)
+            timed.append(text)
             t_spot.append(_spot_time(spot, f))
             if dt > slowest[0]:
                 slowest = (dt, text)
@@ -146,7 +148,11 @@ def main(argv: list[str] | None = None) -> int:
     ratios = [o / s for o, s in zip(t_ours, t_spot)]
     print(f"median time: ours {1e3 * statistics.median(t_ours):.2f} ms, Spot {1e3 * statistics.median(t_spot):.2f} ms; "
           f"median per-formula ratio {statistics.median(ratios):.2f} (target <= 3)")
+    over = sorted(((t, x) for t, x in zip(t_ours, timed)), reverse=True)
     print(f"slowest formula: {slowest[0]:.3f} s (target <= 2 s): {slowest[1]}")
+    print(f"formulas over 2 s: {sum(t > 2 for t, _ in over)}; over 0.5 s: {sum(t > 0.5 for t, _ in over)}")
+    for t, x in over[:5]:
+        print(f"  {t:.3f} s  {x}")
     return 0
 
 
