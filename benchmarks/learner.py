@@ -11,11 +11,21 @@ with ``--full`` the wall time of the paper's whole budget (2^19 episodes of 2^10
 steps) with the kernel. The kernel's compilation is cached (``cache=True``) and warmed up
 before timing.
 
+With ``--quality`` it instead learns ``--seeds`` runs with :func:`learning.run.learn` (the
+paper's hyperparameters and budget unless changed) and compares, per cell, the exact game value
+(``verify.solvers.solve_game``, automaton in its initial state) with the certified value of the
+learned greedy controller (``verify.evaluation.evaluate_controller``): the gap per cell at the
+end, and the smallest learning-curve budget (checkpoint) at which the certified value at the
+case study's initial cell is within 0.01 of the game value. ``--json-out`` saves the numbers.
+
 Usage::
 
     python benchmarks/learner.py                 # surveillance, 5 repeats
     python benchmarks/learner.py --full          # and the full paper budget
     python benchmarks/learner.py --case sequence --start-episode 100000
+    python benchmarks/learner.py --quality --case sequence --seeds 5 --checkpoints 8
+    python benchmarks/learner.py --quality --case sequence --prune-marks \
+        --anneal-from 0.999,0.99,0.9 --discounts 0.9999,0.999,0.99
 """
 
 from __future__ import annotations
@@ -44,7 +54,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--full", action="store_true", help="also time the paper's full budget with the kernel")
     ap.add_argument("--threads", type=int, default=1,
                     help="kernel worker threads for the timings (Hogwild!, see learning.kernel)")
+    ap.add_argument("--quality", action="store_true", help="learning quality against the exact game values")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--checkpoints", type=int, default=8)
+    ap.add_argument("--episodes", type=int, default=None, help="--quality: episodes (default: the paper's)")
+    ap.add_argument("--discounts", default=None, metavar="G,GB,GC", help="--quality: final discounts")
+    ap.add_argument("--anneal-from", default=None, metavar="G,GB,GC", help="--quality: discount annealing start")
+    ap.add_argument("--anneal-episodes", type=int, default=None, help="--quality: default half the episodes")
+    ap.add_argument("--prune-marks", action="store_true")
+    ap.add_argument("--json-out", default=None, metavar="FILE")
     args = ap.parse_args(argv)
+    if args.quality:
+        return quality(args)
 
     import numpy as np
 
@@ -98,6 +119,83 @@ def main(argv: list[str] | None = None) -> int:
         dt, dc = time.perf_counter() - t, time.process_time() - c
         print(f"full paper budget ({cfg.episodes} episodes x {T} steps = {cfg.episodes * T:,} steps): "
               f"{dt:.1f} s wall ({cfg.episodes * T / dt:,.0f} steps/s), {dc:.1f} CPU seconds")
+    return 0
+
+
+def quality(args: argparse.Namespace) -> int:
+    import json
+    import tempfile
+
+    import numpy as np
+
+    from learning import Discounts, MinimaxQConfig
+    from learning.run import learn
+    from verify.solvers import solve_game
+
+    def triple(text):
+        return None if text is None else Discounts(*[float(x) for x in text.split(",")])
+
+    prob = _problem(args.case)
+    P, model = prob.product, prob.model
+    lay = model.grid.layout
+    changes = {"skip_attacker": args.skip_attacker, "prune_marks": args.prune_marks}
+    if args.episodes is not None:
+        changes["episodes"] = args.episodes
+    if args.discounts is not None:
+        changes["final"] = triple(args.discounts)
+    cfg = MinimaxQConfig.from_hyperparameters(model.hyper, **changes)
+    if args.anneal_from is not None:
+        cfg = cfg.replace(anneal_from=triple(args.anneal_from), anneal_episodes=args.anneal_episodes or cfg.episodes // 2)
+    t = time.perf_counter()
+    sol = solve_game(P)
+    q0 = P.dra.initial
+    cells = lay.cell_state  # rows x columns of controller states
+    exact = np.asarray(sol.values)[P.index.table[cells, q0]]
+    s0 = int(model.game.initial[0])
+    r0, c0 = (int(x) for x in lay.state_cell[s0])
+    e0 = float(exact[r0, c0])
+    print(f"case {args.case}: exact game value at the initial cell {(r0, c0)}: {e0:.6f} "
+          f"(solver status {sol.status}, {time.perf_counter() - t:.1f} s); cell values min {exact.min():.4f} max {exact.max():.4f}")
+    print(f"config: {json.dumps(cfg.to_dict())}")
+    runs = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for seed in range(args.seeds):
+            t = time.perf_counter()
+            res = learn(P, f"{tmp}/{seed}", cfg, seed=seed, checkpoints=args.checkpoints,
+                        model=model.name, formula=prob.objective.text, cell_state=cells)
+            cert = res.curve["certified"]  # (K, S)
+            final = cert[-1][cells]
+            gap = exact - final
+            within = [int(k) for k, row in zip(res.curve["episodes"], cert) if abs(e0 - row[s0]) <= 0.01]
+            run = {
+                "seed": seed,
+                "certified_at_initial": float(final[r0, c0]),
+                "estimate_at_initial": float(res.curve["estimate"][-1][s0]),
+                "gap_at_initial": float(gap[r0, c0]),
+                "max_gap": float(gap.max()),
+                "mean_gap": float(gap.mean()),
+                "min_gap": float(gap.min()),
+                "curve_episodes": res.curve["episodes"].tolist(),
+                "curve_certified_at_initial": cert[:, s0].tolist(),
+                "first_budget_within_0.01": within[0] if within else None,
+                "gap_per_cell": gap.tolist(),
+                "seconds_learning": res.seconds_learning,
+                "seconds_total": time.perf_counter() - t,
+            }
+            runs.append(run)
+            print(f"seed {seed}: certified at initial {run['certified_at_initial']:.6f} (Q estimate "
+                  f"{run['estimate_at_initial']:.6f}), gap at initial {run['gap_at_initial']:.6f}, gap per cell max "
+                  f"{run['max_gap']:.6f} mean {run['mean_gap']:.6f}; within 0.01 at initial from episode "
+                  f"{run['first_budget_within_0.01']}; curve {[round(x, 4) for x in run['curve_certified_at_initial']]}; "
+                  f"learning {run['seconds_learning']:.1f} s, total {run['seconds_total']:.1f} s", flush=True)
+    med = statistics.median
+    print(f"over {len(runs)} seeds: median certified at initial {med([r['certified_at_initial'] for r in runs]):.6f}, "
+          f"median max gap per cell {med([r['max_gap'] for r in runs]):.6f}, median mean gap {med([r['mean_gap'] for r in runs]):.6f}; "
+          f"seeds within 0.01 at the end: {sum(abs(r['gap_at_initial']) <= 0.01 for r in runs)}")
+    if args.json_out:
+        with open(args.json_out, "w") as fh:
+            json.dump({"case": args.case, "exact_at_initial": e0, "exact_cells": exact.tolist(),
+                       "config": cfg.to_dict(), "runs": runs}, fh, indent=1)
     return 0
 
 

@@ -74,6 +74,9 @@ class MinimaxQConfig:
     """The proposition that marks an attack (for ``skip_attacker``)."""
     multi_pair: bool = False
     """Several Rabin pairs: the pair index joins the state (a lower bound, see ``minimax_q``)."""
+    prune_marks: bool = False
+    """Rewards and discounts from ``learning.environment.prune_marks`` (same language, fewer C
+    edges); build the environment with ``ProductEnvironment.build(game, dra, prune=True)``."""
     threads: int = 1
     """Worker threads of the kernel; above 1 they share the table without locks (not
     reproducible bit for bit, see ``learning.kernel.run_fast``)."""

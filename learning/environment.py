@@ -41,6 +41,7 @@ from models.game import SILENT, Game, Owner
 from verify.automaton import DRA, fin_bit, inf_bit
 
 __all__ = [
+    "prune_marks",
     "PLAIN",
     "IN_B",
     "IN_C",
@@ -52,6 +53,47 @@ __all__ = [
 
 PLAIN, IN_B, IN_C = 0, 1, 2
 """Classes of a lettered entry for one Rabin pair (index into :meth:`Discounts.tables`)."""
+
+
+def prune_marks(dst: NDArray[np.int64], marks: NDArray[np.int64], num_pairs: int) -> NDArray[np.int64]:
+    """Acceptance marks that matter, on an automaton table ``(dst, marks)`` of shape (Q, L).
+
+    Drops (a) every mark on an edge between two different strongly connected components of the
+    automaton graph (such an edge occurs at most once in a run) and (b) C_i on edges inside a
+    component without any B_i edge (a run that stays there fails pair i anyway). Neither changes
+    which runs are accepted -- the edges a run takes infinitely often lie in one component -- but
+    fewer C edges mean fewer factors gamma_C in the surrogate of Prop. 1, whose values and
+    greedy strategies then come much closer to the true ones (measured on the task-sequence case
+    study: see ``benchmarks/learner.py --quality``).
+
+    Examples
+    --------
+    Two states; the edge 0 -> 1 carries C and is transient; 1 loops with B:
+
+    >>> dst = np.array([[1], [1]]); marks = np.array([[1], [2]])
+    >>> prune_marks(dst, marks, 1).tolist()
+    [[0], [2]]
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    Q, L = dst.shape
+    out = np.array(marks, dtype=np.int64, copy=True)
+    if Q == 0 or L == 0:
+        return out
+    src = np.repeat(np.arange(Q), L)
+    flat_dst = dst.ravel()
+    n, comp = connected_components(
+        csr_matrix((np.ones(src.size), (src, flat_dst)), shape=(Q, Q)), directed=True, connection="strong"
+    )
+    inside = comp[src] == comp[flat_dst]
+    m = out.ravel()
+    m[~inside] = 0  # (a) transient edges
+    for i in range(num_pairs):
+        has_b = np.zeros(n, dtype=bool)
+        has_b[comp[src[inside & ((m & inf_bit(i)) != 0)]]] = True
+        m[inside & ~has_b[comp[src]]] &= ~fin_bit(i)  # (b) C_i where B_i cannot recur
+    return m.reshape(Q, L)
 
 
 class UniformSource(Protocol):
@@ -136,11 +178,20 @@ class ProductEnvironment:
     aut_next: NDArray[np.int64]
     entry_class: NDArray[np.int8]
     starts: NDArray[np.int64]
+    pruned: bool = False
+    """Whether the rewards come from :func:`prune_marks`."""
 
     @staticmethod
-    def build(game: Game, dra: DRA) -> ProductEnvironment:
-        """Tabulate the automaton on the game's letters and the sampler's cumulative sums."""
+    def build(game: Game, dra: DRA, prune: bool = False) -> ProductEnvironment:
+        """Tabulate the automaton on the game's letters and the sampler's cumulative sums.
+
+        With ``prune`` the rewards and discounts come from :func:`prune_marks` (same accepted
+        runs, a closer surrogate); by default from the automaton's own marks, exactly as the
+        product (``verify.product``) and the model-based surrogate solver read them.
+        """
         dst, marks = dra.tabulate(game.letters)
+        if prune:
+            marks = prune_marks(dst, marks, dra.num_pairs)
         Q, L = dra.num_states, len(game.letters)
         P = max(dra.num_pairs, 1)
         cls = np.zeros((P, Q, L), dtype=np.int8)
@@ -159,7 +210,7 @@ class ProductEnvironment:
             raise ValueError("the game has no controller state to start an episode from")
         for a in (cumulative, dst, cls, starts):
             a.setflags(write=False)
-        return ProductEnvironment(game, dra, cumulative, dst, cls, starts)
+        return ProductEnvironment(game, dra, cumulative, dst, cls, starts, bool(prune))
 
     # -- sizes -----------------------------------------------------------------
     @property

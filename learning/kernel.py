@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from .config import MinimaxQConfig
 from .environment import ProductEnvironment
+from .minimax_q import _check_env
 
 __all__ = ["run_fast", "splitmix_next", "splitmix_stream"]
 
@@ -258,8 +259,7 @@ def run_fast(
         cache[key] = _Arrays(env, config)
     arr = cache[key]
     stop = config.episodes if stop_episode is None else stop_episode
-    if values.shape != (env.num_pairs, env.num_aut_states, env.game.num_choices) or values.dtype != np.float64:
-        raise ValueError(f"values must be float64 of shape {(env.num_pairs, env.num_aut_states, env.game.num_choices)}")
+    _check_env(env, config, values)
     if not values.flags.c_contiguous:
         raise ValueError("values must be C-contiguous (it is updated in place)")
     sched = np.array(

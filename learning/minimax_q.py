@@ -80,6 +80,16 @@ def new_values(env: ProductEnvironment, config: MinimaxQConfig) -> NDArray[np.fl
     return np.zeros((P, env.num_aut_states, env.game.num_choices), dtype=np.float64)
 
 
+def _check_env(env: ProductEnvironment, config: MinimaxQConfig, values: NDArray[np.float64]) -> None:
+    """The table and the environment must fit the configuration."""
+    shape = (env.num_pairs, env.num_aut_states, env.game.num_choices)
+    if values.shape != shape or values.dtype != np.float64:
+        raise ValueError(f"values must be float64 of shape {shape}, got {values.dtype} {values.shape}")
+    if env.pruned != config.prune_marks:
+        raise ValueError(f"config.prune_marks is {config.prune_marks} but the environment was built with "
+                         f"prune={env.pruned}")
+
+
 def run_reference(
     env: ProductEnvironment,
     config: MinimaxQConfig,
@@ -110,6 +120,7 @@ def run_reference(
     True
     """
     # -- setup: the game's arrays as plain lookups (the loop below reads only these) ----------
+    _check_env(env, config, values)
     game = env.game
     owner, row_start, successor, letter = game.owner, game.row_start, game.successor, game.letter
     aut_next, entry_class = env.aut_next, env.entry_class

@@ -154,7 +154,7 @@ def learn(
     if np.any(q0s < 0):
         raise ValueError("learning needs the product built from every game state "
                          "(build_product(game, dra, initial=np.arange(game.num_states)))")
-    env = ProductEnvironment.build(product.game, product.dra)
+    env = ProductEnvironment.build(product.game, product.dra, prune=config.prune_marks)
     skip = forced = None
     if config.skip_attacker:
         skip, forced = env.attacker_skip(config.attack_ap)

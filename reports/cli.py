@@ -64,6 +64,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="discount annealing: start from these discounts and raise them linearly")
     p.add_argument("--anneal-episodes", type=int, default=None,
                    help="episodes of discount annealing (default: half the episodes)")
+    p.add_argument("--prune-marks", action="store_true",
+                   help="drop acceptance marks that cannot matter (transient edges; C where B cannot recur)")
     p.add_argument("--out", metavar="DIR", required=True)
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")

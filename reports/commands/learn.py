@@ -75,11 +75,12 @@ def run(args: argparse.Namespace) -> int:
     cfg = MinimaxQConfig.from_hyperparameters(model.hyper, **changes)
     if start is not None:
         cfg = cfg.replace(anneal_episodes=args.anneal_episodes or max(1, cfg.episodes // 2))
-    cfg = cfg.replace(skip_attacker=bool(args.skip_attacker), multi_pair=P.num_pairs > 1)
+    cfg = cfg.replace(skip_attacker=bool(args.skip_attacker), multi_pair=P.num_pairs > 1,
+                      prune_marks=bool(args.prune_marks))
     if stored is not None:
         # keep the stored options a resumed run was started with unless changed explicitly
         old = MinimaxQConfig.from_dict(stored["config"])
-        if args.discounts is None and args.anneal_from is None and not args.skip_attacker:
+        if args.discounts is None and args.anneal_from is None and not args.skip_attacker and not args.prune_marks:
             cfg = old.replace(episodes=cfg.episodes, steps=cfg.steps)
     seed = int(args.seed)
     if stored is not None and args.seed == 0 and int(stored.get("seed", 0)) != 0:
