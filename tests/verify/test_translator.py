@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import requires_spot
 from tests.verify.ltl_strategies import formulas, lassos
+from verify.automaton import DRA, Edge
 from verify.hoa import from_hoa, to_hoa
 from verify.ltl import parse, to_spot
 from verify.ltl.lasso import holds
@@ -171,3 +172,27 @@ def test_master_theorem_fallback_equivalent_to_spot(formula):
     import spot
 
     assert spot.are_equivalent(spot.automaton(to_hoa(translate_own(formula))), formula)
+
+
+@pytest.mark.parametrize("small, big, included", [
+    ("FG a", "F a", True), ("F a", "FG a", False), ("GF a & GF b", "GF a", True), ("GF a", "GF a & GF b", False),
+    ("G a", "FG a", True), ("FG a", "GF a", True), ("GF a", "FG a", False), ("a U b", "F b", True),
+])
+def test_one_pair_language_inclusion(small, big, included):
+    """The exact inclusion check between one-pair DRAs used to drop subsumed Master-Theorem pairs."""
+    from verify.translator.normalform import Limits, _included
+
+    def tables(f):
+        a = translate_own(f)
+        a = DRA(ap=("a", "b"), initial=a.initial, num_pairs=a.num_pairs, edges=tuple(
+            tuple(Edge(tuple((_lift(p, a.ap), _lift(n, a.ap)) for p, n in e.guard), e.dst, e.marks) for e in es)
+            for es in a.edges))
+        d, m = a.code_table()
+        return d, m, a.initial, a.num_pairs
+
+    assert _included(tables(small), tables(big), Limits()) is included
+
+
+def _lift(bits, ap):
+    """Re-index a cube bitmask over ``ap`` to the alphabet ("a", "b")."""
+    return sum(1 << ("a", "b").index(x) for i, x in enumerate(ap) if bits >> i & 1)

@@ -380,6 +380,15 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, li
             built.append((canon[0], canon[1], 0, npairs))
     if not built:
         return []
+    # drop pair automata whose language is contained in another one's (exact for one pair)
+    if len(built) <= 40:
+        built.sort(key=lambda t: t[0].shape[0])
+        keep: list[int] = []
+        for i in range(len(built)):
+            if not any(_included(built[i], built[j], limits) for j in range(len(built))
+                       if j != i and (j in keep or j > i)):
+                keep.append(i)
+        built = [built[i] for i in keep]
     # fold the pairs into one automaton, minimising after each product: pairs alive in
     # disjoint SCCs merge and subsumed pairs go, which keeps the count low
     acc = built[0]
@@ -389,6 +398,30 @@ def _master_pairs(s: Store, space: AfSpace, nu: int, add: Any, comps_of: Any, li
         acc = minimise_tables(*_product_tables(acc, nxt, limits))
     c = add(_TableDRA(*acc[:3]))
     return [_Pair(rabin=[c], sub=i) for i in range(acc[3])]
+
+
+def _included(a: tuple[np.ndarray, np.ndarray, int, int], b: tuple[np.ndarray, np.ndarray, int, int],
+              limits: Limits) -> bool:
+    """L(a) ⊆ L(b) for one-pair DRAs a = Fin(Ca) & Inf(Ba), b = Fin(Cb) & Inf(Bb): a run of the
+    product accepted by a and rejected by b ends in an SCC that has a cycle avoiding Ca through
+    Ba and through Cb, or a cycle avoiding Ca and Bb through Ba."""
+    if a[3] != 1 or b[3] != 1:
+        return False
+    dst, marks, _, _ = _product_tables(a, b, limits)
+    n, L = dst.shape
+    src = np.repeat(np.arange(n), L)
+    d, m = dst.ravel(), marks.ravel()
+    ca, ba, cb, bb = (m & 1) != 0, (m & 2) != 0, (m & 4) != 0, (m & 8) != 0
+    for allowed, need in ((~ca, [ba, cb]), (~ca & ~bb, [ba])):
+        comp = _graph_scc(n, src[allowed], d[allowed])
+        internal = allowed & (comp[src] == comp[d])
+        sccs = None
+        for flag in need:
+            here = set(comp[src[internal & flag]].tolist())
+            sccs = here if sccs is None else sccs & here
+        if sccs:
+            return False
+    return True
 
 
 def _canonical(dst: np.ndarray, marks: np.ndarray, initial: int) -> tuple[np.ndarray, np.ndarray, bytes]:
