@@ -103,3 +103,85 @@ def test_bad_warm_start_is_a_value_error():
     P = _stall_game()
     with pytest.raises(ValueError):
         solve_game(P, controller=np.array([5, -1]))
+
+
+# ---------------------------------------------------------------------------------------------
+# several Rabin pairs: index appearance record
+
+
+def _max_over_controllers(P):
+    from tests.verify.test_qualitative import strategies_of
+    from verify.evaluation import evaluate_controller
+
+    best = np.full(P.num_states, -np.inf)
+    arg = None
+    for sigma in strategies_of(P, Owner.CONTROLLER):
+        v = evaluate_controller(P, sigma).values
+        if arg is None or v.sum() > best.sum():
+            arg = sigma
+        best = np.maximum(best, v)
+    return best
+
+
+@settings(max_examples=60)
+@given(random_games(max_states=6, num_pairs=2))
+def test_two_pairs_value_is_the_best_memoryless_controller(P):
+    """With two pairs the controller (Rabin) still has pure memoryless optimal strategies on the
+    product, so the value is the max over them of the exact evaluation of the attacker's MDP."""
+    from verify.evaluation import evaluate_controller
+
+    sol = solve_game(P)
+    ref = _max_over_controllers(P)
+    assert np.max(np.abs(sol.values - ref)) <= 1e-9
+    # the parity product is certified (L = U there); the memoryless projection of its
+    # controller is optimal on the original product when the status says "certified"
+    assert sol.parity[2].status == "certified"
+    assert sol.status in ("certified", "memory"), (sol.status, sol.max_gap)
+    low = evaluate_controller(P, sol.controller).values
+    assert np.allclose(low, sol.lower, atol=1e-12)
+    if sol.status == "certified":
+        assert np.max(np.abs(low - ref)) <= 1e-9
+
+
+def test_iar_priorities_decide_rabin_acceptance_on_lassos():
+    """Every lasso over the marks of two pairs: the Rabin condition on the loop equals the
+    max-even parity of the IAR priorities along the (eventually periodic) record run."""
+    import itertools as it
+
+    from verify.solvers.parity import iar_edge
+
+    for loop_len in (1, 2, 3):
+        for loop in it.product(range(16), repeat=loop_len):
+            rabin = any(not any(m >> (2 * i) & 1 for m in loop) and any(m >> (2 * i + 1) & 1 for m in loop)
+                        for i in range(2))
+            pi = (0, 1)
+            seen = {}
+            pri = []
+            k = 0
+            while (pi, k % loop_len) not in seen:  # run until the record repeats at a loop start
+                seen[(pi, k % loop_len)] = len(pri)
+                pi, d = iar_edge(pi, loop[k % loop_len])
+                pri.append(d)
+                k += 1
+            cycle = pri[seen[(pi, k % loop_len)]:]
+            assert (max(cycle) % 2 == 0) == rabin, (loop, cycle)
+
+
+@pytest.mark.skipif(not __import__("tests.conftest", fromlist=["HAS_STORMPY"]).HAS_STORMPY, reason="stormpy is not installed")
+def test_two_pairs_evaluation_agrees_with_storm():
+    """The optimal controller's exact evaluation equals Storm's Pmin of the Rabin condition on
+    the induced MDP (through the mark labels of verify.storm_bridge)."""
+    from verify.evaluation import evaluate_controller
+    from verify.storm_bridge import check_controller
+
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(12):
+        P = random_product(rng, 6, num_pairs=2)
+        sol = solve_game(P)
+        ours = evaluate_controller(P, sol.controller).values
+        storm = check_controller(P, sol.controller, None)
+        m = storm.checked
+        assert np.max(np.abs(storm.values[m] - ours[m])) <= 1e-8
+        checked += int(m.sum())
+    assert checked > 0

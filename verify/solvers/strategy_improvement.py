@@ -40,6 +40,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -48,7 +49,7 @@ from models.game import Owner
 
 from .qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
 
-__all__ = ["GameSolution", "solve_game", "improve_once", "reach_warm_start"]
+__all__ = ["GameSolution", "solve_game", "solve_chain_game", "improve_once", "reach_warm_start"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,6 +76,9 @@ class GameSolution:
     qualitative : QualitativeSolution
         Almost-sure regions of the full game.
     seconds : float
+    parity : tuple or None
+        For several Rabin pairs: (parity automaton, parity product, its solution); see
+        :func:`verify.solvers.parity.solve_rabin_game`.
     """
 
     status: str
@@ -89,6 +93,7 @@ class GameSolution:
     escapes: int
     qualitative: QualitativeSolution
     seconds: float
+    parity: Any = None
 
 
 def _row_values(product, values: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -258,12 +263,27 @@ def solve_game(
     >>> sol.status, sol.values.tolist(), sol.controller.tolist(), sol.escapes
     ('certified', [1.0, 1.0], [1, -1], 1)
     """
-    from verify.evaluation import certify, validate_strategy
-
     if product.num_pairs > 1:
         from .parity import solve_rabin_game
 
         return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
+    return solve_chain_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
+
+
+def solve_chain_game(
+    product,
+    controller: ArrayLike | None = None,
+    *,
+    tol: float = 1e-9,
+    max_iterations: int = 500,
+    method: str = "iterative",
+    progress: Callable[[str], None] | None = None,
+) -> GameSolution:
+    """:func:`solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
+    output of :func:`verify.solvers.parity.to_parity`): a parity game on the entries, where pure
+    memoryless strategies are optimal for both players."""
+    from verify.evaluation import certify, validate_strategy
+
     t0 = time.perf_counter()
     priority = rabin_priorities(product.marks, product.num_pairs)
     qual = solve_qualitative(product, priority)
