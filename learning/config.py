@@ -64,6 +64,8 @@ class MinimaxQConfig:
     epsilon_start: float = 0.5
     epsilon_end: float = 0.05
     epsilon_decay: float = 2.0**-15
+    random_ties: bool = True
+    """Break ties between greedy choices uniformly at random while learning (else: lowest index)."""
     anneal_from: Discounts | None = None
     """Discount annealing: the discounts at episode 0 (None: no annealing)."""
     anneal_episodes: int = 0

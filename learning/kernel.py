@@ -57,10 +57,31 @@ def splitmix_stream(state: np.uint64, n: int) -> NDArray[np.float64]:
     return out
 
 
+@njit(cache=True, inline="always")
+def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover - compiled
+    # learning.minimax_q.best_choice_with_ties
+    v = values[p, q, r0]
+    ties = 1
+    for c in range(1, nchoice):
+        x = values[p, q, r0 + c]
+        if (x > v) if maximise else (x < v):
+            v = x
+            ties = 1
+        elif x == v:
+            ties += 1
+    j = int(u * ties)
+    for c in range(nchoice):
+        if values[p, q, r0 + c] == v:
+            if j == 0:
+                return c
+            j -= 1
+    return 0
+
+
 @njit(cache=True)
 def _episodes(
     values, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class,
-    starts, skip, forced, learn_nature, k0, k1, stride, T, sched, anneal, state,
+    starts, skip, forced, learn_nature, random_ties, k0, k1, stride, T, sched, anneal, state,
 ):  # pragma: no cover - compiled
     # episodes k0, k0 + stride, ... below k1, one after the other, on one stream
     # sched = [alpha_start, alpha_end, alpha_decay, eps_start, eps_end, eps_decay]
@@ -111,18 +132,25 @@ def _episodes(
             skipped = o == 1 and skip[s, q]
             best = forced[s] if skipped else 0
             v = values[p, q, r0 + best]
+            ties = 1
             if o == 0:
                 for c in range(1, nchoice):
                     x = values[p, q, r0 + c]
                     if x > v:
                         best = c
                         v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
             elif o == 1 and not skipped:
                 for c in range(1, nchoice):
                     x = values[p, q, r0 + c]
                     if x < v:
                         best = c
                         v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
             if nature_row >= 0:
                 old = values[p, nature_q, nature_row]
                 values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
@@ -140,6 +168,9 @@ def _episodes(
                 if u < epsilon:
                     state, u = splitmix_next(state)
                     c = int(u * nchoice)
+                elif ties > 1 and random_ties:
+                    state, u = splitmix_next(state)
+                    c = _best_with_ties(values, p, q, r0, nchoice, o == 0, u)
             row = r0 + c
             if o != 2:
                 pending_row = row
@@ -181,7 +212,7 @@ _ARRAYS: "weakref.WeakKeyDictionary[ProductEnvironment, dict]" = weakref.WeakKey
 @njit(cache=True, parallel=True)
 def _episodes_parallel(
     values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_, entry_class_,
-    starts_, skip_, forced_, learn_nature_, first, last, steps_, schedule_, annealing_, states,
+    starts_, skip_, forced_, learn_nature_, random_ties_, first, last, steps_, schedule_, annealing_, states,
 ):  # pragma: no cover - compiled
     # worker w runs episodes first + w, first + w + W, ... on its own stream states[w]; all
     # workers update the one shared table without locks (Hogwild!)
@@ -190,7 +221,7 @@ def _episodes_parallel(
     for w in prange(W):
         out[w] = _episodes(
             values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_,
-            entry_class_, starts_, skip_, forced_, learn_nature_, first + w, last, W, steps_,
+            entry_class_, starts_, skip_, forced_, learn_nature_, random_ties_, first + w, last, W, steps_,
             schedule_, annealing_, states[w],
         )
     return out
@@ -274,6 +305,7 @@ def run_fast(
     common = (
         values, arr.owner, arr.row_start, arr.entry_start, arr.successor, arr.cumulative, arr.letter,
         arr.aut_next, arr.entry_class, arr.starts, arr.skip, arr.forced, env.nature_cycles,
+        bool(config.random_ties),
     )
     if isinstance(rng_state, (int, np.integer)):
         state = _episodes(*common, int(start_episode), int(stop), 1, int(config.steps), sched, anneal, np.uint64(rng_state))

@@ -33,7 +33,12 @@ player choice up with R + D V(current state). Every fixed point is still the sur
 Bellman equation.
 
 Exploration: epsilon-greedy for both players, one uniform draw u: if u < epsilon a second draw
-picks a choice uniformly, else the greedy one (ties: the lowest index). Attacker-turn skipping
+picks a choice uniformly, else the greedy one. Ties between greedy choices are broken uniformly
+at random by a further draw (``random_ties``, the default; with it off: the lowest index).
+Without random ties a zero-initialised table makes the greedy controller repeat its first action
+wherever nothing has been learned yet, and on the task-sequence case study no value ever reaches
+the initial automaton state within the paper's budget. The final greedy strategies
+(``learning.greedy``) break ties by the lowest index. Attacker-turn skipping
 (``skip_attacker``): where every attack would complete the IDS the attacker plays its no-attack
 choice and its V is that choice's value. Several Rabin pairs (``multi_pair``): the pair index is
 drawn at the start of each episode and stays in the state; the greedy controller commits to one
@@ -90,6 +95,25 @@ def _check_env(env: ProductEnvironment, config: MinimaxQConfig, values: NDArray[
                          f"prune={env.pruned}")
 
 
+def best_choice_with_ties(values, p: int, q: int, r0: int, nchoice: int, maximise: bool, u: float) -> int:
+    """The ``int(u * ties)``-th (0-based) of the best choices of rows ``r0 .. r0 + nchoice - 1``."""
+    v = values[p, q, r0]
+    ties = 1
+    for c in range(1, nchoice):
+        x = values[p, q, r0 + c]
+        if (x > v) if maximise else (x < v):
+            v, ties = x, 1
+        elif x == v:
+            ties += 1
+    j = int(u * ties)
+    for c in range(nchoice):
+        if values[p, q, r0 + c] == v:
+            if j == 0:
+                return c
+            j -= 1
+    return 0  # not reached
+
+
 def run_reference(
     env: ProductEnvironment,
     config: MinimaxQConfig,
@@ -133,6 +157,7 @@ def run_reference(
     rng = SplitMix64(rng_state)
     stop = config.episodes if stop_episode is None else stop_episode
     T = config.steps
+    random_ties = config.random_ties
 
     for k in range(start_episode, stop):
         # -- schedules for episode k ------------------------------------------------------------
@@ -158,11 +183,14 @@ def run_reference(
             skipped = owner[s] == Owner.ATTACKER and skip[s, q]
             best = int(forced[s]) if skipped else 0  # skipped: the attacker does not attack
             v = values[p, q, r0 + best]
+            ties = 1
             if owner[s] != Owner.NATURE and not skipped:
                 for c in range(1, nchoice):
                     x = values[p, q, r0 + c]
                     if (x > v) if owner[s] == Owner.CONTROLLER else (x < v):
-                        best, v = c, x
+                        best, v, ties = c, x, 1
+                    elif x == v:
+                        ties += 1
 
             # -- minimax-Q backups ---------------------------------------------------------------
             if nature_row >= 0:  # nature's one-step sample backup r + d V(s, q)
@@ -184,6 +212,10 @@ def run_reference(
                 c = best
             elif rng.random() < epsilon:
                 c = int(rng.random() * nchoice)
+            elif ties > 1 and random_ties:
+                # greedy with ties: a uniformly random one of the best choices, taken from the
+                # values as they are now (after the backups above)
+                c = best_choice_with_ties(values, p, q, r0, nchoice, owner[s] == Owner.CONTROLLER, rng.random())
             else:
                 c = best
             row = r0 + c
