@@ -168,8 +168,120 @@ def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np
     return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= tol)
 
 
+class _WarmEvaluator:
+    """Exact L of controller strategies inside the improvement loop, faster than calling
+    :func:`verify.evaluation.evaluate_controller` afresh: the same construction (the attacker
+    MDP, the good end components of the complementary Streett condition from
+    :func:`verify.mdp.streett_targets`, Prob0/Prob1 from :mod:`verify.mdp`), then the attacker's
+    maximal reachability by policy iteration warm-started from the previous iteration's attacker
+    choices (made proper first: every undecided state must reach the value-1 states in the
+    chain, else it takes its attractor choice). Strict improvements keep a proper strategy proper,
+    so every linear system is regular. Only the values are used; the certificate at the end is
+    computed by :mod:`verify.evaluation` itself."""
+
+    def __init__(self, product) -> None:
+        from scipy.sparse import csr_matrix
+
+        self.P = product
+        self.N, self.R = product.num_states, product.num_choices
+        self.rs = np.asarray(product.row_start)
+        self.nrows = np.diff(self.rs)
+        self.cs = np.repeat(np.arange(self.N), self.nrows)
+        self.ec = np.repeat(np.arange(self.R), np.diff(product.entry_start))
+        pos = product.probability > 0
+        self.M = csr_matrix((product.probability, (self.ec, product.successor)), shape=(self.R, self.N))
+        # reversed positive edges row -> successor, as (successor, row) CSR
+        e = np.flatnonzero(pos)
+        order = np.argsort(product.successor[e], kind="stable")
+        self.pred_row = self.ec[e][order]
+        self.pred_ptr = np.concatenate([[0], np.cumsum(np.bincount(product.successor[e], minlength=self.N))])
+        self.att = product.owner == Owner.ATTACKER
+        self.tau = np.zeros(self.N, dtype=np.int64)
+
+    def _pred_rows(self, states: NDArray[np.int64]) -> NDArray[np.int64]:
+        lo, hi = self.pred_ptr[states], self.pred_ptr[states + 1]
+        ln = hi - lo
+        if ln.sum() == 0:
+            return np.empty(0, dtype=np.int64)
+        off = np.repeat(lo - np.concatenate([[0], np.cumsum(ln)[:-1]]), ln)
+        return self.pred_row[off + np.arange(int(ln.sum()))]
+
+    def _attractor_rows(self, goal: NDArray[np.bool_], rows_ok: NDArray[np.bool_]) -> NDArray[np.int64]:
+        """Per state, an allowed row one step closer to ``goal`` (-1 where none)."""
+        inset = goal.copy()
+        out = np.full(self.N, -1, dtype=np.int64)
+        frontier = np.flatnonzero(goal)
+        while frontier.size:
+            r = self._pred_rows(frontier)
+            r = r[rows_ok[r]]
+            st = self.cs[r]
+            keep = ~inset[st]
+            r, st = r[keep], st[keep]
+            u, i = np.unique(st, return_index=True)
+            out[u] = r[i]
+            inset[u] = True
+            frontier = u
+        return out
+
+    def lower(self, sigma: NDArray[np.int64], tol: float = 1e-12) -> NDArray[np.float64]:
+        from scipy.sparse import identity
+        from scipy.sparse.linalg import splu
+
+        from verify.evaluation import allowed_choices
+        from verify.mdp import prob0_max, prob1_max, streett_targets
+
+        P = self.P
+        allowed = allowed_choices(P, sigma, Owner.CONTROLLER)
+        target = streett_targets(P, P.marks, P.num_pairs, allowed).states
+        zero = prob0_max(P, target, allowed)
+        one = prob1_max(P, target, allowed)
+        maybe = ~zero & ~one
+        x = one.astype(np.float64)
+        if not maybe.any():
+            return 1.0 - x
+        local = np.arange(self.R) - self.rs[self.cs]
+        # the rows a state may take: its allowed rows (one for the controller and nature)
+        fixed = np.full(self.N, -1, dtype=np.int64)
+        ar = np.flatnonzero(allowed)
+        fixed[self.cs[ar[::-1]]] = local[ar[::-1]]
+        tau = np.where(self.att, np.minimum(self.tau, self.nrows - 1), fixed)
+        attr = self._attractor_rows(one, allowed)
+        # properness: undecided states must reach `one` in the chain of tau
+        chosen = self.rs[:-1] + tau
+        ok_row = np.zeros(self.R, dtype=bool)
+        ok_row[chosen] = True
+        reach = self._attractor_rows(one, ok_row) >= 0
+        bad = maybe & ~reach & self.att
+        tau = np.where(bad & (attr >= 0), attr - self.rs[:-1], tau)
+        idx = np.flatnonzero(maybe)
+        pos_of = np.full(self.N, -1, dtype=np.int64)
+        pos_of[idx] = np.arange(idx.size)
+        Mm = self.M[:, idx]
+        b_all = self.M @ one.astype(np.float64)
+        for _ in range(10_000):
+            rows = self.rs[idx] + tau[idx]
+            A = identity(idx.size, format="csc") - Mm[rows].tocsc()
+            xm = splu(A).solve(b_all[rows])
+            x = one.astype(np.float64)
+            x[idx] = xm
+            q = self.M @ x
+            q = np.where(allowed, q, -np.inf)
+            best = np.maximum.reduceat(q, self.rs[:-1])
+            cur = q[self.rs[:-1] + tau]
+            sw = maybe & self.att & (best > cur + tol)
+            if not sw.any():
+                break
+            hit = q >= np.repeat(best, self.nrows)
+            first = np.full(self.N, -1, dtype=np.int64)
+            h = np.flatnonzero(hit)[::-1]
+            first[self.cs[h]] = local[h]
+            tau = np.where(sw, first, tau)
+        self.tau = np.where(self.att, tau, 0)
+        return 1.0 - x
+
+
 def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArray[np.int64], tol: float,
-             max_iterations: int, method: str, say: Callable[[str], None]):
+             max_iterations: int, method: str, say: Callable[[str], None], fast: bool = True):
     """Strategy improvement for one player (the controller maximises L of its strategy, the
     attacker minimises U of its strategy). Returns (status, strategy, last evaluation,
     iterations, escapes)."""
@@ -177,15 +289,20 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
 
     is_ctrl = int(player) == Owner.CONTROLLER
     evaluate = evaluate_controller if is_ctrl else evaluate_attacker
+    warm = _WarmEvaluator(product) if is_ctrl and fast else None
     mine = product.owner == int(player)
     iterations = escapes = 0
     status = "optimal"
     while True:
-        ev = evaluate(product, strategy, method=method)
         iterations += 1
-        if ev.status != "optimal":
-            return ev.status, strategy, ev, iterations, escapes
-        v = ev.values
+        if warm is not None:
+            ev = None
+            v = warm.lower(strategy)
+        else:
+            ev = evaluate(product, strategy, method=method)
+            if ev.status != "optimal":
+                return ev.status, strategy, ev, iterations, escapes
+            v = ev.values
         new, switched = improve_once(product, strategy, v, tol, player)
         how = "improved"
         if switched == 0:
@@ -202,10 +319,12 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
                 how = "escaped"
         say(f"iteration {iterations}: {how if switched else 'stable'}, {switched} switches, "
             f"mean value {float(v.mean()) if v.size else 0.0:.6f}")
-        if switched == 0:
-            return status, strategy, ev, iterations, escapes
-        if iterations >= max_iterations:
-            return "not_converged", strategy, ev, iterations, escapes
+        if switched == 0 or iterations >= max_iterations:
+            if ev is None:
+                ev = evaluate(product, strategy, method=method)
+                if ev.status != "optimal":
+                    return ev.status, strategy, ev, iterations, escapes
+            return (status if switched == 0 else "not_converged"), strategy, ev, iterations, escapes
         strategy = new
 
 
