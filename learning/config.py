@@ -64,6 +64,10 @@ class MinimaxQConfig:
     epsilon_start: float = 0.5
     epsilon_end: float = 0.05
     epsilon_decay: float = 2.0**-15
+    direct_moves: bool = True
+    """Back up player choices that move silently and surely to a player state
+    (``ProductEnvironment.direct_rows``; the grid controller's) with learning rate 1: their
+    target is exact, so this is the paper's joint max-min table without its lag."""
     random_ties: bool = True
     """Break ties between greedy choices uniformly at random while learning (else: lowest index)."""
     anneal_from: Discounts | None = None

@@ -271,6 +271,24 @@ class ProductEnvironment:
         return Transition(nxt, int(self.aut_next[aut_state, letter]), rewards[c], discs[c], True)
 
     @cached_property
+    def direct_rows(self) -> NDArray[np.bool_]:
+        """Player choices that move silently and surely to another player state (the grid
+        controller's choices, which lead to the attacker's state): their backup target
+        V(next, q) involves no sampling, so the learners may take it with learning rate 1."""
+        g = self.game
+        one = np.diff(g.entry_start) == 1
+        first = g.entry_start[:-1]
+        nxt = g.successor[first]
+        out = (
+            one
+            & (g.letter[first] == SILENT)
+            & (g.owner[g.choice_state] != Owner.NATURE)
+            & (g.owner[nxt] != Owner.NATURE)
+        )
+        out.setflags(write=False)
+        return out
+
+    @cached_property
     def nature_cycles(self) -> bool:
         """Whether nature states can move among themselves forever (a cycle of nature states
         through entries of positive probability), so that a sampled walk may never return to a

@@ -81,7 +81,7 @@ def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover
 @njit(cache=True)
 def _episodes(
     values, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class,
-    starts, skip, forced, learn_nature, random_ties, k0, k1, stride, T, sched, anneal, state,
+    starts, skip, forced, direct, learn_nature, random_ties, k0, k1, stride, T, sched, anneal, state,
 ):  # pragma: no cover - compiled
     # episodes k0, k0 + stride, ... below k1, one after the other, on one stream
     # sched = [alpha_start, alpha_end, alpha_decay, eps_start, eps_end, eps_decay]
@@ -157,8 +157,11 @@ def _episodes(
                 nature_row = -1
             stop_here = t >= T and (o != 2 or learn_nature)
             if pending_row >= 0 and (o != 2 or stop_here):
-                old = values[p, pending_q, pending_row]
-                values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
+                if direct[pending_row]:
+                    values[p, pending_q, pending_row] = R + D * v
+                else:
+                    old = values[p, pending_q, pending_row]
+                    values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
                 pending_row = -1
             if stop_here:
                 break
@@ -212,7 +215,7 @@ _ARRAYS: "weakref.WeakKeyDictionary[ProductEnvironment, dict]" = weakref.WeakKey
 @njit(cache=True, parallel=True)
 def _episodes_parallel(
     values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_, entry_class_,
-    starts_, skip_, forced_, learn_nature_, random_ties_, first, last, steps_, schedule_, annealing_, states,
+    starts_, skip_, forced_, direct_, learn_nature_, random_ties_, first, last, steps_, schedule_, annealing_, states,
 ):  # pragma: no cover - compiled
     # worker w runs episodes first + w, first + w + W, ... on its own stream states[w]; all
     # workers update the one shared table without locks (Hogwild!)
@@ -221,7 +224,7 @@ def _episodes_parallel(
     for w in prange(W):
         out[w] = _episodes(
             values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_,
-            entry_class_, starts_, skip_, forced_, learn_nature_, random_ties_, first + w, last, W, steps_,
+            entry_class_, starts_, skip_, forced_, direct_, learn_nature_, random_ties_, first + w, last, W, steps_,
             schedule_, annealing_, states[w],
         )
     return out
@@ -249,6 +252,8 @@ class _Arrays:
             forced = np.full(g.num_states, -1, dtype=np.int64)
         self.skip = np.ascontiguousarray(skip, dtype=np.bool_)
         self.forced = np.ascontiguousarray(forced, dtype=i32)
+        direct = env.direct_rows if config.direct_moves else np.zeros(g.num_choices, dtype=bool)
+        self.direct = np.ascontiguousarray(direct, dtype=np.bool_)
 
 
 def run_fast(
@@ -284,7 +289,7 @@ def run_fast(
     """
     if env.game.num_entries >= 2**31 or env.game.num_choices >= 2**31:
         raise ValueError("the kernel's int32 arrays hold at most 2^31 - 1 choices and entries")
-    key = (config.skip_attacker, config.attack_ap)
+    key = (config.skip_attacker, config.attack_ap, config.direct_moves)
     cache = _ARRAYS.setdefault(env, {})
     if key not in cache:
         cache[key] = _Arrays(env, config)
@@ -304,7 +309,7 @@ def run_fast(
     )
     common = (
         values, arr.owner, arr.row_start, arr.entry_start, arr.successor, arr.cumulative, arr.letter,
-        arr.aut_next, arr.entry_class, arr.starts, arr.skip, arr.forced, env.nature_cycles,
+        arr.aut_next, arr.entry_class, arr.starts, arr.skip, arr.forced, arr.direct, env.nature_cycles,
         bool(config.random_ties),
     )
     if isinstance(rng_state, (int, np.integer)):

@@ -14,8 +14,10 @@ and discount D of those entries (R = 0, D = 1 when they are all silent). Then
     Q(r, q) <- (1 - alpha) Q(r, q) + alpha (R + D V(s', q')).
 
 For the grid game this is the attacker's update ``Q_att(x, a, q, a') <- ... r + d V(x', q')``
-after a round, and the controller's own sample backup ``Q_ctl(x, q, a) <- ... V_att((x, a), q)``
-(R = 0, D = 1; the attacker state is reached deterministically). Its fixed point is exactly the
+after a round, and the controller's own backup ``Q_ctl(x, q, a) <- V_att((x, a), q)`` (R = 0,
+D = 1; the attacker state is reached deterministically, so with ``direct_moves``, the default,
+this backup takes learning rate 1: the target is exact and Q_ctl is min_a' Q_att as in the
+paper's joint table Q(x, q, a, a'), without lagging behind it). Its fixed point is exactly the
 surrogate's Bellman equation V(ctl) = max_a V(att), V(att) = min_a' sum_x' p (r + d V(x')), so
 minimax-Q converges to the values that ``verify``'s surrogate solver computes (under the usual
 step-size and exploration conditions; Littman 1994). Because nature states are sampled one
@@ -158,6 +160,7 @@ def run_reference(
     stop = config.episodes if stop_episode is None else stop_episode
     T = config.steps
     random_ties = config.random_ties
+    direct = env.direct_rows if config.direct_moves else np.zeros(game.num_choices, dtype=bool)
 
     for k in range(start_episode, stop):
         # -- schedules for episode k ------------------------------------------------------------
@@ -201,8 +204,11 @@ def run_reference(
             if pending_row >= 0 and (owner[s] != Owner.NATURE or stop_here):
                 # the player's choice: R + D V(next player state) (or V of the nature state
                 # where the episode ends)
-                old = values[p, pending_q, pending_row]
-                values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
+                if direct[pending_row]:  # exact target: learning rate 1
+                    values[p, pending_q, pending_row] = R + D * v
+                else:
+                    old = values[p, pending_q, pending_row]
+                    values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
                 pending_row = -1
             if stop_here:
                 break

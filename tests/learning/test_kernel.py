@@ -29,6 +29,7 @@ def test_stream_identical_in_python_and_numba():
     [
         dict(),
         dict(skip_attacker=True),
+        dict(direct_moves=False, random_ties=False),
         dict(multi_pair=True, anneal_from=Discounts(0.9, 0.8, 0.7), anneal_episodes=5),
     ],
 )
