@@ -145,3 +145,28 @@ def test_surrogate_approaches_the_exact_value():
     gap_near = np.max(np.abs(near.values - exact.values))
     assert gap_near < 1e-2
     assert gap_near <= np.max(np.abs(far.values - exact.values))
+
+
+def test_annealing_certifies_and_agrees_with_the_exact_values():
+    """On small round games the annealing stops at the first certified step; there the greedy
+    controller's exact value L equals the game value from strategy improvement everywhere, and
+    every earlier step was not certified."""
+    from verify.evaluation import evaluate_controller
+    from verify.solvers.annealing import anneal
+    from verify.solvers.strategy_improvement import solve_game
+
+    seen = 0
+    for seed in range(6):
+        P = round_game(np.random.default_rng(100 + seed), 4)
+        exact = solve_game(P).values
+        res = anneal(P, exact=exact)
+        assert all(not s.certified for s in res.steps[:-1])
+        if res.status == "certified":
+            seen += 1
+            assert res.steps[-1].certified and res.steps[-1].controller_optimal
+            assert res.certified_at == (res.steps[-1].gamma, res.steps[-1].gamma_b, res.steps[-1].gamma_c)
+            L = evaluate_controller(P, res.controller).values
+            assert np.max(np.abs(L - exact)) <= 1e-9
+        else:
+            assert res.certified_at is None and len(res.steps) == 4
+    assert seen >= 1

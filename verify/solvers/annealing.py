@@ -1,8 +1,8 @@
 """Discount annealing, model-based: raise the surrogate's discounts towards 1 until its greedy
 strategies are certified optimal by the exact evaluation.
 
-Step k of the default schedule scales the paper's ``1 - gamma`` values by ``10^-k``:
-(0.999, 0.99, 0.9), (0.9999, 0.999, 0.99), ... At every step the surrogate game is solved by
+The default schedule (:func:`default_schedule`) starts at the paper's (0.999, 0.99, 0.9) and
+raises the gaps to 1 to increasing powers, so that their ratios shrink too. At every step the surrogate game is solved by
 policy iteration (warm-started from the previous step's strategies), and its greedy controller
 sigma and attacker tau are judged by :func:`verify.evaluation.certify`: L(sigma) is the exact
 guaranteed value of sigma, U(tau) the exact value the controller can get against tau. A step is
@@ -86,19 +86,34 @@ class AnnealingResult:
     seconds: float
 
 
-def default_schedule(steps: int = 6, start: Sequence[float] = PAPER_DISCOUNTS, factor: float = 0.1) -> list[tuple[float, float, float]]:
-    """``1 - gamma`` of every discount multiplied by ``factor`` per step.
+def default_schedule(steps: int = 4, start: Sequence[float] = PAPER_DISCOUNTS, kind: str = "power") -> list[tuple[float, float, float]]:
+    """Discount triples (gamma, gamma_B, gamma_C) from ``start`` towards 1.
+
+    ``kind="power"`` (default): step k raises every gap to 1 to the power k + 1, relative to the
+    paper's exponents: ``1 - gamma_C = (1 - start_C)^(k+1)``, and likewise for gamma_B and gamma,
+    so with the paper's start 1 - gamma_C = 10^-(1+k), 1 - gamma_B = 10^-(2+2k),
+    1 - gamma = 10^-(3+3k): the gaps shrink *and so do their ratios*
+    (1 - gamma) / (1 - gamma_B) and (1 - gamma_B) / (1 - gamma_C), which the limit of Prop. 1
+    needs. ``kind="linear"``: every gap times 1/10 per step (ratios fixed); measured on the
+    surveillance case study this does not converge: the surrogate stays about 0.017 away from
+    the exact value (benchmarks/solver.py). Four power steps reach 1 - gamma = 1e-12; beyond
+    that float64 linear solves lose their accuracy.
 
     Examples
     --------
-    >>> [tuple(round(g, 6) for g in t) for t in default_schedule(2)]
-    [(0.999, 0.99, 0.9), (0.9999, 0.999, 0.99)]
+    >>> [tuple(float(f"{1 - g:.0e}") for g in t) for t in default_schedule(2)]
+    [(0.001, 0.01, 0.1), (1e-06, 0.0001, 0.01)]
+    >>> [tuple(float(f"{1 - g:.0e}") for g in t) for t in default_schedule(2, kind="linear")]
+    [(0.001, 0.01, 0.1), (0.0001, 0.001, 0.01)]
     """
-    if not 0.0 < factor < 1.0:
-        raise ValueError(f"annealing: factor {factor!r} must lie in (0, 1)")
+    if kind not in ("power", "linear"):
+        raise ValueError(f"annealing: schedule kind {kind!r} is not 'power' or 'linear'")
     out = []
     for k in range(int(steps)):
-        out.append(tuple(1.0 - (1.0 - float(g)) * factor**k for g in start))
+        if kind == "power":
+            out.append(tuple(1.0 - (1.0 - float(g)) ** (k + 1) for g in start))
+        else:
+            out.append(tuple(1.0 - (1.0 - float(g)) * 0.1**k for g in start))
     return out  # type: ignore[return-value]
 
 
