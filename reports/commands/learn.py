@@ -111,8 +111,8 @@ def run(args: argparse.Namespace) -> int:
     cert = res.curve["certified"][-1][s0] if res.curve["certified"].shape[0] else float("nan")
     n0 = int(P.index.encode(s0, int(P.dra.initial)))
     print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed})")
-    print(f"learning: {res.seconds_learning:.1f} s, "
-          f"{res.episode * cfg.steps / max(res.seconds_learning, 1e-9) / 1e6:.1f}M steps/s "
+    print(f"learning: {res.seconds_learning:.1f} s in the kernel, "
+          f"{res.episode * cfg.steps / max(res.seconds_learning, 1e-9):,.0f} steps/s "
           f"(this run and any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
     print(f"at the initial state: certified value of the learned controller {cert:.6f}, "
           f"Q estimate {float(res.estimate[n0]):.6f}")
