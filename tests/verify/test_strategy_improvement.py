@@ -185,3 +185,25 @@ def test_two_pairs_evaluation_agrees_with_storm():
         assert np.max(np.abs(storm.values[m] - ours[m])) <= 1e-8
         checked += int(m.sum())
     assert checked > 0
+
+
+def test_a_suboptimal_attacker_start_is_improved_by_the_dual_iteration():
+    """Controller d1 may flip a fair coin (win/lose sinks) or hand over to attacker m through B;
+    m may return through B or flip the coin. Against sigma = coin both attacker choices give
+    1/2, but "return" lets a deviating controller loop through B forever (U = 1), so it is not an
+    optimal attacker strategy; the dual iteration switches m to the coin."""
+    b = GameBuilder(ap=["c0", "b0"])
+    d1 = b.add_state(Owner.CONTROLLER); m = b.add_state(Owner.ATTACKER); coin = b.add_state(Owner.NATURE)
+    w = b.add_state(Owner.NATURE); l = b.add_state(Owner.NATURE)
+    b.add_choice(d1, "coin", {coin: 1.0}, letter=()); b.add_choice(d1, "to_m", {m: 1.0}, letter={"b0"})
+    b.add_choice(m, "return", {d1: 1.0}, letter={"b0"}); b.add_choice(m, "coin", {coin: 1.0}, letter=())
+    b.add_choice(coin, "flip", {w: 0.5, l: 0.5}, letter=())
+    b.add_choice(w, "w", {w: 1.0}, letter={"b0"}); b.add_choice(l, "l", {l: 1.0}, letter={"c0"})
+    P = build_product(b.build(initial=d1), mark_dra(1), initial=np.arange(5))
+    msgs = []
+    bad = np.array([-1, 0, -1, -1, -1])
+    sol = solve_game(P, attacker=bad, progress=msgs.append)
+    assert any(m.startswith("certificate gap 0.5") for m in msgs)
+    assert sol.status == "certified"
+    assert np.allclose(sol.values, [0.5, 0.5, 0.5, 1.0, 0.0])
+    assert sol.attacker.tolist() == [-1, 1, -1, -1, -1] and sol.controller.tolist() == [0, -1, -1, -1, -1]

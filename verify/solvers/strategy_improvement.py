@@ -332,6 +332,7 @@ def solve_game(
     product,
     controller: ArrayLike | None = None,
     *,
+    attacker: ArrayLike | None = None,
     tol: float = 1e-9,
     max_iterations: int = 500,
     method: str = "iterative",
@@ -346,6 +347,11 @@ def solve_game(
         Warm start (e.g. a learned greedy strategy); default :func:`reach_warm_start` (the
         qualitative almost-sure strategy on the controller's region, greedy for reaching it
         elsewhere).
+    attacker : int array (N,), optional
+        The attacker strategy tried first in the certificate (e.g. a learned one); default: the
+        best response to the final controller strategy, with the qualitative almost-sure
+        strategy on the attacker's region. On a gap the attacker is improved from it. (One
+        Rabin pair or chains only; ignored with several pairs.)
     tol : float
         Improvement threshold, neutrality tolerance and certificate tolerance.
     max_iterations : int
@@ -386,13 +392,15 @@ def solve_game(
         from .parity import solve_rabin_game
 
         return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
-    return solve_chain_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
+    return solve_chain_game(product, controller, attacker=attacker, tol=tol, max_iterations=max_iterations, method=method,
+                            progress=progress)
 
 
 def solve_chain_game(
     product,
     controller: ArrayLike | None = None,
     *,
+    attacker: ArrayLike | None = None,
     tol: float = 1e-9,
     max_iterations: int = 500,
     method: str = "iterative",
@@ -418,7 +426,10 @@ def solve_chain_game(
     # qualitative strategy on the attacker's almost-sure region, and certify; on a gap, improve
     # the attacker the same way (the dual iteration) and certify again.
     att = product.owner == Owner.ATTACKER
-    tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
+    if attacker is None:
+        tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
+    else:
+        tau = validate_strategy(product, attacker, Owner.ATTACKER)
     cert = certify(product, sigma, attacker=tau, tol=tol, method=method)
     it_a = esc_a = 0
     if status == "optimal" and cert.status == "gap":
