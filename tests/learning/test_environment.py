@@ -7,7 +7,7 @@ import pytest
 from learning.environment import IN_B, IN_C, PLAIN, Discounts, ProductEnvironment
 from learning.random_stream import SplitMix64
 from models.game import Owner
-from models.grid import ACTIONS, GridWorld, compile_grid
+from models.grid import GridWorld, compile_grid
 from verify.automaton import DRA, fin_bit, inf_bit
 from tests.learning.helpers_learning import random_dra, small_grid
 

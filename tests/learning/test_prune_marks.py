@@ -5,7 +5,7 @@ import numpy as np
 from learning.config import MinimaxQConfig
 from learning.environment import IN_C, ProductEnvironment, prune_marks
 from learning.minimax_q import new_values, run_reference
-from tests.learning.helpers_learning import random_dra, small_grid
+from tests.learning.helpers_learning import small_grid
 from verify.automaton import fin_bit, inf_bit
 
 
