@@ -14,6 +14,7 @@ Figures (limits from the issue):
      (``resource.getrusage``) at most 8 GB.
 
 Run:  python benchmarks/solver.py [--skip-large] [--skip-anneal] [--cases surveillance sequence]
+                                 [--ids paper reference] [--backend own|spot]
 Times are single wall-clock runs (``time.perf_counter``) on a shared machine.
 """
 
@@ -42,11 +43,11 @@ def grid_print(title: str, grid, fmt: str = "{:7.4f}") -> None:
         print("    " + " ".join("    -  " if v is None else fmt.format(v) for v in row))
 
 
-def problem(case: str, ids: str):
+def problem(case: str, ids: str, backend: str = "own"):
     from reports.commands._common import load_problem
 
     ns = argparse.Namespace(model=case, ids=ids, controller=None, formula=None, automaton=None)
-    return load_problem(ns)
+    return load_problem(ns, backend=backend)
 
 
 def cell_grid(prob, values):
@@ -74,6 +75,9 @@ def main(argv=None) -> int:
     ap.add_argument("--cases", nargs="*", default=["surveillance", "sequence"])
     ap.add_argument("--skip-large", action="store_true")
     ap.add_argument("--skip-anneal", action="store_true")
+    ap.add_argument("--backend", choices=["own", "spot"], default="own",
+                    help="LTL translator for the case studies' DRAs (the surrogate depends on where the DRA puts its marks)")
+    ap.add_argument("--ids", nargs="*", default=["paper", "reference"])
     args = ap.parse_args(argv)
 
     from verify.evaluation import evaluate_controller
@@ -81,9 +85,9 @@ def main(argv=None) -> int:
 
     ok = True
     for case in args.cases:
-        for ids in ("paper", "reference"):
-            print(f"\n== {case}, IDS {ids} ==")
-            prob = problem(case, ids)
+        for ids in args.ids:
+            print(f"\n== {case}, IDS {ids}, translator {args.backend} ==")
+            prob = problem(case, ids, args.backend)
             P = prob.product
             print(f"  product: {P.num_states} states ({P.game.num_states} game x {P.dra.num_states} automaton), "
                   f"{P.num_entries} entries")

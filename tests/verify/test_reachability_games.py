@@ -137,3 +137,9 @@ def test_bad_target_is_a_value_error():
         solve_reachability(g, [7])
     with pytest.raises(ValueError, match="mask"):
         solve_reachability(g, np.array([True, False]))
+    ctrl = int(np.flatnonzero(g.owner == Owner.CONTROLLER)[0]) if np.any(g.owner == Owner.CONTROLLER) else None
+    if ctrl is not None:
+        bad = np.where(g.owner == Owner.CONTROLLER, 0, -1)
+        bad[ctrl] = 9
+        with pytest.raises(ValueError, match=f"choice 9 at state {ctrl}"):
+            solve_reachability(g, np.zeros(3, dtype=bool), controller=bad)

@@ -158,7 +158,16 @@ def _solve(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_marks: 
     owner = g.owner
     if controller is not None:
         c = np.asarray(controller, dtype=np.int64)
-        controller = np.where(absorb & (owner == Owner.CONTROLLER), 0, c)
+        k = np.diff(np.asarray(model.row_start))
+        mine = owner == Owner.CONTROLLER
+        if c.shape != owner.shape:
+            raise ValueError(f"{objective} game: controller strategy has shape {c.shape}, expected {owner.shape}")
+        bad = mine & ~absorb & ((c < 0) | (c >= k))
+        if bad.any():
+            n = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"{objective} game: controller strategy picks choice {int(c[n])} at state {n}, "
+                             f"which has {int(k[n])} choices")
+        controller = np.where(mine, np.where(absorb, 0, c), -1)
     sol = solve_game(g, controller=controller, tol=tol, method=method)
     return ReachabilitySolution(
         status=sol.status,

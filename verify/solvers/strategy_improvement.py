@@ -16,9 +16,14 @@ condition (DESIGN §7). One iteration:
    alone stalls on parity objectives (a self-loop without B and a detour through B both have
    value 0 under the loop).
 
-The result is finished by the certificate of :func:`verify.evaluation.certify`: the attacker's
-best response tau to the final sigma is evaluated in turn (U = best controller response to
-tau); L = U at a state certifies the value there and the optimality of both strategies.
+The result is finished by the certificate of :func:`verify.evaluation.certify` (computed with
+the same two evaluations, the final L reused): an attacker strategy tau (the best response to
+the final sigma, with the qualitative strategy on the attacker's almost-sure region) is
+evaluated in turn (U = best controller response to tau); L = U at a state certifies the value
+there and the optimality of both strategies. A best response to an optimal sigma need not be
+an optimal attacker strategy, so on a gap the attacker is improved by the same iteration with
+the roles swapped (evaluations by :func:`verify.evaluation.evaluate_attacker`) and the
+certificate is computed again.
 
 Priorities come from the marks (:func:`verify.solvers.qualitative.rabin_priorities`). A product
 with several Rabin pairs is first turned into a parity (Rabin-chain) product with the index
@@ -328,6 +333,37 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
         strategy = new
 
 
+@dataclass(frozen=True, eq=False)
+class _Cert:
+    status: str
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    certified: NDArray[np.bool_]
+    max_gap: float
+    controller: NDArray[np.int64]
+    attacker: NDArray[np.int64]
+
+
+def _certificate(product, sigma, low, tau, tol: float, method: str) -> _Cert:
+    """What :func:`verify.evaluation.certify` computes, reusing the final evaluation ``low`` of
+    sigma (done by :func:`verify.evaluation.evaluate_controller`): U of tau by
+    :func:`verify.evaluation.evaluate_attacker` and where |U - L| <= tol."""
+    from verify.evaluation import evaluate_attacker, validate_strategy
+
+    tau = validate_strategy(product, tau, Owner.ATTACKER)
+    up = evaluate_attacker(product, tau, method=method)
+    gap = np.abs(up.values - low.values)
+    ok = gap <= tol
+    if low.status != "optimal" or up.status != "optimal":
+        status = low.status if low.status != "optimal" else up.status
+    else:
+        status = "certified" if ok.all() else "gap"
+    for arr in (gap, ok):
+        arr.setflags(write=False)
+    return _Cert(status, low.values, up.values, ok, float(gap.max()) if gap.size else 0.0,
+                 np.asarray(sigma, dtype=np.int64), tau)
+
+
 def solve_game(
     product,
     controller: ArrayLike | None = None,
@@ -409,7 +445,7 @@ def solve_chain_game(
     """:func:`solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
     output of :func:`verify.solvers.parity.to_parity`): a parity game on the entries, where pure
     memoryless strategies are optimal for both players."""
-    from verify.evaluation import certify, validate_strategy
+    from verify.evaluation import validate_strategy
 
     t0 = time.perf_counter()
     priority = rabin_priorities(product.marks, product.num_pairs)
@@ -430,13 +466,13 @@ def solve_chain_game(
         tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
     else:
         tau = validate_strategy(product, attacker, Owner.ATTACKER)
-    cert = certify(product, sigma, attacker=tau, tol=tol, method=method)
+    cert = _certificate(product, sigma, ev, tau, tol, method)
     it_a = esc_a = 0
     if status == "optimal" and cert.status == "gap":
         say(f"certificate gap {cert.max_gap:.3g}: improving the attacker")
         st_a, tau, _, it_a, esc_a = _improve(product, Owner.ATTACKER, tau, priority, tol, max_iterations, method,
                                               lambda m: say("attacker " + m))
-        cert = certify(product, sigma, attacker=tau, tol=tol, method=method)
+        cert = _certificate(product, sigma, ev, tau, tol, method)
         if st_a != "optimal":
             status = st_a
     if status == "optimal":
