@@ -68,6 +68,9 @@ class MinimaxQConfig:
     """Back up player choices that move silently and surely to a player state
     (``ProductEnvironment.direct_rows``; the grid controller's) with learning rate 1: their
     target is exact, so this is the paper's joint max-min table without its lag."""
+    counterfactual: bool = False
+    """Replay every game sample from every automaton state (not in the paper; see
+    ``learning.minimax_q``)."""
     random_ties: bool = True
     """Break ties between greedy choices uniformly at random while learning (else: lowest index)."""
     anneal_from: Discounts | None = None

@@ -78,10 +78,28 @@ def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover
     return 0
 
 
+@njit(cache=True, inline="always")
+def _state_value(values, p, q, s, owner, row_start, skip, forced):  # pragma: no cover - compiled
+    # V(s, q) as in learning.minimax_q (the forced choice where the attacker's turn is skipped)
+    r0 = row_start[s]
+    o = owner[s]
+    if o == 1 and skip[s, q]:
+        return values[p, q, r0 + forced[s]]
+    v = values[p, q, r0]
+    for c in range(1, row_start[s + 1] - r0):
+        x = values[p, q, r0 + c]
+        if o == 0:
+            if x > v:
+                v = x
+        elif x < v:
+            v = x
+    return v
+
+
 @njit(cache=True)
 def _episodes(
     values, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class,
-    starts, skip, forced, direct, learn_nature, random_ties, k0, k1, stride, T, sched, anneal, state,
+    starts, skip, forced, direct, learn_nature, random_ties, counterfactual, k0, k1, stride, T, sched, anneal, state,
 ):  # pragma: no cover - compiled
     # episodes k0, k0 + stride, ... below k1, one after the other, on one stream
     # sched = [alpha_start, alpha_end, alpha_decay, eps_start, eps_end, eps_decay]
@@ -91,6 +109,9 @@ def _episodes(
     nstarts = starts.shape[0]
     rewards = np.zeros(3)
     discount = np.zeros(3)
+    cR = np.zeros(Q)  # counterfactual reward, discount and automaton state per start x
+    cD = np.ones(Q)
+    cq = np.zeros(Q, dtype=np.int64)
     A = anneal[0]
     for k in range(k0, k1, stride):
         # -- schedules (the same expressions as MinimaxQConfig) --
@@ -156,12 +177,21 @@ def _episodes(
                 values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
                 nature_row = -1
             stop_here = t >= T and (o != 2 or learn_nature)
-            if pending_row >= 0 and (o != 2 or stop_here):
+            if pending_row >= 0 and (o != 2 or stop_here) and not counterfactual:
                 if direct[pending_row]:
                     values[p, pending_q, pending_row] = R + D * v
                 else:
                     old = values[p, pending_q, pending_row]
                     values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
+                pending_row = -1
+            if pending_row >= 0 and (o != 2 or stop_here):
+                for x in range(Q):
+                    vx = _state_value(values, p, cq[x], s, owner, row_start, skip, forced)
+                    if direct[pending_row]:
+                        values[p, x, pending_row] = cR[x] + cD[x] * vx
+                    else:
+                        old = values[p, x, pending_row]
+                        values[p, x, pending_row] = old + alpha * (cR[x] + cD[x] * vx - old)
                 pending_row = -1
             if stop_here:
                 break
@@ -180,6 +210,11 @@ def _episodes(
                 pending_q = q
                 R = 0.0
                 D = 1.0
+                if counterfactual:
+                    for x in range(Q):
+                        cR[x] = 0.0
+                        cD[x] = 1.0
+                        cq[x] = x
             lo = entry_start[row]
             hi = entry_start[row + 1]
             e = lo
@@ -198,6 +233,12 @@ def _episodes(
                 R = R + D * r_e
                 D = D * d_e
                 t += 1
+                if counterfactual and pending_row >= 0:
+                    for x in range(Q):
+                        cx = entry_class[p, cq[x], l]
+                        cR[x] = cR[x] + cD[x] * rewards[cx]
+                        cD[x] = cD[x] * discount[cx]
+                        cq[x] = aut_next[cq[x], l]
             if o == 2 and learn_nature:
                 nature_row = row
                 nature_q = q
@@ -215,7 +256,7 @@ _ARRAYS: "weakref.WeakKeyDictionary[ProductEnvironment, dict]" = weakref.WeakKey
 @njit(cache=True, parallel=True)
 def _episodes_parallel(
     values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_, entry_class_,
-    starts_, skip_, forced_, direct_, learn_nature_, random_ties_, first, last, steps_, schedule_, annealing_, states,
+    starts_, skip_, forced_, direct_, learn_nature_, random_ties_, counterfactual_, first, last, steps_, schedule_, annealing_, states,
 ):  # pragma: no cover - compiled
     # worker w runs episodes first + w, first + w + W, ... on its own stream states[w]; all
     # workers update the one shared table without locks (Hogwild!)
@@ -224,7 +265,7 @@ def _episodes_parallel(
     for w in prange(W):
         out[w] = _episodes(
             values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_,
-            entry_class_, starts_, skip_, forced_, direct_, learn_nature_, random_ties_, first + w, last, W, steps_,
+            entry_class_, starts_, skip_, forced_, direct_, learn_nature_, random_ties_, counterfactual_, first + w, last, W, steps_,
             schedule_, annealing_, states[w],
         )
     return out
@@ -310,7 +351,7 @@ def run_fast(
     common = (
         values, arr.owner, arr.row_start, arr.entry_start, arr.successor, arr.cumulative, arr.letter,
         arr.aut_next, arr.entry_class, arr.starts, arr.skip, arr.forced, arr.direct, env.nature_cycles,
-        bool(config.random_ties),
+        bool(config.random_ties), bool(config.counterfactual),
     )
     if isinstance(rng_state, (int, np.integer)):
         state = _episodes(*common, int(start_episode), int(stop), 1, int(config.steps), sched, anneal, np.uint64(rng_state))

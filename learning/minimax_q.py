@@ -46,6 +46,12 @@ choice and its V is that choice's value. Several Rabin pairs (``multi_pair``): t
 drawn at the start of each episode and stays in the state; the greedy controller commits to one
 pair per start, so its value is a lower bound on the game value (Bozkurt et al. 2020).
 
+Counterfactual automaton updates (``counterfactual``, off by default; not in the paper): the
+automaton is the known specification, so every game sample is replayed from *every* automaton
+state x -- the pending choice's row is backed up at (row, x) with the rewards, discounts and
+automaton run that the same entries give from x (Toro Icarte et al., "Reward machines", JAIR
+2022, counterfactual experiences). Q times more updates per step, far fewer steps needed.
+
 All randomness comes from one SplitMix64 stream (``learning.random_stream``), so the kernel
 reproduces this loop bit for bit.
 
@@ -53,7 +59,9 @@ References
 ----------
 Littman, "Markov games as a framework for multi-agent reinforcement learning", ICML 1994
 (minimax-Q); Bozkurt, Wang, Pajic, ICRA 2021, Algorithm 1 and Prop. 1; Bozkurt, Wang, Zavlanos,
-Pajic, ICRA 2020 (several Rabin pairs with the pair index in the state).
+Pajic, ICRA 2020 (several Rabin pairs with the pair index in the state); Toro Icarte, Klassen,
+Valenzano, McIlraith, "Reward Machines: Exploiting Reward Function Structure in Reinforcement
+Learning", JAIR 73, 2022 (counterfactual experiences).
 """
 
 from __future__ import annotations
@@ -161,6 +169,22 @@ def run_reference(
     T = config.steps
     random_ties = config.random_ties
     direct = env.direct_rows if config.direct_moves else np.zeros(game.num_choices, dtype=bool)
+    counterfactual = config.counterfactual
+    cR: list[float] = []
+    cD: list[float] = []
+    cq: list[int] = []
+
+    def state_value(values: NDArray[np.float64], p: int, q: int, s: int) -> float:
+        """V(s, q): max or min of the choice values (the forced one where skipped)."""
+        r0 = int(row_start[s])
+        if owner[s] == Owner.ATTACKER and skip[s, q]:
+            return values[p, q, r0 + int(forced[s])]
+        v = values[p, q, r0]
+        for c in range(1, int(row_start[s + 1]) - r0):
+            x = values[p, q, r0 + c]
+            if (x > v) if owner[s] == Owner.CONTROLLER else (x < v):
+                v = x
+        return v
 
     for k in range(start_episode, stop):
         # -- schedules for episode k ------------------------------------------------------------
@@ -201,7 +225,7 @@ def run_reference(
                 values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
                 nature_row = -1
             stop_here = t >= T and (owner[s] != Owner.NATURE or learn_nature)
-            if pending_row >= 0 and (owner[s] != Owner.NATURE or stop_here):
+            if pending_row >= 0 and (owner[s] != Owner.NATURE or stop_here) and not counterfactual:
                 # the player's choice: R + D V(next player state) (or V of the nature state
                 # where the episode ends)
                 if direct[pending_row]:  # exact target: learning rate 1
@@ -209,6 +233,16 @@ def run_reference(
                 else:
                     old = values[p, pending_q, pending_row]
                     values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
+                pending_row = -1
+            if pending_row >= 0 and (owner[s] != Owner.NATURE or stop_here):
+                # counterfactual: the same game samples replayed from every automaton state x
+                for x in range(Q):
+                    vx = state_value(values, p, cq[x], s)
+                    if direct[pending_row]:
+                        values[p, x, pending_row] = cR[x] + cD[x] * vx
+                    else:
+                        old = values[p, x, pending_row]
+                        values[p, x, pending_row] = old + alpha * (cR[x] + cD[x] * vx - old)
                 pending_row = -1
             if stop_here:
                 break
@@ -228,6 +262,8 @@ def run_reference(
             if owner[s] != Owner.NATURE:
                 pending_row, pending_q = row, q
                 R, D = 0.0, 1.0
+                if counterfactual:
+                    cR, cD, cq = [0.0] * Q, [1.0] * Q, list(range(Q))
 
             # -- environment: sample an entry, advance the automaton, collect reward/discount -----
             e = env.sample_entry(row, rng)
@@ -239,6 +275,12 @@ def run_reference(
                 R = R + D * r_e
                 D = D * d_e
                 t += 1
+                if counterfactual and pending_row >= 0:
+                    for x in range(Q):
+                        cx = int(entry_class[p, cq[x], l])
+                        cR[x] = cR[x] + cD[x] * rewards[cx]
+                        cD[x] = cD[x] * discount[cx]
+                        cq[x] = int(aut_next[cq[x], l])
             if owner[s] == Owner.NATURE and learn_nature:
                 nature_row, nature_q, nature_r, nature_d = row, q, r_e, d_e
             if l >= 0:

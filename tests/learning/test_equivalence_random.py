@@ -38,12 +38,12 @@ def games(draw):
     return b.build(initial=0)
 
 
-@given(games(), st.integers(1, 3), st.integers(1, 2), st.booleans(), st.booleans(), st.integers(0, 2**63))
-def test_kernel_equals_reference_on_random_games(game, nq, pairs, skip, anneal, seed):
+@given(games(), st.integers(1, 3), st.integers(1, 2), st.booleans(), st.booleans(), st.booleans(), st.integers(0, 2**63))
+def test_kernel_equals_reference_on_random_games(game, nq, pairs, skip, anneal, counterfactual, seed):
     dra = random_dra(game.ap, nq, pairs, seed=seed % 1000)
     env = ProductEnvironment.build(game, dra)
     extra = dict(anneal_from=Discounts(0.5, 0.6, 0.4), anneal_episodes=3) if anneal else {}
-    cfg = MinimaxQConfig(episodes=5, steps=25, skip_attacker=skip, multi_pair=pairs > 1,
+    cfg = MinimaxQConfig(episodes=5, steps=25, skip_attacker=skip, multi_pair=pairs > 1, counterfactual=counterfactual,
                          alpha_decay=0.05, epsilon_decay=0.05, **extra)
     v1, v2 = new_values(env, cfg), new_values(env, cfg)
     s1 = run_reference(env, cfg, v1, seed)

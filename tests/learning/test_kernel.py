@@ -30,6 +30,7 @@ def test_stream_identical_in_python_and_numba():
         dict(),
         dict(skip_attacker=True),
         dict(direct_moves=False, random_ties=False),
+        dict(counterfactual=True, skip_attacker=True),
         dict(multi_pair=True, anneal_from=Discounts(0.9, 0.8, 0.7), anneal_episodes=5),
     ],
 )
@@ -101,3 +102,25 @@ def test_two_worker_threads_share_the_table_and_still_converge():
     player = np.isin(P.owner[P.choice_state], [Owner.CONTROLLER, Owner.ATTACKER])
     learned = values[0, P.index.aut_state[P.choice_state], P.base_row]
     assert np.abs(learned - Qr)[player].max() < 0.03
+
+
+def test_counterfactual_updates_converge_faster():
+    """Counterfactual replay from every automaton state: with 1000 episodes its largest error
+    is under 0.015 and under half the plain learner's from the same stream."""
+    gg = small_grid((2, 2))
+    dra = random_dra(gg.game.ap, 3, 1, seed=8)
+    disc = Discounts(0.9, 0.8, 0.7)
+    P, V, Qr = surrogate_values(gg.game, dra, disc.gamma, disc.gamma_B, disc.gamma_C)
+    env = ProductEnvironment.build(gg.game, dra)
+    player = np.isin(P.owner[P.choice_state], [Owner.CONTROLLER, Owner.ATTACKER])
+    err = {}
+    for cf in (False, True):
+        cfg = MinimaxQConfig(
+            episodes=1000, steps=256, final=disc, alpha_start=0.3, alpha_end=0.005, alpha_decay=3e-4,
+            epsilon_start=1.0, epsilon_end=1.0, counterfactual=cf,
+        )
+        values = new_values(env, cfg)
+        run_fast(env, cfg, values, stream_state(1))
+        learned = values[0, P.index.aut_state[P.choice_state], P.base_row]
+        err[cf] = np.abs(learned - Qr)[player].max()
+    assert err[True] < 0.015 and err[True] < 0.5 * err[False], err
