@@ -62,6 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--anneal-from", default=None, metavar="G,GB,GC", help="--quality: discount annealing start")
     ap.add_argument("--anneal-episodes", type=int, default=None, help="--quality: default half the episodes")
     ap.add_argument("--prune-marks", action="store_true")
+    ap.add_argument("--counterfactual", action="store_true", help="counterfactual automaton updates")
     ap.add_argument("--json-out", default=None, metavar="FILE")
     args = ap.parse_args(argv)
     if args.quality:
@@ -74,7 +75,8 @@ def main(argv: list[str] | None = None) -> int:
     prob = _problem(args.case)
     P = prob.product
     env = ProductEnvironment.build(P.game, P.dra)
-    cfg = MinimaxQConfig.from_hyperparameters(prob.model.hyper, skip_attacker=args.skip_attacker)
+    cfg = MinimaxQConfig.from_hyperparameters(prob.model.hyper, skip_attacker=args.skip_attacker,
+                                              counterfactual=args.counterfactual)
     print(f"case {args.case}: game states {P.game.num_states}, game choices {P.game.num_choices}, "
           f"automaton states {P.dra.num_states}, product states {P.num_states}")
     for case in ("surveillance", "sequence"):
@@ -138,7 +140,8 @@ def quality(args: argparse.Namespace) -> int:
     prob = _problem(args.case)
     P, model = prob.product, prob.model
     lay = model.grid.layout
-    changes = {"skip_attacker": args.skip_attacker, "prune_marks": args.prune_marks}
+    changes = {"skip_attacker": args.skip_attacker, "prune_marks": args.prune_marks,
+               "counterfactual": args.counterfactual}
     if args.episodes is not None:
         changes["episodes"] = args.episodes
     if args.discounts is not None:

@@ -66,6 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="episodes of discount annealing (default: half the episodes)")
     p.add_argument("--prune-marks", action="store_true",
                    help="drop acceptance marks that cannot matter (transient edges; C where B cannot recur)")
+    p.add_argument("--counterfactual", action="store_true",
+                   help="replay every sample from every automaton state (not in the paper; fewer episodes needed)")
     p.add_argument("--out", metavar="DIR", required=True)
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")

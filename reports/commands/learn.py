@@ -76,11 +76,12 @@ def run(args: argparse.Namespace) -> int:
     if start is not None:
         cfg = cfg.replace(anneal_episodes=args.anneal_episodes or max(1, cfg.episodes // 2))
     cfg = cfg.replace(skip_attacker=bool(args.skip_attacker), multi_pair=P.num_pairs > 1,
-                      prune_marks=bool(args.prune_marks))
+                      prune_marks=bool(args.prune_marks), counterfactual=bool(args.counterfactual))
     if stored is not None:
         # keep the stored options a resumed run was started with unless changed explicitly
         old = MinimaxQConfig.from_dict(stored["config"])
-        if args.discounts is None and args.anneal_from is None and not args.skip_attacker and not args.prune_marks:
+        if (args.discounts is None and args.anneal_from is None and not args.skip_attacker
+                and not args.prune_marks and not args.counterfactual):
             cfg = old.replace(episodes=cfg.episodes, steps=cfg.steps)
     seed = int(args.seed)
     if stored is not None and args.seed == 0 and int(stored.get("seed", 0)) != 0:
