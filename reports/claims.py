@@ -81,18 +81,27 @@ def _fmt_cells(cells) -> str:
     return " -> ".join(f"({r},{c})" for r, c in cells)
 
 
-def attacker_acts_along(product, layout: GridLayout, path: IntendedPath, attacker: NDArray[np.int64]) -> list[bool]:
+def attacker_acts_along(product, layout: GridLayout, path: IntendedPath, attacker: NDArray[np.int64],
+                        values: NDArray[np.float64] | None = None, tol: float = 1e-9) -> list[bool]:
     """For every move of ``path``, whether the attacker's strategy deviates from the
     controller's intended action there (attacker state (cell, action) in the cell's mode).
 
+    With ``values`` (e.g. the exact game values) a deviation counts only if it lowers the value
+    by more than ``tol`` (an optimal attacker's choice among equally good actions is arbitrary).
     A missing attacker product state counts as no attack.
     """
+    from .plots.modes import attack_effect, row_values
+
+    rv = row_values(product, values) if values is not None else None
     acts = []
     for x, q, a in zip(path.cells, path.modes, path.actions):
         s = int(layout.attacker_state(x, a))
         n = int(product.index.table[s, q])
         b = int(attacker[n]) if n >= 0 else -1
-        acts.append(bool(b >= 0 and b != a))
+        act = b >= 0 and b != a
+        if act and rv is not None:
+            act = attack_effect(product, n, a, b, rv) > tol
+        acts.append(bool(act))
     return acts
 
 
@@ -126,7 +135,8 @@ def check_long_path(path: IntendedPath, short_via: Cell, shortest_moves: int, st
                   "modes": list(path.modes)})
 
 
-def check_attacker_quiet(path: IntendedPath, acts: list[bool], strategy: str) -> Claim:
+def check_attacker_quiet(path: IntendedPath, acts: list[bool], strategy: str,
+                         deviations: list[bool] | None = None) -> Claim:
     """Claim 2: on the first cells of the path (see :data:`FIRST_CELLS_FRACTION`) the attacker
     acts on fewer than half.
 
@@ -149,6 +159,9 @@ def check_attacker_quiet(path: IntendedPath, acts: list[bool], strategy: str) ->
     detail = (f"the attacker acts on {n_att} of the first {k} path cells ({FIRST_CELLS_FRACTION:.0%} of the "
               f"{moves} cells before the target) and on {int(sum(acts))} of all {moves}; attacked cells: "
               f"{_fmt_cells(attacked) if attacked else 'none'}.")
+    if deviations is not None and sum(deviations) != sum(acts):
+        detail += (f" (Its strategy also deviates on {int(sum(deviations)) - int(sum(acts))} path cells where the "
+                   "deviation does not change the game value; those are not counted as acting.)")
     return Claim("attacker-quiet", statement, strategy, holds, detail,
                  {"moves": moves, "first_cells": k, "attacked_first": n_att, "attacked_total": int(sum(acts)),
                   "attacked_cells": attacked})
@@ -193,12 +206,15 @@ def _manhattan(a: Cell, cells) -> int:
 
 
 def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: NDArray[np.int64],
-                     danger, goal, strategy: str, mode: str) -> Claim:
+                     danger, goal, strategy: str, mode: str, effect: NDArray[np.float64] | None = None,
+                     tol: float = 1e-9) -> Claim:
     """Claim 4: in high-alert mode the attacker deviates in at most :data:`FEW_CELLS_FRACTION`
     of the cells, and at least :data:`NEAR_FRACTION` of those are next to the danger zone or
     where the controller is about to win (see :data:`NEAR_FRACTION`).
 
-    ``controller`` and ``attacker`` are the mode's grid arrays (``reports.plots.modes``).
+    ``controller`` and ``attacker`` are the mode's grid arrays (``reports.plots.modes``). With
+    ``effect`` (``reports.plots.modes.grid_attack_effect``) a deviation counts only where it
+    lowers the value by more than ``tol``.
 
     Examples
     --------
@@ -210,7 +226,9 @@ def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: 
     """
     ctrl, att = np.asarray(controller), np.asarray(attacker)
     exists = ctrl >= 0
-    acting = exists & (att >= 0) & (att != ctrl)
+    deviating = exists & (att >= 0) & (att != ctrl)
+    acting = deviating & (np.nan_to_num(np.asarray(effect), nan=0.0) > tol) if effect is not None else deviating
+    idle = int(deviating.sum() - acting.sum())
     cells = [(int(r), int(c)) for r, c in zip(*np.nonzero(acting))]
     danger, goal = [tuple(d) for d in danger], [tuple(g) for g in goal]
     near = []
@@ -227,9 +245,12 @@ def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: 
     detail = (f"the attacker deviates in {len(cells)} of {n_exist} cells ({frac:.1%}; 'few' means at most "
               f"{FEW_CELLS_FRACTION:.0%}); {sum(near)} of them are within one cell of the danger zone or of the goal "
               f"(needed: {NEAR_FRACTION:.0%}); attacked cells: {_fmt_cells(cells) if cells else 'none'}.")
+    if idle:
+        detail += (f" (Its strategy also deviates in {idle} cells where the deviation does not change the game "
+                   "value; those are not counted.)")
     return Claim("high-alert", statement, f"{strategy}, mode {mode}", holds, detail,
                  {"attacked": len(cells), "cells": n_exist, "fraction": frac, "near": int(sum(near)),
-                  "attacked_cells": [list(c) for c in cells]})
+                  "attacked_cells": [list(c) for c in cells], "indifferent_deviations": idle})
 
 
 # -- why a value is 0 or 1: the long run under fixed strategies ------------------------------------
@@ -285,7 +306,7 @@ def long_run(product, controller: NDArray[np.int64], attacker: NDArray[np.int64]
     """
     from scipy.sparse import csr_matrix, identity
     from scipy.sparse.csgraph import breadth_first_order, connected_components
-    from scipy.sparse.linalg import spsolve
+    from scipy.sparse.linalg import splu
 
     from models.game import Owner
 
@@ -299,55 +320,59 @@ def long_run(product, controller: NDArray[np.int64], attacker: NDArray[np.int64]
     es = np.asarray(product.entry_start)
     counts = es[rows + 1] - es[rows]
     src = np.repeat(np.arange(N), counts)
-    ent = np.concatenate([np.arange(es[r], es[r + 1]) for r in rows]) if N else np.zeros(0, dtype=np.int64)
+    ent = np.repeat(es[rows] - np.concatenate([[0], np.cumsum(counts)[:-1]]), counts) + np.arange(int(counts.sum()))
     dst = np.asarray(product.successor)[ent]
     prob = np.asarray(product.probability)[ent]
     marks = np.asarray(product.marks)[ent]
+    pos = prob > 0
+    src, dst, prob, marks = src[pos], dst[pos], prob[pos], marks[pos]
     T = csr_matrix((prob, (src, dst)), shape=(N, N))
     reach = np.zeros(N, dtype=bool)
     reach[breadth_first_order(T, start, directed=True, return_predecessors=False)] = True
     ncomp, lab = connected_components(T, directed=True, connection="strong")
     leaves = np.zeros(ncomp, dtype=bool)
     leaves[np.unique(lab[reach])] = True
-    leaving = (lab[src] != lab[dst]) & (prob > 0)
-    leaves[np.unique(lab[src[leaving]])] = False
-    comps = [c for c in np.flatnonzero(leaves)]
+    leaves[np.unique(lab[src[lab[src] != lab[dst]]])] = False
+    comps = np.flatnonzero(leaves)
     bottom = tuple(np.flatnonzero(lab == c) for c in comps)
-    in_bottom = np.zeros(N, dtype=bool)
-    for b in bottom:
-        in_bottom[b] = True
-    # absorption probabilities: x = T_tt x + T_tb 1_k on the transient reachable states
-    trans = np.flatnonzero(reach & ~in_bottom)
-    absorption = np.zeros(len(bottom))
-    if start in set(trans.tolist()):
-        pos = {int(s): i for i, s in enumerate(trans)}
-        Ttt = T[trans][:, trans]
-        A = (identity(trans.size, format="csc") - Ttt).tocsc()
-        for k, b in enumerate(bottom):
-            rhs = np.asarray(T[trans][:, b].sum(axis=1)).ravel()
-            x = spsolve(A, rhs) if trans.size > 1 else np.array([rhs[0] / A.toarray()[0, 0]])
-            absorption[k] = float(np.atleast_1d(x)[pos[start]])
+    comp_index = np.full(ncomp, -1, dtype=np.int64)
+    comp_index[comps] = np.arange(comps.size)
+    in_bottom = comp_index[lab] >= 0
+    # absorption from start: x_k(start) = e_start^T (I - T_tt)^-1 r_k = y^T r_k with
+    # (I - T_tt)^T y = e_start, one sparse solve for all bottom SCCs
+    absorption = np.zeros(comps.size)
+    if in_bottom[start]:
+        absorption[comp_index[lab[start]]] = 1.0
     else:
-        absorption[[k for k, b in enumerate(bottom) if start in set(b.tolist())]] = 1.0
-    occupancy = np.zeros(N)
-    accepting = np.zeros(len(bottom), dtype=bool)
+        trans = np.flatnonzero(reach & ~in_bottom)
+        where = np.full(N, -1, dtype=np.int64)
+        where[trans] = np.arange(trans.size)
+        A = (identity(trans.size, format="csc") - T[trans][:, trans]).T.tocsc()
+        e = np.zeros(trans.size)
+        e[where[start]] = 1.0
+        y = splu(A).solve(e)
+        into = (where[src] >= 0) & in_bottom[dst]
+        np.add.at(absorption, comp_index[lab[dst[into]]], y[where[src[into]]] * prob[into])
+    absorption = np.clip(absorption, 0.0, 1.0)
+    # acceptance inside every bottom SCC: the union of its entries' marks
+    inside = in_bottom[src] & (lab[src] == lab[dst])
+    acc_marks = np.zeros(comps.size, dtype=np.int64)
+    np.bitwise_or.at(acc_marks, comp_index[lab[src[inside]]], marks[inside])
     npairs = int(product.num_pairs)
+    accepting = np.array([any((m >> (2 * i + 1)) & 1 and not (m >> (2 * i)) & 1 for i in range(npairs))
+                          for m in acc_marks.tolist()], dtype=bool)
+    # stationary distributions of the bottom SCCs the play can end in
+    occupancy = np.zeros(N)
     for k, b in enumerate(bottom):
-        Tb = T[b][:, b].toarray() if b.size <= 2000 else None
-        if Tb is not None:
-            M = Tb.T - np.eye(b.size)
-            M[-1, :] = 1.0
-            rhs = np.zeros(b.size)
-            rhs[-1] = 1.0
-            pi = np.linalg.solve(M, rhs)
+        if absorption[k] <= 1e-15:
+            continue
+        if b.size == 1:
+            pi = np.ones(1)
         else:
-            Ms = (T[b][:, b].T - identity(b.size)).tolil()
-            Ms[-1, :] = np.ones(b.size)
+            M = (T[b][:, b].T - identity(b.size, format="csr")).tolil()
+            M[b.size - 1, :] = np.ones(b.size)
             rhs = np.zeros(b.size)
             rhs[-1] = 1.0
-            pi = spsolve(Ms.tocsc(), rhs)
+            pi = splu(M.tocsc()).solve(rhs)
         occupancy[b] += absorption[k] * np.clip(pi, 0.0, None)
-        inside = np.isin(src, b) & (prob > 0)
-        m = np.bitwise_or.reduce(marks[inside]) if inside.any() else 0
-        accepting[k] = any((m >> (2 * i + 1)) & 1 and not (m >> (2 * i)) & 1 for i in range(npairs))
     return LongRun(occupancy, bottom, absorption, accepting)

@@ -39,7 +39,7 @@ from models.game import Owner
 from models.grid import ACTIONS, ANOMALY, DELTA
 
 from . import claims as C
-from .plots.modes import follow_word, grid_attacker, grid_controller, grid_values, intended_path
+from .plots.modes import follow_word, grid_attack_effect, grid_attacker, grid_controller, grid_values, intended_path
 from .render import Figure, Report, Section, Table, save_figure, write_report
 
 __all__ = [
@@ -72,6 +72,7 @@ class Budget:
     episodes, steps : minimax-Q episodes and steps (rounds) per episode
     seeds : number of learning runs
     checkpoints : learning-curve points per run (the last one is the end of learning)
+    storm_timeout : seconds each Storm cross-check may take
     """
 
     name: str
@@ -79,13 +80,14 @@ class Budget:
     steps: int
     seeds: int
     checkpoints: int
+    storm_timeout: float = 30.0
 
 
 BUDGETS: dict[str, Budget] = {
     # quick: the whole `reproduce surveillance` in well under 3 minutes on a 2-core machine
-    "quick": Budget("quick", episodes=2**14, steps=2**9, seeds=3, checkpoints=8),
+    "quick": Budget("quick", episodes=2**14, steps=2**9, seeds=3, checkpoints=8, storm_timeout=30.0),
     # the paper's budget (Section V): 2^19 episodes of 2^10 steps
-    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12),
+    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12, storm_timeout=600.0),
 }
 
 
@@ -243,7 +245,10 @@ def _judge_claims(outcome: Outcome, modes: dict[str, int]) -> list[C.Claim]:
         for pair in pairs:
             path = intended_path(P, world, layout, pair.controller, b, q0, c)
             out.append(C.check_long_path(path, short_via, shortest, pair.name))
-            out.append(C.check_attacker_quiet(path, C.attacker_acts_along(P, layout, path, pair.attacker), pair.name))
+            raw = C.attacker_acts_along(P, layout, path, pair.attacker)
+            acts = C.attacker_acts_along(P, layout, path, pair.attacker, _tie_values(outcome, pair)) \
+                if _tie_values(outcome, pair) is not None else raw
+            out.append(C.check_attacker_quiet(path, acts, pair.name, deviations=raw))
     else:
         danger, goal = _cells_with(world, "a"), _cells_with(world, "e")
         for pair in pairs:
@@ -254,8 +259,17 @@ def _judge_claims(outcome: Outcome, modes: dict[str, int]) -> list[C.Claim]:
             q = modes["d_to_e_alert"]
             gc = grid_controller(P, layout, pair.controller, q)
             ga = grid_attacker(P, layout, gc, pair.attacker, q)
-            out.append(C.check_high_alert(world, gc, ga, danger, goal, pair.name, "high alert"))
+            tv = _tie_values(outcome, pair)
+            eff = grid_attack_effect(P, layout, gc, pair.attacker, tv, q) if tv is not None else None
+            out.append(C.check_high_alert(world, gc, ga, danger, goal, pair.name, "high alert", effect=eff))
     return out
+
+
+def _tie_values(outcome: Outcome, pair: StrategyPair) -> NDArray[np.float64] | None:
+    """Values that decide whether an attacker's deviation matters: the exact game values for the
+    exact optimal pair (its choice among equally good actions is the solver's, arbitrary); None
+    (every deviation counts) for the other pairs."""
+    return outcome.exact.lower if pair is outcome.exact else None
 
 
 # -- figures --------------------------------------------------------------------------------------
@@ -284,13 +298,15 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
         q = qs[m.key]
         gc = grid_controller(P, layout, pair.controller, q)
         ga = grid_attacker(P, layout, gc, pair.attacker, q)
+        tv = _tie_values(outcome, pair)
+        idle = grid_attack_effect(P, layout, gc, pair.attacker, tv, q) <= 1e-9 if tv is not None else None
         title = f"{m.title} (q={q})"
         if values:
             draw_values(ax, grid_values(P, layout, pair.lower, q), world=world, colorbar_label="certified value",
                         cmap=light_cmap())
-            draw_strategy(ax, gc, ga, title=title)
+            draw_strategy(ax, gc, ga, title=title, indifferent=idle)
         else:
-            draw_strategy(ax, gc, ga, world=world, title=title, legend=i == n - 1)
+            draw_strategy(ax, gc, ga, world=world, title=title, legend=i == n - 1, indifferent=idle)
         if m.key in path_for:
             draw_path(ax, path_for[m.key].cells)
     fig.suptitle(pair.name, fontsize=10)
@@ -350,7 +366,8 @@ def _draw_all(outcome: Outcome, out: Path, modes: list[PanelMode], qs: dict[str,
             + "; ".join(f"{m.title}: q={qs[m.key]} after the word "
                         f"{' '.join('{' + ','.join(sorted(l)) + '}' for l in m.word) or '(empty)'}" for m in modes) + ".",
             "Black arrows: the controller's action; red arrows: the attacker's executed action where it differs from "
-            "the controller's (no red arrow: no attack).",
+            "the controller's (no red arrow: no attack). For the exact optimal pair, pale red arrows are deviations that "
+            "do not change the game value (the solver's arbitrary choice among equally good actions).",
         ), (), tuple(figs)))
 
         # exact vs learned value maps and their difference (initial mode)
@@ -778,34 +795,93 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     return tuple(pairs), curve, time.perf_counter() - t0, info
 
 
-def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6) -> StormCheck:
+STORM_PRECISION = 1e-8
+"""Absolute precision of Storm's interval iteration (sound; agreement is judged at 1e-6)."""
+STORM_TIMEOUT = 60.0
+"""Default seconds one Storm check may take (budgets set their own)."""
+
+
+def _call_with_timeout(fn: Callable[..., Any], args: tuple[Any, ...], seconds: float) -> tuple[str, Any]:
+    """Run ``fn(*args)`` in a forked child process; ``("ok", result)``, ``("error", message)``
+    or ``("timeout", None)``. The child is killed on timeout (Storm's model checking cannot be
+    interrupted from Python)."""
+    import multiprocessing as mp
+
+    try:
+        ctx = mp.get_context("fork")
+    except ValueError:  # pragma: no cover - no fork (not Linux): run inline
+        try:
+            return "ok", fn(*args)
+        except Exception as exc:
+            return "error", f"{type(exc).__name__}: {exc}"
+    recv, send = ctx.Pipe(duplex=False)
+
+    def child() -> None:
+        try:
+            send.send(("ok", fn(*args)))
+        except BaseException as exc:  # reported to the parent
+            send.send(("error", f"{type(exc).__name__}: {exc}"))
+
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+    try:
+        if recv.poll(seconds):
+            return recv.recv()
+        return "timeout", None
+    except EOFError:
+        return "error", f"the Storm process ended without a result (exit code {proc.exitcode})"
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join(5)
+        recv.close()
+
+
+def _storm_values(product, controller, text, precision=STORM_PRECISION):
+    from verify.storm_bridge import check_controller
+
+    r = check_controller(product, controller, text, precision=precision)
+    return np.asarray(r.values), np.asarray(r.checked), float(r.check_seconds)
+
+
+def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
+                 timeout: float = STORM_TIMEOUT) -> StormCheck:
     """Hand Storm the MDP induced by each controller with the original LTL formula and compare
-    its Pmin with secplan's certified value at every state with the automaton initial."""
+    its Pmin with secplan's certified values at every state with the automaton initial. Each
+    Storm call runs in a child process and gets ``timeout`` seconds."""
     text = getattr(problem.objective, "text", None)
     if not text:
         return StormCheck("skipped", "the objective is a HOA automaton, not a formula Storm can read")
-    try:
-        from verify.storm_bridge import check_controller
-    except ImportError as exc:
-        return StormCheck("skipped", f"Storm bridge unavailable ({exc})")
-    worst, names, secs, states = 0.0, [], 0.0, 0
+    import importlib.util
+
+    if importlib.util.find_spec("stormpy") is None:
+        return StormCheck("skipped", "stormpy is not installed")
+    worst, names, secs, states, notes = 0.0, [], 0.0, 0, []
     for pair in pairs:
-        try:
-            r = check_controller(problem.product, pair.controller, text)
-        except ImportError as exc:
-            return StormCheck("skipped", f"stormpy is not installed ({exc})")
-        except Exception as exc:  # a cross-check: Storm's failure is reported, not fatal
-            return StormCheck("failed", f"{pair.name}: {type(exc).__name__}: {exc}")
-        chk = np.asarray(r.checked)
-        d = float(np.max(np.abs(np.asarray(r.values)[chk] - np.asarray(pair.lower)[chk]))) if chk.any() else 0.0
+        status, res = _call_with_timeout(_storm_values, (problem.product, pair.controller, text), timeout)
+        if status == "timeout":
+            notes.append(f"{pair.name}: Storm did not finish within {timeout:g} s")
+            continue
+        if status == "error":  # a cross-check: Storm's failure is reported, not fatal
+            notes.append(f"{pair.name}: {res}")
+            continue
+        values, chk, t = res
+        d = float(np.max(np.abs(values[chk] - np.asarray(pair.lower)[chk]))) if chk.any() else 0.0
         worst = max(worst, d)
         names.append(pair.name)
-        secs += float(r.check_seconds)
+        secs += t
         states = int(chk.sum())
+    if not names:
+        timed_out = all("did not finish" in n for n in notes)
+        return StormCheck("timed out" if timed_out else "failed", "; ".join(notes))
     status = "agrees" if worst <= tol else "disagrees"
-    return StormCheck(status, f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
-                      f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
-                      f"(automaton initial): max difference {worst:.2e} (Storm check {secs:.1f} s)", worst)
+    detail = (f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
+              f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
+              f"(automaton initial): max difference {worst:.2e} (Storm check {secs:.1f} s)")
+    if notes:
+        detail += "; not checked: " + "; ".join(notes)
+    return StormCheck(status, detail, worst)
 
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
@@ -829,7 +905,8 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
         learned, curve, secs["learning and evaluations"], extra["learning"] = _learn(
             problem, budget, seeds, seed, Path(runs_dir) if runs_dir is not None else None, progress)
     t1 = time.perf_counter()
-    storm = _storm_check(problem, [exact] + list(learned[:1]))
+    storm = _storm_check(problem, [exact] + ([surrogate] if surrogate else []) + list(learned[:1]),
+                         timeout=budget.storm_timeout)
     secs["Storm cross-check"] = time.perf_counter() - t1
     return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, storm, secs,
                    tuple(range(seeds)), extra)

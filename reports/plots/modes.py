@@ -33,6 +33,9 @@ __all__ = [
     "grid_controller",
     "grid_attacker",
     "grid_values",
+    "row_values",
+    "attack_effect",
+    "grid_attack_effect",
     "IntendedPath",
     "intended_path",
 ]
@@ -104,6 +107,51 @@ def grid_values(product, layout: GridLayout, values: NDArray[np.float64], q: int
     out = np.full(n.shape, np.nan)
     ok = n >= 0
     out[ok] = np.asarray(values, dtype=np.float64)[n[ok]]
+    return out
+
+
+def row_values(product, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Expected successor value of every product row: sum_e p(e) values[successor(e)]."""
+    ec = np.repeat(np.arange(product.num_choices), np.diff(product.entry_start))
+    return np.bincount(ec, weights=np.asarray(product.probability) * np.asarray(values)[product.successor],
+                       minlength=product.num_choices)
+
+
+def attack_effect(product, state: int, no_attack: int, chosen: int, rv: NDArray[np.float64]) -> float:
+    """How much the attacker's ``chosen`` local choice at product ``state`` lowers the value
+    compared with ``no_attack`` (the controller's own action), under row values ``rv``."""
+    r0 = int(product.row_start[state])
+    return float(rv[r0 + no_attack] - rv[r0 + chosen])
+
+
+def grid_attack_effect(product, layout: GridLayout, controller: NDArray[np.int64], attacker: NDArray[np.int64],
+                       values: NDArray[np.float64], q: int) -> NDArray[np.float64]:
+    """Per cell in mode ``q``: the value without attack minus the value of the attacker's chosen
+    action (``values`` over product states, e.g. the exact game values). 0 where the attacker
+    does not deviate or is indifferent; NaN where there is no attacker state.
+
+    Examples
+    --------
+    >>> from models.grid import GridWorld, compile_grid
+    >>> from verify.automaton import DRA
+    >>> from verify.product import build_product
+    >>> gg = compile_grid(GridWorld((1, 2)))
+    >>> P = build_product(gg.game, DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, 0)),
+    ...                   initial=np.arange(gg.game.num_states))
+    >>> v = np.zeros(P.num_states); v[P.index.encode(gg.layout.controller_state((0, 1)), 0)] = 1.0
+    >>> nat = P.owner == 2; v[nat] = row_values(P, v)[P.row_start[:-1][nat]]  # Pr(next cell is (0, 1))
+    >>> east = np.where(P.owner == 0, 2, -1); west = np.where(P.owner == 1, 3, -1)
+    >>> grid_attack_effect(P, gg.layout, grid_controller(P, gg.layout, east, 0), west, v, 0).round(2).tolist()
+    [[0.8, 0.8]]
+    """
+    rv = row_values(product, values)
+    cs = layout.cell_state
+    out = np.full(cs.shape, np.nan)
+    for r, c in zip(*np.nonzero((cs >= 0) & (controller >= 0))):
+        a = int(controller[r, c])
+        n = int(product.index.table[layout.num_cells + 4 * int(cs[r, c]) + a, q])
+        if n >= 0:
+            out[r, c] = attack_effect(product, n, a, int(attacker[n]), rv)
     return out
 
 

@@ -19,10 +19,12 @@ from numpy.typing import NDArray
 
 from models.grid import DELTA
 
-__all__ = ["arrow_field", "draw_arrows", "draw_strategy", "draw_path", "CONTROLLER_COLOUR", "ATTACKER_COLOUR"]
+__all__ = ["arrow_field", "draw_arrows", "draw_strategy", "draw_path", "CONTROLLER_COLOUR", "ATTACKER_COLOUR",
+           "INDIFFERENT_COLOUR"]
 
 CONTROLLER_COLOUR = "black"
 ATTACKER_COLOUR = "red"
+INDIFFERENT_COLOUR = "#f2b8b8"
 
 
 def arrow_field(actions: NDArray[np.int64]) -> tuple[NDArray[np.float64], ...]:
@@ -80,14 +82,18 @@ def draw_strategy(
     title: str | None = None,
     deviations_only: bool = True,
     legend: bool = True,
+    indifferent: NDArray[np.bool_] | None = None,
 ):
     """Controller arrows (black) and, where the attacker's executed action differs from the
     controller's, attacker arrows (red, drawn from the cell centre, shorter). With a ``world``
     the cells and labels are drawn underneath (``reports.plots.grid.draw_grid``, with its legend
     when ``legend``). Returns ``ax``.
 
-    ``ax.secplan_quivers`` holds the quivers as ``{"controller": Q, "attacker": Q}`` so that
-    tests can read the arrows back.
+    ``indifferent`` (rows x columns, bool) marks deviations that do not change the value; they
+    are drawn pale (``INDIFFERENT_COLOUR``) in a layer of their own.
+
+    ``ax.secplan_quivers`` holds the quivers as ``{"controller": Q, "attacker": Q,
+    "indifferent": Q}`` so that tests can read the arrows back.
 
     Examples
     --------
@@ -109,6 +115,11 @@ def draw_strategy(
         att = np.asarray(attacker).copy()
         if deviations_only:
             att[(att == controller) | (controller < 0)] = -1
+        if indifferent is not None:
+            pale = np.where(np.asarray(indifferent, dtype=bool), att, -1)
+            att = np.where(np.asarray(indifferent, dtype=bool), -1, att)
+            quivers["indifferent"] = draw_arrows(ax, pale, INDIFFERENT_COLOUR, length=0.45, pivot="tail",
+                                                 label="attacker (no effect on the value)")
         quivers["attacker"] = draw_arrows(ax, att, ATTACKER_COLOUR, length=0.45, pivot="tail", label="attacker")
     ax.secplan_quivers = quivers
     if title:

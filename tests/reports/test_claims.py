@@ -167,3 +167,32 @@ def test_round_stats_of_a_reversing_attacker_on_a_corridor():
     assert st["outside_d_rate"] == pytest.approx(1.0)  # (0,0) is not in d
     assert st["grid_occupancy"].tolist() == [[pytest.approx(1.0), 0.0]]
     assert st["win_probability"] == 0.0 and st["bottom_sccs"] == 1
+
+
+def test_deviation_that_does_not_change_the_value_is_not_acting(seen_b):
+    """On a 3 x 3 grid with value 1 everywhere, pushing west changes nothing: the deviation is
+    counted only without values."""
+    from reports.plots.modes import grid_attack_effect, grid_controller
+
+    gg, P = seen_b
+    st = _strategy(P, gg, lambda cell, q: E if q == 0 else S)
+    p = intended_path(P, gg.world, gg.layout, st, (0, 0), 0, (2, 2))
+    att = np.where(P.owner == Owner.ATTACKER, W, -1)
+    flat = np.ones(P.num_states)
+    assert attacker_acts_along(P, gg.layout, p, att) == [True, True, True, True]
+    assert attacker_acts_along(P, gg.layout, p, att, flat) == [False] * 4
+    # value 1 only at (0,2): an attack (push west) from (0,1) under E costs 0.8 of it
+    v = np.zeros(P.num_states)
+    for q in (0, 1):
+        v[P.index.encode(gg.layout.controller_state((0, 2)), q)] = 1.0
+    nat = P.owner == Owner.NATURE
+    from reports.plots.modes import row_values
+
+    v[nat] = row_values(P, v)[P.row_start[:-1][nat]]
+    gc = grid_controller(P, gg.layout, st, 0)
+    eff = grid_attack_effect(P, gg.layout, gc, att, v, 0)
+    assert eff[0, 1] == pytest.approx(0.8) and eff[1, 1] == pytest.approx(0.0)
+    c = check_high_alert(gg.world, gc, np.full((3, 3), W), [(2, 0)], [(0, 2)], "x", "m", effect=eff)
+    # all 9 cells deviate (E vs W); only those where the push costs value count as acting
+    n = int(np.sum(eff > 1e-9))
+    assert 1 <= n < 9 and c.numbers["attacked"] == n and c.numbers["indifferent_deviations"] == 9 - n

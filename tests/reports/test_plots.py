@@ -110,3 +110,15 @@ def test_learning_curve_band_and_scatter():
     pts = ax.collections[0].get_offsets()
     assert np.asarray(pts).tolist() == [[0.2, 0.1], [1.0, 0.9]]
     plt.close(fig)
+
+
+def test_indifferent_deviations_get_their_own_pale_layer():
+    ctrl = np.array([[2, 2, 1]])
+    att = np.array([[3, 2, 0]])  # deviations at (0,0) and (0,2); (0,1) is no attack
+    idle = np.array([[False, False, True]])
+    fig, ax = plt.subplots()
+    draw_strategy(ax, ctrl, att, indifferent=idle)
+    qa, qi = ax.secplan_quivers["attacker"], ax.secplan_quivers["indifferent"]
+    assert list(zip(qa.X, qa.Y, qa.U, qa.V)) == [(0.0, 0.0, -1.0, 0.0)]
+    assert list(zip(qi.X, qi.Y, qi.U, qi.V)) == [(2.0, 0.0, 0.0, -1.0)]
+    plt.close(fig)
