@@ -14,7 +14,7 @@ Figures (limits from the issue):
      (``resource.getrusage``) at most 8 GB.
 
 Run:  python benchmarks/solver.py [--skip-large] [--skip-anneal] [--cases surveillance sequence]
-                                 [--ids paper reference] [--backend own|spot]
+                                 [--ids paper reference] [--backend own|spot] [--storm]
 Times are single wall-clock runs (``time.perf_counter``) on a shared machine.
 """
 
@@ -78,6 +78,8 @@ def main(argv=None) -> int:
     ap.add_argument("--backend", choices=["own", "spot"], default="own",
                     help="LTL translator for the case studies' DRAs (the surrogate depends on where the DRA puts its marks)")
     ap.add_argument("--ids", nargs="*", default=["paper", "reference"])
+    ap.add_argument("--storm", action="store_true",
+                    help="cross-check L and U of the optimal strategies with Storm (original LTL formula, induced MDPs)")
     args = ap.parse_args(argv)
 
     from verify.evaluation import evaluate_controller
@@ -101,6 +103,18 @@ def main(argv=None) -> int:
             n0 = int(P.index.encode(int(P.game.initial[0]), int(P.dra.initial)))
             line("   value at the initial state", float(sol.values[n0]), "")
             grid_print("value from every cell (automaton initial):", cell_grid(prob, sol.values))
+            if args.storm:
+                from verify.storm_bridge import check_attacker, check_controller
+
+                t = time.perf_counter()
+                sc = check_controller(P, sol.controller, prob.objective.text)
+                sa = check_attacker(P, sol.attacker, prob.objective.text)
+                m = sc.checked & sa.checked
+                line("   Storm: max |Pmin(phi) vs optimal controller - L| (automaton initial)",
+                     float(np.max(np.abs(sc.values[m] - sol.lower[m]))), "", 1e-8)
+                line("   Storm: max |Pmax(phi) vs optimal attacker - U| (automaton initial)",
+                     float(np.max(np.abs(sa.values[m] - sol.upper[m]))), "", 1e-8)
+                print(f"   ({int(m.sum())} product states checked, {time.perf_counter() - t:.1f} s)")
 
             # 2. the surrogate at the paper's discounts: its greedy controller, judged exactly
             t = time.perf_counter()
