@@ -83,6 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", metavar="PLAYER", default=None)
     p.add_argument("--budget", choices=["quick", "paper"], default="quick")
     p.add_argument("--seeds", type=int, default=None, help="learning seeds (default: by budget)")
+    p.add_argument("--backend", choices=["own", "spot"], default="own", help="LTL translator for phi_win (default: own)")
     p.add_argument("--out", metavar="DIR", required=True)
 
     p = sub.add_parser("ids-analysis", help="false-alarm rate of a window IDS without attacker")

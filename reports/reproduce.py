@@ -126,13 +126,17 @@ class StrategyPair:
 
 @dataclass(frozen=True, eq=False)
 class LearningCurve:
-    """Certified value (at the initial product state) of the greedy controller at checkpoints.
+    """Certified value of the greedy controller at checkpoints.
 
-    ``certified`` and ``estimate`` have shape (seeds, checkpoints)."""
+    ``certified`` and ``estimate`` (the learner's own V) are at the model's initial state,
+    ``mean_certified`` and ``mean_estimate`` are means over the controller's game states with the
+    automaton initial (every cell of a grid); all have shape (seeds, checkpoints)."""
 
     episodes: NDArray[np.int64]
     certified: NDArray[np.float64]
     estimate: NDArray[np.float64]
+    mean_certified: NDArray[np.float64] | None = None
+    mean_estimate: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
@@ -393,14 +397,25 @@ def _draw_all(outcome: Outcome, out: Path, modes: list[PanelMode], qs: dict[str,
 
     figs = []
     if outcome.curve is not None and outcome.curve.episodes.size:
-        fig, ax = plt.subplots(figsize=(6, 3.8))
-        draw_learning_curve(ax, outcome.curve.episodes, outcome.curve.certified,
-                            exact=float(outcome.exact.lower[_init(prob)]), estimate=outcome.curve.estimate,
-                            title="learning curve at the initial state")
+        cv = outcome.curve
+        two = cv.mean_certified is not None
+        fig, axes = plt.subplots(1, 2 if two else 1, figsize=(11 if two else 6, 3.8), squeeze=False,
+                                 layout="constrained")
+        draw_learning_curve(axes[0, 0], cv.episodes, cv.certified, exact=float(outcome.exact.lower[_init(prob)]),
+                            estimate=cv.estimate, title="at the initial state")
+        if two:
+            g = prob.model.game
+            cs = np.flatnonzero(np.asarray(g.owner) == Owner.CONTROLLER)
+            n = P.index.table[cs, int(P.dra.initial)]
+            exact_mean = float(np.mean(outcome.exact.lower[n[n >= 0]]))
+            draw_learning_curve(axes[0, 1], cv.episodes, cv.mean_certified, exact=exact_mean, estimate=cv.mean_estimate,
+                                title="mean over all starting states (cells), automaton initial",
+                                ylabel="mean certified value")
         save_figure(fig, figdir / "learning_curve.png")
         figs.append(Figure("figures/learning_curve.png", "Certified worst-case value (exact evaluation) of the greedy "
-                           "controller at each checkpoint, at the model's initial state: mean over seeds with the "
-                           "min-max band; dashed: the exact game value; dotted: the learner's own Q estimate."))
+                           "controller at each checkpoint, at the model's initial state and averaged over every "
+                           "starting state (cell): mean over seeds with the min-max band; dashed: the exact game "
+                           "value; dotted: the learner's own Q estimate."))
     if outcome.surrogate is not None and outcome.surrogate.estimate is not None:
         fig, ax = plt.subplots(figsize=(4.5, 4.2))
         draw_surrogate_vs_exact(ax, outcome.surrogate.estimate[ctrl_states], outcome.exact.lower[ctrl_states],
@@ -574,6 +589,7 @@ def _headline(outcome: Outcome) -> Table:
         ("objective phi_win", _objective_text(prob)),
         ("game states", prob.model.game.num_states),
         ("automaton states", P.dra.num_states),
+        ("LTL translator", outcome.extra.get("backend", "own")),
         ("product states", P.num_states),
         ("exact game value at the initial state", float(ex.lower[i0])),
         ("exact: lower / upper bound", f"{ex.lower[i0]:.6f} / {(ex.upper if ex.upper is not None else ex.lower)[i0]:.6f}"),
@@ -768,6 +784,8 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     cell_state = problem.model.grid.layout.cell_state if problem.model.grid is not None else None
     text = getattr(problem.objective, "text", None)
     pairs, cert_curve, est_curve, run_seeds, marks = [], [], [], [], np.zeros(0, dtype=np.int64)
+    mean_cert, mean_est = [], []
+    ctrl_states = np.flatnonzero(np.asarray(problem.model.game.owner) == Owner.CONTROLLER)
     t0 = time.perf_counter()
     t_learn = 0.0
     with tempfile.TemporaryDirectory() as tmp:
@@ -780,6 +798,8 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
             marks = np.asarray(res.curve["episodes"], dtype=np.int64)
             cc = np.asarray(res.curve["certified"], dtype=float)[:, g0]
             ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
+            mean_cert.append(np.nanmean(np.asarray(res.curve["certified"], dtype=float)[:, ctrl_states], axis=1))
+            mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
             cert = certify(P, res.controller, res.attacker)
             pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
                                       res.estimate, cert.upper_eval.strategy))
@@ -789,7 +809,7 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
             if progress:
                 progress(f"learned, seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state "
                          f"({res.seconds_learning:.1f} s of minimax-Q)")
-    curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve))
+    curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve), np.array(mean_cert), np.array(mean_est))
     info = {"config": cfg.to_dict(), "seeds": run_seeds, "seconds_minimax_q": t_learn,
             "runs": [f"runs/seed-{k}" for k in range(seeds)] if runs_dir is not None else None}
     return tuple(pairs), curve, time.perf_counter() - t0, info
@@ -914,7 +934,7 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
 
 def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | None = None,
               controller: str | None = None, budget: str = "quick", seeds: int | None = None, seed: int = 0,
-              progress: Callable[[str], None] | None = None) -> ReproduceResult:
+              backend: str = "own", progress: Callable[[str], None] | None = None) -> ReproduceResult:
     """Run the whole pipeline for ``model`` and write the report folder ``out``.
 
     Raises
@@ -932,13 +952,15 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
     out = Path(out)
     ns = argparse.Namespace(model=model, ids=ids, formula=formula, automaton=None, controller=controller)
     t1 = time.perf_counter()
-    problem = load_problem(ns)
+    problem = load_problem(ns, backend=backend)
     t_load = time.perf_counter() - t1
     outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs")
     outcome.seconds["model, translation and product"] = t_load
     outcome.seconds.update({k: outcome.seconds.pop(k) for k in list(outcome.seconds) if k != "model, translation and product"})
     t2 = time.perf_counter()
     manifest = _manifest(outcome, model, ids, formula, budget, seed)
+    manifest["command"]["backend"] = backend
+    outcome.extra["backend"] = backend
     report, claims = build_report(outcome, out, manifest)
     paths = write_report(out, report)
     total = time.perf_counter() - t0

@@ -24,6 +24,7 @@ def run(args: argparse.Namespace) -> int:
         controller=args.controller,
         budget=args.budget,
         seeds=args.seeds,
+        backend=getattr(args, "backend", "own"),
         progress=progress,
     )
     o = res.outcome
