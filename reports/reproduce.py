@@ -481,6 +481,8 @@ def _round_stats(problem, lr: C.LongRun) -> dict[str, Any]:
     if "d" in world.label_names:
         outside = np.array(["d" not in world.label((int(r), int(c))) for r, c in cells])
         out["outside_d_rate"] = float(np.sum(w * outside))
+    out["label_rates"] = {l: float(np.sum(w * np.array([l in world.label((int(r), int(c))) for r, c in cells])))
+                          for l in world.label_names}
     return out
 
 
@@ -530,14 +532,20 @@ def _extreme_section(outcome: Outcome, out: Path, qs: dict[str, int], modes: lis
     paras.append(
         f"Under {who[0]} and {who[1]}, the play from the initial state ends in one of {st['bottom_sccs']} "
         f"bottom strongly connected components of the resulting Markov chain ({acc} of them accepting); "
-        f"Pr(phi_win) = {st['win_probability']:.6f}, which recomputes the value from the chain.")
+        f"Pr(phi_win) = {st['win_probability']:.6f}, which recomputes the value from the chain."
+        + (" No bottom component is accepting, so almost every run satisfies neither phi_ids (the intrusion "
+           "detector never fires) nor phi_task." if acc == 0 else ""))
     if "attack_rate" in st:
         bits = [f"the attacker attacks in {st['attack_rate']:.1%} of the rounds",
                 f"an anomaly occurs in {st['anomaly_rate']:.1%} of them"]
         if "outside_d_rate" in st:
             bits.append(f"the robot is outside the safe region d in {st['outside_d_rate']:.1%} of them")
-        paras.append("In the long run " + ", ".join(bits) + f"; the automaton modes of the bottom components are "
-                     f"{', '.join(map(str, st['modes']))}.")
+        bits = [b.replace(" of the rounds", "").replace(" of them", "") for b in bits]
+        rates = st.get("label_rates", {})
+        if rates:
+            bits.append("it is in a cell labelled " + ", ".join(f"{l} in {r:.2%}" for l, r in sorted(rates.items())))
+        paras.append("In the long run " + ", ".join(bits) + f" of the rounds; the automaton modes of the bottom "
+                     f"components are {', '.join(map(str, st['modes']))}.")
     if which == 0:
         paras.append("Because every controller is optimal in the worst case here, the route and behaviour claims below "
                      "are judged on the surrogate-greedy and the learned strategies as well as on the exact solver's; "
