@@ -147,7 +147,6 @@ class Arena:
         ent = np.flatnonzero(live)
         erow = entry_row[ent]
         npos = np.bincount(erow, minlength=R)
-        rows = np.flatnonzero(allowed)
         need_row = allowed & (npos > 1)
         row_node = np.full(R, -1, dtype=np.int64)
         row_node[need_row] = N + np.arange(int(need_row.sum()))
@@ -176,7 +175,6 @@ class Arena:
         src_a = np.concatenate(src).astype(np.int64)
         dst_a = np.concatenate(dst).astype(np.int64)
         lab_a = np.concatenate(lab).astype(np.int64)
-        del rows
         order = np.argsort(src_a, kind="stable")
         self.esrc, self.edst, self.edge_row = src_a[order], dst_a[order], lab_a[order]
         self.succ_ptr = np.concatenate([[0], np.cumsum(np.bincount(self.esrc, minlength=V))]).astype(np.int64)
