@@ -87,3 +87,20 @@ def test_solve_problem_in_process_matches_the_case_study_value():
     assert out["status"] == "certified" and out["certified_states"] == out["product_states"]
     assert out["value"] == 0.0
     assert np.all(np.asarray(out["cell_values"]) == 0.0)
+
+
+@pytest.mark.skipif(not __import__("tests.conftest", fromlist=["HAS_STORMPY"]).HAS_STORMPY, reason="stormpy is not installed")
+def test_surveillance_attacker_strategy_holds_every_controller_to_zero_in_storm():
+    """Independent of our solver's arithmetic: Storm's Pmax of the original LTL formula in the
+    MDP left by the solver's attacker strategy is 0 from every cell (automaton initial)."""
+    import argparse
+
+    from reports.commands._common import load_problem
+    from verify.solvers import solve_game
+    from verify.storm_bridge import check_attacker
+
+    problem = load_problem(argparse.Namespace(model="surveillance", ids="paper", controller=None, formula=None, automaton=None))
+    sol = solve_game(problem.product)
+    st = check_attacker(problem.product, sol.attacker, problem.objective.text)
+    assert st.checked.sum() >= 63
+    assert np.max(st.values[st.checked]) <= 1e-9
