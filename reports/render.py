@@ -237,7 +237,7 @@ def render_csv(table: Table) -> str:
             elif isinstance(v, (bool, np.bool_)):
                 row.append("true" if v else "false")
             elif isinstance(v, (float, np.floating)):
-                row.append(repr(float(v)))
+                row.append(repr(float(v) + 0.0))  # + 0.0: no "-0.0"
             else:
                 row.append(str(v))
         w.writerow(row)

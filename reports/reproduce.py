@@ -87,7 +87,7 @@ BUDGETS: dict[str, Budget] = {
     # quick: the whole `reproduce surveillance` in well under 3 minutes on a 2-core machine
     "quick": Budget("quick", episodes=2**14, steps=2**9, seeds=3, checkpoints=8, storm_timeout=30.0),
     # the paper's budget (Section V): 2^19 episodes of 2^10 steps
-    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12, storm_timeout=600.0),
+    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12, storm_timeout=120.0),
 }
 
 

@@ -168,3 +168,35 @@ def test_prism_model_gets_the_same_report_without_grid_figures(tmp_path):
 def test_unknown_model_is_bad_input(tmp_path):
     r = _secplan("reproduce", "no-such-model", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "error" in r.stderr
+
+
+TINY = """name = "tiny"
+[grid]
+shape = [3, 4]
+slip = 0.2
+initial = [2, 0]
+[labels]
+g = [[0, 3]]
+x = [[1, 1]]
+[formulas]
+task = "GF g & G !x"
+"""
+
+
+def test_toml_grid_without_ids_gets_grid_figures_and_value_zero(tmp_path):
+    """Without an IDS the attacker executes any action unpunished, so it can walk the robot into
+    x (entered with probability 0.8 per try) from every cell: the value is 0 everywhere."""
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY)
+    out = tmp_path / "report"
+    r = _secplan("reproduce", str(spec), "--seeds", "1", "--out", str(out))
+    assert r.returncode == 0, r.stderr[-3000:]
+    rows = _rows(out)
+    assert len(rows) == 12
+    assert all(float(row["exact_value"]) == 0.0 for row in rows)
+    assert not any("-0.0" in v for row in rows for v in row.values())
+    names = {f.name for f in (out / "figures").glob("*.png")}
+    assert {"strategy_exact.png", "strategy_learned.png", "why_value.png", "values_exact_vs_learned.png"} <= names
+    assert not any(n.startswith(("fig1", "fig2")) for n in names)
+    man = json.loads((out / "manifest.json").read_text())
+    assert man["claims"] == []  # the paper's claims are about the two case studies only
