@@ -709,8 +709,23 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
         sections.append(_claims_section(claims))
     sections += _draw_all(outcome, out, modes, qs)
     head = _headline(outcome)
-    intro = (f"secplan reproduce of {getattr(model, 'name', 'the model')}: exact solution of the product game, "
-             "minimax-Q learning, and exact (certified) evaluation of the learned strategies.",)
+    i0 = _init(prob)
+    summary = [f"secplan reproduce of {getattr(model, 'name', 'the model')}: exact solution of the product game, "
+               "minimax-Q learning, and exact (certified) evaluation of the learned strategies."]
+    line = (f"Exact game value at the initial state: {float(outcome.exact.lower[i0]):.6f} "
+            f"({'certified' if outcome.certified else 'not certified'}).")
+    if outcome.learned:
+        cert = np.array([p.lower[i0] for p in outcome.learned])
+        line += f" Learned controllers ({cert.size} seeds) certify {cert.mean():.6f} on average there."
+    if claims:
+        by_key: dict[str, list[C.Claim]] = {}
+        for c in claims:
+            by_key.setdefault(c.key, []).append(c)
+        line += " Paper claims: " + "; ".join(
+            f"{k}: holds for {sum(c.holds is True for c in cs)} of {len(cs)} strategy checks" for k, cs in by_key.items()
+        ) + " (details below)."
+    summary.append(line)
+    intro = tuple(summary)
     man = dict(manifest or {})
     man.setdefault("modes", {m.key: {"state": qs[m.key], "word": [sorted(l) for l in m.word]} for m in modes})
     man.setdefault("claims", [{"key": c.key, "strategy": c.strategy, "holds": c.holds, "numbers": c.numbers}
