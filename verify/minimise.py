@@ -11,6 +11,8 @@
   C ⊇ S; then pairs that are *alive* (accept some but not all cycles) in disjoint sets of SCCs
   are merged into one pair. This lets weak (obligation) disjuncts and disjuncts that exclude
   each other share one pair.
+* :func:`clear_dead_marks_tables` (the last step of :func:`minimise`) removes the marks of pair
+  i inside every SCC where pair i accepts no cycle.
 * :func:`minimise` applies these, then merges states by the coarsest bisimulation that
   respects marks: states q, q' are equivalent iff for every letter their edges carry the same
   marks and lead to equivalent states (Moore's partition refinement on the letter table). Runs of
@@ -31,7 +33,7 @@ from scipy.sparse.csgraph import connected_components
 
 from .automaton import DRA, AutomatonError, fin_bit, inf_bit
 
-__all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables", "normalise_scc_tables"]
+__all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables", "normalise_scc_tables", "clear_dead_marks_tables"]
 
 
 def _rebuild(dra: DRA, dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int | None = None) -> DRA:
@@ -326,7 +328,38 @@ def minimise_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs:
     if t[0].shape[0] < n0:
         # merging states can make more marks transient and more pairs redundant: once more
         t = _quotient_best(*drop_pairs_tables(*normalise_scc_tables(*t)))
-    return t
+    return clear_dead_marks_tables(*t)
+
+
+def clear_dead_marks_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:
+    """Remove the marks that cannot matter: those of edges between SCCs, and those of pair i on
+    the edges of an SCC in which pair i accepts no cycle (no B_i edge inside a part of the SCC
+    free of C_i). A run's verdict for pair i depends only on the marks inside the SCC it ends
+    in, and in such an SCC pair i rejects with or without its marks, so the language is
+    unchanged. Fewer C marks matter for the discounted surrogate of Prop. 1 (Bozkurt et al.),
+    which discounts every C edge by gamma_C: on the task-sequence case study the bisimulation
+    quotient's "reject" marks on a long-lived SCC drove the surrogate value to about 0."""
+    if num_pairs == 0:
+        return dst, np.zeros_like(marks), initial, num_pairs
+    n, L = dst.shape
+    scc = _scc(dst)
+    src_all = np.repeat(np.arange(n), L)
+    dst_all = dst.ravel()
+    m_all = marks.ravel().copy()
+    internal = scc[src_all] == scc[dst_all]
+    m_all[~internal] = 0
+    n_scc = int(scc.max()) + 1
+    for i in range(num_pairs):
+        fin = (m_all >> (2 * i)) & 1 != 0
+        inf = (m_all >> (2 * i + 1)) & 1 != 0
+        sel = internal & ~fin
+        comp, _ = _components(n, src_all[sel], dst_all[sel])
+        good = sel & inf & (comp[src_all] == comp[dst_all])
+        alive = np.zeros(n_scc, dtype=bool)
+        alive[scc[src_all[good]]] = True
+        dead_edge = internal & ~alive[scc[src_all]]
+        m_all[dead_edge] &= ~(fin_bit(i) | inf_bit(i))
+    return dst, m_all.reshape(n, L), initial, num_pairs
 
 
 def _quotient_best(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int) -> Tables:

@@ -96,3 +96,25 @@ def test_minimise_reaches_the_minimal_dfa_of_a_safety_language():
                        np.array([[2, 2], [2, 2], [2, 2], [1, 1]]), 0, 1)
     m = minimise(a)
     assert m.num_states == 3
+
+
+def test_marks_of_pairs_dead_in_an_scc_are_cleared():
+    """State 0 loops on !p with C (a long-lived rejecting SCC), p leads to the accepting sink 1
+    (B loop). C on the loop of 0 cannot matter (pair 0 accepts no cycle there): it is removed,
+    the B loop stays, and the language (F p) is unchanged."""
+    import numpy as np
+
+    from verify.automaton import DRA, fin_bit, inf_bit
+    from verify.minimise import clear_dead_marks_tables, minimise
+
+    dst = np.array([[0, 1], [1, 1]])
+    marks = np.array([[fin_bit(0), 0], [inf_bit(0), inf_bit(0)]])
+    d, m, i, p = clear_dead_marks_tables(dst, marks, 0, 1)
+    assert m.tolist() == [[0, 0], [inf_bit(0), inf_bit(0)]]
+    a = DRA.from_table(("p",), dst, marks, 0, 1)
+    b = minimise(a)
+    for prefix, cycle in [([], [set()]), ([set()], [{"p"}]), ([{"p"}], [set()]), ([], [set(), {"p"}])]:
+        assert a.accepts_lasso(prefix, cycle) == b.accepts_lasso(prefix, cycle)
+    assert a.accepts_lasso([], [set()]) is False and a.accepts_lasso([{"p"}], [set()]) is True
+    tab_d, tab_m = b.tabulate([frozenset(), frozenset({"p"})])
+    assert not np.any(tab_m & fin_bit(0))
