@@ -30,6 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from models.io import write_atomic
+
 from .automaton import (
     DRA,
     MAX_ENUM_AP,
@@ -135,12 +137,8 @@ def to_hoa(dra: DRA, name: str | None = None) -> str:
 
 
 def save_hoa(dra: DRA, path: str | os.PathLike[str]) -> None:
-    """Write ``to_hoa(dra)`` to ``path`` atomically (temporary file in the same folder, then
-    ``os.replace``)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(to_hoa(dra), encoding="utf-8")
-    os.replace(tmp, path)
+    """Write ``to_hoa(dra)`` to ``path`` atomically (:func:`models.io.write_atomic`)."""
+    write_atomic(path, to_hoa(dra))
 
 
 # ---------------------------------------------------------------------------------------------
