@@ -19,7 +19,7 @@ Bozkurt, Wang, Pajic, ICRA 2021, Section V (the grid, slip 0.2, the letters).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from models.game import Owner
-from models.grid import ACTIONS, ANOMALY, DELTA
+from models.grid import ANOMALY
 
 from . import claims as C
 from .plots.modes import follow_word, grid_attack_effect, grid_attacker, grid_controller, grid_values, intended_path

@@ -38,7 +38,6 @@ from .automaton import (
     AutomatonError,
     Edge,
     fin_bit,
-    guard_mask,
     inf_bit,
     mask_cubes,
 )

@@ -13,7 +13,7 @@ from reports.claims import (
     check_long_path,
     check_right_lower,
 )
-from reports.plots.modes import IntendedPath, follow_word, intended_path
+from reports.plots.modes import IntendedPath, intended_path
 from verify.automaton import DRA
 from verify.product import build_product
 
