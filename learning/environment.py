@@ -59,8 +59,10 @@ def prune_marks(dst: NDArray[np.int64], marks: NDArray[np.int64], num_pairs: int
     """Acceptance marks that matter, on an automaton table ``(dst, marks)`` of shape (Q, L).
 
     Drops (a) every mark on an edge between two different strongly connected components of the
-    automaton graph (such an edge occurs at most once in a run) and (b) C_i on edges inside a
-    component without any B_i edge (a run that stays there fails pair i anyway). Neither changes
+    automaton graph (such an edge occurs at most once in a run) and (b) the marks of pair i inside
+    a component where pair i accepts no cycle (a run that stays there fails pair i anyway); this
+    is :func:`verify.minimise.clear_dead_marks_tables` on the table restricted to the game's
+    letters (our own translator already applies it to the full alphabet). Neither changes
     which runs are accepted -- the edges a run takes infinitely often lie in one component -- but
     fewer C edges mean fewer factors gamma_C in the surrogate of Prop. 1, whose values and
     greedy strategies then come much closer to the true ones (measured on the task-sequence case
@@ -74,26 +76,12 @@ def prune_marks(dst: NDArray[np.int64], marks: NDArray[np.int64], num_pairs: int
     >>> prune_marks(dst, marks, 1).tolist()
     [[0], [2]]
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import connected_components
+    from verify.minimise import clear_dead_marks_tables
 
     Q, L = dst.shape
-    out = np.array(marks, dtype=np.int64, copy=True)
     if Q == 0 or L == 0:
-        return out
-    src = np.repeat(np.arange(Q), L)
-    flat_dst = dst.ravel()
-    n, comp = connected_components(
-        csr_matrix((np.ones(src.size), (src, flat_dst)), shape=(Q, Q)), directed=True, connection="strong"
-    )
-    inside = comp[src] == comp[flat_dst]
-    m = out.ravel()
-    m[~inside] = 0  # (a) transient edges
-    for i in range(num_pairs):
-        has_b = np.zeros(n, dtype=bool)
-        has_b[comp[src[inside & ((m & inf_bit(i)) != 0)]]] = True
-        m[inside & ~has_b[comp[src]]] &= ~fin_bit(i)  # (b) C_i where B_i cannot recur
-    return m.reshape(Q, L)
+        return np.array(marks, dtype=np.int64, copy=True)
+    return clear_dead_marks_tables(np.asarray(dst), np.asarray(marks, dtype=np.int64), 0, num_pairs)[1]
 
 
 class UniformSource(Protocol):
