@@ -31,6 +31,7 @@ __all__ = [
     "Owner",
     "SILENT",
     "Game",
+    "SparseLayout",
     "GameBuilder",
     "GameValidationError",
     "step",
@@ -54,8 +55,38 @@ class GameValidationError(ValueError):
     """A game violates one of the rules of DESIGN §2; the message names the state (and choice)."""
 
 
+class SparseLayout:
+    """Sizes and index maps of Storm's sparse layout, derived from ``row_start`` (S+1,) and
+    ``entry_start`` (R+1,); shared by games, products and the MDPs built from them."""
+
+    row_start: NDArray[np.int64]
+    entry_start: NDArray[np.int64]
+
+    @property
+    def num_states(self) -> int:
+        return int(self.row_start.shape[0] - 1)
+
+    @property
+    def num_choices(self) -> int:
+        return int(self.row_start[-1])
+
+    @property
+    def num_entries(self) -> int:
+        return int(self.entry_start[-1])
+
+    @property
+    def choice_state(self) -> NDArray[np.int64]:
+        """The state that owns every choice (R,)."""
+        return np.repeat(np.arange(self.num_states, dtype=np.int64), np.diff(self.row_start))
+
+    @property
+    def entry_choice(self) -> NDArray[np.int64]:
+        """The choice of every entry (E,)."""
+        return np.repeat(np.arange(self.num_choices, dtype=np.int64), np.diff(self.entry_start))
+
+
 @dataclass(frozen=True, eq=False)
-class Game:
+class Game(SparseLayout):
     """An immutable turn-based stochastic game (see the module docstring for the layout).
 
     Attributes
@@ -116,27 +147,14 @@ class Game:
         return int(self.owner.shape[0])
 
     @property
-    def num_choices(self) -> int:
-        return int(self.row_start[-1])
-
-    @property
-    def num_entries(self) -> int:
-        return int(self.entry_start[-1])
-
-    @property
     def choice_state(self) -> NDArray[np.int64]:
-        """The state that owns every choice (R,)."""
+        """The state that owns every choice (R,) (cached)."""
         return self._choice_state
 
     @property
     def num_choices_of(self) -> NDArray[np.int64]:
         """Number of choices of every state (S,)."""
         return np.diff(self.row_start)
-
-    @property
-    def entry_choice(self) -> NDArray[np.int64]:
-        """The choice of every entry (E,)."""
-        return np.repeat(np.arange(self.num_choices, dtype=np.int64), np.diff(self.entry_start))
 
     def choices(self, state: int) -> range:
         """The rows of ``state``."""

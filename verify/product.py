@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
-from models.game import SILENT, Game
+from models.game import SILENT, Game, SparseLayout
 
 from .automaton import DRA
 
@@ -67,7 +67,7 @@ class ProductIndex:
 
 
 @dataclass(frozen=True, eq=False)
-class Product:
+class Product(SparseLayout):
     """The reachable product game, in the same sparse layout as :class:`models.game.Game`.
 
     Attributes
@@ -99,18 +99,6 @@ class Product:
     initial: NDArray[np.int64]
 
     @property
-    def num_states(self) -> int:
-        return int(self.owner.shape[0])
-
-    @property
-    def num_choices(self) -> int:
-        return int(self.row_start[-1])
-
-    @property
-    def num_entries(self) -> int:
-        return int(self.entry_start[-1])
-
-    @property
     def num_pairs(self) -> int:
         return self.dra.num_pairs
 
@@ -123,14 +111,6 @@ class Product:
     def letter(self) -> NDArray[np.int32]:
         """Letter index (into ``game.letters``, or SILENT) of every product entry."""
         return self.game.letter[self.base_entry]
-
-    @property
-    def choice_state(self) -> NDArray[np.int64]:
-        return np.repeat(np.arange(self.num_states, dtype=np.int64), np.diff(self.row_start))
-
-    @property
-    def entry_choice(self) -> NDArray[np.int64]:
-        return np.repeat(np.arange(self.num_choices, dtype=np.int64), np.diff(self.entry_start))
 
     def digest(self) -> str:
         """A SHA-256 of the product's structure and numbering (game digest, states, choices,

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.game import SILENT, Owner
+from models.game import SILENT, Owner, SparseLayout
 
 from .evaluation import validate_strategy
 from .product import Product
@@ -67,7 +67,7 @@ class StormBridgeError(ValueError):
 
 
 @dataclass(frozen=True, eq=False)
-class InducedMDP:
+class InducedMDP(SparseLayout):
     """The post-letter MDP of a fixed strategy, as plain arrays (Storm's layout).
 
     Attributes
@@ -90,18 +90,6 @@ class InducedMDP:
     node_letter: NDArray[np.int64]
     pre_state: NDArray[np.int64]
     labels: dict[str, NDArray[np.bool_]]
-
-    @property
-    def num_states(self) -> int:
-        return int(self.row_start.shape[0] - 1)
-
-    @property
-    def num_choices(self) -> int:
-        return int(self.row_start[-1])
-
-    @property
-    def num_entries(self) -> int:
-        return int(self.entry_start[-1])
 
 
 @dataclass(frozen=True, eq=False)

@@ -17,11 +17,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from models.game import SparseLayout
+
 __all__ = ["SparseMDP"]
 
 
 @dataclass(frozen=True, eq=False)
-class SparseMDP:
+class SparseMDP(SparseLayout):
     """An MDP: state ``s`` owns rows ``row_start[s]:row_start[s+1]``; row ``r`` owns entries
     ``entry_start[r]:entry_start[r+1]`` with ``successor``, ``probability`` and acceptance
     ``marks`` (bit 2i: C_i, bit 2i+1: B_i, as on product entries).
@@ -38,18 +40,6 @@ class SparseMDP:
     successor: NDArray[np.int64]
     probability: NDArray[np.float64]
     marks: NDArray[np.int64]
-
-    @property
-    def num_states(self) -> int:
-        return int(self.row_start.shape[0] - 1)
-
-    @property
-    def num_choices(self) -> int:
-        return int(self.row_start[-1])
-
-    @property
-    def num_entries(self) -> int:
-        return int(self.entry_start[-1])
 
     @staticmethod
     def from_rows(

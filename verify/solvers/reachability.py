@@ -33,13 +33,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.game import Owner
+from models.game import Owner, SparseLayout
 
 __all__ = ["ReachabilitySolution", "ArrayGame", "solve_reachability", "solve_safety"]
 
 
 @dataclass(frozen=True, eq=False)
-class ArrayGame:
+class ArrayGame(SparseLayout):
     """A bare game in the sparse layout with entry marks (what the evaluators read)."""
 
     owner: NDArray[np.int8]
@@ -51,22 +51,6 @@ class ArrayGame:
     num_pairs: int = 1
     index: Any = None
     game: Any = None
-
-    @property
-    def num_states(self) -> int:
-        return int(self.owner.shape[0])
-
-    @property
-    def num_choices(self) -> int:
-        return int(self.row_start[-1])
-
-    @property
-    def num_entries(self) -> int:
-        return int(self.entry_start[-1])
-
-    @property
-    def choice_state(self) -> NDArray[np.int64]:
-        return np.repeat(np.arange(self.num_states, dtype=np.int64), np.diff(self.row_start))
 
 
 @dataclass(frozen=True, eq=False)
