@@ -32,7 +32,6 @@ import hashlib
 import io
 import json
 import os
-import platform
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -40,10 +39,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from models.io import write_atomic
+from models.io import package_versions, write_atomic
 from verify.product import Product
 
-__all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint", "versions"]
+__all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint"]
 
 SCHEMA = "secplan.learning-checkpoint"
 SCHEMA_VERSION = 1
@@ -68,19 +67,6 @@ class Checkpoint:
     curve_estimate: NDArray[np.float64]
     curve_seconds: NDArray[np.float64]
     manifest: dict[str, Any]
-
-
-def versions() -> dict[str, str]:
-    """Versions of python, numpy, numba and secplan (for manifests)."""
-    from importlib import metadata
-
-    out = {"python": platform.python_version(), "numpy": np.__version__}
-    for name in ("numba", "secplan"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:  # pragma: no cover
-            out[name] = "unknown"
-    return out
 
 
 def _hoa(product: Product) -> str:
@@ -133,7 +119,7 @@ def save_checkpoint(
         "checkpoints": int(checkpoints),
         "seconds": float(seconds),
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "packages": versions(),
+        "packages": package_versions("secplan", "numpy", "numba"),
     }
     write_atomic(d / NPZ, buf.getvalue())
     write_atomic(d / MANIFEST, json.dumps(manifest, indent=2) + "\n")

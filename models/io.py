@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import tempfile
 
-__all__ = ["write_atomic"]
+__all__ = ["write_atomic", "package_versions"]
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
@@ -34,3 +34,25 @@ def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
         except OSError:
             pass
         raise
+
+
+def package_versions(*names: str) -> dict[str, str | None]:
+    """Python's version and the installed versions of ``names`` (distribution names; ``None``
+    when not installed), for run manifests.
+
+    Examples
+    --------
+    >>> v = package_versions("numpy", "no-such-package-xyz")
+    >>> sorted(v), v["no-such-package-xyz"] is None
+    (['no-such-package-xyz', 'numpy', 'python'], True)
+    """
+    import platform
+    from importlib import metadata
+
+    out: dict[str, str | None] = {"python": platform.python_version()}
+    for name in names:
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = None
+    return out

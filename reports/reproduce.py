@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from models.game import Owner
 from models.grid import ANOMALY
+from models.io import package_versions
 
 from . import claims as C
 from .plots.modes import follow_word, grid_attack_effect, grid_attacker, grid_controller, grid_values, intended_path
@@ -991,16 +992,8 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
 
 
 def _manifest(outcome: Outcome, model: str, ids: str, formula: str | None, budget: str, seed: int) -> dict[str, Any]:
-    import platform
-    from importlib import metadata
-
     prob = outcome.problem
-    versions = {}
-    for pkg in ("secplan", "numpy", "scipy", "matplotlib", "numba", "stormpy", "spot"):
-        try:
-            versions[pkg] = metadata.version(pkg if pkg != "spot" else "spottl")
-        except metadata.PackageNotFoundError:
-            versions[pkg] = None
+    versions = package_versions("secplan", "numpy", "scipy", "matplotlib", "numba", "stormpy", "spottl")
     try:
         from verify.hoa import to_hoa
 
@@ -1021,7 +1014,6 @@ def _manifest(outcome: Outcome, model: str, ids: str, formula: str | None, budge
         "storm": dataclass_dict(outcome.storm),
         "seconds": outcome.seconds,
         "versions": versions,
-        "python": platform.python_version(),
     }
 
 

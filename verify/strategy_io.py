@@ -38,7 +38,6 @@ import hashlib
 import io
 import json
 import os
-import platform
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,7 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from models.game import Owner
-from models.io import write_atomic
+from models.io import package_versions, write_atomic
 
 from .evaluation import validate_strategy
 from .product import Product
@@ -166,7 +165,7 @@ def write_strategy(
         "arrays": sorted(arrays),
         "source": source,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "packages": _versions(),
+        "packages": package_versions("secplan", "numpy", "scipy", "cvxpy", "highspy"),
         "extra": extra or {},
     }
     d.mkdir(parents=True, exist_ok=True)
@@ -182,17 +181,6 @@ def write_greedy(
     c, a = greedy_strategies(product, values)
     manifest.setdefault("source", "greedy")
     return write_strategy(directory, product, c, a, **manifest)
-
-
-def _versions() -> dict[str, str]:
-    from importlib import metadata
-
-    out = {"python": platform.python_version(), "numpy": np.__version__}
-    try:
-        out["secplan"] = metadata.version("secplan")
-    except metadata.PackageNotFoundError:  # pragma: no cover - running from a checkout
-        out["secplan"] = "unknown"
-    return out
 
 
 def load_strategy(directory: str | os.PathLike[str], product: Product | None = None) -> StrategyFile:
