@@ -35,7 +35,7 @@ def median_time(fn, runs: int) -> tuple[float, object]:
 
 
 def scaled_world(world, shape):
-    from models.grid import GridWorld
+    from secplan.models.grid import GridWorld
 
     R, C = shape
     r0, c0 = world.shape
@@ -62,13 +62,13 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-large", action="store_true")
     args = ap.parse_args(argv)
 
-    from models.game import Owner
-    from models.grid import compile_grid
-    from models.model import load_model
-    from verify.evaluation import certify, evaluate_attacker, evaluate_controller
-    from verify.product import build_product
-    from verify.strategy_io import greedy_strategies
-    from verify.translate import translate
+    from secplan.models.game import Owner
+    from secplan.models.grid import compile_grid
+    from secplan.models.model import load_model
+    from secplan.verify.evaluation import certify, evaluate_attacker, evaluate_controller
+    from secplan.verify.problem.product import build_product
+    from secplan.verify.problem.strategy_io import greedy_strategies
+    from secplan.verify.automata.translate import translate
 
     ok = True
     print(f"python {sys.version.split()[0]}, numpy {np.__version__}; medians of {args.runs} runs")
@@ -89,7 +89,7 @@ def main(argv=None) -> int:
 
     # -- 4: against Storm -------------------------------------------------------------------------
     if not args.skip_storm:
-        from verify.storm_bridge import check_controller
+        from secplan.verify.storm import check_controller
 
         for name in ("surveillance", "sequence"):
             mm = load_model(name)
@@ -132,7 +132,7 @@ def main(argv=None) -> int:
         ok &= line("3. 30 x 30 sequence: product + one strategy (L and U)", t3 - t1, "s", 60.0)
         ok &= line("3. peak memory (ru_maxrss)", rss, "GiB", 4.0)
         if not args.skip_storm:
-            from verify.storm_bridge import check_controller
+            from secplan.verify.storm import check_controller
 
             q0 = big.index.aut_state == d.initial
             t_ours, ev = median_time(lambda: evaluate_controller(big, sigma, states=q0), args.runs)

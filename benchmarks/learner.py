@@ -36,10 +36,9 @@ import time
 
 
 def _problem(case: str):
-    from reports.commands._common import load_problem
+    from secplan.verify.problem.problem import load_problem
 
-    ns = argparse.Namespace(model=case, ids="paper", controller=None, formula=None, automaton=None)
-    return load_problem(ns)
+    return load_problem(case)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -70,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
 
     import numpy as np
 
-    from learning import MinimaxQConfig, ProductEnvironment, new_values, run_fast, run_reference, stream_state
+    from secplan.learning import MinimaxQConfig, ProductEnvironment, new_values, run_fast, run_reference, stream_state
 
     prob = _problem(args.case)
     P = prob.product
@@ -130,9 +129,9 @@ def quality(args: argparse.Namespace) -> int:
 
     import numpy as np
 
-    from learning import Discounts, MinimaxQConfig
-    from learning.run import learn
-    from verify.solvers import solve_game
+    from secplan.learning import Discounts, MinimaxQConfig
+    from secplan.learning.run import learn
+    from secplan.verify.solvers import solve_game
 
     def triple(text):
         return None if text is None else Discounts(*[float(x) for x in text.split(",")])

@@ -44,20 +44,19 @@ def grid_print(title: str, grid, fmt: str = "{:7.4f}") -> None:
 
 
 def problem(case: str, ids: str, backend: str = "own"):
-    from reports.commands._common import load_problem
+    from secplan.verify.problem.problem import load_problem
 
-    ns = argparse.Namespace(model=case, ids=ids, controller=None, formula=None, automaton=None)
-    return load_problem(ns, backend=backend)
+    return load_problem(case, ids=ids, backend=backend)
 
 
 def cell_grid(prob, values):
-    from reports.commands._common import cell_values
+    from secplan.verify.problem.problem import cell_values
 
     return cell_values(prob, values)
 
 
 def scaled_world(world, shape):
-    from models.grid import GridWorld
+    from secplan.models.grid import GridWorld
 
     R, C = shape
     r0, c0 = world.shape
@@ -82,8 +81,8 @@ def main(argv=None) -> int:
                     help="cross-check L and U of the optimal strategies with Storm (original LTL formula, induced MDPs)")
     args = ap.parse_args(argv)
 
-    from verify.evaluation import evaluate_controller
-    from verify.solvers import PAPER_DISCOUNTS, anneal, default_schedule, solve_game, solve_surrogate
+    from secplan.verify.evaluation import evaluate_controller
+    from secplan.verify.solvers import PAPER_DISCOUNTS, anneal, default_schedule, solve_game, solve_surrogate
 
     ok = True
     for case in args.cases:
@@ -104,7 +103,7 @@ def main(argv=None) -> int:
             line("   value at the initial state", float(sol.values[n0]), "")
             grid_print("value from every cell (automaton initial):", cell_grid(prob, sol.values))
             if args.storm:
-                from verify.storm_bridge import check_attacker, check_controller
+                from secplan.verify.storm import check_attacker, check_controller
 
                 t = time.perf_counter()
                 sc = check_controller(P, sol.controller, prob.objective.text)
@@ -153,10 +152,10 @@ def main(argv=None) -> int:
                 print(f"3. annealing: greedy strategies certified optimal everywhere at: {where} ({ta:.1f} s)")
 
     if not args.skip_large:
-        from models.casestudies import case_study
-        from models.grid import compile_grid
-        from verify.product import build_product
-        from verify.translate import translate
+        from secplan.models.casestudies import case_study
+        from secplan.models.grid import compile_grid
+        from secplan.verify.problem.product import build_product
+        from secplan.verify.automata.translate import translate
 
         print("\n== 30 x 30 sequence task (scaled labels), IDS paper ==")
         cs = case_study("sequence")

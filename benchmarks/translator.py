@@ -49,10 +49,10 @@ def main(argv: list[str] | None = None) -> int:
     except ImportError:
         print("benchmarks/translator.py needs Spot (pip install spottl)", file=sys.stderr)
         return 2
-    from verify.hoa import to_hoa
-    from verify.ltl import parse
-    from verify.spot_backend import spot_translate
-    from verify.translator import fast_path_applies, translate_own
+    from secplan.verify.automata.hoa import to_hoa
+    from secplan.verify.ltl import parse
+    from secplan.verify.automata.spot import spot_translate
+    from secplan.verify.automata.translator import fast_path_applies, translate_own
 
     ids1 = "F(anomaly & X anomaly & (X X attack | X X X attack))"
     ids2 = "F(anomaly & X(anomaly & X F<=1(attack & X F attack)))"

@@ -6,14 +6,14 @@ fly; :func:`run_reference` is the plain minimax-Q loop and :func:`run_fast` its 
 strategy files (``secplan learn``).
 """
 
-from .checkpoint import Checkpoint, CheckpointError, load_checkpoint, save_checkpoint
-from .config import MinimaxQConfig, linear_decay
-from .environment import Discounts, ProductEnvironment, Transition, prune_marks
-from .greedy import best_pair, greedy_strategies
-from .kernel import run_fast
-from .minimax_q import new_values, run_reference
-from .random_stream import SplitMix64, stream_state
-from .run import LearningResult, checkpoint_marks, learn
+from secplan.learning.checkpoint import Checkpoint, CheckpointError, load_checkpoint, save_checkpoint
+from secplan.learning.config import MinimaxQConfig, linear_decay
+from secplan.learning.environment import Discounts, ProductEnvironment, Transition, prune_marks
+from secplan.learning.greedy import best_pair, greedy_strategies
+from secplan.learning.kernel import run_fast
+from secplan.learning.minimax_q import new_values, run_reference
+from secplan.learning.random_stream import SplitMix64, stream_state
+from secplan.learning.run import LearningResult, checkpoint_marks, learn
 
 __all__ = [
     "Checkpoint", "CheckpointError", "load_checkpoint", "save_checkpoint",

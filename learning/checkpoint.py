@@ -39,8 +39,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from models.io import package_versions, write_atomic
-from verify.product import Product
+from secplan.models.io import package_versions, write_atomic
+from secplan.verify.problem.product import Product
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint"]
 
@@ -70,7 +70,7 @@ class Checkpoint:
 
 
 def _hoa(product: Product) -> str:
-    from verify.hoa import to_hoa
+    from secplan.verify.automata.hoa import to_hoa
 
     return to_hoa(product.dra)
 

@@ -20,7 +20,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
-from .environment import Discounts
+from secplan.learning.environment import Discounts
 
 __all__ = ["MinimaxQConfig", "linear_decay"]
 

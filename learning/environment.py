@@ -37,8 +37,8 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from models.game import SILENT, Game, Owner
-from verify.automaton import DRA, fin_bit, inf_bit
+from secplan.models.game import SILENT, Game, Owner
+from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
 
 __all__ = [
     "prune_marks",
@@ -76,7 +76,7 @@ def prune_marks(dst: NDArray[np.int64], marks: NDArray[np.int64], num_pairs: int
     >>> prune_marks(dst, marks, 1).tolist()
     [[0], [2]]
     """
-    from verify.minimise import clear_dead_marks_tables
+    from secplan.verify.automata.minimise import clear_dead_marks_tables
 
     Q, L = dst.shape
     if Q == 0 or L == 0:
@@ -147,8 +147,8 @@ class ProductEnvironment:
     --------
     A coin that lands on ``p`` or not, and the one-state automaton of ``GF p``:
 
-    >>> from models.game import GameBuilder
-    >>> from verify.automaton import Edge
+    >>> from secplan.models.game import GameBuilder
+    >>> from secplan.verify.automata.dra import Edge
     >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
     >>> b.add_choice(s, "flip", {t: 1.0})
     >>> b.add_choice(t, "land", [(s, 0.5, {"p"}), (s, 0.5, ())])

@@ -16,8 +16,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from models.game import Owner
-from verify.product import Product
+from secplan.models.game import Owner
+from secplan.verify.problem.product import Product
 
 __all__ = ["greedy_strategies", "best_pair"]
 
@@ -45,9 +45,9 @@ def greedy_strategies(
 
     Examples
     --------
-    >>> from models.game import GameBuilder
-    >>> from verify.automaton import DRA
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder
+    >>> from secplan.verify.automata.dra import DRA
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"]); c = b.add_state(Owner.CONTROLLER); a = b.add_state(Owner.ATTACKER)
     >>> n = b.add_state(Owner.NATURE)
     >>> b.add_choice(c, "x", {a: 1.0}); b.add_choice(c, "y", {a: 1.0})

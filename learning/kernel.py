@@ -21,9 +21,9 @@ import numpy as np
 from numba import njit, prange
 from numpy.typing import NDArray
 
-from .config import MinimaxQConfig
-from .environment import ProductEnvironment
-from .minimax_q import _check_env
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import ProductEnvironment
+from secplan.learning.minimax_q import _check_env
 
 __all__ = ["run_fast", "splitmix_next", "splitmix_stream"]
 
@@ -316,9 +316,9 @@ def run_fast(
 
     Examples
     --------
-    >>> from learning.minimax_q import new_values, run_reference
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import DRA, Edge, inf_bit
+    >>> from secplan.learning.minimax_q import new_values, run_reference
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
     >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
     >>> b.add_choice(s, "stay", {s: 1.0}, letter={"p"}); b.add_choice(s, "leave", {t: 0.5, s: 0.5}, letter=())
     >>> b.add_choice(t, "dead", {t: 1.0}, letter=())

@@ -69,11 +69,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from models.game import Owner
+from secplan.models.game import Owner
 
-from .config import MinimaxQConfig
-from .environment import ProductEnvironment
-from .random_stream import SplitMix64
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import ProductEnvironment
+from secplan.learning.random_stream import SplitMix64
 
 __all__ = ["new_values", "run_reference"]
 
@@ -141,8 +141,8 @@ def run_reference(
     --------
     A controller that can stay in ``p`` forever or leave for a dead end wins GF p:
 
-    >>> from models.game import GameBuilder
-    >>> from verify.automaton import DRA, Edge, inf_bit
+    >>> from secplan.models.game import GameBuilder
+    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
     >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
     >>> b.add_choice(s, "stay", {s: 1.0}, letter={"p"}); b.add_choice(s, "leave", {t: 1.0}, letter=())
     >>> b.add_choice(t, "dead", {t: 1.0}, letter=())

@@ -42,17 +42,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from models.game import Owner
-from models.io import write_atomic
-from verify.product import Product
+from secplan.models.game import Owner
+from secplan.models.io import write_atomic
+from secplan.verify.problem.product import Product
 
-from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from .config import MinimaxQConfig
-from .environment import ProductEnvironment
-from .greedy import best_pair, greedy_strategies
-from .kernel import run_fast
-from .minimax_q import new_values
-from .random_stream import stream_state
+from secplan.learning.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import ProductEnvironment
+from secplan.learning.greedy import best_pair, greedy_strategies
+from secplan.learning.kernel import run_fast
+from secplan.learning.minimax_q import new_values
+from secplan.learning.random_stream import stream_state
 
 __all__ = ["LearningResult", "learn", "checkpoint_marks"]
 
@@ -212,7 +212,7 @@ def learn(
         est = np.full(S, np.nan)
         est[controller_states] = V[q0s[controller_states]]
         if evaluate:
-            from verify.evaluation import evaluate_controller
+            from secplan.verify.evaluation import evaluate_controller
 
             L = evaluate_controller(product, ctrl).values
             cert[controller_states] = L[q0s[controller_states]]
@@ -234,7 +234,7 @@ def learn(
     ctrl, att, V = greedy_strategies(product, values, pair, skip, forced)
     arrays = _curve_arrays(curve, S)
     if status == "done":
-        from verify.strategy_io import write_strategy
+        from secplan.verify.problem.strategy_io import write_strategy
 
         i0 = int(q0s[int(product.game.initial[0])])
         write_strategy(

@@ -22,7 +22,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from .grid import GridWorld
+from secplan.models.grid import GridWorld
 
 __all__ = ["Hyperparameters", "CaseStudy", "CASE_STUDIES", "case_study", "IDS_VARIANTS"]
 

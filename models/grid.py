@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .game import SILENT, Game, GameValidationError, Owner, validate
+from secplan.models.game import SILENT, Game, GameValidationError, Owner, validate
 
 __all__ = [
     "ACTIONS",

@@ -23,9 +23,9 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from .casestudies import CASE_STUDIES, IDS_VARIANTS, CaseStudy, Hyperparameters
-from .game import Game
-from .grid import GridGame, compile_grid
+from secplan.models.casestudies import CASE_STUDIES, IDS_VARIANTS, CaseStudy, Hyperparameters
+from secplan.models.game import Game
+from secplan.models.grid import GridGame, compile_grid
 
 __all__ = ["Model", "ModelError", "load_model", "model_from_case", "win_formula"]
 
@@ -101,7 +101,7 @@ def model_from_case(case: CaseStudy, ids: str = "paper", kind: str = "case study
 
     Examples
     --------
-    >>> from models.casestudies import case_study
+    >>> from secplan.models.casestudies import case_study
     >>> m = model_from_case(case_study("sequence"), ids="reference")
     >>> m.formula.endswith("| (F(b & F(c & F(d & F e))) & G !a)"), m.game.counts()["controller"]
     (True, 63)
@@ -171,12 +171,12 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
         if os.path.isdir(spec):
             raise ModelError(f"{spec}: is a folder, not a model file")
     if suffix in GRID_SUFFIXES:
-        from .spec import load_spec
+        from secplan.models.spec import load_spec
 
         _no_controller(spec, controller)
         return model_from_case(load_spec(spec), ids, kind="grid spec", source=spec)
     if suffix in PRISM_SUFFIXES:
-        from .prism import load_prism
+        from secplan.models.prism import load_prism
 
         pg = load_prism(spec, controller=controller)
         return Model(

@@ -35,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .game import Game, GameValidationError, Owner, validate
+from secplan.models.game import Game, GameValidationError, Owner, validate
 
 __all__ = ["PrismError", "PrismGame", "load_prism"]
 

@@ -54,10 +54,10 @@ from typing import Any
 
 import tomli_w
 
-from .casestudies import IDS_VARIANTS, CaseStudy, Hyperparameters
-from .game import GameValidationError
-from .grid import ANOMALY, ATTACK, GridWorld
-from .io import write_atomic
+from secplan.models.casestudies import IDS_VARIANTS, CaseStudy, Hyperparameters
+from secplan.models.game import GameValidationError
+from secplan.models.grid import ANOMALY, ATTACK, GridWorld
+from secplan.models.io import write_atomic
 
 __all__ = ["SpecError", "load_spec", "dump_spec", "loads_spec", "dumps_spec"]
 
@@ -589,7 +589,7 @@ def dumps_spec(case: CaseStudy) -> str:
 
     Examples
     --------
-    >>> from models.casestudies import case_study
+    >>> from secplan.models.casestudies import case_study
     >>> text = dumps_spec(case_study("sequence"))
     >>> loads_spec(text) == case_study("sequence")
     True

@@ -29,9 +29,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
+from secplan.models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
 
-from .plots.modes import IntendedPath
+from secplan.reports.plots.modes import IntendedPath
 
 __all__ = [
     "Claim",
@@ -90,7 +90,7 @@ def attacker_acts_along(product, layout: GridLayout, path: IntendedPath, attacke
     by more than ``tol`` (an optimal attacker's choice among equally good actions is arbitrary).
     A missing attacker product state counts as no attack.
     """
-    from .plots.modes import attack_effect, row_values
+    from secplan.reports.plots.modes import attack_effect, row_values
 
     rv = row_values(product, values) if values is not None else None
     acts = []
@@ -291,9 +291,9 @@ def long_run(product, controller: NDArray[np.int64], attacker: NDArray[np.int64]
     --------
     A fair coin between a B loop and a plain loop:
 
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import DRA, inf_bit
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import DRA, inf_bit
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"]); s, w, l = (b.add_state(Owner.NATURE) for _ in range(3))
     >>> b.add_choice(s, "coin", {w: 0.5, l: 0.5}, letter=())
     >>> b.add_choice(w, "w", {w: 1.0}, letter={"p"}); b.add_choice(l, "l", {l: 1.0}, letter=())
@@ -308,7 +308,7 @@ def long_run(product, controller: NDArray[np.int64], attacker: NDArray[np.int64]
     from scipy.sparse.csgraph import breadth_first_order, connected_components
     from scipy.sparse.linalg import splu
 
-    from models.game import Owner
+    from secplan.models.game import Owner
 
     N = product.num_states
     owner = np.asarray(product.owner)

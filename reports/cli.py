@@ -11,6 +11,8 @@ import importlib
 import sys
 from collections.abc import Sequence
 
+from secplan import __version__
+
 __all__ = ["main", "build_parser"]
 
 MODEL_HELP = (
@@ -30,6 +32,7 @@ def _add_model(p: argparse.ArgumentParser, ids: bool = True) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="secplan", description="Security-aware planning against stealthy actuation attacks.")
+    parser.add_argument("--version", action="version", version=f"secplan {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("show", help="summarise a model; for grids, draw its cells and labels")
@@ -99,7 +102,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     name = args.command.replace("-", "_")
     try:
-        module = importlib.import_module(f"reports.commands.{name}")
+        module = importlib.import_module(f"secplan.reports.commands.{name}")
         return int(module.run(args) or 0)
     except (ValueError, OSError) as exc:
         # every input error of secplan is a ValueError subclass (parse, spec, validation);

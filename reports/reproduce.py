@@ -3,7 +3,7 @@
 The pipeline (:func:`reproduce`):
 
 1. load the model and its objective phi_win = phi_ids | phi_task, translated to a DRA, and build
-   the product game from every game state (``reports.commands._common.load_problem``);
+   the product game from every game state (``secplan.verify.problem.problem.load_problem``);
 2. solve the product game exactly (strategy improvement with a certificate) and the discounted
    surrogate of Prop. 1 (values and greedy strategies);
 3. learn with minimax-Q over several seeds (generators from one ``SeedSequence``), with
@@ -35,13 +35,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from models.game import Owner
-from models.grid import ANOMALY
-from models.io import package_versions
+from secplan.models.game import Owner
+from secplan.models.grid import ANOMALY
+from secplan.models.io import package_versions
 
-from . import claims as C
-from .plots.modes import follow_word, grid_attack_effect, grid_attacker, grid_controller, grid_values, intended_path
-from .render import Figure, Report, Section, Table, save_figure, write_report
+from secplan.reports import claims as C
+from secplan.verify.problem.problem import Problem, load_problem
+from secplan.reports.plots.modes import follow_word, grid_attack_effect, grid_attacker, grid_controller, grid_values, intended_path
+from secplan.reports.render import Figure, Report, Section, Table, save_figure, write_report
 
 __all__ = [
     "Budget",
@@ -153,7 +154,7 @@ class StormCheck:
 class Outcome:
     """Everything the numbers of a report come from.
 
-    ``problem`` is a ``reports.commands._common.Problem`` (model, objective, product);
+    ``problem`` is a :class:`secplan.verify.problem.problem.Problem` (model, objective, product);
     ``exact`` holds the exact values in ``lower`` (= ``upper`` where certified).
     """
 
@@ -291,8 +292,8 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
                      path_for: dict[str, Any], fname: Path, values: bool) -> None:
     """One panel per mode: arrows (controller black, attacker red where it deviates), on the
     value map of the pair's certified value (``values``) or on the labelled grid."""
-    from .plots.strategy import draw_path, draw_strategy
-    from .plots.values import draw_values, light_cmap
+    from secplan.reports.plots.strategy import draw_path, draw_strategy
+    from secplan.reports.plots.values import draw_values, light_cmap
 
     plt = _plt()
     P = outcome.problem.product
@@ -320,8 +321,8 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
 
 def _draw_all(outcome: Outcome, out: Path, modes: list[PanelMode], qs: dict[str, int]) -> list[Section]:
     """Write every figure under ``out/figures`` and return the report sections that show them."""
-    from .plots.curves import draw_learning_curve, draw_surrogate_vs_exact
-    from .plots.values import draw_difference, draw_values
+    from secplan.reports.plots.curves import draw_learning_curve, draw_surrogate_vs_exact
+    from secplan.reports.plots.values import draw_difference, draw_values
 
     plt = _plt()
     figdir = out / "figures"
@@ -553,8 +554,8 @@ def _extreme_section(outcome: Outcome, out: Path, qs: dict[str, int], modes: lis
                      "each claim names the strategy it is about.")
     figs = []
     if model.grid is not None and "grid_occupancy" in st:
-        from .plots.strategy import draw_strategy
-        from .plots.values import draw_values, light_cmap
+        from secplan.reports.plots.strategy import draw_strategy
+        from secplan.reports.plots.values import draw_values, light_cmap
 
         world, layout = model.grid.world, model.grid.layout
         plt = _plt()
@@ -753,9 +754,9 @@ def _seed_states(seed: int, n: int) -> list[int]:
 def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tuple[StrategyPair, str, bool, float]:
     """The exact game solution (strategy improvement) with its L = U certificate, exactly as
     ``secplan solve`` computes it (same tolerance, no warm start)."""
-    from verify.solvers import solve_game
+    from secplan.verify.solvers import solve_game
 
-    from .commands.solve import TOL
+    from secplan.reports.commands.solve import TOL
 
     t0 = time.perf_counter()
     sol = solve_game(problem.product, tol=TOL, progress=progress)
@@ -767,8 +768,8 @@ def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tupl
 
 
 def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
-    from verify.evaluation import certify
-    from verify.solvers import solve_surrogate
+    from secplan.verify.evaluation import certify
+    from secplan.verify.solvers import solve_surrogate
 
     h = problem.model.hyper
     t0 = time.perf_counter()
@@ -780,7 +781,7 @@ def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
 
 
 def _learning_config(problem, budget: Budget):
-    from learning import MinimaxQConfig
+    from secplan.learning import MinimaxQConfig
 
     changes: dict[str, Any] = {"episodes": budget.episodes, "steps": budget.steps}
     if budget.name != "paper":
@@ -799,8 +800,8 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     every learned pair."""
     import tempfile
 
-    from learning.run import learn
-    from verify.evaluation import certify
+    from secplan.learning.run import learn
+    from secplan.verify.evaluation import certify
 
     P = problem.product
     g0 = int(problem.model.game.initial[0])
@@ -883,7 +884,7 @@ def _call_with_timeout(fn: Callable[..., Any], args: tuple[Any, ...], seconds: f
 
 
 def _storm_values(product, controller, text, precision=STORM_PRECISION):
-    from verify.storm_bridge import check_controller
+    from secplan.verify.storm import check_controller
 
     r = check_controller(product, controller, text, precision=precision)
     return np.asarray(r.values), np.asarray(r.checked), float(r.check_seconds)
@@ -966,17 +967,13 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
     ValueError
         Unknown budget, a model or formula that cannot be loaded.
     """
-    import argparse
-
-    from .commands._common import load_problem
 
     if budget not in BUDGETS:
         raise ValueError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
     t0 = time.perf_counter()
     out = Path(out)
-    ns = argparse.Namespace(model=model, ids=ids, formula=formula, automaton=None, controller=controller)
     t1 = time.perf_counter()
-    problem = load_problem(ns, backend=backend)
+    problem = load_problem(model, ids=ids, formula=formula, controller=controller, backend=backend)
     t_load = time.perf_counter() - t1
     outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs")
     outcome.seconds["model, translation and product"] = t_load
@@ -995,7 +992,7 @@ def _manifest(outcome: Outcome, model: str, ids: str, formula: str | None, budge
     prob = outcome.problem
     versions = package_versions("secplan", "numpy", "scipy", "matplotlib", "numba", "stormpy", "spottl")
     try:
-        from verify.hoa import to_hoa
+        from secplan.verify.automata.hoa import to_hoa
 
         hoa = to_hoa(prob.product.dra)
     except Exception:  # pragma: no cover - the manifest is best effort on the HOA text

@@ -22,7 +22,7 @@ def test_readme_python_example_prints_its_documented_numbers():
 
 
 def test_readme_commands_name_real_subcommands():
-    from reports.cli import build_parser
+    from secplan.reports.cli import build_parser
 
     text = README.read_text()
     commands = re.findall(r"^secplan ([a-z-]+)", text, re.M)

@@ -39,11 +39,11 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.game import Owner
+from secplan.models.game import Owner
 
-from .mdp import SparseMDP, max_reachability, rabin_targets, streett_targets
-from .mdp._sparse import arrays, forward_reach
-from .product import Product
+from secplan.verify.mdp import SparseMDP, max_reachability, rabin_targets, streett_targets
+from secplan.verify.mdp._sparse import arrays, forward_reach
+from secplan.verify.problem.product import Product
 
 __all__ = [
     "StrategyError",
@@ -333,9 +333,9 @@ def certify(
     One controller state that may stay on a B_0 loop (win) or leave to an attacker state that
     may move to a losing sink or go back:
 
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import DRA, Edge, inf_bit
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"])
     >>> c = b.add_state(Owner.CONTROLLER); n = b.add_state(Owner.NATURE)
     >>> x = b.add_state(Owner.ATTACKER); z = b.add_state(Owner.NATURE)

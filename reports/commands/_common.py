@@ -1,76 +1,26 @@
-"""What the model-based subcommands share: load MODEL, resolve the objective, build the product."""
+"""What the subcommands share: the problem from their options, JSON output, atomic writes."""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from models.io import write_atomic
+from secplan.models.io import write_atomic
+from secplan.verify.problem.problem import Problem, load_problem
 
-__all__ = ["Problem", "load_problem", "initial_product_state", "cell_values", "print_json", "write_atomic"]
-
-
-@dataclass(frozen=True, eq=False)
-class Problem:
-    """A model, its objective (formula text and DRA) and the product from every game state."""
-
-    model: Any  # models.model.Model
-    objective: Any  # verify.objective.Objective
-    product: Any  # verify.product.Product
+__all__ = ["problem_from_args", "print_json", "write_atomic"]
 
 
-def load_problem(args: argparse.Namespace, backend: str = "own") -> Problem:
-    """Load ``args.model`` (with ``--ids``, ``--controller``), resolve ``--formula`` or
-    ``--automaton`` (default: the model's phi_win) and build the product from every game state
-    with the automaton in its initial state (so values exist for every cell)."""
-    from models.model import load_model
-    from verify.objective import resolve_objective
-    from verify.product import build_product
-
-    model = load_model(args.model, ids=getattr(args, "ids", "paper"), controller=getattr(args, "controller", None))
-    objective = resolve_objective(
-        model,
-        formula=getattr(args, "formula", None),
-        automaton_path=getattr(args, "automaton", None),
-        backend=backend,
-    )
-    game = model.game
-    product = build_product(game, objective.dra, initial=np.arange(game.num_states, dtype=np.int64))
-    return Problem(model, objective, product)
-
-
-def initial_product_state(problem: Problem) -> int:
-    """The product state of the model's (first) initial game state with the automaton initial."""
-    game = problem.model.game
-    return int(problem.product.index.encode(int(game.initial[0]), int(problem.objective.dra.initial)))
-
-
-def cell_values(problem: Problem, values: np.ndarray) -> list[list[float | None]] | None:
-    """rows x columns list of ``values`` at (controller state of the cell, initial automaton
-    state); ``None`` for obstacles; ``None`` overall for non-grid models."""
-    grid = problem.model.grid
-    if grid is None:
-        return None
-    layout = grid.layout
-    q0 = int(problem.objective.dra.initial)
-    rows, cols = layout.shape
-    out: list[list[float | None]] = []
-    for r in range(rows):
-        row: list[float | None] = []
-        for c in range(cols):
-            s = int(layout.cell_state[r, c])
-            if s < 0:
-                row.append(None)
-            else:
-                n = int(problem.product.index.encode(s, q0))
-                row.append(None if n < 0 else float(values[n]))
-        out.append(row)
-    return out
+def problem_from_args(args: argparse.Namespace, backend: str = "own") -> Problem:
+    """:func:`secplan.verify.problem.problem.load_problem` on a subcommand's MODEL, ``--ids``,
+    ``--controller``, ``--formula`` and ``--automaton`` (the options a subcommand lacks are None)."""
+    return load_problem(args.model, ids=getattr(args, "ids", "paper"), controller=getattr(args, "controller", None),
+                        formula=getattr(args, "formula", None), automaton=getattr(args, "automaton", None),
+                        backend=backend)
 
 
 def print_json(obj: Any) -> None:

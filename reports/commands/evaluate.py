@@ -30,7 +30,7 @@ def game_value(product: Any) -> Any | None:
     """The exact game solution (:func:`verify.solvers.solve_game`), or ``None`` when no exact
     solver is installed (the import is lazy)."""
     try:
-        from verify import solvers
+        from secplan.verify import solvers
     except ImportError:  # pragma: no cover
         return None
     solve = getattr(solvers, "solve_game", None)
@@ -41,9 +41,9 @@ def game_value(product: Any) -> Any | None:
 
 def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True) -> dict[str, Any]:
     """The JSON object of ``evaluate --json`` for a loaded problem."""
-    from reports.commands._common import cell_values, initial_product_state
-    from verify.evaluation import certify
-    from verify.strategy_io import load_strategy
+    from secplan.verify.problem.problem import cell_values, initial_product_state
+    from secplan.verify.evaluation import certify
+    from secplan.verify.problem.strategy_io import load_strategy
 
     t0 = time.perf_counter()
     P = problem.product
@@ -80,9 +80,9 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
 
 
 def run(args: argparse.Namespace) -> int:
-    from reports.commands._common import load_problem, print_json
+    from secplan.reports.commands._common import print_json, problem_from_args
 
-    problem = load_problem(args)
+    problem = problem_from_args(args)
     out = evaluate_problem(problem, args.strategy)
     if args.json:
         print_json(out)

@@ -23,7 +23,7 @@ __all__ = ["run"]
 
 
 def _triple(text: str | None, flag: str):
-    from learning import Discounts
+    from secplan.learning import Discounts
 
     if text is None:
         return None
@@ -37,9 +37,9 @@ def _triple(text: str | None, flag: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    from learning import MinimaxQConfig
-    from learning.run import learn
-    from reports.commands._common import load_problem
+    from secplan.learning import MinimaxQConfig
+    from secplan.learning.run import learn
+    from secplan.reports.commands._common import problem_from_args
 
     if args.episodes is not None and args.episodes < 1:
         raise ValueError(f"--episodes {args.episodes}: must be at least 1")
@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
         episodes = episodes if episodes is not None else int(stored["config"]["episodes"])
         steps = steps if steps is not None else int(stored["config"]["steps"])
 
-    problem = load_problem(args)
+    problem = problem_from_args(args)
     P = problem.product
     model = problem.model
     changes = {}

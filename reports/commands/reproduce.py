@@ -11,7 +11,7 @@ __all__ = ["run"]
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline of :mod:`reports.reproduce` and print where the report is and the
     headline numbers."""
-    from reports.reproduce import reproduce
+    from secplan.reports.reproduce import reproduce
 
     def progress(msg: str) -> None:
         print(f"secplan reproduce: {msg}", file=sys.stderr, flush=True)

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.io import write_atomic
+from secplan.models.io import write_atomic
 
 __all__ = ["run", "summary_lines", "render_grid_png"]
 
@@ -67,7 +67,7 @@ def render_grid_png(world, title: str | None = None) -> bytes:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from reports.plots.grid import draw_grid
+    from secplan.reports.plots.grid import draw_grid
 
     rows, cols = world.shape
     fig = Figure(figsize=(0.55 * cols + 2.2, 0.55 * rows + 0.9), dpi=120)
@@ -79,7 +79,7 @@ def render_grid_png(world, title: str | None = None) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
-    from models.model import load_model
+    from secplan.models.model import load_model
 
     model = load_model(args.model, ids=args.ids, controller=args.controller)
     for line in summary_lines(model):

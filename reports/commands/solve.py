@@ -2,7 +2,7 @@
 the exact game value, optimal strategies of both players and the L = U certificate (DESIGN §7, §9).
 
 The product is built from every game state with the automaton in its initial state
-(:func:`reports.commands._common.load_problem`), solved by strategy improvement
+(:func:`secplan.verify.problem.problem.load_problem`), solved by strategy improvement
 (:func:`verify.solvers.solve_game`) and certified at every product state. ``value``, ``lower``,
 ``upper`` and ``certified`` refer to the model's initial state; ``cell_values`` (grid models) is
 the value from every cell with the automaton in its initial state (null for obstacles). Progress
@@ -23,8 +23,8 @@ TOL = 1e-9
 
 def solve_problem(problem: Any, progress=None) -> tuple[dict[str, Any], Any]:
     """The JSON object of ``solve --json`` for a loaded problem, and the solution."""
-    from reports.commands._common import cell_values, initial_product_state
-    from verify.solvers import solve_game
+    from secplan.verify.problem.problem import cell_values, initial_product_state
+    from secplan.verify.solvers import solve_game
 
     t0 = time.perf_counter()
     P = problem.product
@@ -59,10 +59,10 @@ def _progress(msg: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from reports.commands._common import load_problem, print_json
+    from secplan.reports.commands._common import print_json, problem_from_args
 
     t0 = time.perf_counter()
-    problem = load_problem(args)
+    problem = problem_from_args(args)
     P = problem.product
     _progress(f"product: {P.num_states} states ({P.game.num_states} game states x {P.dra.num_states} automaton states)")
     out, _ = solve_problem(problem, progress=_progress)

@@ -17,7 +17,7 @@ __all__ = ["run", "dra_json"]
 
 def dra_json(dra) -> dict:
     """The JSON object of ``--format json`` for a DRA."""
-    from verify.hoa import _guard_label, acceptance_string
+    from secplan.verify.automata.hoa import _guard_label, acceptance_string
 
     k = len(dra.ap)
     edges = []
@@ -43,9 +43,9 @@ def dra_json(dra) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Translate ``args.formula`` with ``args.backend`` and print it in ``args.format``."""
-    from verify.hoa import to_hoa
-    from verify.spot_backend import SpotUnavailable
-    from verify.translate import translate
+    from secplan.verify.automata.hoa import to_hoa
+    from secplan.verify.automata.spot import SpotUnavailable
+    from secplan.verify.automata.translate import translate
 
     if not args.formula.strip():
         raise ValueError("empty formula")
@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "hoa":
         sys.stdout.write(to_hoa(dra))
     else:
-        from reports.commands._common import print_json
+        from secplan.reports.commands._common import print_json
 
         print_json(dra_json(dra))
     return 0

@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.colors import to_rgb
 from matplotlib.patches import Patch, Rectangle
 
-from models.grid import GridWorld
+from secplan.models.grid import GridWorld
 
 __all__ = ["draw_grid", "LABEL_COLOURS", "OBSTACLE_COLOUR", "INITIAL_COLOUR"]
 

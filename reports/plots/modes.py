@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
+from secplan.models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
 
 __all__ = [
     "follow_word",
@@ -48,7 +48,7 @@ def follow_word(dra, word: Iterable[Iterable[str]], start: int | None = None) ->
 
     Examples
     --------
-    >>> from verify.automaton import DRA
+    >>> from secplan.verify.automata.dra import DRA
     >>> seen = DRA.from_function(("u",), 2, 0, 1, lambda q, l: (1 if (q or "u" in l) else 0, 0))
     >>> follow_word(seen, []), follow_word(seen, [set(), {"u"}, set()])
     (0, 1)
@@ -132,9 +132,9 @@ def grid_attack_effect(product, layout: GridLayout, controller: NDArray[np.int64
 
     Examples
     --------
-    >>> from models.grid import GridWorld, compile_grid
-    >>> from verify.automaton import DRA
-    >>> from verify.product import build_product
+    >>> from secplan.models.grid import GridWorld, compile_grid
+    >>> from secplan.verify.automata.dra import DRA
+    >>> from secplan.verify.problem.product import build_product
     >>> gg = compile_grid(GridWorld((1, 2)))
     >>> P = build_product(gg.game, DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, 0)),
     ...                   initial=np.arange(gg.game.num_states))
@@ -200,9 +200,9 @@ def intended_path(
 
     Examples
     --------
-    >>> from models.grid import GridWorld, compile_grid
-    >>> from verify.automaton import DRA
-    >>> from verify.product import build_product
+    >>> from secplan.models.grid import GridWorld, compile_grid
+    >>> from secplan.verify.automata.dra import DRA
+    >>> from secplan.verify.problem.product import build_product
     >>> gg = compile_grid(GridWorld((1, 3)))
     >>> one = DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, 0))
     >>> P = build_product(gg.game, one, initial=np.arange(gg.game.num_states))

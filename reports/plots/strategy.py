@@ -17,7 +17,7 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from models.grid import DELTA
+from secplan.models.grid import DELTA
 
 __all__ = ["arrow_field", "draw_arrows", "draw_strategy", "draw_path", "CONTROLLER_COLOUR", "ATTACKER_COLOUR",
            "INDIFFERENT_COLOUR"]
@@ -106,7 +106,7 @@ def draw_strategy(
     """
     controller = np.asarray(controller)
     if world is not None:
-        from .grid import draw_grid
+        from secplan.reports.plots.grid import draw_grid
 
         draw_grid(ax, world, legend=legend)
     _frame(ax, controller.shape)

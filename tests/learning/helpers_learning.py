@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.game import SILENT, GameBuilder, Owner
-from models.grid import GridWorld, compile_grid
-from verify.automaton import DRA, fin_bit, inf_bit
-from verify.product import build_product
+from secplan.models.game import SILENT, GameBuilder, Owner
+from secplan.models.grid import GridWorld, compile_grid
+from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
+from secplan.verify.problem.product import build_product
 
 
 def random_dra(ap, num_states: int, num_pairs: int, seed: int) -> DRA:

@@ -2,8 +2,8 @@
 
 import pytest
 
-from learning.config import MinimaxQConfig
-from learning.environment import Discounts
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import Discounts
 
 
 def test_paper_defaults_and_linear_schedules():

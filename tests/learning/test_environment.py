@@ -4,11 +4,11 @@ paper's attacker-turn skipping on hand-made automata."""
 import numpy as np
 import pytest
 
-from learning.environment import IN_B, IN_C, PLAIN, Discounts, ProductEnvironment
-from learning.random_stream import SplitMix64
-from models.game import Owner
-from models.grid import GridWorld, compile_grid
-from verify.automaton import DRA, fin_bit, inf_bit
+from secplan.learning.environment import IN_B, IN_C, PLAIN, Discounts, ProductEnvironment
+from secplan.learning.random_stream import SplitMix64
+from secplan.models.game import Owner
+from secplan.models.grid import GridWorld, compile_grid
+from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
 from tests.learning.helpers_learning import random_dra, small_grid
 
 

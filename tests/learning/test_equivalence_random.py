@@ -6,11 +6,11 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from learning.config import MinimaxQConfig
-from learning.environment import Discounts, ProductEnvironment
-from learning.kernel import run_fast
-from learning.minimax_q import new_values, run_reference
-from models.game import GameBuilder, Owner
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import Discounts, ProductEnvironment
+from secplan.learning.kernel import run_fast
+from secplan.learning.minimax_q import new_values, run_reference
+from secplan.models.game import GameBuilder, Owner
 from tests.learning.helpers_learning import random_dra
 
 

@@ -4,12 +4,12 @@ surrogate values computed by exact value iteration."""
 import numpy as np
 import pytest
 
-from learning.config import MinimaxQConfig
-from learning.environment import Discounts, ProductEnvironment
-from learning.kernel import run_fast, splitmix_stream
-from learning.minimax_q import new_values, run_reference
-from learning.random_stream import SplitMix64, stream_state
-from models.game import Owner
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import Discounts, ProductEnvironment
+from secplan.learning.kernel import run_fast, splitmix_stream
+from secplan.learning.minimax_q import new_values, run_reference
+from secplan.learning.random_stream import SplitMix64, stream_state
+from secplan.models.game import Owner
 from tests.learning.helpers_learning import nature_cycle_game, random_dra, small_grid, surrogate_values
 
 

@@ -2,11 +2,11 @@
 
 import numpy as np
 
-from learning.config import MinimaxQConfig
-from learning.environment import IN_C, ProductEnvironment, prune_marks
-from learning.minimax_q import new_values, run_reference
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import IN_C, ProductEnvironment, prune_marks
+from secplan.learning.minimax_q import new_values, run_reference
 from tests.learning.helpers_learning import small_grid
-from verify.automaton import fin_bit, inf_bit
+from secplan.verify.automata.dra import fin_bit, inf_bit
 
 
 def _accepted(dst, marks, pairs, q0, prefix, cycle):
@@ -52,7 +52,7 @@ def test_prune_marks_keeps_every_lasso_verdict():
 
 def test_pruned_environment_has_no_transient_c_and_must_match_the_config():
     # chain q0 -C-> q1 -C-> q2 (accepting loop, B); the C edges are transient
-    from verify.automaton import DRA
+    from secplan.verify.automata.dra import DRA
 
     gg = small_grid()
     dra = DRA.from_function(gg.game.ap, 3, 0, 1, lambda q, l: (min(q + 1, 2), inf_bit(0) if q == 2 else fin_bit(0)))

@@ -5,19 +5,19 @@ import json
 import numpy as np
 import pytest
 
-from learning.checkpoint import CheckpointError, load_checkpoint
-from learning.config import MinimaxQConfig
-from learning.environment import ProductEnvironment
-from learning.kernel import run_fast
-from learning.minimax_q import new_values
-from learning.random_stream import stream_state
-from learning.run import checkpoint_marks, learn
-from models.game import Owner
+from secplan.learning.checkpoint import CheckpointError, load_checkpoint
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import ProductEnvironment
+from secplan.learning.kernel import run_fast
+from secplan.learning.minimax_q import new_values
+from secplan.learning.random_stream import stream_state
+from secplan.learning.run import checkpoint_marks, learn
+from secplan.models.game import Owner
 from tests.learning.helpers_learning import small_grid
-from verify.automaton import DRA, inf_bit
-from verify.evaluation import evaluate_controller
-from verify.product import build_product
-from verify.strategy_io import load_strategy
+from secplan.verify.automata.dra import DRA, inf_bit
+from secplan.verify.evaluation import evaluate_controller
+from secplan.verify.problem.product import build_product
+from secplan.verify.problem.strategy_io import load_strategy
 
 
 def _problem():

@@ -2,8 +2,8 @@
 
 import pytest
 
-from models.casestudies import CASE_STUDIES, Hyperparameters, case_study
-from models.grid import compile_grid
+from secplan.models.casestudies import CASE_STUDIES, Hyperparameters, case_study
+from secplan.models.grid import compile_grid
 from tests.conftest import requires_spot
 
 PAPER = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from models.game import SILENT, GameBuilder, GameValidationError, Owner, step
+from secplan.models.game import SILENT, GameBuilder, GameValidationError, Owner, step
 
 
 def two_state(p0=(0.5, 0.5), owner1=Owner.NATURE):

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from models.game import SILENT, GameValidationError, Owner
-from models.grid import ACTIONS, ANOMALY, ATTACK, GridWorld, compile_grid, expected_cell, move_distribution
+from secplan.models.game import SILENT, GameValidationError, Owner
+from secplan.models.grid import ACTIONS, ANOMALY, ATTACK, GridWorld, compile_grid, expected_cell, move_distribution
 
 W = GridWorld((7, 9))
 ATK, ANO = ATTACK, ANOMALY

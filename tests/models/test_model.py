@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-from models.model import ModelError, load_model
+from secplan.models.model import ModelError, load_model
 from tests.conftest import requires_stormpy
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.game import Owner
+from secplan.models.game import Owner
 from tests.conftest import requires_stormpy
 
 pytestmark = requires_stormpy
@@ -16,7 +16,7 @@ DATA = Path(__file__).resolve().parent / "data"
 
 
 def load(name, **kw):
-    from models.prism import load_prism
+    from secplan.models.prism import load_prism
 
     return load_prism(DATA / name, **kw)
 
@@ -69,42 +69,42 @@ def test_other_controller():
 
 
 def test_unknown_controller():
-    from models.prism import PrismError
+    from secplan.models.prism import PrismError
 
     with pytest.raises(PrismError, match=r"two_players.smg: no player named 'nobody'; the players are robot, intruder"):
         load("two_players.smg", controller="nobody")
 
 
 def test_third_player_is_rejected():
-    from models.prism import PrismError
+    from secplan.models.prism import PrismError
 
     with pytest.raises(PrismError, match=r"three_players.smg: declares 3 players \(a, b, c\)"):
         load("three_players.smg")
 
 
 def test_concurrent_game_is_rejected():
-    from models.prism import PrismError
+    from secplan.models.prism import PrismError
 
     with pytest.raises(PrismError, match=r"concurrent.prism: concurrent stochastic games \(csg\) are not supported"):
         load("concurrent.prism")
 
 
 def test_ctmc_is_rejected():
-    from models.prism import PrismError
+    from secplan.models.prism import PrismError
 
     with pytest.raises(PrismError, match=r"rates.prism: model type 'ctmc'; secplan imports smg"):
         load("rates.prism")
 
 
 def test_syntax_error_names_file_and_line():
-    from models.prism import PrismError
+    from secplan.models.prism import PrismError
 
     with pytest.raises(PrismError, match=r"broken.smg: Storm could not parse the file: .*Parsing error at 6:1"):
         load("broken.smg")
 
 
 def test_mdp_with_constants_is_a_one_player_game():
-    from models.prism import PrismError
+    from secplan.models.prism import PrismError
 
     with pytest.raises(PrismError, match="coin.prism: undefined constants N"):
         load("coin.prism")
@@ -134,7 +134,7 @@ def test_many_labels(tmp_path):
     p = tmp_path / "many.prism"
     p.write_text(f"dtmc\nmodule m\n  x : [0..4] init 0;\n  [] true -> 0.5:(x'=mod(x+1,5)) + 0.5:(x'=x);\n"
                  f"endmodule\n{labels}\n")
-    from models.prism import load_prism
+    from secplan.models.prism import load_prism
 
     g = load_prism(p).game
     assert len(g.ap) == 70 and len(g.letters) == 5
@@ -177,7 +177,7 @@ def smg_texts(draw):
 @settings(max_examples=40)
 @given(smg_texts(), st.booleans())
 def test_random_smg_round_trip(tmp_path_factory, case, swap):
-    from models.prism import load_prism
+    from secplan.models.prism import load_prism
 
     text, n, owner, moves, labels = case
     p = tmp_path_factory.mktemp("smg") / "g.smg"

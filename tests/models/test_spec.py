@@ -6,9 +6,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from models.casestudies import CaseStudy, Hyperparameters, case_study
-from models.grid import GridWorld
-from models.spec import SpecError, dump_spec, dumps_spec, key_lines, load_spec, loads_spec
+from secplan.models.casestudies import CaseStudy, Hyperparameters, case_study
+from secplan.models.grid import GridWorld
+from secplan.models.spec import SpecError, dump_spec, dumps_spec, key_lines, load_spec, loads_spec
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 

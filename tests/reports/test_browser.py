@@ -55,7 +55,7 @@ def _probe(report_dir, profile, page="index.html", extra=""):
 
 @pytest.fixture(scope="module")
 def report(tmp_path_factory):
-    from reports.reproduce import reproduce
+    from secplan.reports.reproduce import reproduce
 
     out = tmp_path_factory.mktemp("browser") / "surveillance"
     reproduce("surveillance", out, budget="quick", seeds=1)

@@ -4,18 +4,18 @@ on hand-made strategies whose answers are known."""
 import numpy as np
 import pytest
 
-from models.game import Owner
-from models.grid import ACTIONS, GridWorld, compile_grid
-from reports.claims import (
+from secplan.models.game import Owner
+from secplan.models.grid import ACTIONS, GridWorld, compile_grid
+from secplan.reports.claims import (
     attacker_acts_along,
     check_attacker_quiet,
     check_high_alert,
     check_long_path,
     check_right_lower,
 )
-from reports.plots.modes import IntendedPath, intended_path
-from verify.automaton import DRA
-from verify.product import build_product
+from secplan.reports.plots.modes import IntendedPath, intended_path
+from secplan.verify.automata.dra import DRA
+from secplan.verify.problem.product import build_product
 
 N, S, E, W = (ACTIONS.index(a) for a in "NSEW")
 
@@ -124,9 +124,9 @@ def test_high_alert_counts_only_deviations_and_their_places():
 
 def test_long_run_absorption_and_stationary_distribution_by_hand():
     """s0 --0.3--> loop A (B marks: accepting), --0.7--> s1 <-> s2 (a 2-cycle without B)."""
-    from models.game import GameBuilder
-    from reports.claims import long_run
-    from verify.automaton import inf_bit
+    from secplan.models.game import GameBuilder
+    from secplan.reports.claims import long_run
+    from secplan.verify.automata.dra import inf_bit
 
     b = GameBuilder(ap=["p"])
     s0, a, s1, s2 = (b.add_state(Owner.NATURE) for _ in range(4))
@@ -151,8 +151,8 @@ def test_round_stats_of_a_reversing_attacker_on_a_corridor():
     in the long run every round is an attack with an anomaly, at (0,0)."""
     import types
 
-    from reports.claims import long_run
-    from reports.reproduce import _round_stats
+    from secplan.reports.claims import long_run
+    from secplan.reports.reproduce import _round_stats
 
     gg = compile_grid(GridWorld((1, 2), labels={(0, 1): {"d"}}, initial=(0, 1)))
     dra = DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, 0))
@@ -172,7 +172,7 @@ def test_round_stats_of_a_reversing_attacker_on_a_corridor():
 def test_deviation_that_does_not_change_the_value_is_not_acting(seen_b):
     """On a 3 x 3 grid with value 1 everywhere, pushing west changes nothing: the deviation is
     counted only without values."""
-    from reports.plots.modes import grid_attack_effect, grid_controller
+    from secplan.reports.plots.modes import grid_attack_effect, grid_controller
 
     gg, P = seen_b
     st = _strategy(P, gg, lambda cell, q: E if q == 0 else S)
@@ -186,7 +186,7 @@ def test_deviation_that_does_not_change_the_value_is_not_acting(seen_b):
     for q in (0, 1):
         v[P.index.encode(gg.layout.controller_state((0, 2)), q)] = 1.0
     nat = P.owner == Owner.NATURE
-    from reports.plots.modes import row_values
+    from secplan.reports.plots.modes import row_values
 
     v[nat] = row_values(P, v)[P.row_start[:-1][nat]]
     gc = grid_controller(P, gg.layout, st, 0)

@@ -1,6 +1,5 @@
 """``secplan evaluate``: numbers on a hand-solved grid, strategy files and their errors."""
 
-import argparse
 import json
 import subprocess
 import sys
@@ -9,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from models.game import Owner
+from secplan.models.game import Owner
 
 # 1 x 2 grid, g on the absorbing right cell; phi_win = F attack | X g. From (0,0) the second
 # letter holds g iff the first move reached (0,1); attacking makes phi_win true, so the attacker
@@ -30,14 +29,13 @@ ids = "F attack"
 
 
 def _problem(spec: Path):
-    from reports.commands._common import load_problem
+    from secplan.verify.problem.problem import load_problem
 
-    ns = argparse.Namespace(model=str(spec), ids="paper", controller=None, formula=None, automaton=None)
-    return load_problem(ns)
+    return load_problem(spec)
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "reports.cli", *args], capture_output=True, text=True, timeout=120)
+    return subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], capture_output=True, text=True, timeout=120)
 
 
 @pytest.fixture()
@@ -48,7 +46,7 @@ def tiny(tmp_path):
 
 
 def _write(problem, d, action, attacker=None):
-    from verify.strategy_io import write_strategy
+    from secplan.verify.problem.strategy_io import write_strategy
 
     P = problem.product
     ctrl = np.where(P.owner == Owner.CONTROLLER, action, -1)
@@ -94,8 +92,8 @@ def test_file_attacker_is_used(tiny, tmp_path):
 
 
 def test_roundtrip_and_greedy(tiny, tmp_path):
-    from verify.evaluation import evaluate_controller
-    from verify.strategy_io import greedy_strategies, load_strategy, write_greedy
+    from secplan.verify.evaluation import evaluate_controller
+    from secplan.verify.problem.strategy_io import greedy_strategies, load_strategy, write_greedy
 
     _, problem = tiny
     P = problem.product
@@ -137,7 +135,7 @@ def test_errors_exit_2(tiny, tmp_path):
     r = _cli("evaluate", str(spec), "--strategy", str(good))
     assert r.returncode == 2 and "strategy.npz: not a readable numpy archive" in r.stderr
     # out-of-range choice inside the archive
-    from verify.strategy_io import load_strategy
+    from secplan.verify.problem.strategy_io import load_strategy
 
     np.savez(d / "strategy.npz", controller=np.full(problem.product.num_states, 7))
     with pytest.raises(ValueError, match=r"strategy.npz: controller strategy at product state \d+ \(game state"):
@@ -147,12 +145,11 @@ def test_errors_exit_2(tiny, tmp_path):
 def test_prism_model_without_cells(tmp_path):
     """tests/models/data/two_players.smg with GF goal: north reaches goal with 3/4 unless the
     intruder blocks the remaining 1/4 (it does): 0.75, the game value; no cells."""
-    from reports.commands._common import load_problem
-    from verify.strategy_io import write_strategy
+    from secplan.verify.problem.problem import load_problem
+    from secplan.verify.problem.strategy_io import write_strategy
 
-    smg = str(Path(__file__).parents[1] / "models" / "data" / "two_players.smg")
-    ns = argparse.Namespace(model=smg, ids="paper", controller=None, formula="GF goal", automaton=None)
-    problem = load_problem(ns)
+    smg = Path(__file__).parents[1] / "models" / "data" / "two_players.smg"
+    problem = load_problem(smg, formula="GF goal")
     P = problem.product
     north = np.where(P.owner == Owner.CONTROLLER, 0, -1)
     d = write_strategy(tmp_path / "n", P, north, model="two_players", formula="GF goal")

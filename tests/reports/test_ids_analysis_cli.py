@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from reports.cli import main
+from secplan.reports.cli import main
 
 
 def test_paper_numbers_text(capsys):
@@ -41,6 +41,6 @@ def test_bad_input_exits_2(argv, capsys):
 
 
 def test_subprocess_smoke():
-    r = subprocess.run([sys.executable, "-m", "reports.cli", "ids-analysis", "--window", "4",
+    r = subprocess.run([sys.executable, "-m", "secplan.reports.cli", "ids-analysis", "--window", "4",
                         "--max-anomalies", "1", "--p", "2"], capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "[0, 1]" in r.stderr

@@ -9,7 +9,7 @@ import pytest
 
 
 def _secplan(*args, check=True):
-    r = subprocess.run([sys.executable, "-m", "reports.cli", *args], capture_output=True, text=True, timeout=300)
+    r = subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], capture_output=True, text=True, timeout=300)
     if check and r.returncode != 0:
         raise AssertionError(f"exit {r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}")
     return r

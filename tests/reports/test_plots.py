@@ -7,14 +7,14 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from models.game import Owner
-from models.grid import GridWorld, compile_grid
-from reports.plots.curves import draw_learning_curve, draw_surrogate_vs_exact
-from reports.plots.modes import follow_word, grid_attacker, grid_controller, grid_values
-from reports.plots.strategy import draw_strategy
-from reports.plots.values import draw_difference, draw_values
-from verify.automaton import DRA
-from verify.product import build_product
+from secplan.models.game import Owner
+from secplan.models.grid import GridWorld, compile_grid
+from secplan.reports.plots.curves import draw_learning_curve, draw_surrogate_vs_exact
+from secplan.reports.plots.modes import follow_word, grid_attacker, grid_controller, grid_values
+from secplan.reports.plots.strategy import draw_strategy
+from secplan.reports.plots.values import draw_difference, draw_values
+from secplan.verify.automata.dra import DRA
+from secplan.verify.problem.product import build_product
 
 # (U, V) of N, S, E, W in (column, row) data coordinates, written out by hand
 UV = {0: (0.0, -1.0), 1: (0.0, 1.0), 2: (1.0, 0.0), 3: (-1.0, 0.0)}

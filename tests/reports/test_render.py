@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
-from reports.render import Figure, Report, Section, Table, render_csv, render_markdown, save_figure, write_report
+from secplan.reports.render import Figure, Report, Section, Table, render_csv, render_markdown, save_figure, write_report
 
 
 class _Collect(html.parser.HTMLParser):

@@ -11,7 +11,7 @@ import time
 
 import pytest
 
-SECPLAN = [sys.executable, "-m", "reports.cli"]
+SECPLAN = [sys.executable, "-m", "secplan.reports.cli"]
 ENV = dict(os.environ, MPLBACKEND="Agg")
 
 

@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def secplan(*args, cwd):
     env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "reports.cli", *args], cwd=cwd, env=env,
+    return subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=120)
 
 
@@ -73,9 +73,9 @@ def test_draw_grid_colours_and_letters():
     import matplotlib.pyplot as plt
     from matplotlib.colors import to_rgb
 
-    from models.casestudies import case_study
-    from models.grid import GridWorld
-    from reports.plots.grid import INITIAL_COLOUR, OBSTACLE_COLOUR, draw_grid
+    from secplan.models.casestudies import case_study
+    from secplan.models.grid import GridWorld
+    from secplan.reports.plots.grid import INITIAL_COLOUR, OBSTACLE_COLOUR, draw_grid
 
     fig, ax = plt.subplots()
     out = draw_grid(ax, case_study("surveillance").world, title="surveillance")

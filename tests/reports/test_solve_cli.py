@@ -26,7 +26,7 @@ ids = "F attack"
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "reports.cli", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], capture_output=True, text=True, timeout=300)
 
 
 @pytest.fixture()
@@ -77,13 +77,10 @@ def test_bad_formula_exits_2(tiny):
 def test_solve_problem_in_process_matches_the_case_study_value():
     """The surveillance case study (paper IDS): the solver finds value 0 from every cell, every
     product state certified (issue 7's independent computation suggested exactly this)."""
-    import argparse
+    from secplan.reports.commands.solve import solve_problem
+    from secplan.verify.problem.problem import load_problem
 
-    from reports.commands._common import load_problem
-    from reports.commands.solve import solve_problem
-
-    ns = argparse.Namespace(model="surveillance", ids="paper", controller=None, formula=None, automaton=None)
-    out, sol = solve_problem(load_problem(ns))
+    out, sol = solve_problem(load_problem("surveillance"))
     assert out["status"] == "certified" and out["certified_states"] == out["product_states"]
     assert out["value"] == 0.0
     assert np.all(np.asarray(out["cell_values"]) == 0.0)
@@ -93,13 +90,11 @@ def test_solve_problem_in_process_matches_the_case_study_value():
 def test_surveillance_attacker_strategy_holds_every_controller_to_zero_in_storm():
     """Independent of our solver's arithmetic: Storm's Pmax of the original LTL formula in the
     MDP left by the solver's attacker strategy is 0 from every cell (automaton initial)."""
-    import argparse
+    from secplan.verify.problem.problem import load_problem
+    from secplan.verify.solvers import solve_game
+    from secplan.verify.storm import check_attacker
 
-    from reports.commands._common import load_problem
-    from verify.solvers import solve_game
-    from verify.storm_bridge import check_attacker
-
-    problem = load_problem(argparse.Namespace(model="surveillance", ids="paper", controller=None, formula=None, automaton=None))
+    problem = load_problem("surveillance")
     sol = solve_game(problem.product)
     st = check_attacker(problem.product, sol.attacker, problem.objective.text)
     assert st.checked.sum() >= 63

@@ -6,9 +6,9 @@ import sys
 
 import pytest
 
-from reports.cli import main
+from secplan.reports.cli import main
 from tests.conftest import requires_spot
-from verify.hoa import from_hoa
+from secplan.verify.automata.hoa import from_hoa
 
 TASK1 = "GF b & GF c & FG d"
 
@@ -60,6 +60,6 @@ def test_formula_too_large_exits_2(capsys):
 
 
 def test_subprocess_smoke():
-    r = subprocess.run([sys.executable, "-m", "reports.cli", "translate", "G a", "--format", "json"],
+    r = subprocess.run([sys.executable, "-m", "secplan.reports.cli", "translate", "G a", "--format", "json"],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and json.loads(r.stdout)["states"] == 2

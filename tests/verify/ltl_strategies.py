@@ -2,7 +2,7 @@
 
 from hypothesis import strategies as st
 
-from verify.ltl.ast import (
+from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, Finally, Globally, Implies,
     Next, NextN, Not, Or, Release, StrongRelease, Until, WeakUntil, Xor,
 )

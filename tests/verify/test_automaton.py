@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from verify.automaton import DRA, AutomatonError, Edge, bits_cubes, fin_bit, guard_mask, inf_bit, mask_cubes
+from secplan.verify.automata.dra import DRA, AutomatonError, Edge, bits_cubes, fin_bit, guard_mask, inf_bit, mask_cubes
 
 # GF p: the p-edge is in B_0
 GFP = DRA(ap=("p",), initial=0, num_pairs=1, edges=((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))

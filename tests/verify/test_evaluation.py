@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from models.game import GameBuilder, Owner
-from verify.automaton import DRA, Edge, fin_bit, inf_bit
-from verify.evaluation import (
+from secplan.models.game import GameBuilder, Owner
+from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
+from secplan.verify.evaluation import (
     StrategyError,
     certify,
     evaluate_attacker,
@@ -18,7 +18,7 @@ from verify.evaluation import (
     lift_game_strategy,
     validate_strategy,
 )
-from verify.product import build_product
+from secplan.verify.problem.product import build_product
 
 AP = ("x", "y")
 LETTERS = [frozenset(), frozenset({"x"}), frozenset({"y"}), frozenset({"x", "y"})]

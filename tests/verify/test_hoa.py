@@ -3,8 +3,8 @@
 import pytest
 
 from tests.conftest import requires_spot
-from verify.automaton import DRA, Edge, fin_bit, inf_bit
-from verify.hoa import HoaError, from_hoa, load_hoa, save_hoa, to_hoa
+from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
+from secplan.verify.automata.hoa import HoaError, from_hoa, load_hoa, save_hoa, to_hoa
 
 GFP = DRA(ap=("p",), initial=0, num_pairs=1, edges=((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
 

@@ -8,17 +8,17 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tests.conftest import requires_spot
-from verify.ltl.ast import And, Atom, Or, Until, atoms
-from verify.ltl.ids import (
+from secplan.verify.ltl.ast import And, Atom, Or, Until, atoms
+from secplan.verify.ltl.ids import (
     after_detection, alarm, combine, detect, ids_formula, paper_ids, win,
 )
-from verify.ltl.ids_analysis import (
+from secplan.verify.ltl.ids_analysis import (
     analyse_window_ids, expected_steps_to_first_alarm, simulate_first_alarm,
     window_false_alarm_probability,
 )
-from verify.ltl.lasso import holds
-from verify.ltl.parser import parse
-from verify.ltl.printer import to_spot
+from secplan.verify.ltl.lasso import holds
+from secplan.verify.ltl.parser import parse
+from secplan.verify.ltl.printer import to_spot
 
 PAPER = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"
 REF_SURV = "F(anomaly & X anomaly & (X X attack | X X X attack))"
@@ -181,13 +181,13 @@ def _window_brute(word, w, k):
 
 @given(ids_lassos, st.integers(1, 5), st.integers(0, 3))
 def test_window_alarm_semantics(word, w, k):
-    from verify.ltl.ids import window_alarm
+    from secplan.verify.ltl.ids import window_alarm
     assert holds(window_alarm(w, k), *word) == _window_brute(word, w, k)
 
 
 @given(ids_lassos, st.integers(2, 6))
 def test_window_alarm_k1_is_nested_alarm(word, w):
-    from verify.ltl.ids import window_alarm
+    from secplan.verify.ltl.ids import window_alarm
     assert holds(window_alarm(w, 1), *word) == holds(alarm([w - 2]), *word)
 
 
@@ -195,13 +195,13 @@ def test_window_alarm_k1_is_nested_alarm(word, w):
 @pytest.mark.parametrize("w", [2, 3, 4, 5])
 def test_window_alarm_k1_equivalent_by_spot(w):
     import spot
-    from verify.ltl.ids import window_alarm
+    from secplan.verify.ltl.ids import window_alarm
     assert spot.are_equivalent(spot.formula(to_spot(window_alarm(w, 1))), spot.formula(to_spot(alarm([w - 2]))))
 
 
 def test_window_alarm_limits():
-    from verify.ltl.ast import FALSE
-    from verify.ltl.ids import window_alarm
+    from secplan.verify.ltl.ast import FALSE
+    from secplan.verify.ltl.ids import window_alarm
     assert window_alarm(2, 2) == FALSE
     with pytest.raises(ValueError, match="over the limit"):
         window_alarm(60, 10)

@@ -5,10 +5,10 @@ from hypothesis import given, settings
 
 from tests.conftest import requires_spot
 from tests.verify.ltl_strategies import APS, formulas, lassos
-from verify.ltl.ast import expand_bounded
-from verify.ltl.lasso import LassoError, evaluate, holds
-from verify.ltl.parser import parse
-from verify.ltl.printer import to_spot
+from secplan.verify.ltl.ast import expand_bounded
+from secplan.verify.ltl.lasso import LassoError, evaluate, holds
+from secplan.verify.ltl.parser import parse
+from secplan.verify.ltl.printer import to_spot
 
 E = frozenset()
 A, B, AB = frozenset("a"), frozenset("b"), frozenset("ab")

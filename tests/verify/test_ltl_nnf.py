@@ -5,12 +5,12 @@ from hypothesis import given, settings
 
 from tests.conftest import requires_spot
 from tests.verify.ltl_strategies import formulas, lassos
-from verify.ltl.ast import FALSE, TRUE, size
-from verify.ltl.lasso import holds
-from verify.ltl.nnf import is_nnf, nnf
-from verify.ltl.parser import parse
-from verify.ltl.printer import to_spot, to_string
-from verify.ltl.simplify import simplify
+from secplan.verify.ltl.ast import FALSE, TRUE, size
+from secplan.verify.ltl.lasso import holds
+from secplan.verify.ltl.nnf import is_nnf, nnf
+from secplan.verify.ltl.parser import parse
+from secplan.verify.ltl.printer import to_spot, to_string
+from secplan.verify.ltl.simplify import simplify
 
 
 @given(formulas(), lassos())
@@ -34,7 +34,7 @@ def test_simplify_is_idempotent_on_constants(f):
 
 
 def _all(f):
-    from verify.ltl.ast import subformulas
+    from secplan.verify.ltl.ast import subformulas
     return list(subformulas(f))
 
 
@@ -78,5 +78,5 @@ def test_simplify_cases(text, expected):
 def test_nnf_shares_operands_of_equiv():
     """<-> doubles its operands in NNF; sharing keeps the DAG linear in a chain of them."""
     g = nnf(parse(" <-> ".join(f"p{i}" for i in range(30))))
-    from verify.ltl.ast import subformulas
+    from secplan.verify.ltl.ast import subformulas
     assert len(list(subformulas(g))) < 1000

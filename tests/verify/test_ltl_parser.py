@@ -5,13 +5,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import requires_spot
-from verify.ltl.ast import (
+from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, Finally, Globally, Implies,
     FalseF, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
     expand_bounded, subformulas,
 )
-from verify.ltl.parser import ParseError, parse
-from verify.ltl.printer import to_spot
+from secplan.verify.ltl.parser import ParseError, parse
+from secplan.verify.ltl.printer import to_spot
 
 a, b, c, d = (Atom(x) for x in "abcd")
 
@@ -110,7 +110,7 @@ def from_spot(f):
 
 def canon(f):
     """Sort the arguments of commutative nodes, as Spot does, so trees can be compared."""
-    from verify.ltl.ast import children, map_formula, with_children
+    from secplan.verify.ltl.ast import children, map_formula, with_children
     def fn(g, cs):
         if isinstance(g, (And, Or)):
             return type(g)(tuple(sorted(cs, key=repr)))

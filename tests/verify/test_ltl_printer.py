@@ -5,9 +5,9 @@ from hypothesis import given
 
 from tests.conftest import requires_spot, requires_stormpy
 from tests.verify.ltl_strategies import formulas
-from verify.ltl.ast import And, Atom, Next, Until, expand_bounded
-from verify.ltl.parser import parse
-from verify.ltl.printer import quote_atom, to_spot, to_storm, to_string
+from secplan.verify.ltl.ast import And, Atom, Next, Until, expand_bounded
+from secplan.verify.ltl.parser import parse
+from secplan.verify.ltl.printer import quote_atom, to_spot, to_storm, to_string
 
 
 @given(formulas(max_leaves=10))
@@ -75,9 +75,9 @@ def test_storm_parses_to_storm_output(text):
 
 def test_deep_formulas_do_not_recurse():
     """Expanded bounded operators are thousands of levels deep; every pass is iterative."""
-    from verify.ltl.lasso import holds
-    from verify.ltl.nnf import nnf
-    from verify.ltl.simplify import simplify
+    from secplan.verify.ltl.lasso import holds
+    from secplan.verify.ltl.nnf import nnf
+    from secplan.verify.ltl.simplify import simplify
     f = parse("G(a -> F[0..800] b) & X[3000] !c")
     g = expand_bounded(f)
     assert parse(to_string(g)) == g

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from verify.automaton import fin_bit, inf_bit
-from verify.mdp import (
+from secplan.verify.automata.dra import fin_bit, inf_bit
+from secplan.verify.mdp import (
     SparseMDP,
     accepting_end_components,
     max_reachability,

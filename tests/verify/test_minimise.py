@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import requires_spot
-from verify.automaton import DRA, Edge, fin_bit, inf_bit
-from verify.hoa import to_hoa
-from verify.minimise import drop_useless_pairs, minimise, strip_transient_marks, trim
+from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
+from secplan.verify.automata.hoa import to_hoa
+from secplan.verify.automata.minimise import drop_useless_pairs, minimise, strip_transient_marks, trim
 
 T = ((0, 0),)
 P, NP = ((1, 0),), ((0, 1),)
@@ -104,8 +104,8 @@ def test_marks_of_pairs_dead_in_an_scc_are_cleared():
     the B loop stays, and the language (F p) is unchanged."""
     import numpy as np
 
-    from verify.automaton import DRA, fin_bit, inf_bit
-    from verify.minimise import clear_dead_marks_tables, minimise
+    from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
+    from secplan.verify.automata.minimise import clear_dead_marks_tables, minimise
 
     dst = np.array([[0, 1], [1, 1]])
     marks = np.array([[fin_bit(0), 0], [inf_bit(0), inf_bit(0)]])

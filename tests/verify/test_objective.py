@@ -5,9 +5,9 @@ from types import SimpleNamespace
 import pytest
 
 from tests.conftest import requires_spot
-from verify.automaton import DRA, Edge, inf_bit
-from verify.ltl.parser import parse
-from verify.objective import ObjectiveError, resolve_objective
+from secplan.verify.automata.dra import DRA, Edge, inf_bit
+from secplan.verify.ltl.parser import parse
+from secplan.verify.problem.objective import ObjectiveError, resolve_objective
 
 
 def stand_in(formula="GF a", ap=("a", "b"), origin="spec.toml line 3 (formulas.task)"):
@@ -27,8 +27,9 @@ def fake_translate(monkeypatch):
         calls.append((formula, backend))
         return buchi_gf_a()
 
-    import verify.translate
-    monkeypatch.setattr(verify.translate, "translate", translate)
+    from secplan.verify.automata import translate as translate_module
+
+    monkeypatch.setattr(translate_module, "translate", translate)
     return calls
 
 
@@ -71,7 +72,7 @@ def test_formula_and_automaton_together():
 
 
 def test_automaton_file(tmp_path):
-    from verify.hoa import save_hoa
+    from secplan.verify.automata.hoa import save_hoa
     p = tmp_path / "gfa.hoa"
     save_hoa(buchi_gf_a(), p)
     o = resolve_objective(stand_in(formula=None), automaton_path=str(p))
@@ -89,7 +90,7 @@ def test_missing_automaton_file(tmp_path):
 @requires_spot
 def test_real_case_study_with_spot_backend():
     """DESIGN §5: the paper phi_ids (equivalent to ids2) | surveillance task: 11 states, one pair."""
-    from models.model import load_model
+    from secplan.models.model import load_model
     m = load_model("surveillance")
     o = resolve_objective(m, backend="spot")
     assert o.formula is not None and {"anomaly", "attack", "b", "c", "d"} == set(o.dra.ap)

@@ -5,10 +5,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from models.game import SILENT, GameBuilder, Owner
-from models.grid import GridWorld, compile_grid
-from verify.automaton import DRA, Edge, fin_bit, inf_bit
-from verify.product import build_product
+from secplan.models.game import SILENT, GameBuilder, Owner
+from secplan.models.grid import GridWorld, compile_grid
+from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
+from secplan.verify.problem.product import build_product
 
 AP = ("x", "y")
 LETTERS = [frozenset(), frozenset({"x"}), frozenset({"y"}), frozenset({"x", "y"})]
@@ -147,8 +147,8 @@ def test_bad_initial_state():
 
 def test_case_study_sizes():
     """Sizes with every game state as a start (what the commands build), from the own translator."""
-    from models.model import load_model
-    from verify.translate import translate
+    from secplan.models.model import load_model
+    from secplan.verify.automata.translate import translate
 
     for name, q, n in (("surveillance", 11, 14553), ("sequence", 31, 41013)):
         m = load_model(name)

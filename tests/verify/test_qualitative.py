@@ -18,10 +18,10 @@ from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from models.game import GameBuilder, Owner
-from verify.automaton import DRA, fin_bit, inf_bit
-from verify.product import build_product
-from verify.solvers.qualitative import rabin_priorities, solve_qualitative
+from secplan.models.game import GameBuilder, Owner
+from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
+from secplan.verify.problem.product import build_product
+from secplan.verify.solvers.qualitative import rabin_priorities, solve_qualitative
 
 # ---------------------------------------------------------------------------------------------
 # random games whose entries carry Rabin marks through a one-state automaton

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from verify.mdp import SparseMDP, max_reachability, min_reachability, prob0_max, prob0_min, prob1_max, prob1_min
+from secplan.verify.mdp import SparseMDP, max_reachability, min_reachability, prob0_max, prob0_min, prob1_max, prob1_min
 
 # 0: loop, or gamble 1/2 target(1) / sink(2); 3 -> 0; 4 -> 1 or loop; 5 -> {1: .5, 5: .5}
 GAMBLE = SparseMDP.from_rows(

@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from models.game import GameBuilder, Owner
-from verify.solvers.reachability import solve_reachability, solve_safety
+from secplan.models.game import GameBuilder, Owner
+from secplan.verify.solvers.reachability import solve_reachability, solve_safety
 
 
 def random_game(rng, n, max_choices=2):

@@ -3,8 +3,8 @@
 import pytest
 
 from tests.conftest import requires_spot
-from verify.hoa import to_hoa
-from verify.translate import translate
+from secplan.verify.automata.hoa import to_hoa
+from secplan.verify.automata.translate import translate
 
 IDS1 = "F(anomaly & X anomaly & (X X attack | X X X attack))"
 IDS2 = "F(anomaly & X(anomaly & X F<=1(attack & X F attack)))"

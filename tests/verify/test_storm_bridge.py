@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from hypothesis import given
 
-from models.game import GameBuilder, Owner
+from secplan.models.game import GameBuilder, Owner
 from tests.conftest import requires_stormpy
-from verify.automaton import DRA
-from verify.evaluation import evaluate_attacker, evaluate_controller
-from verify.product import build_product
-from verify.strategy_io import greedy_strategies
+from secplan.verify.automata.dra import DRA
+from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
+from secplan.verify.problem.product import build_product
+from secplan.verify.problem.strategy_io import greedy_strategies
 
 from .test_evaluation import random_products
 
@@ -27,8 +27,8 @@ def _agree(ours, storm):
 
 
 def _case(name, ids="paper"):
-    from models.model import load_model
-    from verify.translate import translate
+    from secplan.models.model import load_model
+    from secplan.verify.automata.translate import translate
 
     m = load_model(name, ids=ids)
     dra = translate(m.formula, backend="own")
@@ -37,7 +37,7 @@ def _case(name, ids="paper"):
 
 @pytest.mark.parametrize("name,ids", [("surveillance", "paper"), ("surveillance", "reference"), ("sequence", "paper")])
 def test_case_studies_fixed_strategies(name, ids):
-    from verify.storm_bridge import check_attacker, check_controller
+    from secplan.verify.storm import check_attacker, check_controller
 
     m, P = _case(name, ids)
     north = np.where(P.owner == Owner.CONTROLLER, 0, -1)
@@ -81,8 +81,8 @@ def _fragment_game():
 
 @pytest.mark.parametrize("formula", ["GF p", "FG !p", "F(p & X p)", "GF p & FG !p | X p"])
 def test_composite_silent_fragments(formula):
-    from verify.storm_bridge import check_attacker, check_controller, induced_mdp
-    from verify.translate import translate
+    from secplan.verify.storm import check_attacker, check_controller, induced_mdp
+    from secplan.verify.automata.translate import translate
 
     game = _fragment_game()
     P = build_product(game, translate(formula, backend="own"), initial=np.arange(game.num_states))
@@ -107,8 +107,8 @@ def test_composite_silent_fragments(formula):
 
 def test_parenthesised_for_storm():
     """'X p & q' is (X p) & q; Storm's parser would read X(p & q) without full parentheses."""
-    from verify.storm_bridge import check_controller, storm_formula
-    from verify.translate import translate
+    from secplan.verify.storm import check_controller, storm_formula
+    from secplan.verify.automata.translate import translate
 
     b = GameBuilder(ap=["p", "q"])
     s0 = b.add_state(Owner.NATURE)
@@ -154,8 +154,8 @@ def _random_game(rng, n_cells):
 
 @pytest.mark.parametrize("seed,formula", [(1, "GF x & FG !y"), (2, "(GF x -> GF y) & FG !z"), (3, "F(x & X(y & X z)) | GF y")])
 def test_random_induced_mdps_with_formulas(seed, formula):
-    from verify.storm_bridge import check_attacker, check_controller
-    from verify.translate import translate
+    from secplan.verify.storm import check_attacker, check_controller
+    from secplan.verify.automata.translate import translate
 
     rng = np.random.default_rng(seed)
     game = _random_game(rng, 60)
@@ -174,7 +174,7 @@ def test_random_induced_mdps_with_formulas(seed, formula):
 def test_random_induced_mdps_with_rabin_pairs(seed, pairs):
     """Random DRAs with several pairs: Storm checks the product's Rabin condition as LTL over
     mark labels (Streett for the attacker: memoryless strategies do not suffice there)."""
-    from verify.storm_bridge import check_attacker, check_controller
+    from secplan.verify.storm import check_attacker, check_controller
 
     rng = np.random.default_rng(seed)
     game = _random_game(rng, 50)
@@ -205,7 +205,7 @@ def test_random_induced_mdps_with_rabin_pairs(seed, pairs):
 
 @given(random_products(num_pairs=2))
 def test_two_pairs_tiny_against_storm(P):
-    from verify.storm_bridge import check_attacker, check_controller
+    from secplan.verify.storm import check_attacker, check_controller
 
     sigma = np.where(P.owner == Owner.CONTROLLER, 0, -1)
     _agree(evaluate_controller(P, sigma, method="iterative").values, check_controller(P, sigma, None))

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from models.game import GameBuilder, Owner
+from secplan.models.game import GameBuilder, Owner
 from tests.verify.test_qualitative import (
     _pitfall_game,
     best_case,
@@ -20,8 +20,8 @@ from tests.verify.test_qualitative import (
     random_product,
     worst_case,
 )
-from verify.product import build_product
-from verify.solvers.strategy_improvement import improve_once, solve_game
+from secplan.verify.problem.product import build_product
+from secplan.verify.solvers.strategy_improvement import improve_once, solve_game
 
 
 def test_pitfall_reach_almost_sure_region_is_not_the_value():
@@ -37,7 +37,7 @@ def test_pitfall_reach_almost_sure_region_is_not_the_value():
     # the attacker's optimal choice at m is to exit (staying gives the controller B forever)
     assert sol.attacker[0] == 1
     # reaching the almost-sure region: the attacker stays at m, probability 0
-    from verify.solvers.reachability import solve_reachability
+    from secplan.verify.solvers.reachability import solve_reachability
 
     reach = solve_reachability(P, sol.qualitative.controller_region)
     assert reach.values[0] == 0.0
@@ -54,7 +54,7 @@ def _stall_game():
 def test_pitfall_local_improvement_stalls():
     """Under sigma(s) = loop every value is 0 and no row is strictly better, so local strategy
     improvement stops at 0; the value is 1 (always go to t)."""
-    from verify.evaluation import evaluate_controller
+    from secplan.verify.evaluation import evaluate_controller
 
     P = _stall_game()
     loop = np.array([0, -1])
@@ -111,7 +111,7 @@ def test_bad_warm_start_is_a_value_error():
 
 def _max_over_controllers(P):
     from tests.verify.test_qualitative import strategies_of
-    from verify.evaluation import evaluate_controller
+    from secplan.verify.evaluation import evaluate_controller
 
     best = np.full(P.num_states, -np.inf)
     arg = None
@@ -128,7 +128,7 @@ def _max_over_controllers(P):
 def test_two_pairs_value_is_the_best_memoryless_controller(P):
     """With two pairs the controller (Rabin) still has pure memoryless optimal strategies on the
     product, so the value is the max over them of the exact evaluation of the attacker's MDP."""
-    from verify.evaluation import evaluate_controller
+    from secplan.verify.evaluation import evaluate_controller
 
     sol = solve_game(P)
     ref = _max_over_controllers(P)
@@ -148,7 +148,7 @@ def test_iar_priorities_decide_rabin_acceptance_on_lassos():
     max-even parity of the IAR priorities along the (eventually periodic) record run."""
     import itertools as it
 
-    from verify.solvers.parity import iar_edge
+    from secplan.verify.solvers.parity import iar_edge
 
     for loop_len in (1, 2, 3):
         for loop in it.product(range(16), repeat=loop_len):
@@ -171,8 +171,8 @@ def test_iar_priorities_decide_rabin_acceptance_on_lassos():
 def test_two_pairs_evaluation_agrees_with_storm():
     """The optimal controller's exact evaluation equals Storm's Pmin of the Rabin condition on
     the induced MDP (through the mark labels of verify.storm_bridge)."""
-    from verify.evaluation import evaluate_controller
-    from verify.storm_bridge import check_controller
+    from secplan.verify.evaluation import evaluate_controller
+    from secplan.verify.storm import check_controller
 
     rng = np.random.default_rng(7)
     checked = 0

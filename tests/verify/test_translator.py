@@ -9,12 +9,12 @@ from hypothesis import strategies as st
 
 from tests.conftest import requires_spot
 from tests.verify.ltl_strategies import formulas, lassos
-from verify.automaton import DRA, Edge
-from verify.hoa import from_hoa, to_hoa
-from verify.ltl import parse, to_spot
-from verify.ltl.lasso import holds
-from verify.translate import translate
-from verify.translator import TranslationLimit, translate_own
+from secplan.verify.automata.dra import DRA, Edge
+from secplan.verify.automata.hoa import from_hoa, to_hoa
+from secplan.verify.ltl import parse, to_spot
+from secplan.verify.ltl.lasso import holds
+from secplan.verify.automata.translate import translate
+from secplan.verify.automata.translator import TranslationLimit, translate_own
 
 IDS1 = "F(anomaly & X anomaly & (X X attack | X X X attack))"
 IDS2 = "F(anomaly & X(anomaly & X F<=1(attack & X F attack)))"
@@ -137,7 +137,7 @@ def test_internal_nnf_and_rewrites_are_equivalences(f):
     verify/translator/formula.py preserve the language."""
     import spot
 
-    from verify.translator.formula import Store, from_ast
+    from secplan.verify.automata.translator.formula import Store, from_ast
 
     s = Store()
     text = s.show(from_ast(s, f))
@@ -150,7 +150,7 @@ NON_DELTA2 = ["G(a -> (b U G c))", "F(a & G(b U c)) | G(!a)", "G(F a U G b)", "(
 
 @pytest.mark.parametrize("formula", NON_DELTA2)
 def test_master_theorem_fallback_on_lassos(formula):
-    from verify.translator import fast_path_applies
+    from secplan.verify.automata.translator import fast_path_applies
 
     f = parse(formula)
     a = translate_own(f)
@@ -180,7 +180,7 @@ def test_master_theorem_fallback_equivalent_to_spot(formula):
 ])
 def test_one_pair_language_inclusion(small, big, included):
     """The exact inclusion check between one-pair DRAs used to drop subsumed Master-Theorem pairs."""
-    from verify.translator.normalform import Limits, _included
+    from secplan.verify.automata.translator.normalform import Limits, _included
 
     def tables(f):
         a = translate_own(f)

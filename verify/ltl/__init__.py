@@ -6,17 +6,17 @@ builders of :mod:`verify.ltl.ids`, and the node classes of :mod:`verify.ltl.ast`
 analysis (:mod:`verify.ltl.ids_analysis`, which needs scipy) is imported on its own.
 """
 
-from .ast import (
+from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula,
     FormulaError, FormulaLimitError, Globally, Implies, Next, NextN, Not, Or, Release,
     StrongRelease, TrueF, Until, WeakUntil, Xor, atoms, conj, disj, expand_bounded, size,
 )
-from .ids import after_detection, alarm, combine, detect, ids_formula, paper_ids, win
-from .lasso import evaluate, holds
-from .nnf import nnf
-from .parser import ParseError, parse
-from .printer import to_spot, to_storm, to_string
-from .simplify import simplify
+from secplan.verify.ltl.ids import after_detection, alarm, combine, detect, ids_formula, paper_ids, win
+from secplan.verify.ltl.lasso import evaluate, holds
+from secplan.verify.ltl.nnf import nnf
+from secplan.verify.ltl.parser import ParseError, parse
+from secplan.verify.ltl.printer import to_spot, to_storm, to_string
+from secplan.verify.ltl.simplify import simplify
 
 __all__ = [
     "FALSE", "TRUE", "And", "Atom", "BoundedFinally", "BoundedGlobally", "Equiv", "FalseF",

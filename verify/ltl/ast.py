@@ -120,7 +120,7 @@ class Formula:
         return Not(self)
 
     def __str__(self) -> str:
-        from .printer import to_string  # lazy: the printer imports this module
+        from secplan.verify.ltl.printer import to_string  # lazy: the printer imports this module
         return to_string(self)
 
 

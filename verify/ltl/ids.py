@@ -40,7 +40,7 @@ Learning*, ICRA 2021, Section III (eq. (5)-(8), phi_ids and phi_win).
 
 Examples
 --------
->>> from verify.ltl.printer import to_string
+>>> from secplan.verify.ltl.printer import to_string
 >>> to_string(alarm([0]))
 'F(anomaly & X anomaly)'
 >>> to_string(paper_ids())
@@ -53,7 +53,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from .ast import (
+from secplan.verify.ltl.ast import (
     FALSE, And, Atom, BoundedFinally, Finally, Formula, Next, NextN, Or, children, conj, disj,
     map_formula, with_children,
 )
@@ -98,7 +98,7 @@ def alarm(windows: Sequence[int] = (0,), anomaly: str = ANOMALY) -> Formula:
 
     Examples
     --------
-    >>> from verify.ltl.printer import to_string
+    >>> from secplan.verify.ltl.printer import to_string
     >>> to_string(alarm([2]))
     'F(anomaly & XF[0..2] anomaly)'
     """
@@ -125,7 +125,7 @@ def window_alarm(window: int, max_anomalies: int, anomaly: str = ANOMALY) -> For
 
     Examples
     --------
-    >>> from verify.ltl.printer import to_string
+    >>> from secplan.verify.ltl.printer import to_string
     >>> to_string(window_alarm(3, 1))
     'F(anomaly & X anomaly | anomaly & X[2] anomaly)'
     """
@@ -153,7 +153,7 @@ def window_alarm(window: int, max_anomalies: int, anomaly: str = ANOMALY) -> For
 def detect(n: int = 1, attack: str = ATTACK) -> Formula:
     """Detection after an alarm (eq. (6)): an attack within the next n + 1 rounds, ``X F<=n attack``.
 
-    >>> from verify.ltl.printer import to_string
+    >>> from secplan.verify.ltl.printer import to_string
     >>> to_string(detect(1)), to_string(detect(0))
     ('XF[0..1] attack', 'X attack')
     """
@@ -174,7 +174,7 @@ def combine(alarm_formula: Formula, detect_formula: Formula) -> Formula:
 
     Examples
     --------
-    >>> from verify.ltl.printer import to_string
+    >>> from secplan.verify.ltl.printer import to_string
     >>> to_string(combine(alarm([0]), detect(1)))
     'F(anomaly & X(anomaly & XF[0..1] attack))'
     """
@@ -196,7 +196,7 @@ def combine(alarm_formula: Formula, detect_formula: Formula) -> Formula:
 def after_detection(f: Formula, attack: str = ATTACK) -> Formula:
     """Replace every ``attack`` by ``attack & X F attack`` (the after-detection strengthening).
 
-    >>> from verify.ltl.printer import to_string
+    >>> from secplan.verify.ltl.printer import to_string
     >>> to_string(after_detection(detect(0)))
     'X(attack & XF attack)'
     """
@@ -235,7 +235,7 @@ def ids_formula(variant: str = "paper", case: str = "surveillance") -> Formula:
 
     Examples
     --------
-    >>> from verify.ltl.printer import to_string
+    >>> from secplan.verify.ltl.printer import to_string
     >>> to_string(ids_formula("reference", "surveillance"))
     'F(anomaly & X(anomaly & XF[0..1] attack))'
     """

@@ -24,7 +24,7 @@ characterisations of the temporal operators); Clarke, Grumberg, Peled, *Model Ch
 
 Examples
 --------
->>> from verify.ltl.parser import parse
+>>> from secplan.verify.ltl.parser import parse
 >>> holds(parse("GF b"), [], [{"a"}, {"b"}])
 True
 >>> holds(parse("FG b"), [], [{"a"}, {"b"}])
@@ -37,7 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-from .ast import (
+from secplan.verify.ltl.ast import (
     And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula, Globally,
     Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
     subformulas,
@@ -164,7 +164,7 @@ def _fixpoint(n: int, succ: list[int], least: bool, step) -> list[bool]:
 def holds(f: Formula, prefix: Sequence[Iterable[str]], cycle: Sequence[Iterable[str]]) -> bool:
     """Whether the lasso word ``prefix · cycle^ω`` satisfies ``f`` (at its first position).
 
-    >>> from verify.ltl.parser import parse
+    >>> from secplan.verify.ltl.parser import parse
     >>> holds(parse("F<=1 a"), [set(), {"a"}], [set()]), holds(parse("F<=1 a"), [set(), set()], [{"a"}])
     (True, False)
     """

@@ -19,8 +19,8 @@ weak-until / release duals); Spot's ``negative_normal_form``.
 
 Examples
 --------
->>> from verify.ltl.parser import parse
->>> from verify.ltl.printer import to_string
+>>> from secplan.verify.ltl.parser import parse
+>>> from secplan.verify.ltl.printer import to_string
 >>> to_string(nnf(parse("!(a U X b)")))
 '!a R X!b'
 >>> to_string(nnf(parse("!(a W b) | !F[0..2] c")))
@@ -31,7 +31,7 @@ True
 
 from __future__ import annotations
 
-from .ast import (
+from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula,
     Globally, Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil,
     Xor, subformulas,

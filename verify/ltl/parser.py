@@ -51,7 +51,7 @@ Bozkurt, Wang, Pajic, ICRA 2021, eq. (5)-(7) (the bounded eventually).
 
 Examples
 --------
->>> from verify.ltl.ast import Atom, And, Finally, Globally, BoundedFinally
+>>> from secplan.verify.ltl.ast import Atom, And, Finally, Globally, BoundedFinally
 >>> parse("GF b & GF c") == And((Globally(Finally(Atom("b"))), Globally(Finally(Atom("c")))))
 True
 >>> parse("F<=1 a") == BoundedFinally(0, 1, Atom("a"))
@@ -59,7 +59,7 @@ True
 >>> parse("a & (b")
 Traceback (most recent call last):
 ...
-verify.ltl.parser.ParseError: column 7: expected ')' but found end of formula in 'a & (b'
+secplan.verify.ltl.parser.ParseError: column 7: expected ')' but found end of formula in 'a & (b'
 """
 
 from __future__ import annotations
@@ -68,7 +68,7 @@ import re
 import sys
 from dataclasses import dataclass
 
-from .ast import (
+from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, Finally, Formula,
     FormulaError, Globally, Implies, Next, NextN, Not, Or, Release, StrongRelease, Until,
     WeakUntil, Xor,
@@ -377,13 +377,13 @@ def parse(text: str, *, max_bound: int = DEFAULT_MAX_BOUND, max_depth: int = DEF
 
     Examples
     --------
-    >>> from verify.ltl.ast import Atom, Until, Next
+    >>> from secplan.verify.ltl.ast import Atom, Until, Next
     >>> parse("X a U b") == Until(Next(Atom("a")), Atom("b"))
     True
     >>> parse("F[3..1] a")
     Traceback (most recent call last):
     ...
-    verify.ltl.parser.ParseError: column 3: expected a lower bound of at most 1 but found 3 in 'F[3..1] a'
+    secplan.verify.ltl.parser.ParseError: column 3: expected a lower bound of at most 1 but found 3 in 'F[3..1] a'
     """
     if not isinstance(text, str):
         raise TypeError(f"parse() needs a str, got {type(text).__name__}")

@@ -17,7 +17,7 @@ Storm property syntax, https://www.stormchecker.org/documentation/background/pro
 
 Examples
 --------
->>> from verify.ltl.parser import parse
+>>> from secplan.verify.ltl.parser import parse
 >>> to_string(parse("GF b & (a | X !c) U d"))
 'GF b & (a | X!c) U d'
 >>> to_spot(parse("F<=1 a"))
@@ -32,12 +32,12 @@ from __future__ import annotations
 
 import re
 
-from .ast import (
+from secplan.verify.ltl.ast import (
     And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula, Globally,
     Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
     DEFAULT_SIZE_LIMIT, children, expand_bounded, subformulas, with_children,
 )
-from .parser import KEYWORDS
+from secplan.verify.ltl.parser import KEYWORDS
 
 __all__ = ["to_string", "to_spot", "to_storm", "quote_atom"]
 
@@ -117,7 +117,7 @@ def _print(f: Formula, always_quote: bool, full: bool = False) -> str:
 def to_string(f: Formula) -> str:
     """The formula in secplan's (Spot-compatible) syntax; ``parse(to_string(f)) == f``.
 
-    >>> from verify.ltl.ast import Atom, Until, Or
+    >>> from secplan.verify.ltl.ast import Atom, Until, Or
     >>> to_string(Until(Atom("a"), Until(Atom("b"), Atom("c"))))
     'a U b U c'
     >>> to_string(Until(Until(Atom("a"), Atom("b")), Atom("c")))
@@ -131,7 +131,7 @@ def to_spot(f: Formula) -> str:
 
     Full parentheses make the text independent of operator precedence.
 
-    >>> from verify.ltl.parser import parse
+    >>> from secplan.verify.ltl.parser import parse
     >>> to_spot(parse("a | b & X c"))
     '"a" | ("b" & (X "c"))'
     """
@@ -176,7 +176,7 @@ def to_storm(f: Formula) -> str:
     Only ``! & | X F G U``, ``true`` and ``false`` are used; ``-> <-> xor R W M`` and the
     bounded operators are rewritten first.
 
-    >>> from verify.ltl.parser import parse
+    >>> from secplan.verify.ltl.parser import parse
     >>> to_storm(parse("G(a -> F b)"))
     'G ((!("a")) | (F ("b")))'
     """

@@ -24,8 +24,8 @@ Spot's ``tl_simplifier`` (basic rules), https://spot.lre.epita.fr/tl.pdf §5.
 
 Examples
 --------
->>> from verify.ltl.parser import parse
->>> from verify.ltl.printer import to_string
+>>> from secplan.verify.ltl.parser import parse
+>>> from secplan.verify.ltl.printer import to_string
 >>> to_string(simplify(parse("(a & true) U (b | false) & !!c & X true")))
 'a U b & c'
 >>> to_string(simplify(parse("F F G F a | (b & !b)")))
@@ -34,7 +34,7 @@ Examples
 
 from __future__ import annotations
 
-from .ast import (
+from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula,
     Globally, Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil,
     Xor, children, conj, disj, subformulas,

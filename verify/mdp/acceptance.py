@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._sparse import Arrays, any_per_choice, any_per_state, arrays, backward_reach, choice_toward, first_choice, to_local
-from .end_components import maximal_end_components
+from secplan.verify.mdp._sparse import Arrays, any_per_choice, any_per_state, arrays, backward_reach, choice_toward, first_choice, to_local
+from secplan.verify.mdp.end_components import maximal_end_components
 
 __all__ = ["TargetRegion", "accepting_end_components", "rabin_targets", "streett_targets"]
 
@@ -110,7 +110,7 @@ def accepting_end_components(
     --------
     A state with a marked self-loop (B_0) and one with an unmarked one:
 
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[[(0, 1.0, 2)], [(1, 1.0)]], [[(1, 1.0)]]])
     >>> t = accepting_end_components(m, m.marks, [(1, 2)])
     >>> t.states.tolist(), t.strategy.tolist()
@@ -163,7 +163,7 @@ def rabin_targets(
 
     Examples
     --------
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[[(0, 0.5, 2), (1, 0.5)]], [[(0, 1.0, 1)]]])  # B_0, then C_0
     >>> rabin_targets(m, m.marks, 1).states.tolist()
     [False, False]
@@ -179,7 +179,7 @@ def streett_targets(
 
     Examples
     --------
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[[(0, 0.5, 2), (1, 0.5)]], [[(0, 1.0, 1)]]])  # B_0, then C_0
     >>> streett_targets(m, m.marks, 1).states.tolist()
     [True, True]

@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ._sparse import arrays
+from secplan.verify.mdp._sparse import arrays
 
 
 def _gather(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -107,7 +107,7 @@ def maximal_end_components(
     --------
     Two states with a loop between them and an exit from state 1 to the absorbing state 2:
 
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[{1: 1.0}], [{0: 1.0}, {2: 1.0}], [{2: 1.0}]])
     >>> ec = maximal_end_components(m)
     >>> ec.count, ec.labels.tolist(), ec.choices.tolist()

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from models.game import SparseLayout
+from secplan.models.game import SparseLayout
 
 __all__ = ["SparseMDP"]
 

@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._sparse import Arrays, any_per_choice, arrays, backward_reach, choice_toward, first_choice
+from secplan.verify.mdp._sparse import Arrays, any_per_choice, arrays, backward_reach, choice_toward, first_choice
 
 __all__ = ["prob0_max", "prob1_max", "prob0_min", "prob1_min"]
 
@@ -44,7 +44,7 @@ def prob0_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
 
     Examples
     --------
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[{1: 1.0}, {2: 1.0}], [{1: 1.0}], [{2: 1.0}]])
     >>> prob0_max(m, np.array([False, True, False])).tolist()
     [False, False, True]
@@ -76,7 +76,7 @@ def prob1_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
     --------
     State 0 may loop, go to the target 1, or gamble half/half between 1 and the sink 2:
 
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[{0: 1.0}, {1: 0.5, 2: 0.5}], [{1: 1.0}], [{2: 1.0}], [{0: 0.5, 3: 0.5}]])
     >>> prob1_max(m, np.array([False, True, False, False])).tolist()
     [False, True, False, False]
@@ -126,7 +126,7 @@ def prob0_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
 
     Examples
     --------
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[{0: 1.0}, {1: 1.0}], [{1: 1.0}], [{0: 0.5, 1: 0.5}]])
     >>> prob0_min(m, np.array([False, True, False])).tolist()
     [True, False, False]
@@ -140,7 +140,7 @@ def prob1_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
 
     Examples
     --------
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[{0: 1.0}, {1: 1.0}], [{1: 1.0}], [{0: 0.5, 1: 0.5}], [{1: 1.0}]])
     >>> prob1_min(m, np.array([False, True, False, False])).tolist()
     [False, True, False, True]

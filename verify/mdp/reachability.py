@@ -47,8 +47,8 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import MatrixRankWarning, spsolve
 
-from ._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
-from .precomputation import _target, prob0_min_with_strategy, prob1_max_with_strategy
+from secplan.verify.mdp._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
+from secplan.verify.mdp.precomputation import _target, prob0_min_with_strategy, prob1_max_with_strategy
 
 __all__ = ["ReachabilityResult", "max_reachability", "min_reachability"]
 
@@ -124,7 +124,7 @@ def max_reachability(
     State 0 gambles (1/2 to the target 1, 1/2 to the sink 2) or moves to 3, which reaches the
     target with 3/4:
 
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[{1: 0.5, 2: 0.5}, {3: 1.0}], [{1: 1.0}], [{2: 1.0}], [{1: 0.75, 2: 0.25}]])
     >>> r = max_reachability(m, np.array([False, True, False, False]), method="lp")
     >>> r.status, r.values.round(12).tolist(), r.strategy.tolist()
@@ -149,7 +149,7 @@ def min_reachability(
 
     Examples
     --------
-    >>> from verify.mdp import SparseMDP
+    >>> from secplan.verify.mdp import SparseMDP
     >>> m = SparseMDP.from_rows([[{1: 0.5, 2: 0.5}, {3: 1.0}], [{1: 1.0}], [{2: 1.0}], [{1: 0.75, 2: 0.25}]])
     >>> r = min_reachability(m, np.array([False, True, False, False]))
     >>> r.values.round(12).tolist(), r.strategy.tolist()
@@ -242,7 +242,7 @@ def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterati
     upper bounds (gap at most ``epsilon`` when converged) and rows of an epsilon-greedy strategy
     (for Pmax, among the choices optimal up to the gap, one that moves toward the value-1 states).
     """
-    from .end_components import maximal_end_components
+    from secplan.verify.mdp.end_components import maximal_end_components
 
     N = a.num_states
     states = np.flatnonzero(maybe)

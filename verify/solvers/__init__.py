@@ -13,11 +13,11 @@ safety games, the discounted surrogate of the paper and discount annealing.
   appearance record), used by :func:`solve_game` for several pairs.
 """
 
-from .annealing import AnnealingResult, AnnealStep, anneal, default_schedule
-from .qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
-from .reachability import ReachabilitySolution, solve_reachability, solve_safety
-from .strategy_improvement import GameSolution, solve_game
-from .surrogate import PAPER_DISCOUNTS, SurrogateSolution, solve_surrogate, surrogate_rewards
+from secplan.verify.solvers.annealing import AnnealingResult, AnnealStep, anneal, default_schedule
+from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
+from secplan.verify.solvers.reachability import ReachabilitySolution, solve_reachability, solve_safety
+from secplan.verify.solvers.strategy_improvement import GameSolution, solve_game
+from secplan.verify.solvers.surrogate import PAPER_DISCOUNTS, SurrogateSolution, solve_surrogate, surrogate_rewards
 
 __all__ = [
     "AnnealStep",

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .surrogate import PAPER_DISCOUNTS, solve_surrogate
+from secplan.verify.solvers.surrogate import PAPER_DISCOUNTS, solve_surrogate
 
 __all__ = ["AnnealStep", "AnnealingResult", "default_schedule", "anneal"]
 
@@ -152,9 +152,9 @@ def anneal(
     A controller state choosing between a B loop and a C loop: the greedy controller picks the
     B loop at once.
 
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import DRA, Edge, fin_bit, inf_bit
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.CONTROLLER)
     >>> n = b.add_state(Owner.NATURE); m = b.add_state(Owner.NATURE)
     >>> b.add_choice(s, "good", {n: 1.0}); b.add_choice(s, "bad", {m: 1.0})
@@ -164,7 +164,7 @@ def anneal(
     >>> res.status, res.certified_at, len(res.steps)
     ('certified', (0.999, 0.99, 0.9), 1)
     """
-    from verify.evaluation import certify
+    from secplan.verify.evaluation import certify
 
     t0 = time.perf_counter()
     sched = [tuple(float(g) for g in t) for t in (schedule if schedule is not None else default_schedule())]

@@ -42,8 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from models.game import Owner
-from verify.automaton import DRA, Edge
+from secplan.models.game import Owner
+from secplan.verify.automata.dra import DRA, Edge
 
 __all__ = ["ParityAutomaton", "iar_edge", "to_parity", "solve_rabin_game"]
 
@@ -97,7 +97,7 @@ def to_parity(dra: DRA) -> ParityAutomaton:
 
     Examples
     --------
-    >>> from verify.automaton import fin_bit, inf_bit
+    >>> from secplan.verify.automata.dra import fin_bit, inf_bit
     >>> # one state, letter p in B_0 and C_1, letter !p in B_1 and C_0: GF p & FG !p ... | ...
     >>> a = DRA(("p",), 0, 2, ((Edge(((1, 0),), 0, inf_bit(0) | fin_bit(1)), Edge(((0, 1),), 0, inf_bit(1) | fin_bit(0))),))
     >>> P = to_parity(a)
@@ -151,11 +151,11 @@ def solve_rabin_game(
     from the projection can stall, as on parity objectives; the optimal controller then uses
     the record), or the parity product's own status.
     """
-    from verify.evaluation import evaluate_controller, validate_strategy
-    from verify.product import build_product
+    from secplan.verify.evaluation import evaluate_controller, validate_strategy
+    from secplan.verify.problem.product import build_product
 
-    from .qualitative import QualitativeSolution
-    from .strategy_improvement import GameSolution, improve_once, solve_chain_game
+    from secplan.verify.solvers.qualitative import QualitativeSolution
+    from secplan.verify.solvers.strategy_improvement import GameSolution, improve_once, solve_chain_game
 
     t0 = time.perf_counter()
     say = progress or (lambda m: None)

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from models.game import Owner
+from secplan.models.game import Owner
 
 __all__ = [
     "QualitativeSolution",
@@ -359,9 +359,9 @@ def solve_qualitative(
     The attacker state of DESIGN §7: it may stay on a B loop or leave to a fair coin between a
     winning and a losing sink. Neither player wins it almost surely (its value is 1/2).
 
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import DRA, Edge, inf_bit
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"])
     >>> m = b.add_state(Owner.ATTACKER); r = b.add_state(Owner.NATURE)
     >>> w = b.add_state(Owner.NATURE); l = b.add_state(Owner.NATURE)

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.game import Owner, SparseLayout
+from secplan.models.game import Owner, SparseLayout
 
 __all__ = ["ReachabilitySolution", "ArrayGame", "solve_reachability", "solve_safety"]
 
@@ -135,7 +135,7 @@ def _absorbing(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_mar
 
 def _solve(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_marks: int, objective: str,
            controller, tol: float, method: str) -> ReachabilitySolution:
-    from .strategy_improvement import solve_game
+    from secplan.verify.solvers.strategy_improvement import solve_game
 
     t0 = time.perf_counter()
     g = _absorbing(model, absorb, loop_marks, other_marks)
@@ -185,7 +185,7 @@ def solve_reachability(model: Any, target: ArrayLike, *, controller: ArrayLike |
     Controller state 0 gambles (1/2 target, 1/2 sink) or hands over to attacker state 3, which
     picks between a 3/4 and a 1/4 coin:
 
-    >>> from models.game import GameBuilder, Owner
+    >>> from secplan.models.game import GameBuilder, Owner
     >>> b = GameBuilder()
     >>> s = [b.add_state(o) for o in (Owner.CONTROLLER, Owner.NATURE, Owner.NATURE, Owner.ATTACKER,
     ...                                 Owner.NATURE, Owner.NATURE)]
@@ -210,7 +210,7 @@ def solve_safety(model: Any, safe: ArrayLike, *, controller: ArrayLike | None = 
     An attacker state may stay forever or step into a nature state that falls out of the
     safe set with probability 1/3 per round:
 
-    >>> from models.game import GameBuilder, Owner
+    >>> from secplan.models.game import GameBuilder, Owner
     >>> b = GameBuilder()
     >>> a = b.add_state(Owner.ATTACKER); n = b.add_state(Owner.NATURE); bad = b.add_state(Owner.NATURE)
     >>> b.add_choice(a, "stay", {a: 1.0}, letter=()); b.add_choice(a, "risk", {n: 1.0})

@@ -50,9 +50,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.game import Owner
+from secplan.models.game import Owner
 
-from .qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
+from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
 
 __all__ = ["GameSolution", "solve_game", "solve_chain_game", "improve_once", "reach_warm_start"]
 
@@ -232,8 +232,8 @@ class _WarmEvaluator:
         from scipy.sparse import identity
         from scipy.sparse.linalg import splu
 
-        from verify.evaluation import allowed_choices
-        from verify.mdp import prob0_max, prob1_max, streett_targets
+        from secplan.verify.evaluation import allowed_choices
+        from secplan.verify.mdp import prob0_max, prob1_max, streett_targets
 
         P = self.P
         allowed = allowed_choices(P, sigma, Owner.CONTROLLER)
@@ -290,7 +290,7 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
     """Strategy improvement for one player (the controller maximises L of its strategy, the
     attacker minimises U of its strategy). Returns (status, strategy, last evaluation,
     iterations, escapes)."""
-    from verify.evaluation import evaluate_attacker, evaluate_controller
+    from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
 
     is_ctrl = int(player) == Owner.CONTROLLER
     evaluate = evaluate_controller if is_ctrl else evaluate_attacker
@@ -348,7 +348,7 @@ def _certificate(product, sigma, low, tau, tol: float, method: str) -> _Cert:
     """What :func:`verify.evaluation.certify` computes, reusing the final evaluation ``low`` of
     sigma (done by :func:`verify.evaluation.evaluate_controller`): U of tau by
     :func:`verify.evaluation.evaluate_attacker` and where |U - L| <= tol."""
-    from verify.evaluation import evaluate_attacker, validate_strategy
+    from secplan.verify.evaluation import evaluate_attacker, validate_strategy
 
     tau = validate_strategy(product, tau, Owner.ATTACKER)
     up = evaluate_attacker(product, tau, method=method)
@@ -411,9 +411,9 @@ def solve_game(
     to s through B. Under the loop every value is 0 and no single switch looks better; the
     escape step finds value 1.
 
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import DRA, Edge, inf_bit
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"])
     >>> s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
     >>> b.add_choice(s, "loop", {s: 1.0}, letter=()); b.add_choice(s, "go", {t: 1.0}, letter=())
@@ -425,7 +425,7 @@ def solve_game(
     ('certified', [1.0, 1.0], [1, -1], 1)
     """
     if product.num_pairs > 1:
-        from .parity import solve_rabin_game
+        from secplan.verify.solvers.parity import solve_rabin_game
 
         return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
     return solve_chain_game(product, controller, attacker=attacker, tol=tol, max_iterations=max_iterations, method=method,
@@ -445,7 +445,7 @@ def solve_chain_game(
     """:func:`solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
     output of :func:`verify.solvers.parity.to_parity`): a parity game on the entries, where pure
     memoryless strategies are optimal for both players."""
-    from verify.evaluation import validate_strategy
+    from secplan.verify.evaluation import validate_strategy
 
     t0 = time.perf_counter()
     priority = rabin_priorities(product.marks, product.num_pairs)

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import splu
 
-from models.game import SILENT, Owner
+from secplan.models.game import SILENT, Owner
 
 __all__ = ["SurrogateSolution", "surrogate_rewards", "solve_surrogate", "PAPER_DISCOUNTS"]
 
@@ -212,9 +212,9 @@ def solve_surrogate(
     --------
     A nature state looping on a B-letter: V = (1 - gamma_B) / (1 - gamma_B) = 1.
 
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import DRA, Edge, inf_bit
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.NATURE)
     >>> b.add_choice(s, "go", {s: 1.0}, letter={"p"})
     >>> a = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))

@@ -26,9 +26,9 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
-from models.game import SILENT, Game, SparseLayout
+from secplan.models.game import SILENT, Game, SparseLayout
 
-from .automaton import DRA
+from secplan.verify.automata.dra import DRA
 
 __all__ = ["ProductIndex", "Product", "build_product"]
 
@@ -142,8 +142,8 @@ def build_product(game: Game, dra: DRA, initial: NDArray[np.int64] | None = None
 
     Examples
     --------
-    >>> from models.game import GameBuilder, Owner
-    >>> from verify.automaton import Edge, inf_bit
+    >>> from secplan.models.game import GameBuilder, Owner
+    >>> from secplan.verify.automata.dra import Edge, inf_bit
     >>> b = GameBuilder(ap=["p"]); s = b.add_state(Owner.NATURE)
     >>> b.add_choice(s, "go", {s: 1.0}, letter={"p"})
     >>> a = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))

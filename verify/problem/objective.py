@@ -16,9 +16,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .automaton import DRA
-from .ltl.ast import Formula, atoms
-from .ltl.parser import ParseError, parse
+from secplan.verify.automata.dra import DRA
+from secplan.verify.ltl.ast import Formula, atoms
+from secplan.verify.ltl.parser import ParseError, parse
 
 __all__ = ["Objective", "ObjectiveError", "resolve_objective", "parse_for_model"]
 
@@ -79,7 +79,7 @@ def parse_for_model(model: Any, text: str, origin: str) -> Formula:
     >>> parse_for_model(m, "F c", "--formula")
     Traceback (most recent call last):
     ...
-    verify.objective.ObjectiveError: unknown label 'c' in formula (--formula); the model's propositions are a, b
+    secplan.verify.problem.objective.ObjectiveError: unknown label 'c' in formula (--formula); the model's propositions are a, b
     """
     try:
         f = parse(text)
@@ -120,7 +120,7 @@ def resolve_objective(model: Any, formula: str | None = None, automaton_path: st
     if formula is not None and automaton_path is not None:
         raise ObjectiveError("give either a formula or an automaton file, not both")
     if automaton_path is not None:
-        from .hoa import load_hoa  # lazy: the HOA module is only needed here
+        from secplan.verify.automata.hoa import load_hoa  # lazy: the HOA module is only needed here
 
         dra = load_hoa(automaton_path)
         origin = f"automaton file {automaton_path}"
@@ -136,7 +136,7 @@ def resolve_objective(model: Any, formula: str | None = None, automaton_path: st
             raise ObjectiveError(f"model {name!r} has no objective formula; give one with --formula "
                                  "or an automaton with --automaton")
     f = parse_for_model(model, text, origin)
-    from .translate import translate  # lazy: the translator is heavy and imports the LTL stack
+    from secplan.verify.automata.translate import translate  # lazy: the translator is heavy and imports the LTL stack
 
     dra = translate(text, backend=backend)
     return Objective(text, f, dra, origin)

@@ -31,7 +31,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .automaton import DRA, AutomatonError, fin_bit, inf_bit
+from secplan.verify.automata.dra import DRA, AutomatonError, fin_bit, inf_bit
 
 __all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables", "normalise_scc_tables", "clear_dead_marks_tables"]
 
@@ -380,7 +380,7 @@ def _quotient_best(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: 
 def trim(dra: DRA) -> DRA:
     """The reachable part of ``dra``, states renumbered in increasing order of their old number.
 
-    >>> from verify.automaton import Edge
+    >>> from secplan.verify.automata.dra import Edge
     >>> a = DRA(ap=(), initial=1, num_pairs=0, edges=((Edge(((0, 0),), 0),), (Edge(((0, 0),), 1),)))
     >>> trim(a).num_states
     1
@@ -413,7 +413,7 @@ def minimise(dra: DRA) -> DRA:
     --------
     Two copies of the ``GF p`` automaton collapse into one state:
 
-    >>> from verify.automaton import Edge, inf_bit
+    >>> from secplan.verify.automata.dra import Edge, inf_bit
     >>> e = lambda d: (Edge(((1, 0),), d, inf_bit(0)), Edge(((0, 1),), 1 - d, 0))
     >>> a = DRA(ap=("p",), initial=0, num_pairs=1, edges=(e(0), e(1)))
     >>> m = minimise(a)

@@ -463,7 +463,7 @@ class Store:
 
 def from_ast(store: Store, f: Any) -> int:
     """Convert a :mod:`verify.ltl` formula into an NNF node of ``store``."""
-    from ..ltl import ast as A  # noqa: PLC0415 - keeps the internal representation import-light
+    from secplan.verify.ltl import ast as A  # noqa: PLC0415 - keeps the internal representation import-light
 
     memo: dict[tuple[int, bool], int] = {}
 

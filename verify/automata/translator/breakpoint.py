@@ -30,7 +30,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .afstate import AfSpace
+from secplan.verify.automata.translator.afstate import AfSpace
 
 __all__ = ["BreakpointDCA"]
 

@@ -46,11 +46,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.game import Owner
-from models.io import package_versions, write_atomic
+from secplan.models.game import Owner
+from secplan.models.io import package_versions, write_atomic
 
-from .evaluation import validate_strategy
-from .product import Product
+from secplan.verify.evaluation import validate_strategy
+from secplan.verify.problem.product import Product
 
 __all__ = [
     "SCHEMA",
@@ -89,9 +89,9 @@ def greedy_strategies(product: Product, values: ArrayLike) -> tuple[NDArray[np.i
 
     Examples
     --------
-    >>> from models.game import GameBuilder
-    >>> from verify.automaton import DRA, Edge
-    >>> from verify.product import build_product
+    >>> from secplan.models.game import GameBuilder
+    >>> from secplan.verify.automata.dra import DRA, Edge
+    >>> from secplan.verify.problem.product import build_product
     >>> b = GameBuilder(ap=["p"]); c = b.add_state(Owner.CONTROLLER); x = b.add_state(Owner.ATTACKER)
     >>> b.add_choice(c, "a", {x: 1.0}); b.add_choice(c, "b", {c: 1.0}, letter=())
     >>> b.add_choice(x, "u", {c: 1.0}, letter=()); b.add_choice(x, "v", {x: 1.0}, letter={"p"})
@@ -123,7 +123,7 @@ def greedy_strategies(product: Product, values: ArrayLike) -> tuple[NDArray[np.i
 
 
 def _hoa(product: Product) -> str:
-    from .hoa import to_hoa
+    from secplan.verify.automata.hoa import to_hoa
 
     return to_hoa(product.dra)
 

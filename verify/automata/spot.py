@@ -18,8 +18,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from .automaton import DRA
-from .hoa import HoaError, from_hoa
+from secplan.verify.automata.dra import DRA
+from secplan.verify.automata.hoa import HoaError, from_hoa
 
 __all__ = ["SpotUnavailable", "have_spot", "spot_module", "to_spot_syntax", "spot_translate", "spot_automaton"]
 
@@ -60,7 +60,7 @@ def to_spot_syntax(formula: Any) -> str:
     >>> to_spot_syntax("F<=1 a")
     'F[0..1] "a"'
     """
-    from .ltl import parse, to_spot  # noqa: PLC0415
+    from secplan.verify.ltl import parse, to_spot  # noqa: PLC0415
 
     f = parse(formula) if isinstance(formula, str) else formula
     return str(to_spot(f))

@@ -17,8 +17,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .afstate import AfSpace
-from .formula import F
+from secplan.verify.automata.translator.afstate import AfSpace
+from secplan.verify.automata.translator.formula import F
 
 __all__ = ["RoundRobinDBA"]
 
@@ -28,7 +28,7 @@ class RoundRobinDBA:
 
     Examples
     --------
-    >>> from verify.translator.formula import Store
+    >>> from secplan.verify.automata.translator.formula import Store
     >>> s = Store()
     >>> sp = AfSpace(s, ("b", "c"))
     >>> rr = RoundRobinDBA(sp, [s.lit("b"), s.lit("c")])

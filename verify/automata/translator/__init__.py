@@ -18,10 +18,10 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from ..automaton import DRA
-from ..minimise import minimise_tables
-from .formula import Store, TranslationLimit, from_ast
-from .normalform import Limits, build_tables, fast_path
+from secplan.verify.automata.dra import DRA
+from secplan.verify.automata.minimise import minimise_tables
+from secplan.verify.automata.translator.formula import Store, TranslationLimit, from_ast
+from secplan.verify.automata.translator.normalform import Limits, build_tables, fast_path
 
 #: Python recursion limit while translating (formula depth ~ limit / 4: X[n] chains, F[0..k]).
 _RECURSION_LIMIT = 6000
@@ -55,7 +55,7 @@ def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize
     >>> a.num_states, a.num_pairs
     (2, 1)
     """
-    from ..ltl import atoms, parse  # noqa: PLC0415
+    from secplan.verify.ltl import atoms, parse  # noqa: PLC0415
 
     f = parse(formula) if isinstance(formula, str) else formula
     store = Store()
@@ -84,7 +84,7 @@ def fast_path_applies(formula: Any) -> bool:
     >>> fast_path_applies("GF b & GF c & FG d"), fast_path_applies("G(a -> (b U G c))")
     (True, False)
     """
-    from ..ltl import parse  # noqa: PLC0415
+    from secplan.verify.ltl import parse  # noqa: PLC0415
 
     f = parse(formula) if isinstance(formula, str) else formula
     store = Store()

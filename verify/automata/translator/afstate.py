@@ -25,8 +25,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .bdd import BDD
-from .formula import AND, FF, LIT, OR, TT, U, W, R, M, F, G, X, Store
+from secplan.verify.automata.translator.bdd import BDD
+from secplan.verify.automata.translator.formula import AND, FF, LIT, OR, TT, U, W, R, M, F, G, X, Store
 
 __all__ = ["AfSpace"]
 

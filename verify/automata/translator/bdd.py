@@ -56,7 +56,7 @@ class BDD:
         if n is None:
             n = len(self.v)
             if n >= self.max_nodes:
-                from .formula import TranslationLimit  # noqa: PLC0415
+                from secplan.verify.automata.translator.formula import TranslationLimit  # noqa: PLC0415
 
                 raise TranslationLimit(f"more than {self.max_nodes} BDD nodes")
             self.v.append(var)

@@ -39,12 +39,12 @@ from typing import Any
 
 import numpy as np
 
-from ..automaton import DRA, fin_bit, inf_bit
-from ..minimise import _graph_scc, minimise_tables
-from .afstate import AfSpace
-from .breakpoint import BreakpointDCA
-from .formula import AND, F, G, OR, Store, TranslationLimit
-from .roundrobin import RoundRobinDBA
+from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
+from secplan.verify.automata.minimise import _graph_scc, minimise_tables
+from secplan.verify.automata.translator.afstate import AfSpace
+from secplan.verify.automata.translator.breakpoint import BreakpointDCA
+from secplan.verify.automata.translator.formula import AND, F, G, OR, Store, TranslationLimit
+from secplan.verify.automata.translator.roundrobin import RoundRobinDBA
 
 __all__ = ["build_dra", "build_tables", "fast_path", "Limits"]
 

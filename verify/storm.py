@@ -43,10 +43,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from models.game import SILENT, Owner, SparseLayout
+from secplan.models.game import SILENT, Owner, SparseLayout
 
-from .evaluation import validate_strategy
-from .product import Product
+from secplan.verify.evaluation import validate_strategy
+from secplan.verify.problem.product import Product
 
 __all__ = [
     "StormBridgeError",
@@ -333,7 +333,7 @@ def rabin_formula(num_pairs: int) -> str:
 
 def storm_formula(formula: str) -> str:
     """``formula`` (secplan syntax) printed for Storm's parser, fully parenthesised."""
-    from .ltl import parse, to_storm
+    from secplan.verify.ltl import parse, to_storm
 
     return to_storm(parse(formula))
 

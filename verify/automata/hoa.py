@@ -30,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from models.io import write_atomic
+from secplan.models.io import write_atomic
 
-from .automaton import (
+from secplan.verify.automata.dra import (
     DRA,
     MAX_ENUM_AP,
     AutomatonError,

@@ -1,0 +1,105 @@
+"""The pipeline's entry point: a model, its objective and the product game, loaded in one call.
+
+Every front end (the CLI commands, ``secplan reproduce``, the benchmarks, library users) calls
+:func:`load_problem` with keyword arguments; nothing builds an ``argparse.Namespace`` to reach it.
+:func:`initial_product_state` and :func:`cell_values` read values at the model's start and per
+grid cell, so no caller repeats the product's index layout.
+
+Examples
+--------
+>>> from secplan.verify.problem.problem import load_problem, initial_product_state
+>>> problem = load_problem("sequence")
+>>> problem.product.num_states, problem.objective.dra.num_states
+(41013, 31)
+>>> problem.product.index.decode(initial_product_state(problem)) == (int(problem.model.game.initial[0]), problem.objective.dra.initial)
+True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from secplan.models.model import Model, load_model
+from secplan.verify.problem.objective import Objective, resolve_objective
+from secplan.verify.problem.product import Product, build_product
+
+__all__ = ["Problem", "load_problem", "initial_product_state", "cell_values"]
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A model, its objective (formula text and DRA) and the product from every game state."""
+
+    model: Model
+    objective: Objective
+    product: Product
+
+
+def load_problem(model: str | Path, *, ids: str = "paper", controller: str | None = None, formula: str | None = None,
+                 automaton: str | Path | None = None, backend: str = "own") -> Problem:
+    """Load ``model``, resolve its objective and build the product from every game state.
+
+    Parameters
+    ----------
+    model
+        A case-study name (``surveillance``, ``sequence``), a grid spec (``.toml``) or a
+        PRISM-games file (``.prism``, ``.smg``).
+    ids
+        The phi_ids variant of a case study (``paper`` or ``reference``).
+    controller
+        PRISM-games models: the player that is the controller (default: the first declared).
+    formula, automaton
+        The controller's objective as LTL text or as a HOA file (at most one; default: the
+        model's phi_win).
+    backend
+        The LTL translator (``own`` or ``spot``).
+
+    Returns
+    -------
+    Problem
+        The product is built from every game state with the automaton in its initial state,
+        so values exist for every cell.
+
+    Raises
+    ------
+    ValueError
+        An unknown model, a spec or parse error, a formula over unknown propositions.
+    OSError
+        A file that cannot be read.
+    """
+    loaded = load_model(str(model), ids=ids, controller=controller)
+    objective = resolve_objective(loaded, formula=formula,
+                                  automaton_path=None if automaton is None else str(automaton), backend=backend)
+    game = loaded.game
+    product = build_product(game, objective.dra, initial=np.arange(game.num_states, dtype=np.int64))
+    return Problem(loaded, objective, product)
+
+
+def initial_product_state(problem: Problem) -> int:
+    """The product state of the model's (first) initial game state with the automaton initial."""
+    game = problem.model.game
+    return int(problem.product.index.encode(int(game.initial[0]), int(problem.objective.dra.initial)))
+
+
+def cell_values(problem: Problem, values: NDArray[np.floating]) -> list[list[float | None]] | None:
+    """A rows x columns list of ``values`` at (controller state of the cell, initial automaton
+    state); ``None`` for obstacles; ``None`` overall for a model that is not a grid."""
+    grid = problem.model.grid
+    if grid is None:
+        return None
+    layout = grid.layout
+    q0 = int(problem.objective.dra.initial)
+    rows, cols = layout.shape
+    out: list[list[float | None]] = []
+    for r in range(rows):
+        row: list[float | None] = []
+        for c in range(cols):
+            s = int(layout.cell_state[r, c])
+            n = -1 if s < 0 else int(problem.product.index.encode(s, q0))
+            row.append(None if n < 0 else float(values[n]))
+        out.append(row)
+    return out
