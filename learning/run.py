@@ -42,10 +42,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.models.game import Owner
-from secplan.models.io import write_atomic
-from secplan.verify.problem.product import Product
-
 from secplan.learning.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from secplan.learning.config import MinimaxQConfig
 from secplan.learning.environment import ProductEnvironment
@@ -53,6 +49,11 @@ from secplan.learning.greedy import best_pair, greedy_strategies
 from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values
 from secplan.learning.random_stream import stream_state
+from secplan.models.game import Owner
+from secplan.models.io import write_atomic
+from secplan.verify.evaluation import evaluate_controller
+from secplan.verify.problem.product import Product
+from secplan.verify.problem.strategy_io import write_strategy
 
 __all__ = ["LearningResult", "learn", "checkpoint_marks"]
 
@@ -212,8 +213,6 @@ def learn(
         est = np.full(S, np.nan)
         est[controller_states] = V[q0s[controller_states]]
         if evaluate:
-            from secplan.verify.evaluation import evaluate_controller
-
             L = evaluate_controller(product, ctrl).values
             cert[controller_states] = L[q0s[controller_states]]
         curve["episodes"].append(episode)
@@ -234,8 +233,6 @@ def learn(
     ctrl, att, V = greedy_strategies(product, values, pair, skip, forced)
     arrays = _curve_arrays(curve, S)
     if status == "done":
-        from secplan.verify.problem.strategy_io import write_strategy
-
         i0 = int(q0s[int(product.game.initial[0])])
         write_strategy(
             out, product, ctrl, att, model=model, formula=formula, source="minimax-q",

@@ -26,6 +26,8 @@ from numpy.typing import NDArray
 from secplan.models.casestudies import CASE_STUDIES, IDS_VARIANTS, CaseStudy, Hyperparameters
 from secplan.models.game import Game
 from secplan.models.grid import GridGame, compile_grid
+from secplan.models.prism import load_prism
+from secplan.models.spec import load_spec
 
 __all__ = ["Model", "ModelError", "load_model", "model_from_case", "win_formula"]
 
@@ -171,13 +173,9 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
         if os.path.isdir(spec):
             raise ModelError(f"{spec}: is a folder, not a model file")
     if suffix in GRID_SUFFIXES:
-        from secplan.models.spec import load_spec
-
         _no_controller(spec, controller)
         return model_from_case(load_spec(spec), ids, kind="grid spec", source=spec)
     if suffix in PRISM_SUFFIXES:
-        from secplan.models.prism import load_prism
-
         pg = load_prism(spec, controller=controller)
         return Model(
             name=Path(spec).stem,

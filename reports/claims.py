@@ -29,9 +29,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.models.game import Owner
 from secplan.models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
-
-from secplan.reports.plots.modes import IntendedPath
+from secplan.reports.plots.modes import IntendedPath, attack_effect, row_values
 
 __all__ = [
     "Claim",
@@ -90,8 +90,6 @@ def attacker_acts_along(product, layout: GridLayout, path: IntendedPath, attacke
     by more than ``tol`` (an optimal attacker's choice among equally good actions is arbitrary).
     A missing attacker product state counts as no attack.
     """
-    from secplan.reports.plots.modes import attack_effect, row_values
-
     rv = row_values(product, values) if values is not None else None
     acts = []
     for x, q, a in zip(path.cells, path.modes, path.actions):
@@ -307,8 +305,6 @@ def long_run(product, controller: NDArray[np.int64], attacker: NDArray[np.int64]
     from scipy.sparse import csr_matrix, identity
     from scipy.sparse.csgraph import breadth_first_order, connected_components
     from scipy.sparse.linalg import splu
-
-    from secplan.models.game import Owner
 
     N = product.num_states
     owner = np.asarray(product.owner)

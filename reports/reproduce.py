@@ -35,14 +35,29 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.learning import MinimaxQConfig
+from secplan.learning.run import learn
 from secplan.models.game import Owner
 from secplan.models.grid import ANOMALY
 from secplan.models.io import package_versions
-
 from secplan.reports import claims as C
-from secplan.verify.problem.problem import Problem, load_problem
-from secplan.reports.plots.modes import follow_word, grid_attack_effect, grid_attacker, grid_controller, grid_values, intended_path
+from secplan.reports.plots.curves import draw_learning_curve, draw_surrogate_vs_exact
+from secplan.reports.plots.modes import (
+    follow_word,
+    grid_attack_effect,
+    grid_attacker,
+    grid_controller,
+    grid_values,
+    intended_path,
+)
+from secplan.reports.plots.strategy import draw_path, draw_strategy
+from secplan.reports.plots.values import draw_difference, draw_values, light_cmap
 from secplan.reports.render import Figure, Report, Section, Table, save_figure, write_report
+from secplan.verify.automata.hoa import to_hoa
+from secplan.verify.evaluation import CERTIFICATE_TOL, certify
+from secplan.verify.problem.problem import load_problem
+from secplan.verify.solvers import solve_game, solve_surrogate
+from secplan.verify.storm import check_controller
 
 __all__ = [
     "Budget",
@@ -292,9 +307,6 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
                      path_for: dict[str, Any], fname: Path, values: bool) -> None:
     """One panel per mode: arrows (controller black, attacker red where it deviates), on the
     value map of the pair's certified value (``values``) or on the labelled grid."""
-    from secplan.reports.plots.strategy import draw_path, draw_strategy
-    from secplan.reports.plots.values import draw_values, light_cmap
-
     plt = _plt()
     P = outcome.problem.product
     world, layout = outcome.problem.model.grid.world, outcome.problem.model.grid.layout
@@ -321,9 +333,6 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
 
 def _draw_all(outcome: Outcome, out: Path, modes: list[PanelMode], qs: dict[str, int]) -> list[Section]:
     """Write every figure under ``out/figures`` and return the report sections that show them."""
-    from secplan.reports.plots.curves import draw_learning_curve, draw_surrogate_vs_exact
-    from secplan.reports.plots.values import draw_difference, draw_values
-
     plt = _plt()
     figdir = out / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
@@ -554,9 +563,6 @@ def _extreme_section(outcome: Outcome, out: Path, qs: dict[str, int], modes: lis
                      "each claim names the strategy it is about.")
     figs = []
     if model.grid is not None and "grid_occupancy" in st:
-        from secplan.reports.plots.strategy import draw_strategy
-        from secplan.reports.plots.values import draw_values, light_cmap
-
         world, layout = model.grid.world, model.grid.layout
         plt = _plt()
         shown = modes[:2]
@@ -754,12 +760,8 @@ def _seed_states(seed: int, n: int) -> list[int]:
 def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tuple[StrategyPair, str, bool, float]:
     """The exact game solution (strategy improvement) with its L = U certificate, exactly as
     ``secplan solve`` computes it (same tolerance, no warm start)."""
-    from secplan.verify.solvers import solve_game
-
-    from secplan.reports.commands.solve import TOL
-
     t0 = time.perf_counter()
-    sol = solve_game(problem.product, tol=TOL, progress=progress)
+    sol = solve_game(problem.product, tol=CERTIFICATE_TOL, progress=progress)
     pair = StrategyPair("exact optimal", np.asarray(sol.controller), np.asarray(sol.attacker),
                         np.asarray(sol.values), np.asarray(sol.upper), None, None)
     status = (f"{sol.status} ({sol.iterations} strategy evaluations, {sol.escapes} escapes; "
@@ -768,9 +770,6 @@ def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tupl
 
 
 def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
-    from secplan.verify.evaluation import certify
-    from secplan.verify.solvers import solve_surrogate
-
     h = problem.model.hyper
     t0 = time.perf_counter()
     s = solve_surrogate(problem.product, h.gamma, h.gamma_B, h.gamma_C)
@@ -781,8 +780,6 @@ def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
 
 
 def _learning_config(problem, budget: Budget):
-    from secplan.learning import MinimaxQConfig
-
     changes: dict[str, Any] = {"episodes": budget.episodes, "steps": budget.steps}
     if budget.name != "paper":
         # a short run: the schedules reach their floor halfway through (the paper's 2^-15 per
@@ -799,9 +796,6 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     ``runs_dir``, so ``secplan evaluate --strategy`` can read it), then the exact certificate of
     every learned pair."""
     import tempfile
-
-    from secplan.learning.run import learn
-    from secplan.verify.evaluation import certify
 
     P = problem.product
     g0 = int(problem.model.game.initial[0])
@@ -884,8 +878,6 @@ def _call_with_timeout(fn: Callable[..., Any], args: tuple[Any, ...], seconds: f
 
 
 def _storm_values(product, controller, text, precision=STORM_PRECISION):
-    from secplan.verify.storm import check_controller
-
     r = check_controller(product, controller, text, precision=precision)
     return np.asarray(r.values), np.asarray(r.checked), float(r.check_seconds)
 
@@ -992,8 +984,6 @@ def _manifest(outcome: Outcome, model: str, ids: str, formula: str | None, budge
     prob = outcome.problem
     versions = package_versions("secplan", "numpy", "scipy", "matplotlib", "numba", "stormpy", "spottl")
     try:
-        from secplan.verify.automata.hoa import to_hoa
-
         hoa = to_hoa(prob.product.dra)
     except Exception:  # pragma: no cover - the manifest is best effort on the HOA text
         hoa = None

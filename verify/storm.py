@@ -44,9 +44,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import SILENT, Owner, SparseLayout
-
-from secplan.verify.evaluation import validate_strategy
+from secplan.verify.ltl import parse, to_storm
 from secplan.verify.problem.product import Product
+from secplan.verify.problem.strategies import validate_strategy
 
 __all__ = [
     "StormBridgeError",
@@ -333,8 +333,6 @@ def rabin_formula(num_pairs: int) -> str:
 
 def storm_formula(formula: str) -> str:
     """``formula`` (secplan syntax) printed for Storm's parser, fully parenthesised."""
-    from secplan.verify.ltl import parse, to_storm
-
     return to_storm(parse(formula))
 
 

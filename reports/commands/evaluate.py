@@ -21,40 +21,33 @@ from typing import Any
 
 import numpy as np
 
+from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.verify.evaluation import CERTIFICATE_TOL, certify
+from secplan.verify.problem.problem import cell_values, initial_product_state
+from secplan.verify.problem.strategy_io import load_strategy
+from secplan.verify.solvers import solve_game
+
 __all__ = ["run", "evaluate_problem", "game_value"]
 
-TOL = 1e-9
 
 
-def game_value(product: Any) -> Any | None:
-    """The exact game solution (:func:`verify.solvers.solve_game`), or ``None`` when no exact
-    solver is installed (the import is lazy)."""
-    try:
-        from secplan.verify import solvers
-    except ImportError:  # pragma: no cover
-        return None
-    solve = getattr(solvers, "solve_game", None)
-    if solve is None:  # pragma: no cover - solver not yet available
-        return None
-    return solve(product)
+def game_value(product: Any) -> Any:
+    """The exact game solution (:func:`secplan.verify.solvers.solve_game`)."""
+    return solve_game(product)
 
 
 def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True) -> dict[str, Any]:
     """The JSON object of ``evaluate --json`` for a loaded problem."""
-    from secplan.verify.problem.problem import cell_values, initial_product_state
-    from secplan.verify.evaluation import certify
-    from secplan.verify.problem.strategy_io import load_strategy
-
     t0 = time.perf_counter()
     P = problem.product
     sf = load_strategy(strategy_dir, P)
-    cert = certify(P, sf.controller, sf.attacker, tol=TOL)
+    cert = certify(P, sf.controller, sf.attacker, tol=CERTIFICATE_TOL)
     n0 = initial_product_state(problem)
     optimal = None
     if with_optimal:
         sol = game_value(P)
         # the game value only where the solver certified it (L = U of its own strategies)
-        if sol is not None and bool(np.asarray(sol.certified)[n0]):
+        if bool(np.asarray(sol.certified)[n0]):
             optimal = float(np.asarray(sol.values)[n0])
     low, up = float(cert.lower[n0]), float(cert.upper[n0])
     return {
@@ -80,8 +73,6 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
 
 
 def run(args: argparse.Namespace) -> int:
-    from secplan.reports.commands._common import print_json, problem_from_args
-
     problem = problem_from_args(args)
     out = evaluate_problem(problem, args.strategy)
     if args.json:

@@ -5,6 +5,9 @@ from __future__ import annotations
 import argparse
 import math
 
+from secplan.reports.commands._common import print_json
+from secplan.verify.ltl.ids_analysis import analyse_window_ids
+
 __all__ = ["run"]
 
 
@@ -13,12 +16,9 @@ def run(args: argparse.Namespace) -> int:
 
     Bad W, K or p raise ``ValueError`` (exit code 2 through the CLI).
     """
-    from secplan.verify.ltl.ids_analysis import analyse_window_ids
-
     r = analyse_window_ids(args.window, args.max_anomalies, args.p)
     steps = None if math.isinf(r.expected_steps_to_alarm) else r.expected_steps_to_alarm
     if args.json:
-        from secplan.reports.commands._common import print_json
         print_json({
             "window": r.window, "max_anomalies": r.max_anomalies, "p": r.p,
             "false_alarm_probability": r.false_alarm_probability,

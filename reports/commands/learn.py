@@ -19,12 +19,14 @@ import sys
 import time
 from pathlib import Path
 
+from secplan.learning import Discounts, MinimaxQConfig
+from secplan.learning.run import learn
+from secplan.reports.commands._common import problem_from_args
+
 __all__ = ["run"]
 
 
 def _triple(text: str | None, flag: str):
-    from secplan.learning import Discounts
-
     if text is None:
         return None
     try:
@@ -37,10 +39,6 @@ def _triple(text: str | None, flag: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    from secplan.learning import MinimaxQConfig
-    from secplan.learning.run import learn
-    from secplan.reports.commands._common import problem_from_args
-
     if args.episodes is not None and args.episodes < 1:
         raise ValueError(f"--episodes {args.episodes}: must be at least 1")
     if args.steps is not None and args.steps < 1:

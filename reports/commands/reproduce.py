@@ -5,14 +5,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+from secplan.reports.reproduce import reproduce
+
 __all__ = ["run"]
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline of :mod:`reports.reproduce` and print where the report is and the
     headline numbers."""
-    from secplan.reports.reproduce import reproduce
-
     def progress(msg: str) -> None:
         print(f"secplan reproduce: {msg}", file=sys.stderr, flush=True)
 

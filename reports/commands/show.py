@@ -10,6 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from secplan.models.io import write_atomic
+from secplan.models.model import load_model
+from secplan.reports.plots.grid import draw_grid
 
 __all__ = ["run", "summary_lines", "render_grid_png"]
 
@@ -67,8 +69,6 @@ def render_grid_png(world, title: str | None = None) -> bytes:
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    from secplan.reports.plots.grid import draw_grid
-
     rows, cols = world.shape
     fig = Figure(figsize=(0.55 * cols + 2.2, 0.55 * rows + 0.9), dpi=120)
     ax = fig.add_subplot(1, 1, 1)
@@ -79,8 +79,6 @@ def render_grid_png(world, title: str | None = None) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
-    from secplan.models.model import load_model
-
     model = load_model(args.model, ids=args.ids, controller=args.controller)
     for line in summary_lines(model):
         print(line)

@@ -16,19 +16,20 @@ import sys
 import time
 from typing import Any
 
+from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.verify.evaluation import CERTIFICATE_TOL
+from secplan.verify.problem.problem import cell_values, initial_product_state
+from secplan.verify.solvers import solve_game
+
 __all__ = ["run", "solve_problem"]
 
-TOL = 1e-9
 
 
 def solve_problem(problem: Any, progress=None) -> tuple[dict[str, Any], Any]:
     """The JSON object of ``solve --json`` for a loaded problem, and the solution."""
-    from secplan.verify.problem.problem import cell_values, initial_product_state
-    from secplan.verify.solvers import solve_game
-
     t0 = time.perf_counter()
     P = problem.product
-    sol = solve_game(P, tol=TOL, progress=progress)
+    sol = solve_game(P, tol=CERTIFICATE_TOL, progress=progress)
     n0 = initial_product_state(problem)
     out = {
         "model": getattr(problem.model, "name", None),
@@ -59,8 +60,6 @@ def _progress(msg: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from secplan.reports.commands._common import print_json, problem_from_args
-
     t0 = time.perf_counter()
     problem = problem_from_args(args)
     P = problem.product

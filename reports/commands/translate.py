@@ -12,13 +12,16 @@ from __future__ import annotations
 import argparse
 import sys
 
+from secplan.reports.commands._common import print_json
+from secplan.verify.automata.hoa import acceptance_string, guard_label, to_hoa
+from secplan.verify.automata.spot import SpotUnavailable
+from secplan.verify.automata.translate import translate
+
 __all__ = ["run", "dra_json"]
 
 
 def dra_json(dra) -> dict:
     """The JSON object of ``--format json`` for a DRA."""
-    from secplan.verify.automata.hoa import _guard_label, acceptance_string
-
     k = len(dra.ap)
     edges = []
     for q, es in enumerate(dra.edges):
@@ -26,7 +29,7 @@ def dra_json(dra) -> dict:
             edges.append({
                 "src": q,
                 "dst": e.dst,
-                "label": _guard_label(e.guard, k),
+                "label": guard_label(e.guard, k),
                 "cubes": [[p, n] for p, n in e.guard],
                 "fin": [i for i in range(dra.num_pairs) if e.marks >> (2 * i) & 1],
                 "inf": [i for i in range(dra.num_pairs) if e.marks >> (2 * i + 1) & 1],
@@ -43,10 +46,6 @@ def dra_json(dra) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     """Translate ``args.formula`` with ``args.backend`` and print it in ``args.format``."""
-    from secplan.verify.automata.hoa import to_hoa
-    from secplan.verify.automata.spot import SpotUnavailable
-    from secplan.verify.automata.translate import translate
-
     if not args.formula.strip():
         raise ValueError("empty formula")
     try:
@@ -57,7 +56,5 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "hoa":
         sys.stdout.write(to_hoa(dra))
     else:
-        from secplan.reports.commands._common import print_json
-
         print_json(dra_json(dra))
     return 0

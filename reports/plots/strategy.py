@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.grid import DELTA
+from secplan.reports.plots.grid import draw_grid
 
 __all__ = ["arrow_field", "draw_arrows", "draw_strategy", "draw_path", "CONTROLLER_COLOUR", "ATTACKER_COLOUR",
            "INDIFFERENT_COLOUR"]
@@ -106,8 +107,6 @@ def draw_strategy(
     """
     controller = np.asarray(controller)
     if world is not None:
-        from secplan.reports.plots.grid import draw_grid
-
         draw_grid(ax, world, legend=legend)
     _frame(ax, controller.shape)
     quivers = {"controller": draw_arrows(ax, controller, CONTROLLER_COLOUR, length=0.7, pivot="mid", label="controller")}

@@ -10,15 +10,9 @@ from hypothesis import strategies as st
 
 from secplan.models.game import GameBuilder, Owner
 from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
-from secplan.verify.evaluation import (
-    StrategyError,
-    certify,
-    evaluate_attacker,
-    evaluate_controller,
-    lift_game_strategy,
-    validate_strategy,
-)
+from secplan.verify.evaluation import certify, evaluate_attacker, evaluate_controller
 from secplan.verify.problem.product import build_product
+from secplan.verify.problem.strategies import StrategyError, lift_game_strategy, validate_strategy
 
 AP = ("x", "y")
 LETTERS = [frozenset(), frozenset({"x"}), frozenset({"y"}), frozenset({"x", "y"})]

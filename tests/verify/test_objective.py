@@ -27,9 +27,9 @@ def fake_translate(monkeypatch):
         calls.append((formula, backend))
         return buchi_gf_a()
 
-    from secplan.verify.automata import translate as translate_module
+    from secplan.verify.problem import objective
 
-    monkeypatch.setattr(translate_module, "translate", translate)
+    monkeypatch.setattr(objective, "translate", translate)
     return calls
 
 

@@ -21,7 +21,8 @@ from tests.verify.test_qualitative import (
     worst_case,
 )
 from secplan.verify.problem.product import build_product
-from secplan.verify.solvers.strategy_improvement import improve_once, solve_game
+from secplan.verify.solvers.game import solve_game
+from secplan.verify.solvers.strategy_improvement import improve_once
 
 
 def test_pitfall_reach_almost_sure_region_is_not_the_value():

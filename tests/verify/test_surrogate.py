@@ -9,9 +9,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from secplan.models.game import SILENT, GameBuilder, Owner
-from tests.verify.test_qualitative import mark_dra
 from secplan.verify.problem.product import build_product
 from secplan.verify.solvers.surrogate import solve_surrogate, surrogate_rewards
+from tests.verify.test_qualitative import mark_dra
 
 
 def round_game(rng: np.random.Generator, cells: int):
@@ -135,7 +135,7 @@ def test_surrogate_approaches_the_exact_value():
     """On a small round game the surrogate value at discounts close to 1 is close to the exact
     game value (Prop. 1 of the paper is a limit statement), and much closer than at the paper's
     discounts."""
-    from secplan.verify.solvers.strategy_improvement import solve_game
+    from secplan.verify.solvers.game import solve_game
 
     P = round_game(np.random.default_rng(11), 4)
     exact = solve_game(P)
@@ -153,7 +153,7 @@ def test_annealing_certifies_and_agrees_with_the_exact_values():
     every earlier step was not certified."""
     from secplan.verify.evaluation import evaluate_controller
     from secplan.verify.solvers.annealing import anneal
-    from secplan.verify.solvers.strategy_improvement import solve_game
+    from secplan.verify.solvers.game import solve_game
 
     seen = 0
     for seed in range(6):

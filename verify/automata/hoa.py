@@ -31,7 +31,6 @@ from pathlib import Path
 import numpy as np
 
 from secplan.models.io import write_atomic
-
 from secplan.verify.automata.dra import (
     DRA,
     MAX_ENUM_AP,
@@ -42,7 +41,7 @@ from secplan.verify.automata.dra import (
     mask_cubes,
 )
 
-__all__ = ["HoaError", "to_hoa", "from_hoa", "load_hoa", "save_hoa", "MAX_PAIRS"]
+__all__ = ["HoaError", "guard_label", "to_hoa", "from_hoa", "load_hoa", "save_hoa", "MAX_PAIRS"]
 
 #: Most Rabin pairs an imported acceptance condition may expand to.
 MAX_PAIRS = 31
@@ -64,7 +63,9 @@ def _cube_label(pos: int, neg: int, k: int) -> str:
     return "&".join(lits) if lits else "t"
 
 
-def _guard_label(guard: tuple[tuple[int, int], ...], k: int) -> str:
+def guard_label(guard: tuple[tuple[int, int], ...], k: int) -> str:
+    """The HOA label of a guard (a disjunction of cubes) over ``k`` propositions: ``t``, ``f``
+    or a disjunction of conjunctions of literals ``0``, ``!1``, ..."""
     if not guard:
         return "f"
     parts = [_cube_label(p, n, k) for p, n in guard]
@@ -130,7 +131,7 @@ def to_hoa(dra: DRA, name: str | None = None) -> str:
                 continue
             marks = [str(b) for b in range(2 * dra.num_pairs) if e.marks >> b & 1]
             acc = " {" + " ".join(marks) + "}" if marks else ""
-            lines.append(f"[{_guard_label(e.guard, k)}] {e.dst}{acc}")
+            lines.append(f"[{guard_label(e.guard, k)}] {e.dst}{acc}")
     lines.append("--END--")
     return "\n".join(lines) + "\n"
 

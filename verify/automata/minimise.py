@@ -33,7 +33,7 @@ from scipy.sparse.csgraph import connected_components
 
 from secplan.verify.automata.dra import DRA, AutomatonError, fin_bit, inf_bit
 
-__all__ = ["trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables", "normalise_scc_tables", "clear_dead_marks_tables"]
+__all__ = ["graph_scc", "trim", "strip_transient_marks", "drop_useless_pairs", "minimise", "minimise_tables", "normalise_scc_tables", "clear_dead_marks_tables"]
 
 
 def _rebuild(dra: DRA, dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs: int | None = None) -> DRA:
@@ -120,7 +120,9 @@ def _tarjan(n: int, adj: list[list[int]]) -> np.ndarray:
     return np.array(comp, dtype=np.int64)
 
 
-def _graph_scc(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+def graph_scc(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """Strongly connected component id of each of the ``n`` nodes of the graph with edges
+    ``src[i] -> dst[i]`` (scipy's for large graphs, Tarjan's on adjacency sets for small ones)."""
     if n > 5000:
         g = csr_matrix((np.ones(src.shape[0], dtype=np.int8), (src, dst)), shape=(n, n))
         return connected_components(g, directed=True, connection="strong")[1]
@@ -135,7 +137,7 @@ def _graph_scc(n: int, src: np.ndarray, dst: np.ndarray) -> np.ndarray:
 
 def _scc(dst: np.ndarray) -> np.ndarray:
     n = dst.shape[0]
-    return _graph_scc(n, np.repeat(np.arange(n), dst.shape[1]), dst.ravel())
+    return graph_scc(n, np.repeat(np.arange(n), dst.shape[1]), dst.ravel())
 
 
 # -- table-level operations: (dst, marks, initial, num_pairs) -> same ------------------------------
@@ -244,7 +246,7 @@ def quotient_tables(dst: np.ndarray, marks: np.ndarray, initial: int, num_pairs:
 def _components(n: int, src: np.ndarray, dst: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Strong components of the graph with the given edges, and for each state whether it lies
     on a cycle (a component of two or more states, or a self-loop)."""
-    comp = _graph_scc(n, src, dst)
+    comp = graph_scc(n, src, dst)
     size = np.bincount(comp, minlength=n)
     cyc = size[comp] > 1
     loops = src[src == dst]

@@ -20,6 +20,7 @@ from typing import Any
 
 from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.hoa import HoaError, from_hoa
+from secplan.verify.ltl import parse, to_spot
 
 __all__ = ["SpotUnavailable", "have_spot", "spot_module", "to_spot_syntax", "spot_translate", "spot_automaton"]
 
@@ -60,8 +61,6 @@ def to_spot_syntax(formula: Any) -> str:
     >>> to_spot_syntax("F<=1 a")
     'F[0..1] "a"'
     """
-    from secplan.verify.ltl import parse, to_spot  # noqa: PLC0415
-
     f = parse(formula) if isinstance(formula, str) else formula
     return str(to_spot(f))
 

@@ -15,6 +15,8 @@ from __future__ import annotations
 from typing import Any
 
 from secplan.verify.automata.dra import DRA
+from secplan.verify.automata.spot import spot_translate
+from secplan.verify.automata.translator import translate_own
 
 __all__ = ["translate", "BACKENDS", "TranslationError"]
 
@@ -50,11 +52,7 @@ def translate(formula: Any, backend: str = "own", **options: Any) -> DRA:
         ``backend="spot"`` without Spot installed.
     """
     if backend == "spot":
-        from secplan.verify.automata.spot import spot_translate  # noqa: PLC0415 - lazy: Spot is optional
-
         return spot_translate(formula)
     if backend == "own":
-        from secplan.verify.automata.translator import translate_own  # noqa: PLC0415
-
         return translate_own(formula, **options)
     raise ValueError(f"unknown translator backend {backend!r}; choose one of {', '.join(BACKENDS)}")

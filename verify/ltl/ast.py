@@ -119,9 +119,8 @@ class Formula:
     def __invert__(self) -> Formula:
         return Not(self)
 
-    def __str__(self) -> str:
-        from secplan.verify.ltl.printer import to_string  # lazy: the printer imports this module
-        return to_string(self)
+    # __str__ (the formula in secplan's syntax) is installed by secplan.verify.ltl.printer, which
+    # the package's __init__ always imports: this module stays a leaf of the import graph.
 
 
 def _check_formula(value: object, where: str) -> None:

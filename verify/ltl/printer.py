@@ -33,9 +33,31 @@ from __future__ import annotations
 import re
 
 from secplan.verify.ltl.ast import (
-    And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula, Globally,
-    Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
-    DEFAULT_SIZE_LIMIT, children, expand_bounded, subformulas, with_children,
+    DEFAULT_SIZE_LIMIT,
+    And,
+    Atom,
+    BoundedFinally,
+    BoundedGlobally,
+    Equiv,
+    FalseF,
+    Finally,
+    Formula,
+    Globally,
+    Implies,
+    Next,
+    NextN,
+    Not,
+    Or,
+    Release,
+    StrongRelease,
+    TrueF,
+    Until,
+    WeakUntil,
+    Xor,
+    children,
+    expand_bounded,
+    subformulas,
+    with_children,
 )
 from secplan.verify.ltl.parser import KEYWORDS
 
@@ -206,3 +228,7 @@ def to_storm(f: Formula) -> str:
         else:  # pragma: no cover - _basic leaves nothing else
             raise AssertionError(type(h).__name__)
     return memo[g]
+
+
+# The text of a formula is the printer's: installed here so that ast.py imports nothing of ltl.
+Formula.__str__ = to_string  # type: ignore[method-assign]

@@ -29,10 +29,11 @@ from numpy.typing import NDArray
 
 from secplan.verify.mdp._sparse import Arrays, any_per_choice, arrays, backward_reach, choice_toward, first_choice
 
-__all__ = ["prob0_max", "prob1_max", "prob0_min", "prob1_min"]
+__all__ = ["target_mask", "prob0_max", "prob1_max", "prob0_min", "prob1_min"]
 
 
-def _target(a: Arrays, target: NDArray[np.bool_]) -> NDArray[np.bool_]:
+def target_mask(a: Arrays, target: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """``target`` as a boolean array over the states; a clear error when it does not fit."""
     t = np.asarray(target, dtype=bool)
     if t.shape != (a.num_states,):
         raise ValueError(f"target must be a boolean array over the {a.num_states} states, got shape {t.shape}")
@@ -50,7 +51,7 @@ def prob0_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
     [False, False, True]
     """
     a = arrays(model, allowed)
-    t = _target(a, target)
+    t = target_mask(a, target)
     reached, _ = backward_reach(a, t, a.allowed)
     return ~reached
 
@@ -82,7 +83,7 @@ def prob1_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
     [False, True, False, False]
     """
     a = arrays(model, allowed)
-    return prob1_max_with_strategy(a, _target(a, target))[0]
+    return prob1_max_with_strategy(a, target_mask(a, target))[0]
 
 
 def _gather(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -132,7 +133,7 @@ def prob0_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
     [True, False, False]
     """
     a = arrays(model, allowed)
-    return prob0_min_with_strategy(a, _target(a, target))[0]
+    return prob0_min_with_strategy(a, target_mask(a, target))[0]
 
 
 def prob1_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
@@ -146,7 +147,7 @@ def prob1_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
     [False, True, False, True]
     """
     a = arrays(model, allowed)
-    t = _target(a, target)
+    t = target_mask(a, target)
     zero, _ = prob0_min_with_strategy(a, t)
     reach, _ = backward_reach(a, zero, a.allowed, sources=~t)
     return ~reach

@@ -48,7 +48,8 @@ from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import MatrixRankWarning, spsolve
 
 from secplan.verify.mdp._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
-from secplan.verify.mdp.precomputation import _target, prob0_min_with_strategy, prob1_max_with_strategy
+from secplan.verify.mdp.end_components import maximal_end_components
+from secplan.verify.mdp.precomputation import prob0_min_with_strategy, prob1_max_with_strategy, target_mask
 
 __all__ = ["ReachabilityResult", "max_reachability", "min_reachability"]
 
@@ -166,7 +167,7 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
         raise ValueError(f"method must be 'auto', 'lp', 'iterative' or 'interval', not {method!r}")
     t0 = time.perf_counter()
     a = arrays(model, allowed)
-    t = _target(a, target)
+    t = target_mask(a, target)
     N = a.num_states
     first = first_choice(a, a.allowed)
     if maximize:
@@ -242,8 +243,6 @@ def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterati
     upper bounds (gap at most ``epsilon`` when converged) and rows of an epsilon-greedy strategy
     (for Pmax, among the choices optimal up to the gap, one that moves toward the value-1 states).
     """
-    from secplan.verify.mdp.end_components import maximal_end_components
-
     N = a.num_states
     states = np.flatnonzero(maybe)
     node = np.full(N, -1, dtype=np.int64)

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from secplan.verify.automata.dra import DRA
+from secplan.verify.automata.hoa import load_hoa
+from secplan.verify.automata.translate import translate
 from secplan.verify.ltl.ast import Formula, atoms
 from secplan.verify.ltl.parser import ParseError, parse
 
@@ -120,8 +122,6 @@ def resolve_objective(model: Any, formula: str | None = None, automaton_path: st
     if formula is not None and automaton_path is not None:
         raise ObjectiveError("give either a formula or an automaton file, not both")
     if automaton_path is not None:
-        from secplan.verify.automata.hoa import load_hoa  # lazy: the HOA module is only needed here
-
         dra = load_hoa(automaton_path)
         origin = f"automaton file {automaton_path}"
         _check_labels(frozenset(dra.ap), _propositions(model), f"automaton ({automaton_path})")
@@ -136,7 +136,6 @@ def resolve_objective(model: Any, formula: str | None = None, automaton_path: st
             raise ObjectiveError(f"model {name!r} has no objective formula; give one with --formula "
                                  "or an automaton with --automaton")
     f = parse_for_model(model, text, origin)
-    from secplan.verify.automata.translate import translate  # lazy: the translator is heavy and imports the LTL stack
 
     dra = translate(text, backend=backend)
     return Objective(text, f, dra, origin)

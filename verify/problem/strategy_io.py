@@ -48,9 +48,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
 from secplan.models.io import package_versions, write_atomic
-
-from secplan.verify.evaluation import validate_strategy
+from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
+from secplan.verify.problem.strategies import validate_strategy
 
 __all__ = [
     "SCHEMA",
@@ -123,8 +123,6 @@ def greedy_strategies(product: Product, values: ArrayLike) -> tuple[NDArray[np.i
 
 
 def _hoa(product: Product) -> str:
-    from secplan.verify.automata.hoa import to_hoa
-
     return to_hoa(product.dra)
 
 

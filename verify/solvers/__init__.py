@@ -3,7 +3,7 @@ safety games, the discounted surrogate of the paper and discount annealing.
 
 - :func:`solve_qualitative` (:mod:`.qualitative`): almost-sure regions and strategies of both
   players for parity priorities on product entries.
-- :func:`solve_game` (:mod:`.strategy_improvement`): game values and optimal pure memoryless
+- :func:`solve_game` (:mod:`.game`, by :mod:`.strategy_improvement`): game values and optimal pure memoryless
   strategies of both players, certified by L = U.
 - :func:`solve_reachability`, :func:`solve_safety` (:mod:`.reachability`).
 - :func:`solve_surrogate` (:mod:`.surrogate`): the discounted game of the paper's Prop. 1.
@@ -14,9 +14,10 @@ safety games, the discounted surrogate of the paper and discount annealing.
 """
 
 from secplan.verify.solvers.annealing import AnnealingResult, AnnealStep, anneal, default_schedule
+from secplan.verify.solvers.game import solve_game
 from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
 from secplan.verify.solvers.reachability import ReachabilitySolution, solve_reachability, solve_safety
-from secplan.verify.solvers.strategy_improvement import GameSolution, solve_game
+from secplan.verify.solvers.strategy_improvement import GameSolution
 from secplan.verify.solvers.surrogate import PAPER_DISCOUNTS, SurrogateSolution, solve_surrogate, surrogate_rewards
 
 __all__ = [

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.solvers.surrogate import PAPER_DISCOUNTS, solve_surrogate
 
 __all__ = ["AnnealStep", "AnnealingResult", "default_schedule", "anneal"]
@@ -123,7 +124,7 @@ def anneal(
     *,
     exact: NDArray[np.float64] | None = None,
     states: NDArray[np.bool_] | None = None,
-    tol: float = 1e-9,
+    tol: float = CERTIFICATE_TOL,
     stop_when_certified: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> AnnealingResult:
@@ -134,7 +135,7 @@ def anneal(
     product : verify.product.Product (one Rabin pair)
     schedule : sequence of (gamma, gamma_b, gamma_c); default :func:`default_schedule`
     exact : float array (N,), optional
-        The game values (e.g. from :func:`verify.solvers.strategy_improvement.solve_game`), to
+        The game values (e.g. from :func:`secplan.verify.solvers.game.solve_game`), to
         report the controller's regret ``value - L(sigma)`` as well.
     states : bool array (N,), optional
         The product states that must be certified (default: all).
@@ -164,8 +165,6 @@ def anneal(
     >>> res.status, res.certified_at, len(res.steps)
     ('certified', (0.999, 0.99, 0.9), 1)
     """
-    from secplan.verify.evaluation import certify
-
     t0 = time.perf_counter()
     sched = [tuple(float(g) for g in t) for t in (schedule if schedule is not None else default_schedule())]
     if not sched:

@@ -44,6 +44,11 @@ from numpy.typing import ArrayLike
 
 from secplan.models.game import Owner
 from secplan.verify.automata.dra import DRA, Edge
+from secplan.verify.evaluation import CERTIFICATE_TOL, evaluate_controller
+from secplan.verify.problem.product import build_product
+from secplan.verify.problem.strategies import validate_strategy
+from secplan.verify.solvers.qualitative import QualitativeSolution
+from secplan.verify.solvers.strategy_improvement import GameSolution, improve_once, solve_chain_game
 
 __all__ = ["ParityAutomaton", "iar_edge", "to_parity", "solve_rabin_game"]
 
@@ -131,7 +136,7 @@ def solve_rabin_game(
     product,
     controller: ArrayLike | None = None,
     *,
-    tol: float = 1e-9,
+    tol: float = CERTIFICATE_TOL,
     max_iterations: int = 500,
     method: str = "iterative",
     progress: Callable[[str], None] | None = None,
@@ -151,12 +156,6 @@ def solve_rabin_game(
     from the projection can stall, as on parity objectives; the optimal controller then uses
     the record), or the parity product's own status.
     """
-    from secplan.verify.evaluation import evaluate_controller, validate_strategy
-    from secplan.verify.problem.product import build_product
-
-    from secplan.verify.solvers.qualitative import QualitativeSolution
-    from secplan.verify.solvers.strategy_improvement import GameSolution, improve_once, solve_chain_game
-
     t0 = time.perf_counter()
     say = progress or (lambda m: None)
     par = to_parity(product.dra)

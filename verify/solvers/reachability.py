@@ -9,7 +9,7 @@ Method: the objective is encoded as a one-pair Rabin condition on a copy of the 
 the decisive states are absorbing (reachability: every target state gets a single self-loop in
 B, so Fin(∅) & Inf(B) is "reach the target"; safety: every unsafe state gets a single self-loop
 in C and every other entry is in B, so the condition is "never reach an unsafe state"). The copy
-is solved by :func:`verify.solvers.strategy_improvement.solve_game`: strategy iteration with
+is solved by :func:`secplan.verify.solvers.game.solve_game`: strategy iteration with
 exact evaluation of the attacker MDP (precomputation plus LP or policy iteration with sparse
 LU), the qualitative escape step on value-preserving rows, which handles the end components
 that make naive Hoffman-Karp iteration stall in non-stopping games, and the final L = U
@@ -34,6 +34,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner, SparseLayout
+from secplan.verify.evaluation import CERTIFICATE_TOL
+from secplan.verify.solvers.game import solve_game
 
 __all__ = ["ReachabilitySolution", "ArrayGame", "solve_reachability", "solve_safety"]
 
@@ -135,8 +137,6 @@ def _absorbing(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_mar
 
 def _solve(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_marks: int, objective: str,
            controller, tol: float, method: str) -> ReachabilitySolution:
-    from secplan.verify.solvers.strategy_improvement import solve_game
-
     t0 = time.perf_counter()
     g = _absorbing(model, absorb, loop_marks, other_marks)
     owner = g.owner
@@ -168,7 +168,7 @@ def _solve(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_marks: 
     )
 
 
-def solve_reachability(model: Any, target: ArrayLike, *, controller: ArrayLike | None = None, tol: float = 1e-9,
+def solve_reachability(model: Any, target: ArrayLike, *, controller: ArrayLike | None = None, tol: float = CERTIFICATE_TOL,
                        method: str = "iterative") -> ReachabilitySolution:
     """Value of "reach ``target``" (controller maximises, attacker minimises) at every state.
 
@@ -178,7 +178,7 @@ def solve_reachability(model: Any, target: ArrayLike, *, controller: ArrayLike |
     target : bool mask (N,) or state indices
     controller : optional warm start (local choices)
     tol : improvement and certificate tolerance
-    method : evaluation method (see :func:`verify.solvers.strategy_improvement.solve_game`)
+    method : evaluation method (see :func:`secplan.verify.solvers.game.solve_game`)
 
     Examples
     --------
@@ -201,7 +201,7 @@ def solve_reachability(model: Any, target: ArrayLike, *, controller: ArrayLike |
     return _solve(model, t, 2, 0, "reach", controller, tol, method)
 
 
-def solve_safety(model: Any, safe: ArrayLike, *, controller: ArrayLike | None = None, tol: float = 1e-9,
+def solve_safety(model: Any, safe: ArrayLike, *, controller: ArrayLike | None = None, tol: float = CERTIFICATE_TOL,
                  method: str = "iterative") -> ReachabilitySolution:
     """Value of "always stay in ``safe``" (controller maximises) at every state.
 

@@ -51,10 +51,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-
+from secplan.verify.evaluation import CERTIFICATE_TOL, evaluate_attacker, evaluate_controller
+from secplan.verify.mdp import prob0_max, prob1_max, streett_targets
+from secplan.verify.problem.strategies import allowed_choices, validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
 
-__all__ = ["GameSolution", "solve_game", "solve_chain_game", "improve_once", "reach_warm_start"]
+__all__ = ["GameSolution", "solve_chain_game", "improve_once", "reach_warm_start"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -232,9 +234,6 @@ class _WarmEvaluator:
         from scipy.sparse import identity
         from scipy.sparse.linalg import splu
 
-        from secplan.verify.evaluation import allowed_choices
-        from secplan.verify.mdp import prob0_max, prob1_max, streett_targets
-
         P = self.P
         allowed = allowed_choices(P, sigma, Owner.CONTROLLER)
         target = streett_targets(P, P.marks, P.num_pairs, allowed).states
@@ -290,8 +289,6 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
     """Strategy improvement for one player (the controller maximises L of its strategy, the
     attacker minimises U of its strategy). Returns (status, strategy, last evaluation,
     iterations, escapes)."""
-    from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
-
     is_ctrl = int(player) == Owner.CONTROLLER
     evaluate = evaluate_controller if is_ctrl else evaluate_attacker
     warm = _WarmEvaluator(product) if is_ctrl and fast else None
@@ -348,8 +345,6 @@ def _certificate(product, sigma, low, tau, tol: float, method: str) -> _Cert:
     """What :func:`verify.evaluation.certify` computes, reusing the final evaluation ``low`` of
     sigma (done by :func:`verify.evaluation.evaluate_controller`): U of tau by
     :func:`verify.evaluation.evaluate_attacker` and where |U - L| <= tol."""
-    from secplan.verify.evaluation import evaluate_attacker, validate_strategy
-
     tau = validate_strategy(product, tau, Owner.ATTACKER)
     up = evaluate_attacker(product, tau, method=method)
     gap = np.abs(up.values - low.values)
@@ -364,89 +359,19 @@ def _certificate(product, sigma, low, tau, tol: float, method: str) -> _Cert:
                  np.asarray(sigma, dtype=np.int64), tau)
 
 
-def solve_game(
-    product,
-    controller: ArrayLike | None = None,
-    *,
-    attacker: ArrayLike | None = None,
-    tol: float = 1e-9,
-    max_iterations: int = 500,
-    method: str = "iterative",
-    progress: Callable[[str], None] | None = None,
-) -> GameSolution:
-    """Solve the product game exactly by strategy improvement and certify the result.
-
-    Parameters
-    ----------
-    product : verify.product.Product
-    controller : int array (N,), optional
-        Warm start (e.g. a learned greedy strategy); default :func:`reach_warm_start` (the
-        qualitative almost-sure strategy on the controller's region, greedy for reaching it
-        elsewhere).
-    attacker : int array (N,), optional
-        The attacker strategy tried first in the certificate (e.g. a learned one); default: the
-        best response to the final controller strategy, with the qualitative almost-sure
-        strategy on the attacker's region. On a gap the attacker is improved from it. (One
-        Rabin pair or chains only; ignored with several pairs.)
-    tol : float
-        Improvement threshold, neutrality tolerance and certificate tolerance.
-    max_iterations : int
-    method : reachability method of the evaluations ("iterative": policy iteration with sparse
-        LU, the default, about five times faster than "lp" on the case studies; "lp"; "auto")
-    progress : callable, optional
-        Called with a short message after every iteration (the CLI prints it on stderr).
-
-    Returns
-    -------
-    GameSolution
-
-    Raises
-    ------
-    ValueError
-        A warm start that does not fit the product.
-
-    Examples
-    --------
-    DESIGN §7's stalling game: controller state s may loop without B or go to t, and t returns
-    to s through B. Under the loop every value is 0 and no single switch looks better; the
-    escape step finds value 1.
-
-    >>> from secplan.models.game import GameBuilder, Owner
-    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
-    >>> from secplan.verify.problem.product import build_product
-    >>> b = GameBuilder(ap=["p"])
-    >>> s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
-    >>> b.add_choice(s, "loop", {s: 1.0}, letter=()); b.add_choice(s, "go", {t: 1.0}, letter=())
-    >>> b.add_choice(t, "back", {s: 1.0}, letter={"p"})
-    >>> gfp = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
-    >>> P = build_product(b.build(initial=s), gfp)
-    >>> sol = solve_game(P, controller=np.array([0, -1]))
-    >>> sol.status, sol.values.tolist(), sol.controller.tolist(), sol.escapes
-    ('certified', [1.0, 1.0], [1, -1], 1)
-    """
-    if product.num_pairs > 1:
-        from secplan.verify.solvers.parity import solve_rabin_game
-
-        return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
-    return solve_chain_game(product, controller, attacker=attacker, tol=tol, max_iterations=max_iterations, method=method,
-                            progress=progress)
-
-
 def solve_chain_game(
     product,
     controller: ArrayLike | None = None,
     *,
     attacker: ArrayLike | None = None,
-    tol: float = 1e-9,
+    tol: float = CERTIFICATE_TOL,
     max_iterations: int = 500,
     method: str = "iterative",
     progress: Callable[[str], None] | None = None,
 ) -> GameSolution:
-    """:func:`solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
+    """:func:`secplan.verify.solvers.game.solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
     output of :func:`verify.solvers.parity.to_parity`): a parity game on the entries, where pure
     memoryless strategies are optimal for both players."""
-    from secplan.verify.evaluation import validate_strategy
-
     t0 = time.perf_counter()
     priority = rabin_priorities(product.marks, product.num_pairs)
     qual = solve_qualitative(product, priority)

@@ -22,6 +22,7 @@ from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.minimise import minimise_tables
 from secplan.verify.automata.translator.formula import Store, TranslationLimit, from_ast
 from secplan.verify.automata.translator.normalform import Limits, build_tables, fast_path
+from secplan.verify.ltl import atoms, parse
 
 #: Python recursion limit while translating (formula depth ~ limit / 4: X[n] chains, F[0..k]).
 _RECURSION_LIMIT = 6000
@@ -55,8 +56,6 @@ def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize
     >>> a.num_states, a.num_pairs
     (2, 1)
     """
-    from secplan.verify.ltl import atoms, parse  # noqa: PLC0415
-
     f = parse(formula) if isinstance(formula, str) else formula
     store = Store()
     phi = from_ast(store, f)
@@ -84,8 +83,6 @@ def fast_path_applies(formula: Any) -> bool:
     >>> fast_path_applies("GF b & GF c & FG d"), fast_path_applies("G(a -> (b U G c))")
     (True, False)
     """
-    from secplan.verify.ltl import parse  # noqa: PLC0415
-
     f = parse(formula) if isinstance(formula, str) else formula
     store = Store()
     return fast_path(store, from_ast(store, f))

@@ -16,6 +16,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from secplan.verify.automata.translator.formula import TranslationLimit
+
 __all__ = ["BDD"]
 
 
@@ -56,8 +58,6 @@ class BDD:
         if n is None:
             n = len(self.v)
             if n >= self.max_nodes:
-                from secplan.verify.automata.translator.formula import TranslationLimit  # noqa: PLC0415
-
                 raise TranslationLimit(f"more than {self.max_nodes} BDD nodes")
             self.v.append(var)
             self.lo.append(lo)

@@ -37,6 +37,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from secplan.verify.ltl import ast as A
+
 __all__ = ["Store", "TT", "FF", "LIT", "AND", "OR", "X", "F", "G", "U", "R", "W", "M", "TranslationLimit"]
 
 TT, FF, LIT, AND, OR, X, F, G, U, R, W, M = range(12)
@@ -463,8 +465,6 @@ class Store:
 
 def from_ast(store: Store, f: Any) -> int:
     """Convert a :mod:`verify.ltl` formula into an NNF node of ``store``."""
-    from secplan.verify.ltl import ast as A  # noqa: PLC0415 - keeps the internal representation import-light
-
     memo: dict[tuple[int, bool], int] = {}
 
     def go(g: Any, neg: bool) -> int:

@@ -40,10 +40,10 @@ from typing import Any
 import numpy as np
 
 from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
-from secplan.verify.automata.minimise import _graph_scc, minimise_tables
+from secplan.verify.automata.minimise import graph_scc, minimise_tables
 from secplan.verify.automata.translator.afstate import AfSpace
 from secplan.verify.automata.translator.breakpoint import BreakpointDCA
-from secplan.verify.automata.translator.formula import AND, F, G, OR, Store, TranslationLimit
+from secplan.verify.automata.translator.formula import AND, OR, F, G, Store, TranslationLimit
 from secplan.verify.automata.translator.roundrobin import RoundRobinDBA
 
 __all__ = ["build_dra", "build_tables", "fast_path", "Limits"]
@@ -139,7 +139,7 @@ class _TableDRA:
         alive = np.zeros(n, dtype=bool)
         for i in range(max(1, int(m.max()).bit_length() // 2 + 1)):
             ok = (m & fin_bit(i)) == 0
-            comp = _graph_scc(n, src[ok], d[ok])
+            comp = graph_scc(n, src[ok], d[ok])
             good_edge = ok & ((m & inf_bit(i)) != 0) & (comp[src] == comp[d])
             alive[src[good_edge]] = True
         # backwards closure: states that reach an accepting cycle
@@ -413,7 +413,7 @@ def _included(a: tuple[np.ndarray, np.ndarray, int, int], b: tuple[np.ndarray, n
     d, m = dst.ravel(), marks.ravel()
     ca, ba, cb, bb = (m & 1) != 0, (m & 2) != 0, (m & 4) != 0, (m & 8) != 0
     for allowed, need in ((~ca, [ba, cb]), (~ca & ~bb, [ba])):
-        comp = _graph_scc(n, src[allowed], d[allowed])
+        comp = graph_scc(n, src[allowed], d[allowed])
         internal = allowed & (comp[src] == comp[d])
         sccs = None
         for flag in need:
