@@ -44,6 +44,7 @@ from secplan.verify.mdp import SparseMDP, max_reachability, rabin_targets, stree
 from secplan.verify.mdp._sparse import arrays, forward_reach
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategies import allowed_choices, validate_strategy
+from secplan.verify.status import Result, Status
 
 __all__ = [
     "CERTIFICATE_TOL",
@@ -60,13 +61,13 @@ CERTIFICATE_TOL = 1e-9
 
 
 @dataclass(frozen=True, eq=False)
-class Evaluation:
+class Evaluation(Result):
     """The exact value of a fixed strategy and the opponent's best response.
 
     Attributes
     ----------
-    status : str
-        "optimal" (exact up to the linear-solve precision), or the reachability solver's status.
+    status : Status
+        OPTIMAL (exact up to the linear-solve precision), or the reachability solver's status.
     values : float64 (N,)
         Satisfaction probability of phi_win at every product state under the fixed strategy
         and the opponent's best response: L for a fixed controller, U for a fixed attacker.
@@ -82,23 +83,21 @@ class Evaluation:
         Policy-iteration rounds of the reachability step.
     """
 
-    status: str
     values: NDArray[np.float64]
     strategy: NDArray[np.int64]
     fixed: str
     strategy_optimal: bool
-    seconds: float
     iterations: int
 
 
 @dataclass(frozen=True, eq=False)
-class Certificate:
+class Certificate(Result):
     """Lower and upper bounds from a controller and an attacker strategy.
 
     Attributes
     ----------
-    status : str
-        "certified" (U = L within ``tol`` everywhere), "gap" (somewhere not), or a solver status
+    status : Status
+        CERTIFIED (U = L within ``tol`` everywhere), GAP (somewhere not), or a solver status
         when an evaluation was not exact.
     lower, upper : float64 (N,)
         L of the controller, U of the attacker.
@@ -112,7 +111,6 @@ class Certificate:
     seconds : float
     """
 
-    status: str
     lower: NDArray[np.float64]
     upper: NDArray[np.float64]
     certified: NDArray[np.bool_]
@@ -122,7 +120,6 @@ class Certificate:
     lower_eval: Evaluation
     upper_eval: Evaluation
     tol: float
-    seconds: float
 
 
 def _opponent(product: Product, rows_local: NDArray[np.int64], player: Owner) -> NDArray[np.int64]:
@@ -131,11 +128,15 @@ def _opponent(product: Product, rows_local: NDArray[np.int64], player: Owner) ->
     return out
 
 
-def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, method: str):
+def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, method: str,
+           initial: NDArray[np.int64] | None = None):
     """Target ECs + max reachability on the part of the product that ``allowed`` reaches from
     ``states`` (everything when ``states`` is None); returns full-size values (NaN outside),
-    local rows, the reachability result and the region."""
+    local rows, the reachability result and the region. ``initial`` warm-starts the policy
+    iteration (whole product only)."""
     N = product.num_states
+    if initial is not None and states is not None:
+        raise ValueError("a warm start needs the whole product (states=None)")
     if states is None:
         model, marks, keep, rows_of = product, product.marks, None, None
         sub_allowed = allowed
@@ -167,7 +168,7 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         region = streett_targets(model, marks, product.num_pairs, sub_allowed)
     else:
         region = rabin_targets(model, marks, product.num_pairs, sub_allowed)
-    reach = max_reachability(model, region.states, sub_allowed, method=method)
+    reach = max_reachability(model, region.states, sub_allowed, method=method, initial=initial)
     local = np.where(region.states, region.strategy, reach.strategy)
     if keep is None:
         return reach.values.copy(), local, reach, region
@@ -182,7 +183,11 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
 
 
 def evaluate_controller(
-    product: Product, controller: ArrayLike, method: str = "auto", states: NDArray[np.bool_] | None = None
+    product: Product,
+    controller: ArrayLike,
+    method: str = "auto",
+    states: NDArray[np.bool_] | None = None,
+    warm: Evaluation | None = None,
 ) -> Evaluation:
     """Exact minimum satisfaction probability (L) of a fixed controller strategy at every product
     state, and the attacker's best response.
@@ -198,6 +203,12 @@ def evaluate_controller(
     states : bool (N,), optional
         Evaluate only the part of the product that the fixed strategy (and any opponent) can
         reach from these states; values are NaN and the strategy -1 elsewhere. Default: all.
+    warm : Evaluation, optional
+        An earlier evaluation of a controller strategy on the same product (whole product): its
+        attacker best response warm-starts the attacker's policy iteration (made proper where it
+        is not; see :func:`verify.mdp.max_reachability`). Same values, fewer rounds when the
+        controller changed little (strategy improvement). Used by policy iteration only
+        (``method="iterative"``, or "auto" above the LP limit).
 
     Examples
     --------
@@ -205,8 +216,13 @@ def evaluate_controller(
     """
     t0 = time.perf_counter()
     allowed = allowed_choices(product, controller, Owner.CONTROLLER)
+    initial = None
+    if warm is not None:
+        if warm.fixed != "controller" or warm.strategy.shape != (product.num_states,):
+            raise ValueError("warm must be an evaluation of a controller strategy on the same product")
+        initial = warm.strategy
     # the attacker maximises the complement (Streett) of the Rabin condition
-    p, rows, reach, region = _solve(product, allowed, states, True, method)
+    p, rows, reach, region = _solve(product, allowed, states, True, method, initial)
     values = 1.0 - p
     values.setflags(write=False)
     return Evaluation(
@@ -253,10 +269,13 @@ def certify(
     tol: float = CERTIFICATE_TOL,
     method: str = "auto",
     states: NDArray[np.bool_] | None = None,
+    lower: Evaluation | None = None,
 ) -> Certificate:
     """Bounds L (fixed controller) and U (fixed attacker; default: L's best response) and
     where they meet. With ``states``, only the part reachable from them is evaluated (see
-    :func:`evaluate_controller`; NaN elsewhere, not certified there).
+    :func:`evaluate_controller`; NaN elsewhere, not certified there). ``lower``: an evaluation
+    of ``controller`` (with the same ``states``) that the caller already has; it is used as L
+    instead of evaluating the controller again.
 
     Examples
     --------
@@ -284,7 +303,12 @@ def certify(
     """
     t0 = time.perf_counter()
     sigma = validate_strategy(product, controller, Owner.CONTROLLER)
-    low = evaluate_controller(product, sigma, method=method, states=states)
+    if lower is None:
+        low = evaluate_controller(product, sigma, method=method, states=states)
+    elif lower.fixed != "controller" or lower.values.shape != (product.num_states,):
+        raise ValueError("lower must be an evaluation of the controller strategy on the same product")
+    else:
+        low = lower
     if attacker is None:
         tau = low.strategy
         if states is not None:  # outside L's region any attacker choice will do
@@ -294,10 +318,12 @@ def certify(
     up = evaluate_attacker(product, tau, method=method, states=states)
     gap = np.abs(up.values - low.values)
     ok = gap <= tol  # NaN (not evaluated) compares False
-    if low.status != "optimal" or up.status != "optimal":
-        status = low.status if low.status != "optimal" else up.status
+    if low.status is not Status.OPTIMAL:
+        status = low.status
+    elif up.status is not Status.OPTIMAL:
+        status = up.status
     else:
-        status = "certified" if ok[np.isfinite(gap)].all() else "gap"
+        status = Status.CERTIFIED if ok[np.isfinite(gap)].all() else Status.GAP
     for arr in (gap, ok):
         arr.setflags(write=False)
     return Certificate(

@@ -47,6 +47,7 @@ from secplan.models.game import SILENT, Owner, SparseLayout
 from secplan.verify.ltl import parse, to_storm
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategies import validate_strategy
+from secplan.verify.status import Result, Status
 
 __all__ = [
     "StormBridgeError",
@@ -93,21 +94,21 @@ class InducedMDP(SparseLayout):
 
 
 @dataclass(frozen=True, eq=False)
-class StormCheck:
+class StormCheck(Result):
     """Storm's values at the checked product states.
 
     Attributes
     ----------
-    status : str  "ok"
+    status : Status.OK
     values : float64 (N,)  Storm's P_opt[X phi] at the pre-state of every checked state, NaN elsewhere
     checked : bool (N,)
     formula : str  the property text given to Storm
     storm_states, storm_choices, storm_transitions : int
     build_seconds : float  building the induced MDP and the Storm model
     check_seconds : float  Storm's model checking call only
+    seconds : float  both
     """
 
-    status: str
     values: NDArray[np.float64]
     checked: NDArray[np.bool_]
     formula: str
@@ -374,7 +375,8 @@ def storm_check(
     chk = mdp.pre_state >= 0
     values[chk] = vec[mdp.pre_state[chk]]
     values.setflags(write=False)
-    return StormCheck("ok", values, chk, text, mdp.num_states, mdp.num_choices, mdp.num_entries, t1 - t0, t2 - t1)
+    return StormCheck(Status.OK, values, chk, text, mdp.num_states, mdp.num_choices, mdp.num_entries, t1 - t0, t2 - t1,
+                      seconds=t2 - t0)
 
 
 def check_controller(product: Product, controller: ArrayLike, formula: str | None, **kw: Any) -> StormCheck:

@@ -29,6 +29,7 @@ Examples
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 from itertools import combinations
 
@@ -38,6 +39,8 @@ import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 from scipy.stats import binom
 
+from secplan.verify.status import Result, Status
+
 __all__ = ["WindowIDSAnalysis", "analyse_window_ids", "window_false_alarm_probability",
            "expected_steps_to_first_alarm", "simulate_first_alarm", "MAX_CHAIN_STATES"]
 
@@ -46,7 +49,7 @@ MAX_CHAIN_STATES = 2_000_000
 
 
 @dataclass(frozen=True)
-class WindowIDSAnalysis:
+class WindowIDSAnalysis(Result):
     """Result of :func:`analyse_window_ids`.
 
     Attributes
@@ -55,7 +58,8 @@ class WindowIDSAnalysis:
     false_alarm_probability : P(Bin(W, p) > K), one window
     expected_steps_to_alarm : E[T], steps until the first alarm (``inf`` if it never comes)
     chain_states : number of transient states of the Markov chain (0 when not solved)
-    status : ``"ok"``, or ``"never"`` when no alarm is possible (p = 0 or K >= W)
+    status : Status.OK, or Status.NEVER when no alarm is possible (p = 0 or K >= W)
+    seconds : float
     """
 
     window: int
@@ -64,7 +68,6 @@ class WindowIDSAnalysis:
     false_alarm_probability: float
     expected_steps_to_alarm: float
     chain_states: int
-    status: str
 
 
 def _check(window: int, max_anomalies: int, p: float) -> tuple[int, int, float]:
@@ -173,12 +176,13 @@ def analyse_window_ids(window: int, max_anomalies: int, p: float) -> WindowIDSAn
     ValueError
         W < 1, K < 0, p outside [0, 1], or a chain over :data:`MAX_CHAIN_STATES` states.
     """
+    t0 = time.perf_counter()
     w, k, pf = _check(window, max_anomalies, p)
     fa = window_false_alarm_probability(w, k, pf)
     if k >= w or pf == 0.0:
-        return WindowIDSAnalysis(w, k, pf, fa, math.inf, 0, "never")
+        return WindowIDSAnalysis(Status.NEVER, w, k, pf, fa, math.inf, 0, seconds=time.perf_counter() - t0)
     et, n = _solve(w, k, pf)
-    return WindowIDSAnalysis(w, k, pf, fa, et, n, "ok")
+    return WindowIDSAnalysis(Status.OK, w, k, pf, fa, et, n, seconds=time.perf_counter() - t0)
 
 
 def simulate_first_alarm(window: int, max_anomalies: int, p: float, rng: np.random.Generator,

@@ -31,6 +31,7 @@ Streett games", ICALP 2005 (Streett refinement, memory).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -40,6 +41,7 @@ from numpy.typing import NDArray
 
 from secplan.verify.mdp._sparse import Arrays, any_per_choice, any_per_state, arrays, backward_reach, choice_toward, first_choice, to_local
 from secplan.verify.mdp.end_components import maximal_end_components
+from secplan.verify.status import Result, Status
 
 __all__ = ["TargetRegion", "accepting_end_components", "rabin_targets", "streett_targets"]
 
@@ -48,13 +50,13 @@ RabinPair = tuple[int, "int | None"]
 
 
 @dataclass(frozen=True, eq=False)
-class TargetRegion:
+class TargetRegion(Result):
     """The union of the accepting end components and a strategy inside them.
 
     Attributes
     ----------
-    status : str
-        "ok".
+    status : Status
+        OK.
     states : bool (N,)
         States in some accepting EC.
     strategy : int64 (N,)
@@ -67,7 +69,6 @@ class TargetRegion:
         state (always for Rabin; for Streett with one pair).
     """
 
-    status: str
     states: NDArray[np.bool_]
     strategy: NDArray[np.int64]
     pair: NDArray[np.int64]
@@ -116,6 +117,7 @@ def accepting_end_components(
     >>> t.states.tolist(), t.strategy.tolist()
     ([True, False], [0, -1])
     """
+    t0 = time.perf_counter()
     a = arrays(model, allowed)
     mk = np.asarray(marks, dtype=np.int64)
     if mk.shape != a.successor.shape:
@@ -152,7 +154,7 @@ def accepting_end_components(
         rows = np.where(new, r, rows)
         pair_of[new] = i
         target |= new
-    return TargetRegion("ok", target, to_local(a, rows), pair_of, True)
+    return TargetRegion(Status.OK, target, to_local(a, rows), pair_of, True, seconds=time.perf_counter() - t0)
 
 
 def rabin_targets(
@@ -188,6 +190,7 @@ def streett_targets(
         return accepting_end_components(model, marks, [(0, None)], allowed)
     if num_pairs == 1:  # Inf(C) | Fin(B) = Rabin {(∅, C), (B, true)}
         return accepting_end_components(model, marks, [(0, 1), (2, None)], allowed)
+    t0 = time.perf_counter()
     a = arrays(model, allowed)
     mk = np.asarray(marks, dtype=np.int64)
     if mk.shape != a.successor.shape:
@@ -225,4 +228,5 @@ def streett_targets(
         for i in range(num_pairs):
             drop |= has_b[:, i] & failing[np.maximum(lab_c, 0), i]
         cand = in_c & ~ok_s[a.choice_state] & ~drop
-    return TargetRegion("ok", target, to_local(a, rows), np.full(N, -1, dtype=np.int64), False)
+    return TargetRegion(Status.OK, target, to_local(a, rows), np.full(N, -1, dtype=np.int64), False,
+                        seconds=time.perf_counter() - t0)

@@ -17,6 +17,7 @@ decomposition", SODA 2011 (the iterated-SCC scheme).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -26,6 +27,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from secplan.verify.mdp._sparse import arrays
+from secplan.verify.status import Result, Status
 
 
 def _gather(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -41,7 +43,7 @@ __all__ = ["EndComponents", "maximal_end_components"]
 
 
 @dataclass(frozen=True, eq=False)
-class EndComponents:
+class EndComponents(Result):
     """The MECs of an MDP.
 
     Attributes
@@ -55,15 +57,15 @@ class EndComponents:
         Number of MECs.
     iterations : int
         SCC rounds used.
-    status : str
-        "ok" (the decomposition is exact; it has no failure mode).
+    status : Status
+        OK (the decomposition is exact; it has no failure mode).
+    seconds : float
     """
 
     labels: NDArray[np.int64]
     choices: NDArray[np.bool_]
     count: int
     iterations: int
-    status: str = "ok"
 
     @property
     def in_ec(self) -> NDArray[np.bool_]:
@@ -113,6 +115,7 @@ def maximal_end_components(
     >>> ec.count, ec.labels.tolist(), ec.choices.tolist()
     (2, [0, 0, 1], [True, True, False, True])
     """
+    t0 = time.perf_counter()
     a = arrays(model, allowed)
     N = a.num_states
     pos = a.positive
@@ -170,4 +173,5 @@ def maximal_end_components(
     out[live] = remap[labels[live]]
     out.setflags(write=False)
     alive_c.setflags(write=False)
-    return EndComponents(labels=out, choices=alive_c, count=int(uniq.size), iterations=it)
+    return EndComponents(Status.OK, labels=out, choices=alive_c, count=int(uniq.size), iterations=it,
+                         seconds=time.perf_counter() - t0)

@@ -50,6 +50,7 @@ from scipy.sparse.linalg import MatrixRankWarning, spsolve
 from secplan.verify.mdp._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
 from secplan.verify.mdp.end_components import maximal_end_components
 from secplan.verify.mdp.precomputation import prob0_min_with_strategy, prob1_max_with_strategy, target_mask
+from secplan.verify.status import Result, Status
 
 __all__ = ["ReachabilityResult", "max_reachability", "min_reachability"]
 
@@ -57,13 +58,13 @@ LP_LIMIT = 2_000
 
 
 @dataclass(frozen=True, eq=False)
-class ReachabilityResult:
+class ReachabilityResult(Result):
     """Values and an optimal strategy of a reachability objective.
 
     Attributes
     ----------
-    status : str
-        "optimal", "not_converged" (iteration limit) or "solver_error" (a singular policy
+    status : Status
+        OPTIMAL, NOT_CONVERGED (iteration limit) or SOLVER_ERROR (a singular policy
         evaluation; values NaN). An inaccurate or failed LP is repaired by policy iteration.
     values : float64 (N,)
     strategy : int64 (N,)
@@ -81,12 +82,10 @@ class ReachabilityResult:
         ``values`` is their midpoint), else equal to ``values``.
     """
 
-    status: str
     values: NDArray[np.float64]
     strategy: NDArray[np.int64]
     iterations: int
     residual: float
-    seconds: float
     method: str
     lower: NDArray[np.float64] | None = None
     upper: NDArray[np.float64] | None = None
@@ -101,6 +100,7 @@ def max_reachability(
     max_iterations: int = 10_000,
     lp_limit: int = LP_LIMIT,
     epsilon: float = 1e-10,
+    initial: NDArray[np.int64] | None = None,
 ) -> ReachabilityResult:
     """Maximal probability of reaching ``target`` from every state, and a maximising strategy.
 
@@ -119,6 +119,11 @@ def max_reachability(
         ``"auto"`` uses the LP up to this many maybe states, policy iteration above.
     epsilon : float
         Interval iteration stops when the bounds are at most this far apart (absolute).
+    initial : int64 (N,), optional
+        A warm start for policy iteration (local choice indices, -1 for none; e.g. the strategy
+        of an earlier, similar solve). Where following it cannot reach the value-1 states a
+        state takes its attractor choice instead, so the start is proper. Ignored by the LP
+        and by interval iteration.
 
     Examples
     --------
@@ -132,8 +137,10 @@ def max_reachability(
     ('optimal', [0.75, 1.0, 0.0, 0.75], [1, 0, 0, 0])
     >>> float(max_reachability(m, np.array([False, True, False, False]), method="iterative").values[0])
     0.75
+    >>> max_reachability(m, np.array([False, True, False, False]), method="iterative", initial=np.array([0, 0, 0, 0])).strategy.tolist()
+    [1, 0, 0, 0]
     """
-    return _solve(model, target, allowed, True, method, tol, max_iterations, lp_limit, epsilon)
+    return _solve(model, target, allowed, True, method, tol, max_iterations, lp_limit, epsilon, initial)
 
 
 def min_reachability(
@@ -162,7 +169,8 @@ def min_reachability(
 # -- implementation ------------------------------------------------------------------------------
 
 
-def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_limit, epsilon=1e-10) -> ReachabilityResult:
+def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_limit, epsilon=1e-10,
+           initial=None) -> ReachabilityResult:
     if method not in ("auto", "lp", "iterative", "interval"):
         raise ValueError(f"method must be 'auto', 'lp', 'iterative' or 'interval', not {method!r}")
     t0 = time.perf_counter()
@@ -184,11 +192,11 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
     maybe = ~yes & ~no
     values = np.zeros(N)
     values[yes] = 1.0
-    status, iters, residual, used = "optimal", 0, 0.0, "iterative"
+    status, iters, residual, used = Status.OPTIMAL, 0, 0.0, "iterative"
     lower = upper = None
     if maybe.any() and method == "interval":
         lo, hi, policy, iters, converged = _interval(a, maybe, yes, maximize, epsilon, max_iterations)
-        status, used = ("optimal" if converged else "not_converged"), "interval"
+        status, used = (Status.OPTIMAL if converged else Status.NOT_CONVERGED), "interval"
         v = 0.5 * (lo + hi)
         sysi = _System(a, maybe, yes)
         values[maybe] = v
@@ -211,15 +219,17 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
             if maximize:  # attractor of the value-1 states: proper on the maybe states
                 _, toward = backward_reach(a, yes, a.allowed, sources=maybe)
                 policy = choice_toward(a, a.allowed, toward)[sys.states]
+                if initial is not None:
+                    policy = _warm_policy(a, sys, yes, maybe, initial, policy)
             else:
                 policy = first[sys.states]
         try:
             # exact evaluation of the (LP-extracted) strategy, improved until no choice is
             # better by more than tol
             v, policy, iters, converged = _policy_iteration(sys, policy, maximize, tol, max_iterations)
-            status = "optimal" if converged else "not_converged"
+            status = Status.OPTIMAL if converged else Status.NOT_CONVERGED
         except _Singular:
-            v, iters, status = np.full(sys.m, np.nan), 0, "solver_error"
+            v, iters, status = np.full(sys.m, np.nan), 0, Status.SOLVER_ERROR
         values[sys.states] = v
         rows[sys.states] = policy
         q = sys.q(values)
@@ -231,7 +241,28 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
     strategy.setflags(write=False)
     if lower is None:
         lower = upper = values
-    return ReachabilityResult(status, values, strategy, iters, residual, time.perf_counter() - t0, used, lower, upper)
+    return ReachabilityResult(status, values, strategy, iters, residual, used, lower, upper,
+                              seconds=time.perf_counter() - t0)
+
+
+def _warm_policy(a: Arrays, sys: _System, yes, maybe, initial, attractor: NDArray[np.int64]) -> NDArray[np.int64]:
+    """Global rows of the maybe states: ``initial`` where it is allowed and, followed, reaches
+    the value-1 states; the ``attractor`` rows elsewhere. The mix is proper: a state that keeps
+    its ``initial`` row reaches ``yes`` through states that keep theirs, and an attractor row
+    leads one layer closer to ``yes``."""
+    init = np.asarray(initial, dtype=np.int64)
+    if init.shape != (a.num_states,):
+        raise ValueError(f"initial must be a strategy over the {a.num_states} states, got shape {init.shape}")
+    st = sys.states
+    rs = a.row_start
+    loc = init[st]
+    fits = (loc >= 0) & (loc < rs[st + 1] - rs[st])
+    rows = np.where(fits, rs[st] + np.where(fits, loc, 0), attractor)
+    rows = np.where(a.allowed[rows], rows, attractor)
+    chosen = np.zeros(a.num_choices, dtype=bool)
+    chosen[rows] = True
+    reached, _ = backward_reach(a, yes, chosen, sources=maybe)
+    return np.where(reached[st], rows, attractor)
 
 
 def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterations: int):

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.solvers.surrogate import PAPER_DISCOUNTS, solve_surrogate
+from secplan.verify.status import Result, Status
 
 __all__ = ["AnnealStep", "AnnealingResult", "default_schedule", "anneal"]
 
@@ -64,12 +65,12 @@ class AnnealStep:
 
 
 @dataclass(frozen=True, eq=False)
-class AnnealingResult:
+class AnnealingResult(Result):
     """Outcome of :func:`anneal`.
 
     Attributes
     ----------
-    status : "certified" (some step certified) or "not_certified" (the schedule ran out)
+    status : Status: CERTIFIED (some step certified) or NOT_CERTIFIED (the schedule ran out)
     steps : tuple of AnnealStep
     certified_at : (gamma, gamma_b, gamma_c) of the first certified step, or None
     controller, attacker : int64 (N,) the greedy strategies of the last step
@@ -77,14 +78,12 @@ class AnnealingResult:
     seconds : float
     """
 
-    status: str
     steps: tuple[AnnealStep, ...]
     certified_at: tuple[float, float, float] | None
     controller: NDArray[np.int64]
     attacker: NDArray[np.int64]
     lower: NDArray[np.float64]
     upper: NDArray[np.float64]
-    seconds: float
 
 
 def default_schedule(steps: int = 4, start: Sequence[float] = PAPER_DISCOUNTS, kind: str = "power") -> list[tuple[float, float, float]]:
@@ -183,7 +182,7 @@ def anneal(
         sigma, tau = sur.controller, sur.attacker
         cert = certify(product, sigma, attacker=tau, tol=tol)
         gap = (cert.upper - cert.lower)[mask]
-        ok = bool(np.all(cert.certified[mask])) and cert.status in ("certified", "gap")
+        ok = bool(np.all(cert.certified[mask])) and cert.status in (Status.CERTIFIED, Status.GAP)
         regret = None
         c_opt = None
         if exact is not None:
@@ -203,7 +202,7 @@ def anneal(
                 break
     assert cert is not None and sigma is not None and tau is not None
     return AnnealingResult(
-        status="certified" if certified_at is not None else "not_certified",
+        status=Status.CERTIFIED if certified_at is not None else Status.NOT_CERTIFIED,
         steps=tuple(steps),
         certified_at=certified_at,
         controller=sigma,

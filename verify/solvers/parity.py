@@ -49,6 +49,7 @@ from secplan.verify.problem.product import build_product
 from secplan.verify.problem.strategies import validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution
 from secplan.verify.solvers.strategy_improvement import GameSolution, improve_once, solve_chain_game
+from secplan.verify.status import Status
 
 __all__ = ["ParityAutomaton", "iar_edge", "to_parity", "solve_rabin_game"]
 
@@ -150,8 +151,8 @@ def solve_rabin_game(
     ``parity`` = (the :class:`ParityAutomaton`, its product, its certified solution), whose
     strategies use the record as memory.
 
-    ``status`` is "certified" when the parity product is certified and the memoryless
-    controller attains the value everywhere (L = U), "memory" when the values are certified on
+    ``status`` is CERTIFIED when the parity product is certified and the memoryless
+    controller attains the value everywhere (L = U), MEMORY when the values are certified on
     the parity product but the memoryless projection falls short somewhere (local improvement
     from the projection can stall, as on parity objectives; the optimal controller then uses
     the record), or the parity product's own status.
@@ -200,7 +201,7 @@ def solve_rabin_game(
         ev = evaluate_controller(product, sigma, method=method)
         its += 1
         L = ev.values
-        if np.all(L >= values - tol) or its > max_iterations:
+        if ev.status is not Status.OPTIMAL or np.all(L >= values - tol) or its > max_iterations:
             break
         new, switched = improve_once(product, sigma, L, tol)
         say(f"projected controller: max shortfall {float(np.max(values - L)):.3g}, {switched} switches")
@@ -209,14 +210,14 @@ def solve_rabin_game(
         sigma = new
     q2 = sol2.qualitative
     qual = QualitativeSolution(q2.status, q2.controller_region[rep].copy(), q2.attacker_region[rep].copy(),
-                               q2.controller[rep].copy(), q2.attacker[rep].copy(), q2.seconds)
+                               q2.controller[rep].copy(), q2.attacker[rep].copy(), seconds=q2.seconds)
     gap = np.abs(upper - L)
     ok = gap <= tol
-    status = sol2.status
-    if status == "certified" and not ok.all():
+    status = sol2.status if ev.status is Status.OPTIMAL else ev.status
+    if status is Status.CERTIFIED and not ok.all():
         # the values are exact and certified on the parity product (strategies with the record
         # as memory); the memoryless projection of the controller is not optimal everywhere
-        status = "memory"
+        status = Status.MEMORY
     for a in (values, upper, sigma, tau, gap, ok):
         a.setflags(write=False)
     return GameSolution(

@@ -57,6 +57,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
+from secplan.verify.status import Result, Status
 
 __all__ = [
     "QualitativeSolution",
@@ -90,12 +91,12 @@ def rabin_priorities(marks: NDArray[np.int64], num_pairs: int) -> NDArray[np.int
 
 
 @dataclass(frozen=True, eq=False)
-class QualitativeSolution:
+class QualitativeSolution(Result):
     """Almost-sure regions of both players, with strategies.
 
     Attributes
     ----------
-    status : "solved"
+    status : Status.SOLVED
     controller_region, attacker_region : bool (N,)
         Product states from which the controller (attacker) wins with probability 1.
     controller, attacker : int64 (N,)
@@ -104,12 +105,10 @@ class QualitativeSolution:
     seconds : float
     """
 
-    status: str
     controller_region: NDArray[np.bool_]
     attacker_region: NDArray[np.bool_]
     controller: NDArray[np.int64]
     attacker: NDArray[np.int64]
-    seconds: float
 
 
 class Arena:
@@ -386,4 +385,5 @@ def solve_qualitative(
         strats.append(arena.local_strategy(st, player, W))
     for a in regions + strats:
         a.setflags(write=False)
-    return QualitativeSolution("solved", regions[0], regions[1], strats[0], strats[1], time.perf_counter() - t0)
+    return QualitativeSolution(Status.SOLVED, regions[0], regions[1], strats[0], strats[1],
+                               seconds=time.perf_counter() - t0)

@@ -36,6 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from secplan.models.game import Owner, SparseLayout
 from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.solvers.game import solve_game
+from secplan.verify.status import Result
 
 __all__ = ["ReachabilitySolution", "ArrayGame", "solve_reachability", "solve_safety"]
 
@@ -56,12 +57,12 @@ class ArrayGame(SparseLayout):
 
 
 @dataclass(frozen=True, eq=False)
-class ReachabilitySolution:
+class ReachabilitySolution(Result):
     """Values and optimal strategies of a reachability or safety game.
 
     Attributes
     ----------
-    status : "certified", "gap" or an evaluation status
+    status : Status: CERTIFIED, GAP or an evaluation status
     values : float64 (N,) the game value at every state
     controller, attacker : int64 (N,) optimal pure memoryless strategies (local choices; at the
         absorbing states of the encoding, choice 0)
@@ -73,7 +74,6 @@ class ReachabilitySolution:
     seconds : float
     """
 
-    status: str
     values: NDArray[np.float64]
     controller: NDArray[np.int64]
     attacker: NDArray[np.int64]
@@ -83,7 +83,6 @@ class ReachabilitySolution:
     max_gap: float
     iterations: int
     objective: str
-    seconds: float
 
 
 def _mask(model: Any, states: ArrayLike, what: str) -> NDArray[np.bool_]:

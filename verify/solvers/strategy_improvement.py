@@ -51,23 +51,24 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.verify.evaluation import CERTIFICATE_TOL, evaluate_attacker, evaluate_controller
-from secplan.verify.mdp import prob0_max, prob1_max, streett_targets
-from secplan.verify.problem.strategies import allowed_choices, validate_strategy
+from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, certify, evaluate_attacker, evaluate_controller
+from secplan.verify.problem.strategies import validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
+from secplan.verify.status import Result, Status
 
 __all__ = ["GameSolution", "solve_chain_game", "improve_once", "reach_warm_start"]
 
 
 @dataclass(frozen=True, eq=False)
-class GameSolution:
+class GameSolution(Result):
     """Values and optimal strategies of the product game.
 
     Attributes
     ----------
-    status : str
-        "certified" (L = U within ``tol`` at every product state), "gap" (somewhere not; see
-        ``max_gap``), "not_converged" (iteration limit) or an evaluation status.
+    status : Status
+        CERTIFIED (L = U within ``tol`` at every product state), GAP (somewhere not; see
+        ``max_gap``), NOT_CONVERGED (iteration limit), MEMORY (several pairs, see
+        :func:`verify.solvers.parity.solve_rabin_game`) or an evaluation status.
     values : float64 (N,)
         The game value (L of the final controller strategy) at every product state.
     controller, attacker : int64 (N,)
@@ -88,7 +89,6 @@ class GameSolution:
         :func:`verify.solvers.parity.solve_rabin_game`.
     """
 
-    status: str
     values: NDArray[np.float64]
     controller: NDArray[np.int64]
     attacker: NDArray[np.int64]
@@ -99,7 +99,6 @@ class GameSolution:
     iterations: int
     escapes: int
     qualitative: QualitativeSolution
-    seconds: float
     parity: Any = None
 
 
@@ -175,136 +174,26 @@ def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np
     return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= tol)
 
 
-class _WarmEvaluator:
-    """Exact L of controller strategies inside the improvement loop, faster than calling
-    :func:`verify.evaluation.evaluate_controller` afresh: the same construction (the attacker
-    MDP, the good end components of the complementary Streett condition from
-    :func:`verify.mdp.streett_targets`, Prob0/Prob1 from :mod:`verify.mdp`), then the attacker's
-    maximal reachability by policy iteration warm-started from the previous iteration's attacker
-    choices (made proper first: every undecided state must reach the value-1 states in the
-    chain, else it takes its attractor choice). Strict improvements keep a proper strategy proper,
-    so every linear system is regular. Only the values are used; the certificate at the end is
-    computed by :mod:`verify.evaluation` itself."""
-
-    def __init__(self, product) -> None:
-        from scipy.sparse import csr_matrix
-
-        self.P = product
-        self.N, self.R = product.num_states, product.num_choices
-        self.rs = np.asarray(product.row_start)
-        self.nrows = np.diff(self.rs)
-        self.cs = np.repeat(np.arange(self.N), self.nrows)
-        self.ec = np.repeat(np.arange(self.R), np.diff(product.entry_start))
-        pos = product.probability > 0
-        self.M = csr_matrix((product.probability, (self.ec, product.successor)), shape=(self.R, self.N))
-        # reversed positive edges row -> successor, as (successor, row) CSR
-        e = np.flatnonzero(pos)
-        order = np.argsort(product.successor[e], kind="stable")
-        self.pred_row = self.ec[e][order]
-        self.pred_ptr = np.concatenate([[0], np.cumsum(np.bincount(product.successor[e], minlength=self.N))])
-        self.att = product.owner == Owner.ATTACKER
-        self.tau = np.zeros(self.N, dtype=np.int64)
-
-    def _pred_rows(self, states: NDArray[np.int64]) -> NDArray[np.int64]:
-        lo, hi = self.pred_ptr[states], self.pred_ptr[states + 1]
-        ln = hi - lo
-        if ln.sum() == 0:
-            return np.empty(0, dtype=np.int64)
-        off = np.repeat(lo - np.concatenate([[0], np.cumsum(ln)[:-1]]), ln)
-        return self.pred_row[off + np.arange(int(ln.sum()))]
-
-    def _attractor_rows(self, goal: NDArray[np.bool_], rows_ok: NDArray[np.bool_]) -> NDArray[np.int64]:
-        """Per state, an allowed row one step closer to ``goal`` (-1 where none)."""
-        inset = goal.copy()
-        out = np.full(self.N, -1, dtype=np.int64)
-        frontier = np.flatnonzero(goal)
-        while frontier.size:
-            r = self._pred_rows(frontier)
-            r = r[rows_ok[r]]
-            st = self.cs[r]
-            keep = ~inset[st]
-            r, st = r[keep], st[keep]
-            u, i = np.unique(st, return_index=True)
-            out[u] = r[i]
-            inset[u] = True
-            frontier = u
-        return out
-
-    def lower(self, sigma: NDArray[np.int64], tol: float = 1e-12) -> NDArray[np.float64]:
-        from scipy.sparse import identity
-        from scipy.sparse.linalg import splu
-
-        P = self.P
-        allowed = allowed_choices(P, sigma, Owner.CONTROLLER)
-        target = streett_targets(P, P.marks, P.num_pairs, allowed).states
-        zero = prob0_max(P, target, allowed)
-        one = prob1_max(P, target, allowed)
-        maybe = ~zero & ~one
-        x = one.astype(np.float64)
-        if not maybe.any():
-            return 1.0 - x
-        local = np.arange(self.R) - self.rs[self.cs]
-        # the rows a state may take: its allowed rows (one for the controller and nature)
-        fixed = np.full(self.N, -1, dtype=np.int64)
-        ar = np.flatnonzero(allowed)
-        fixed[self.cs[ar[::-1]]] = local[ar[::-1]]
-        tau = np.where(self.att, np.minimum(self.tau, self.nrows - 1), fixed)
-        attr = self._attractor_rows(one, allowed)
-        # properness: undecided states must reach `one` in the chain of tau
-        chosen = self.rs[:-1] + tau
-        ok_row = np.zeros(self.R, dtype=bool)
-        ok_row[chosen] = True
-        reach = self._attractor_rows(one, ok_row) >= 0
-        bad = maybe & ~reach & self.att
-        tau = np.where(bad & (attr >= 0), attr - self.rs[:-1], tau)
-        idx = np.flatnonzero(maybe)
-        pos_of = np.full(self.N, -1, dtype=np.int64)
-        pos_of[idx] = np.arange(idx.size)
-        Mm = self.M[:, idx]
-        b_all = self.M @ one.astype(np.float64)
-        for _ in range(10_000):
-            rows = self.rs[idx] + tau[idx]
-            A = identity(idx.size, format="csc") - Mm[rows].tocsc()
-            xm = splu(A).solve(b_all[rows])
-            x = one.astype(np.float64)
-            x[idx] = xm
-            q = self.M @ x
-            q = np.where(allowed, q, -np.inf)
-            best = np.maximum.reduceat(q, self.rs[:-1])
-            cur = q[self.rs[:-1] + tau]
-            sw = maybe & self.att & (best > cur + tol)
-            if not sw.any():
-                break
-            hit = q >= np.repeat(best, self.nrows)
-            first = np.full(self.N, -1, dtype=np.int64)
-            h = np.flatnonzero(hit)[::-1]
-            first[self.cs[h]] = local[h]
-            tau = np.where(sw, first, tau)
-        self.tau = np.where(self.att, tau, 0)
-        return 1.0 - x
-
-
 def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArray[np.int64], tol: float,
-             max_iterations: int, method: str, say: Callable[[str], None], fast: bool = True):
+             max_iterations: int, method: str, say: Callable[[str], None]):
     """Strategy improvement for one player (the controller maximises L of its strategy, the
     attacker minimises U of its strategy). Returns (status, strategy, last evaluation,
-    iterations, escapes)."""
+    iterations, escapes). Inside the loop a controller strategy is evaluated warm-started from
+    the previous evaluation (the attacker's best response changes little between iterations);
+    the evaluation returned is a fresh one, so the result does not depend on the warm starts."""
     is_ctrl = int(player) == Owner.CONTROLLER
-    evaluate = evaluate_controller if is_ctrl else evaluate_attacker
-    warm = _WarmEvaluator(product) if is_ctrl and fast else None
     mine = product.owner == int(player)
     iterations = escapes = 0
-    status = "optimal"
+    ev: Evaluation | None = None
     while True:
         iterations += 1
-        if warm is not None:
-            ev = None
-            v = warm.lower(strategy)
+        if is_ctrl:
+            ev = evaluate_controller(product, strategy, method=method, warm=ev)
         else:
-            ev = evaluate(product, strategy, method=method)
-            if ev.status != "optimal":
-                return ev.status, strategy, ev, iterations, escapes
-            v = ev.values
+            ev = evaluate_attacker(product, strategy, method=method)
+        if ev.status is not Status.OPTIMAL:
+            return ev.status, strategy, ev, iterations, escapes
+        v = ev.values
         new, switched = improve_once(product, strategy, v, tol, player)
         how = "improved"
         if switched == 0:
@@ -322,41 +211,12 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
         say(f"iteration {iterations}: {how if switched else 'stable'}, {switched} switches, "
             f"mean value {float(v.mean()) if v.size else 0.0:.6f}")
         if switched == 0 or iterations >= max_iterations:
-            if ev is None:
-                ev = evaluate(product, strategy, method=method)
-                if ev.status != "optimal":
+            if is_ctrl and iterations > 1:  # the last one was warm-started: evaluate afresh
+                ev = evaluate_controller(product, strategy, method=method)
+                if ev.status is not Status.OPTIMAL:
                     return ev.status, strategy, ev, iterations, escapes
-            return (status if switched == 0 else "not_converged"), strategy, ev, iterations, escapes
+            return (Status.OPTIMAL if switched == 0 else Status.NOT_CONVERGED), strategy, ev, iterations, escapes
         strategy = new
-
-
-@dataclass(frozen=True, eq=False)
-class _Cert:
-    status: str
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    certified: NDArray[np.bool_]
-    max_gap: float
-    controller: NDArray[np.int64]
-    attacker: NDArray[np.int64]
-
-
-def _certificate(product, sigma, low, tau, tol: float, method: str) -> _Cert:
-    """What :func:`verify.evaluation.certify` computes, reusing the final evaluation ``low`` of
-    sigma (done by :func:`verify.evaluation.evaluate_controller`): U of tau by
-    :func:`verify.evaluation.evaluate_attacker` and where |U - L| <= tol."""
-    tau = validate_strategy(product, tau, Owner.ATTACKER)
-    up = evaluate_attacker(product, tau, method=method)
-    gap = np.abs(up.values - low.values)
-    ok = gap <= tol
-    if low.status != "optimal" or up.status != "optimal":
-        status = low.status if low.status != "optimal" else up.status
-    else:
-        status = "certified" if ok.all() else "gap"
-    for arr in (gap, ok):
-        arr.setflags(write=False)
-    return _Cert(status, low.values, up.values, ok, float(gap.max()) if gap.size else 0.0,
-                 np.asarray(sigma, dtype=np.int64), tau)
 
 
 def solve_chain_game(
@@ -391,16 +251,16 @@ def solve_chain_game(
         tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
     else:
         tau = validate_strategy(product, attacker, Owner.ATTACKER)
-    cert = _certificate(product, sigma, ev, tau, tol, method)
+    cert = certify(product, sigma, tau, tol=tol, method=method, lower=ev)
     it_a = esc_a = 0
-    if status == "optimal" and cert.status == "gap":
+    if status is Status.OPTIMAL and cert.status is Status.GAP:
         say(f"certificate gap {cert.max_gap:.3g}: improving the attacker")
         st_a, tau, _, it_a, esc_a = _improve(product, Owner.ATTACKER, tau, priority, tol, max_iterations, method,
                                               lambda m: say("attacker " + m))
-        cert = _certificate(product, sigma, ev, tau, tol, method)
-        if st_a != "optimal":
+        cert = certify(product, sigma, tau, tol=tol, method=method, lower=ev)
+        if st_a is not Status.OPTIMAL:
             status = st_a
-    if status == "optimal":
+    if status is Status.OPTIMAL:
         status = cert.status
     iterations, escapes = it_c + it_a, esc_c + esc_a
     return GameSolution(

@@ -39,6 +39,7 @@ from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import splu
 
 from secplan.models.game import SILENT, Owner
+from secplan.verify.status import Result, Status
 
 __all__ = ["SurrogateSolution", "surrogate_rewards", "solve_surrogate", "PAPER_DISCOUNTS"]
 
@@ -47,12 +48,13 @@ PAPER_DISCOUNTS = (0.999, 0.99, 0.9)
 
 
 @dataclass(frozen=True, eq=False)
-class SurrogateSolution:
+class SurrogateSolution(Result):
     """Solution of the discounted surrogate.
 
     Attributes
     ----------
-    status : "optimal" or "not_converged"
+    status : Status: OPTIMAL or NOT_CONVERGED (an iteration limit cut the solve off: the
+        controller's or, inside it, the attacker's improvements, or the value-iteration sweeps)
     values : float64 (N,) surrogate value of every product state
     q : float64 (R,) surrogate Q-value of every product row
     controller, attacker : int64 (N,) greedy local choices (-1 at states of other owners)
@@ -64,7 +66,6 @@ class SurrogateSolution:
     seconds : wall time
     """
 
-    status: str
     values: NDArray[np.float64]
     q: NDArray[np.float64]
     controller: NDArray[np.int64]
@@ -76,7 +77,6 @@ class SurrogateSolution:
     iterations: int
     evaluations: int
     residual: float
-    seconds: float
 
 
 def _check_discount(name: str, g: float) -> float:
@@ -197,7 +197,8 @@ def solve_surrogate(
     controller, attacker : optional warm-start strategies (local choice indices)
     tol : policy iteration switches a choice only if it improves Q by more than ``tol``; value
         iteration stops when the sup-norm change is below ``tol * (1 - max discount)``
-    max_iterations : cap on improvements / sweeps; exceeding it gives status "not_converged"
+    max_iterations : cap on improvements (the controller's, and the linear solves of the attacker's
+        best responses) / sweeps; exceeding it gives status NOT_CONVERGED
 
     Returns
     -------
@@ -233,7 +234,7 @@ def solve_surrogate(
 
     base = m.row_start[:-1]
     iterations = evaluations = 0
-    status = "optimal"
+    status = Status.OPTIMAL
     while True:
         # inner: the attacker's best response to sigma (policy iteration, minimising)
         while True:
@@ -247,6 +248,9 @@ def solve_surrogate(
             if not np.any(switch) or evaluations > max_iterations:
                 break
             tau = np.where(switch, amin, tau)
+        if np.any(switch):  # the attacker's best response was cut off: v is not its value
+            status = Status.NOT_CONVERGED
+            break
         # outer: the controller improves where some row beats its current one by more than tol
         vmax, cmax = m.best(q, True)
         switch = m.ctrl & (vmax > qcur + tol)
@@ -254,14 +258,14 @@ def solve_surrogate(
         if not np.any(switch):
             break
         if iterations > max_iterations or evaluations > max_iterations:
-            status = "not_converged"
+            status = Status.NOT_CONVERGED
             break
         sigma = np.where(switch, cmax, sigma)
     vb, q = m.bellman(v)
     residual = float(np.max(np.abs(vb - v))) if m.N else 0.0
     c, a = _greedy(m, q)
     return SurrogateSolution(status, v, q, c, a, float(gamma), float(gamma_b), float(gamma_c), "policy",
-                             iterations, evaluations, residual, time.perf_counter() - t0)
+                             iterations, evaluations, residual, seconds=time.perf_counter() - t0)
 
 
 def _value_iteration(m: _Model, gamma, gamma_b, gamma_c, tol, max_iterations, t0) -> SurrogateSolution:
@@ -269,17 +273,17 @@ def _value_iteration(m: _Model, gamma, gamma_b, gamma_c, tol, max_iterations, t0
     # stopping rule uses the per-sweep change scaled by (1 - max discount)
     gmax = max(gamma, gamma_b, gamma_c)
     v = np.zeros(m.N)
-    status = "not_converged"
+    status = Status.NOT_CONVERGED
     sweeps = 0
     for sweeps in range(1, max_iterations + 1):
         vn, _ = m.bellman(v)
         delta = float(np.max(np.abs(vn - v))) if m.N else 0.0
         v = vn
         if delta <= tol * (1.0 - gmax):
-            status = "optimal"
+            status = Status.OPTIMAL
             break
     vb, q = m.bellman(v)
     residual = float(np.max(np.abs(vb - v))) if m.N else 0.0
     c, a = _greedy(m, q)
     return SurrogateSolution(status, v, q, c, a, float(gamma), float(gamma_b), float(gamma_c), "value",
-                             sweeps, sweeps, residual, time.perf_counter() - t0)
+                             sweeps, sweeps, residual, seconds=time.perf_counter() - t0)
