@@ -24,10 +24,17 @@ from dataclasses import dataclass, field
 
 from secplan.models.grid import GridWorld
 
-__all__ = ["Hyperparameters", "CaseStudy", "CASE_STUDIES", "case_study", "IDS_VARIANTS"]
+__all__ = ["Hyperparameters", "CaseStudy", "CASE_STUDIES", "case_study", "IDS_VARIANTS", "PAPER_CASES"]
 
 IDS_VARIANTS: tuple[str, ...] = ("paper", "reference")
 """The phi_ids variant names every case study offers."""
+
+PAPER_CASES: Mapping[str, frozenset[str]] = {
+    "surveillance": frozenset({"b", "c", "d"}),
+    "sequence": frozenset({"a", "b", "c", "d", "e"}),
+}
+"""The paper's case studies a grid may declare it reproduces (``CaseStudy.paper_case``), with the
+labels each needs: the report judges that case's claims and draws its figure layout."""
 
 
 @dataclass(frozen=True)
@@ -108,6 +115,9 @@ class CaseStudy:
     description : one paragraph for humans
     origins : where each formula was written, for error messages: keys ``"task"`` and
         ``"ids.<variant>"``; not part of equality
+    paper_case : which of the paper's case studies this grid reproduces (a key of
+        :data:`PAPER_CASES`, or ``None``): ``secplan reproduce`` judges that case's claims and
+        draws its figure layout (paper Fig. 1 or Fig. 2). Declared, never guessed from the name.
     """
 
     name: str
@@ -117,8 +127,16 @@ class CaseStudy:
     hyper: Hyperparameters = Hyperparameters()
     description: str = ""
     origins: Mapping[str, str] = field(default_factory=dict, compare=False)
+    paper_case: str | None = None
 
     def __post_init__(self) -> None:
+        if self.paper_case is not None:
+            if self.paper_case not in PAPER_CASES:
+                raise ValueError(f"paper_case {self.paper_case!r}: expected one of {', '.join(PAPER_CASES)}")
+            missing = PAPER_CASES[self.paper_case] - set(self.world.label_names)
+            if missing:
+                raise ValueError(f"paper_case {self.paper_case!r} needs the labels {', '.join(sorted(missing))}, "
+                                 "which no cell carries")
         object.__setattr__(self, "phi_ids", dict(self.phi_ids))
         origins = dict(self.origins)
         origins.setdefault("task", f"case study {self.name!r} (phi_task)")
@@ -152,6 +170,7 @@ SURVEILLANCE = CaseStudy(
     world=GridWorld((_ROWS, _COLS), labels={c: frozenset(v) for c, v in _SURV_LABELS.items()}, slip=0.2, initial=(2, 3)),
     phi_task="GF b & GF c & FG d",
     phi_ids={"paper": PAPER_IDS, "reference": REFERENCE_IDS_SURVEILLANCE},
+    paper_case="surveillance",
     description=(
         "Surveillance (paper, Section V): visit b at (2,3) and c at (4,3) infinitely often and "
         "eventually stay in the safe region d (every cell except column 0 and (3,5)). The robot "
@@ -175,6 +194,7 @@ SEQUENCE = CaseStudy(
     ),
     phi_task="F(b & F(c & F(d & F e))) & G !a",
     phi_ids={"paper": PAPER_IDS, "reference": REFERENCE_IDS_SEQUENCE},
+    paper_case="sequence",
     description=(
         "Task sequence (paper, Section V): visit b (0,1), then c (0,7), then d (6,7), then e (6,1), "
         "never entering the danger zone a (3,4). The paper fixes no initial cell; secplan starts at "

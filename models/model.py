@@ -56,7 +56,7 @@ class Model:
     formula : the controller's objective, ``(phi_ids) | (phi_task)`` for grids (``phi_task``
         alone when the spec has no IDS formula); ``None`` for PRISM models
     formula_origin : where ``formula`` was written, for error messages, e.g.
-        ``"examples/sequence.toml line 21 (formulas.ids.paper) | line 18 (formulas.task)"``
+        ``"examples/sequence.toml line 22 (formulas.ids.paper) | line 19 (formulas.task)"``
     hyper : learning parameters
     initial : int64 array of initial game state(s)
     case : the :class:`CaseStudy` of grid models, else ``None``

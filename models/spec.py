@@ -4,6 +4,8 @@ Schema (every key not listed here is an error)::
 
     name = "surveillance"              # optional; default: the file name without .toml
     description = "..."                # optional
+    paper_case = "surveillance"        # optional: the paper's case study this grid reproduces
+                                       # ("surveillance" or "sequence"): its claims and figures
 
     [grid]
     shape = [7, 9]                     # rows, columns (required)
@@ -54,7 +56,7 @@ from typing import Any
 
 import tomli_w
 
-from secplan.models.casestudies import IDS_VARIANTS, CaseStudy, Hyperparameters
+from secplan.models.casestudies import IDS_VARIANTS, PAPER_CASES, CaseStudy, Hyperparameters
 from secplan.models.game import GameValidationError
 from secplan.models.grid import ANOMALY, ATTACK, GridWorld
 from secplan.models.io import write_atomic
@@ -63,7 +65,7 @@ __all__ = ["SpecError", "load_spec", "dump_spec", "loads_spec", "dumps_spec"]
 
 _LABEL_RE = re.compile(r"[a-z_][a-z0-9_]*\Z")
 _RESERVED = {"true", "false", "xor", ATTACK, ANOMALY}
-_TOP_KEYS = {"name", "description", "grid", "labels", "formulas", "hyper"}
+_TOP_KEYS = {"name", "description", "paper_case", "grid", "labels", "formulas", "hyper"}
 _GRID_KEYS = {"shape", "slip", "initial", "obstacles", "absorbing"}
 _FORMULA_KEYS = {"task", "ids"}
 _HYPER_FIELDS = {f.name: f.type for f in fields(Hyperparameters)}
@@ -332,6 +334,9 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
 
     name = _string(ctx, doc, "name", default_name)
     description = _string(ctx, doc, "description", "")
+    paper_case = _string(ctx, doc, "paper_case", "") or None
+    if paper_case is not None and paper_case not in PAPER_CASES:
+        raise ctx.error("paper_case", f"{paper_case!r}: expected one of {', '.join(PAPER_CASES)}")
 
     # [grid]
     grid = _table(ctx, doc, "grid", required=True)
@@ -433,7 +438,12 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
         )
     except GameValidationError as exc:  # pragma: no cover - the checks above come first
         raise ctx.error("grid", str(exc)) from None
-    return CaseStudy(name, world, task, phi_ids, hyper, description, origins)
+    if paper_case is not None:
+        missing = PAPER_CASES[paper_case] - label_names
+        if missing:
+            raise ctx.error("paper_case", f"{paper_case!r} needs the labels {', '.join(sorted(missing))}, "
+                            "which no cell carries")
+    return CaseStudy(name, world, task, phi_ids, hyper, description, origins, paper_case)
 
 
 def _kind(v: object) -> str:
@@ -601,6 +611,8 @@ def dumps_spec(case: CaseStudy) -> str:
     ]
     if case.description:
         out.append(f"description = {_q(case.description)}")
+    if case.paper_case:
+        out.append(f"paper_case = {_q(case.paper_case)}")
     out += ["", "[grid]", f"shape = [{w.shape[0]}, {w.shape[1]}]", f"slip = {_q(float(w.slip))}",
             f"initial = [{w.initial[0]}, {w.initial[1]}]"]
     if w.obstacles:

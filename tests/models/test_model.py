@@ -26,8 +26,8 @@ def test_spec_model_has_file_origins():
     m = load_model(str(p))
     assert m.kind == "grid spec" and m.name == "sequence"
     assert m.formula == load_model("sequence").formula
-    assert m.formula_origin == f"{p} line 21 (formulas.ids.paper) | line 18 (formulas.task)"
-    assert load_model(str(p), ids="reference").formula_origin.startswith(f"{p} line 22 (formulas.ids.reference)")
+    assert m.formula_origin == f"{p} line 22 (formulas.ids.paper) | line 19 (formulas.task)"
+    assert load_model(str(p), ids="reference").formula_origin.startswith(f"{p} line 23 (formulas.ids.reference)")
 
 
 def test_spec_without_ids(tmp_path):

@@ -152,7 +152,7 @@ def test_round_stats_of_a_reversing_attacker_on_a_corridor():
     import types
 
     from secplan.reports.claims import long_run
-    from secplan.reports.reproduce import _round_stats
+    from secplan.reports.tables import round_stats
 
     gg = compile_grid(GridWorld((1, 2), labels={(0, 1): {"d"}}, initial=(0, 1)))
     dra = DRA.from_function(gg.game.ap, 1, 0, 1, lambda q, l: (0, 0))
@@ -162,7 +162,7 @@ def test_round_stats_of_a_reversing_attacker_on_a_corridor():
     start = P.index.encode(gg.layout.controller_state((0, 1)), 0)
     lr = long_run(P, ctrl, att, start)
     prob = types.SimpleNamespace(product=P, model=types.SimpleNamespace(grid=gg))
-    st = _round_stats(prob, lr)
+    st = round_stats(prob, lr)
     assert st["attack_rate"] == pytest.approx(1.0) and st["anomaly_rate"] == pytest.approx(1.0)
     assert st["outside_d_rate"] == pytest.approx(1.0)  # (0,0) is not in d
     assert st["grid_occupancy"].tolist() == [[pytest.approx(1.0), 0.0]]

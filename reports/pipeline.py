@@ -1,0 +1,365 @@
+"""The pipeline that computes a report's outcome: solve, learn, evaluate, cross-check.
+
+:func:`compute` turns a loaded :class:`secplan.verify.problem.problem.Problem` into an
+:class:`Outcome` (plain arrays, frozen):
+
+1. solve the product game exactly (strategy improvement with its L = U certificate) and the
+   discounted surrogate of Prop. 1 (values and greedy strategies);
+2. learn with minimax-Q over several seeds (generators from one ``SeedSequence``), with
+   checkpoints for the learning curve;
+3. evaluate every controller strategy exactly (its certified worst-case value, the attacker's
+   best response) and every attacker strategy (the controller's best response);
+4. cross-check evaluations with Storm (each call in a child process with a timeout).
+
+Nothing here draws or writes a report: :mod:`reports.reproduce` turns an outcome into one.
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from secplan.learning import MinimaxQConfig
+from secplan.learning.run import learn
+from secplan.models.game import Owner
+from secplan.verify.evaluation import CERTIFICATE_TOL, certify
+from secplan.verify.solvers import solve_game, solve_surrogate
+from secplan.verify.storm import check_controller
+
+__all__ = [
+    "Budget",
+    "BUDGETS",
+    "StrategyPair",
+    "LearningCurve",
+    "StormCheck",
+    "Outcome",
+    "compute",
+    "initial_state",
+    "STORM_PRECISION",
+    "STORM_TIMEOUT",
+]
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How much learning a run does.
+
+    Attributes
+    ----------
+    name : "quick" or "paper"
+    episodes, steps : minimax-Q episodes and steps (rounds) per episode
+    seeds : number of learning runs
+    checkpoints : learning-curve points per run (the last one is the end of learning)
+    storm_timeout : seconds each Storm cross-check may take
+    """
+
+    name: str
+    episodes: int
+    steps: int
+    seeds: int
+    checkpoints: int
+    storm_timeout: float = 30.0
+
+
+BUDGETS: dict[str, Budget] = {
+    # quick: the whole `reproduce surveillance` in well under 3 minutes on a 2-core machine
+    "quick": Budget("quick", episodes=2**14, steps=2**9, seeds=3, checkpoints=8, storm_timeout=30.0),
+    # the paper's budget (Section V): 2^19 episodes of 2^10 steps
+    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12, storm_timeout=120.0),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class StrategyPair:
+    """Controller and attacker strategies (product arrays, local choice or -1) with their exact
+    evaluations.
+
+    Attributes
+    ----------
+    name : which strategies ("exact optimal", "surrogate greedy", "learned, seed 0", ...)
+    controller, attacker : int64 (N,)
+    lower : float (N,) certified value of the controller (worst case over all attackers)
+    upper : float (N,) or None, value of the controller's best response to the attacker
+    estimate : float (N,) or None, the method's own value estimate (surrogate values, Q values)
+    response : int64 (N,) or None, the controller's best response to the attacker (attains upper)
+    """
+
+    name: str
+    controller: NDArray[np.int64]
+    attacker: NDArray[np.int64]
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64] | None = None
+    estimate: NDArray[np.float64] | None = None
+    response: NDArray[np.int64] | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class LearningCurve:
+    """Certified value of the greedy controller at checkpoints.
+
+    ``certified`` and ``estimate`` (the learner's own V) are at the model's initial state,
+    ``mean_certified`` and ``mean_estimate`` are means over the controller's game states with the
+    automaton initial (every cell of a grid); all have shape (seeds, checkpoints)."""
+
+    episodes: NDArray[np.int64]
+    certified: NDArray[np.float64]
+    estimate: NDArray[np.float64]
+    mean_certified: NDArray[np.float64] | None = None
+    mean_estimate: NDArray[np.float64] | None = None
+
+
+@dataclass(frozen=True)
+class StormCheck:
+    """Storm's check of one evaluation: status "agrees", "disagrees", "skipped" or "failed"."""
+
+    status: str
+    detail: str
+    max_difference: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """Everything the numbers of a report come from.
+
+    ``problem`` is a :class:`secplan.verify.problem.problem.Problem` (model, objective, product);
+    ``exact`` holds the exact values in ``lower`` (= ``upper`` where certified). ``seconds`` is
+    in the order the steps ran; an outcome is never changed after it is built (frozen, and
+    :func:`compute` takes what it does not measure itself, such as the load time, as arguments).
+    """
+
+    problem: Any
+    budget: Budget
+    exact: StrategyPair
+    exact_status: str
+    certified: bool
+    surrogate: StrategyPair | None
+    learned: tuple[StrategyPair, ...]
+    curve: LearningCurve | None
+    storm: StormCheck
+    seconds: dict[str, float]
+    seeds: tuple[int, ...] = ()
+    extra: Mapping[str, Any] = field(default_factory=dict)
+    backend: str = "own"
+
+    def tie_values(self, pair: StrategyPair) -> NDArray[np.float64] | None:
+        """Values that decide whether an attacker's deviation matters: the exact game values for
+        the exact optimal pair (its choice among equally good actions is the solver's,
+        arbitrary); None (every deviation counts) for the other pairs."""
+        return self.exact.lower if pair is self.exact else None
+
+    def pairs(self, learned: int | None = None) -> list[StrategyPair]:
+        """The exact pair, the surrogate pair (if any) and the first ``learned`` learned pairs
+        (all when None)."""
+        ls = list(self.learned) if learned is None else list(self.learned[:learned])
+        return [self.exact] + ([self.surrogate] if self.surrogate is not None else []) + ls
+
+
+
+def initial_state(problem) -> int:
+    """The product state of the model's initial game state with the automaton initial."""
+    return int(problem.product.index.encode(int(problem.model.game.initial[0]), int(problem.product.dra.initial)))
+
+
+def _seed_states(seed: int, n: int) -> list[int]:
+    """``n`` independent 64-bit stream states from one SeedSequence (STYLE 8)."""
+    return [int(c.generate_state(1, dtype=np.uint64)[0]) for c in np.random.SeedSequence(seed).spawn(n)]
+
+
+def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tuple[StrategyPair, str, bool, float]:
+    """The exact game solution (strategy improvement) with its L = U certificate, exactly as
+    ``secplan solve`` computes it (same tolerance, no warm start)."""
+    t0 = time.perf_counter()
+    sol = solve_game(problem.product, tol=CERTIFICATE_TOL, progress=progress)
+    pair = StrategyPair("exact optimal", np.asarray(sol.controller), np.asarray(sol.attacker),
+                        np.asarray(sol.values), np.asarray(sol.upper), None, None)
+    status = (f"{sol.status} ({sol.iterations} strategy evaluations, {sol.escapes} escapes; "
+              f"{int(np.sum(sol.certified))} of {sol.certified.size} states certified, max gap {sol.max_gap:.2e})")
+    return pair, status, bool(sol.status == "certified"), time.perf_counter() - t0
+
+
+def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
+    h = problem.model.hyper
+    t0 = time.perf_counter()
+    s = solve_surrogate(problem.product, h.gamma, h.gamma_B, h.gamma_C)
+    cert = certify(problem.product, s.controller, s.attacker)
+    return (StrategyPair("surrogate greedy", s.controller, s.attacker, cert.lower, cert.upper, s.values,
+                         cert.upper_eval.strategy),
+            time.perf_counter() - t0)
+
+
+def _learning_config(problem, budget: Budget):
+    changes: dict[str, Any] = {"episodes": budget.episodes, "steps": budget.steps}
+    if budget.name != "paper":
+        # a short run: the schedules reach their floor halfway through (the paper's 2^-15 per
+        # episode would leave alpha and epsilon near their start values)
+        h = problem.model.hyper
+        changes["alpha_decay"] = (h.alpha_start - h.alpha_end) / max(1.0, 0.5 * budget.episodes)
+        changes["epsilon_decay"] = (h.epsilon_start - h.epsilon_end) / max(1.0, 0.5 * budget.episodes)
+    return MinimaxQConfig.from_hyperparameters(problem.model.hyper, **changes)
+
+
+def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None,
+           progress: Callable[[str], None] | None) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any]]:
+    """``seeds`` runs of :func:`learning.run.learn` (each writes its run directory under
+    ``runs_dir``, so ``secplan evaluate --strategy`` can read it), then the exact certificate of
+    every learned pair."""
+    P = problem.product
+    g0 = int(problem.model.game.initial[0])
+    cfg = _learning_config(problem, budget)
+    cell_state = problem.model.grid.layout.cell_state if problem.model.grid is not None else None
+    text = getattr(problem.objective, "text", None)
+    pairs, cert_curve, est_curve, run_seeds, marks = [], [], [], [], np.zeros(0, dtype=np.int64)
+    mean_cert, mean_est = [], []
+    ctrl_states = np.flatnonzero(np.asarray(problem.model.game.owner) == Owner.CONTROLLER)
+    t0 = time.perf_counter()
+    t_learn = 0.0
+    with tempfile.TemporaryDirectory() as tmp:
+        base = runs_dir if runs_dir is not None else Path(tmp)
+        for k, s in enumerate(_seed_states(seed, seeds)):
+            s = int(s % 2**63)  # an int seed for learn's own SeedSequence, derived from ours
+            res = learn(P, base / f"seed-{k}", cfg, seed=s, checkpoints=budget.checkpoints,
+                        model=str(getattr(problem.model, "name", "")), formula=text, cell_state=cell_state)
+            t_learn += res.seconds_learning
+            marks = np.asarray(res.curve["episodes"], dtype=np.int64)
+            cc = np.asarray(res.curve["certified"], dtype=float)[:, g0]
+            ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
+            mean_cert.append(np.nanmean(np.asarray(res.curve["certified"], dtype=float)[:, ctrl_states], axis=1))
+            mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
+            cert = certify(P, res.controller, res.attacker)
+            pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
+                                      res.estimate, cert.upper_eval.strategy))
+            cert_curve.append(cc)
+            est_curve.append(ec)
+            run_seeds.append(s)
+            if progress:
+                progress(f"learned, seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state "
+                         f"({res.seconds_learning:.1f} s of minimax-Q)")
+    curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve), np.array(mean_cert), np.array(mean_est))
+    info = {"config": cfg.to_dict(), "seeds": run_seeds, "seconds_minimax_q": t_learn,
+            "runs": [f"runs/seed-{k}" for k in range(seeds)] if runs_dir is not None else None}
+    return tuple(pairs), curve, time.perf_counter() - t0, info
+
+
+STORM_PRECISION = 1e-8
+"""Absolute precision of Storm's interval iteration (sound; agreement is judged at 1e-6)."""
+STORM_TIMEOUT = 60.0
+"""Default seconds one Storm check may take (budgets set their own)."""
+
+
+def _call_with_timeout(fn: Callable[..., Any], args: tuple[Any, ...], seconds: float) -> tuple[str, Any]:
+    """Run ``fn(*args)`` in a forked child process; ``("ok", result)``, ``("error", message)``
+    or ``("timeout", None)``. The child is killed on timeout (Storm's model checking cannot be
+    interrupted from Python)."""
+    import multiprocessing as mp
+
+    try:
+        ctx = mp.get_context("fork")
+    except ValueError:  # pragma: no cover - no fork (not Linux): run inline
+        try:
+            return "ok", fn(*args)
+        except Exception as exc:
+            return "error", f"{type(exc).__name__}: {exc}"
+    recv, send = ctx.Pipe(duplex=False)
+
+    def child() -> None:
+        try:
+            send.send(("ok", fn(*args)))
+        except BaseException as exc:  # reported to the parent
+            send.send(("error", f"{type(exc).__name__}: {exc}"))
+
+    proc = ctx.Process(target=child, daemon=True)
+    proc.start()
+    send.close()
+    try:
+        if recv.poll(seconds):
+            return recv.recv()
+        return "timeout", None
+    except EOFError:
+        return "error", f"the Storm process ended without a result (exit code {proc.exitcode})"
+    finally:
+        if proc.is_alive():
+            proc.kill()
+        proc.join(5)
+        recv.close()
+
+
+def _storm_values(product, controller, text, precision=STORM_PRECISION):
+    r = check_controller(product, controller, text, precision=precision)
+    return np.asarray(r.values), np.asarray(r.checked), float(r.check_seconds)
+
+
+def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
+                 timeout: float = STORM_TIMEOUT) -> StormCheck:
+    """Hand Storm the MDP induced by each controller with the original LTL formula and compare
+    its Pmin with secplan's certified values at every state with the automaton initial. Each
+    Storm call runs in a child process and gets ``timeout`` seconds."""
+    text = getattr(problem.objective, "text", None)
+    if not text:
+        return StormCheck("skipped", "the objective is a HOA automaton, not a formula Storm can read")
+    import importlib.util
+
+    if importlib.util.find_spec("stormpy") is None:
+        return StormCheck("skipped", "stormpy is not installed")
+    worst, names, secs, states, notes = 0.0, [], 0.0, 0, []
+    for pair in pairs:
+        status, res = _call_with_timeout(_storm_values, (problem.product, pair.controller, text), timeout)
+        if status == "timeout":
+            notes.append(f"{pair.name}: Storm did not finish within {timeout:g} s")
+            continue
+        if status == "error":  # a cross-check: Storm's failure is reported, not fatal
+            notes.append(f"{pair.name}: {res}")
+            continue
+        values, chk, t = res
+        d = float(np.max(np.abs(values[chk] - np.asarray(pair.lower)[chk]))) if chk.any() else 0.0
+        worst = max(worst, d)
+        names.append(pair.name)
+        secs += t
+        states = int(chk.sum())
+    if not names:
+        timed_out = all("did not finish" in n for n in notes)
+        return StormCheck("timed out" if timed_out else "failed", "; ".join(notes))
+    status = "agrees" if worst <= tol else "disagrees"
+    detail = (f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
+              f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
+              f"(automaton initial): max difference {worst:.2e} (Storm check {secs:.1f} s)")
+    if notes:
+        detail += "; not checked: " + "; ".join(notes)
+    return StormCheck(status, detail, worst)
+
+
+def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
+            progress: Callable[[str], None] | None = None, runs_dir: str | Path | None = None,
+            seconds: Mapping[str, float] | None = None, backend: str = "own") -> Outcome:
+    """Solve, learn and evaluate: the numbers of a report. Learning runs are written under
+    ``runs_dir`` (``seed-0``, ``seed-1``, ...) when given. ``seconds`` are the times of the steps
+    that ran before (loading the model, translating, building the product), kept first in the
+    outcome's timings; ``backend`` is the LTL translator that built the automaton."""
+    seeds = budget.seeds if seeds is None else int(seeds)
+    if seeds < 0:
+        raise ValueError(f"--seeds {seeds}: must be >= 0")
+    secs: dict[str, float] = dict(seconds or {})
+    say = progress or (lambda m: None)
+    exact, status, certified, secs["exact solve and certificate"] = _solve_exact(problem)
+    say(f"exact: {status}")
+    surrogate = None
+    extra: dict[str, Any] = {}
+    if problem.product.num_pairs == 1:
+        surrogate, secs["surrogate solve and evaluation"] = _solve_surrogate(problem)
+    learned: tuple[StrategyPair, ...] = ()
+    curve = None
+    if seeds > 0:
+        learned, curve, secs["learning and evaluations"], extra["learning"] = _learn(
+            problem, budget, seeds, seed, Path(runs_dir) if runs_dir is not None else None, progress)
+    t1 = time.perf_counter()
+    storm = _storm_check(problem, [exact] + ([surrogate] if surrogate else []) + list(learned[:1]),
+                         timeout=budget.storm_timeout)
+    secs["Storm cross-check"] = time.perf_counter() - t1
+    return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, storm, secs,
+                   tuple(range(seeds)), extra, backend)
