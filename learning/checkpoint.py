@@ -32,6 +32,7 @@ import hashlib
 import io
 import json
 import os
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -133,8 +134,10 @@ def load_checkpoint(directory: str | os.PathLike[str], product: Product) -> Chec
         raise CheckpointError(f"{d}: no checkpoint to resume from ({MANIFEST} and {NPZ} are needed)")
     try:
         manifest = json.loads(mpath.read_text())
-    except json.JSONDecodeError as exc:
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise CheckpointError(f"{mpath}: not JSON ({exc})") from None
+    if not isinstance(manifest, dict):
+        raise CheckpointError(f"{mpath}: not a checkpoint manifest (a JSON {type(manifest).__name__}, not an object)")
     if manifest.get("schema") != SCHEMA or manifest.get("schema_version") != SCHEMA_VERSION:
         raise CheckpointError(f"{mpath}: schema {manifest.get('schema')!r} version "
                               f"{manifest.get('schema_version')!r}, expected {SCHEMA!r} version {SCHEMA_VERSION}")
@@ -145,8 +148,9 @@ def load_checkpoint(directory: str | os.PathLike[str], product: Product) -> Chec
     try:
         with np.load(npath, allow_pickle=False) as z:
             arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError) as exc:
-        raise CheckpointError(f"{npath}: unreadable ({exc})") from None
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        # a truncated or corrupted file (np.load raises BadZipFile, EOFError, ... for those)
+        raise CheckpointError(f"{npath}: unreadable, truncated or corrupted ({type(exc).__name__}: {exc})") from None
     need = ("values", "episode", "stream", "curve_episodes", "curve_certified", "curve_estimate", "curve_seconds")
     for k in need:
         if k not in arrays:

@@ -71,7 +71,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="drop acceptance marks that cannot matter (transient edges; C where B cannot recur)")
     p.add_argument("--counterfactual", action="store_true",
                    help="replay every sample from every automaton state (not in the paper; fewer episodes needed)")
-    p.add_argument("--out", metavar="DIR", required=True)
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="the run folder (strategy, checkpoint, learning curve); refused if it holds another run")
+    p.add_argument("--force", action="store_true",
+                   help="replace the learning run already in --out (its files are removed first)")
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")
     _add_model(p)
@@ -87,7 +90,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--budget", choices=["quick", "paper"], default="quick")
     p.add_argument("--seeds", type=int, default=None, help="learning seeds (default: by budget)")
     p.add_argument("--backend", choices=["own", "spot"], default="own", help="LTL translator for phi_win (default: own)")
-    p.add_argument("--out", metavar="DIR", required=True)
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="the report folder; refused if it holds another report")
+    p.add_argument("--force", action="store_true",
+                   help="replace the report already in --out (its files are removed first)")
 
     p = sub.add_parser("ids-analysis", help="false-alarm rate of a window IDS without attacker")
     p.add_argument("--window", type=int, required=True, metavar="W")

@@ -35,6 +35,7 @@ from secplan.models.io import package_versions
 from secplan.reports import claims as C
 from secplan.reports.cases import PanelMode, judge_claims, panel_modes
 from secplan.reports.figures import draw_figures
+from secplan.reports.outputs import REPORT_FILES, prepare_output_dir
 from secplan.reports.pipeline import (
     BUDGETS,
     Budget,
@@ -138,19 +139,23 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
 
 def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | None = None,
               controller: str | None = None, budget: str = "quick", seeds: int | None = None, seed: int = 0,
-              backend: str = "own", progress: Callable[[str], None] | None = None) -> ReproduceResult:
+              backend: str = "own", progress: Callable[[str], None] | None = None,
+              force: bool = False) -> ReproduceResult:
     """Run the whole pipeline for ``model`` and write the report folder ``out``.
+
+    ``out`` is checked first: a folder that holds another report is refused unless ``force``
+    (the old report's files are then removed, so the folder never mixes two runs).
 
     Raises
     ------
     ValueError
-        Unknown budget, a model or formula that cannot be loaded.
+        Unknown budget, a model or formula that cannot be loaded, ``out`` not usable.
     """
 
     if budget not in BUDGETS:
         raise ValueError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
     t0 = time.perf_counter()
-    out = Path(out)
+    out = prepare_output_dir(out, REPORT_FILES, force=force, what="a report")
     problem = load_problem(model, ids=ids, formula=formula, controller=controller, backend=backend)
     t_load = time.perf_counter() - t0
     outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs",

@@ -22,8 +22,36 @@ from pathlib import Path
 from secplan.learning import Discounts, MinimaxQConfig
 from secplan.learning.run import learn
 from secplan.reports.commands._common import problem_from_args
+from secplan.reports.outputs import LEARN_RUN_FILES, prepare_output_dir
 
 __all__ = ["run"]
+
+INT64_MAX = 2**63 - 1
+
+
+def _int_option(value: int | None, flag: str, low: int) -> None:
+    """An integer option within [low, 2^63 - 1] (the kernel counts in int64)."""
+    if value is not None and not low <= value <= INT64_MAX:
+        raise ValueError(f"{flag} {value if abs(value) < 10**30 else f'{str(value)[:12]}...'}: "
+                         f"must be an integer from {low} to 2^63-1")
+
+
+def _stored_run(out: Path) -> tuple[dict, MinimaxQConfig]:
+    """The manifest of the checkpoint in ``out`` and its configuration (``--resume``)."""
+    mpath = out / "checkpoint.json"
+    if not mpath.is_file():
+        raise ValueError(f"--resume: {mpath} does not exist (nothing to resume)")
+    try:
+        stored = json.loads(mpath.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise ValueError(f"--resume: {mpath} is not a secplan checkpoint (not JSON: {exc})") from None
+    try:
+        old = MinimaxQConfig.from_dict(stored["config"])
+        int(stored["episode"]), int(stored.get("seed", 0))
+    except (KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise ValueError(f"--resume: {mpath} is not a secplan checkpoint (truncated or corrupted: "
+                         f"{type(exc).__name__} {exc})") from None
+    return stored, old
 
 
 def _triple(text: str | None, flag: str):
@@ -34,27 +62,29 @@ def _triple(text: str | None, flag: str):
     except ValueError:
         g = []
     if len(g) != 3:
-        raise ValueError(f"{flag} {text!r}: expected three comma-separated numbers G,GB,GC")
+        raise ValueError(f"{flag} {text[:40]!r}: expected three comma-separated numbers G,GB,GC")
+    if not all(0.0 < x < 1.0 for x in g):
+        raise ValueError(f"{flag} {text!r}: each discount must lie strictly between 0 and 1 (Prop. 1)")
     return Discounts(*g)
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.episodes is not None and args.episodes < 1:
-        raise ValueError(f"--episodes {args.episodes}: must be at least 1")
-    if args.steps is not None and args.steps < 1:
-        raise ValueError(f"--steps {args.steps}: must be at least 1")
-    if args.checkpoints < 1:
-        raise ValueError(f"--checkpoints {args.checkpoints}: must be at least 1")
-    out = Path(args.out)
+    _int_option(args.episodes, "--episodes", 1)
+    _int_option(args.steps, "--steps", 1)
+    _int_option(args.checkpoints, "--checkpoints", 1)
+    _int_option(args.seed, "--seed", 0)
+    _int_option(args.anneal_episodes, "--anneal-episodes", 1)
+    if args.anneal_episodes is not None and args.anneal_from is None:
+        raise ValueError("--anneal-episodes: needs --anneal-from G,GB,GC (the discounts annealing starts from)")
+    out = prepare_output_dir(args.out, LEARN_RUN_FILES, force=bool(getattr(args, "force", False)),
+                             resume=bool(args.resume), what="a learning run",
+                             allow="--resume to continue it or --force to replace it")
     episodes, steps = args.episodes, args.steps
     stored = None
     if args.resume:
-        mpath = out / "checkpoint.json"
-        if not mpath.is_file():
-            raise ValueError(f"--resume: {mpath} does not exist (nothing to resume)")
-        stored = json.loads(mpath.read_text())
-        episodes = episodes if episodes is not None else int(stored["config"]["episodes"])
-        steps = steps if steps is not None else int(stored["config"]["steps"])
+        stored, old = _stored_run(out)
+        episodes = episodes if episodes is not None else old.episodes
+        steps = steps if steps is not None else old.steps
 
     problem = problem_from_args(args)
     P = problem.product
@@ -69,15 +99,16 @@ def run(args: argparse.Namespace) -> int:
         changes["final"] = disc
     start = _triple(args.anneal_from, "--anneal-from")
     if start is not None:
+        # the annealing length is part of the configuration: it is known (given, or half the
+        # episodes) before the configuration is built and validated
+        total = episodes if episodes is not None else model.hyper.episodes
         changes["anneal_from"] = start
+        changes["anneal_episodes"] = args.anneal_episodes if args.anneal_episodes is not None else max(1, total // 2)
     cfg = MinimaxQConfig.from_hyperparameters(model.hyper, **changes)
-    if start is not None:
-        cfg = cfg.replace(anneal_episodes=args.anneal_episodes or max(1, cfg.episodes // 2))
     cfg = cfg.replace(skip_attacker=bool(args.skip_attacker), multi_pair=P.num_pairs > 1,
                       prune_marks=bool(args.prune_marks), counterfactual=bool(args.counterfactual))
     if stored is not None:
         # keep the stored options a resumed run was started with unless changed explicitly
-        old = MinimaxQConfig.from_dict(stored["config"])
         if (args.discounts is None and args.anneal_from is None and not args.skip_attacker
                 and not args.prune_marks and not args.counterfactual):
             cfg = old.replace(episodes=cfg.episodes, steps=cfg.steps)

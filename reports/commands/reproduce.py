@@ -26,6 +26,7 @@ def run(args: argparse.Namespace) -> int:
         seeds=args.seeds,
         backend=getattr(args, "backend", "own"),
         progress=progress,
+        force=bool(getattr(args, "force", False)),
     )
     o = res.outcome
     i0 = int(o.problem.product.index.encode(int(o.problem.model.game.initial[0]), int(o.problem.product.dra.initial)))

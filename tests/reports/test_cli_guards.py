@@ -1,0 +1,118 @@
+"""Issue 12: the documented options work, bad numbers and damaged files give exit 2 naming the
+option or file, and no command writes over another run (in-process, ``secplan.reports.cli.main``)."""
+
+import json
+import os
+import stat
+
+import pytest
+
+from secplan.reports.cli import main
+
+TINY = ["--episodes", "4", "--steps", "8", "--checkpoints", "1"]
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    assert "Traceback" not in err
+    return code, out, err
+
+
+def test_anneal_from_with_anneal_episodes_learns(tmp_path, capsys):
+    """Item 1: the documented option always failed (the config was validated before the annealing
+    length was filled in)."""
+    out = tmp_path / "run"
+    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--anneal-from", "0.9,0.9,0.5",
+                        "--anneal-episodes", "2", "--out", str(out))
+    assert code == 0, err
+    cfg = json.loads((out / "checkpoint.json").read_text())["config"]
+    assert cfg["anneal_episodes"] == 2 and cfg["anneal_from"]["gamma"] == 0.9
+    # without --anneal-episodes: half the episodes
+    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--anneal-from", "0.9,0.9,0.5",
+                        "--out", str(tmp_path / "half"))
+    assert code == 0, err
+    assert json.loads((tmp_path / "half" / "checkpoint.json").read_text())["config"]["anneal_episodes"] == 2
+
+
+def test_anneal_episodes_alone_names_the_missing_option(tmp_path, capsys):
+    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--anneal-episodes", "2", "--out", str(tmp_path / "r"))
+    assert code == 2 and "--anneal-episodes" in err and "--anneal-from" in err
+
+
+@pytest.mark.parametrize("flag", ["--steps", "--episodes", "--checkpoints", "--seed", "--anneal-episodes"])
+@pytest.mark.parametrize("value", [str(2**63), str(10**40), "-1"])
+def test_integers_outside_int64_name_the_option(tmp_path, capsys, flag, value):
+    """Item 7 (beyond int64: a numba TypingError traceback) and item 10 (``--seed -1``)."""
+    extra = ["--anneal-from", "0.9,0.9,0.5"] if flag == "--anneal-episodes" else []
+    argv = ["learn", "surveillance", *TINY, *extra, flag, value, "--out", str(tmp_path / "r")]
+    code, _, err = _run(capsys, *argv)
+    assert code == 2 and err.count("\n") == 1 and flag in err, err
+    assert not (tmp_path / "r").exists()
+
+
+def test_discounts_outside_the_unit_interval_are_refused(tmp_path, capsys):
+    """Item 10: ``--discounts 1,1,1`` was accepted silently."""
+    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--discounts", "1,1,1", "--out", str(tmp_path / "r"))
+    assert code == 2 and "--discounts" in err
+
+
+def _learn(capsys, out, *extra):
+    return _run(capsys, "learn", "surveillance", *TINY, "--out", str(out), *extra)
+
+
+def test_learn_refuses_a_folder_with_another_run_unless_resume_or_force(tmp_path, capsys):
+    """Item 5: ``learn`` without ``--resume`` started over next to the old strategy files."""
+    out = tmp_path / "run"
+    assert _learn(capsys, out)[0] == 0
+    before = (out / "strategy.npz").read_bytes()
+    code, _, err = _learn(capsys, out, "--seed", "3")
+    assert code == 2 and "--out" in err and "strategy.npz" in err and "--resume" in err and "--force" in err
+    assert (out / "strategy.npz").read_bytes() == before
+    code, _, err = _learn(capsys, out, "--seed", "3", "--force")
+    assert code == 0, err
+    assert json.loads((out / "checkpoint.json").read_text())["seed"] == 3
+    # a folder with unrelated files only is fine
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    assert _learn(capsys, other)[0] == 0 and (other / "notes.txt").read_text() == "mine"
+
+
+def test_out_below_a_regular_file_says_so(tmp_path, capsys):
+    """Item 10: "File exists" when the parent is a regular file."""
+    (tmp_path / "f").write_text("x")
+    code, _, err = _learn(capsys, tmp_path / "f" / "run")
+    assert code == 2 and "--out" in err and "is a file, not a folder" in err and "File exists" not in err
+
+
+@pytest.mark.parametrize("damage", ["truncate-npz", "garbage-npz", "json-object", "json-list", "not-json"])
+def test_resume_from_a_damaged_checkpoint_names_the_file(tmp_path, capsys, damage):
+    """Item 7: ``--resume`` from a truncated or corrupted checkpoint gave a traceback."""
+    out = tmp_path / "run"
+    assert _learn(capsys, out)[0] == 0
+    npz, js = out / "checkpoint.npz", out / "checkpoint.json"
+    if damage == "truncate-npz":
+        npz.write_bytes(npz.read_bytes()[:200])
+    elif damage == "garbage-npz":
+        npz.write_bytes(b"PK\x03\x04" + os.urandom(300))
+    elif damage == "json-object":
+        js.write_text('{"a": 1}')
+    elif damage == "json-list":
+        js.write_text("[1, 2]")
+    else:
+        js.write_bytes(b"\xff\xfe{")
+    code, _, err = _run(capsys, "learn", "surveillance", "--resume", "--episodes", "8", "--out", str(out))
+    assert code == 2, err
+    assert ("checkpoint.npz" if "npz" in damage else "checkpoint.json") in err.splitlines()[-1]
+
+
+def test_outputs_get_the_umask_permissions(tmp_path, capsys):
+    """Item 6: every output was mode 0600 (``tempfile.mkstemp``) whatever the umask."""
+    old = os.umask(0o022)
+    try:
+        assert _learn(capsys, tmp_path / "run")[0] == 0
+    finally:
+        os.umask(old)
+    for f in (tmp_path / "run").iterdir():
+        assert stat.S_IMODE(f.stat().st_mode) == 0o644, f.name
