@@ -10,6 +10,9 @@ Format (schema ``secplan.learning-checkpoint`` version 1)::
         curve_certified    float64 (K, S)          certified value of the greedy controller at (s, q0)
         curve_estimate     float64 (K, S)          the table's own estimate V(s, q0)
         curve_seconds      float64 (K,)            learning seconds up to each point
+        snapshots          float64 (M, P, Q, R)    optional: the tables kept at MinimaxQConfig.snapshots
+        snapshot_episodes  int64 (M,)              optional: the episode each was taken at
+        seen               uint8 (E_game,)         optional: game entries sampled so far
     DIR/checkpoint.json
         schema, schema_version, model, formula, game_digest, product_digest,
         automaton {"hoa", "digest"}, config (MinimaxQConfig.to_dict()), seed, episode,
@@ -27,6 +30,7 @@ numpy ``.npz`` format (``allow_pickle=False``); Hanoi Omega-Automata format v1 (
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import hashlib
 import io
@@ -42,7 +46,10 @@ from numpy.typing import NDArray
 from secplan.models.io import package_versions, write_atomic
 from secplan.verify.problem.product import Product
 
-__all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint"]
+__all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint", "EXTRAS"]
+
+EXTRAS = ("snapshots", "snapshot_episodes", "seen")
+"""Optional arrays a checkpoint may hold."""
 
 SCHEMA = "secplan.learning-checkpoint"
 SCHEMA_VERSION = 1
@@ -67,6 +74,8 @@ class Checkpoint:
     curve_estimate: NDArray[np.float64]
     curve_seconds: NDArray[np.float64]
     manifest: dict[str, Any]
+    extras: dict[str, NDArray[Any]] = dataclasses.field(default_factory=dict)
+    """The optional arrays (``snapshots``, ``snapshot_episodes``, ``seen``) that are present."""
 
 
 def _hoa(product: Product) -> str:
@@ -89,8 +98,14 @@ def save_checkpoint(
     seconds: float,
     model: str = "",
     formula: str | None = None,
+    extras: dict[str, NDArray[Any]] | None = None,
 ) -> Path:
-    """Write ``checkpoint.npz`` then ``checkpoint.json`` atomically into ``directory``."""
+    """Write ``checkpoint.npz`` then ``checkpoint.json`` atomically into ``directory``
+    (``extras``: any of ``EXTRAS``)."""
+    extras = dict(extras or {})
+    unknown = set(extras) - set(EXTRAS)
+    if unknown:
+        raise ValueError(f"unknown checkpoint arrays {sorted(unknown)}; allowed: {EXTRAS}")
     d = Path(directory)
     d.mkdir(parents=True, exist_ok=True)
     buf = io.BytesIO()
@@ -103,6 +118,7 @@ def save_checkpoint(
         curve_certified=np.asarray(curve["certified"], dtype=np.float64),
         curve_estimate=np.asarray(curve["estimate"], dtype=np.float64),
         curve_seconds=np.asarray(curve["seconds"], dtype=np.float64),
+        **{k: np.asarray(v) for k, v in extras.items()},
     )
     hoa = _hoa(product)
     manifest = {
@@ -168,4 +184,5 @@ def load_checkpoint(directory: str | os.PathLike[str], product: Product) -> Chec
         curve_estimate=arrays["curve_estimate"].astype(np.float64),
         curve_seconds=arrays["curve_seconds"].astype(np.float64),
         manifest=manifest,
+        extras={k: arrays[k] for k in EXTRAS if k in arrays},
     )

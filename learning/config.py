@@ -2,16 +2,32 @@
 
 Learning rate and exploration fall linearly per episode k, as in the reference implementation:
 ``alpha_k = max(alpha_start - k * alpha_decay, alpha_end)`` (0.5 to 0.05 with decay 2**-15), and
-the same for epsilon. Discount annealing (optional) starts from smaller discounts and raises them
-linearly to the final ones over the first ``anneal_episodes`` episodes; the paper reports that
-this speeds up learning with discounts close to 1.
+the same for epsilon; ``alpha_floor_at`` (a fraction of the episodes) sets the decay so that alpha
+reaches ``alpha_end`` there (the same for epsilon). Discount annealing (optional) starts from
+smaller discounts and raises them to the final ones over the first ``anneal_episodes`` episodes
+(0: all of them): linearly (``anneal="linear"``, as the paper) or geometrically
+(``anneal="geometric"``: log(1 - gamma) moves linearly, for each of the three discounts, so the
+table stays contractive while 1 - gamma falls by orders of magnitude).
+
+All schedules are computed here, vectorised over a range of episodes (:meth:`MinimaxQConfig.schedule`);
+the reference loop and the numba kernel both read these arrays, so they see the same floats.
+
+Presets (:meth:`MinimaxQConfig.preset`): ``paper`` is the paper's recipe (the defaults);
+``certified`` the recipe of ``shared/notes/learning-quality.md`` that the quality benchmark
+(``benchmarks/learner.py --quality``) certifies near-optimal: counterfactual updates, geometric
+annealing of 1 - gamma from 1e-3 to 2e-6 over the whole run, alpha falling to 0.005, a snapshot
+at 1 - gamma = 1e-5 and the loop-safe ``progress`` extraction (``learning.progress``).
 
 References
 ----------
 Bozkurt, Wang, Pajic, ICRA 2021, Section V (gamma = 0.999, gamma_B = 0.99, gamma_C = 0.9,
 2^19 episodes of 2^10 steps, alpha and epsilon from 0.5 to 0.05); Bozkurt et al.,
 "Control Synthesis from Linear Temporal Logic Specifications using Model-Free Reinforcement
-Learning", ICRA 2020 (discount annealing, several Rabin pairs).
+Learning", ICRA 2020 (discount annealing, several Rabin pairs); Even-Dar and Mansour, "Learning
+Rates for Q-learning", JMLR 5, 2003 (convergence time polynomial in 1 / (1 - gamma): anneal rather
+than start at a discount near 1, and let alpha fall); Hahn, Perez, Schewe, Somenzi, Trivedi,
+Wojtczak, "Model-Free Reinforcement Learning for Stochastic Parity Games", CONCUR 2020 (optimal
+strategies of the discounted surrogate are optimal below a game-dependent 1 - gamma).
 """
 
 from __future__ import annotations
@@ -20,9 +36,15 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+from numpy.typing import NDArray
+
 from secplan.learning.environment import Discounts
 
-__all__ = ["MinimaxQConfig", "linear_decay"]
+__all__ = ["MinimaxQConfig", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS"]
+
+ANNEALS = ("linear", "geometric")
+EXTRACTIONS = ("greedy", "snapshot", "lex", "progress")
 
 
 def linear_decay(k: int, start: float, end: float, decay: float) -> float:
@@ -76,7 +98,30 @@ class MinimaxQConfig:
     anneal_from: Discounts | None = None
     """Discount annealing: the discounts at episode 0 (None: no annealing)."""
     anneal_episodes: int = 0
-    """Episodes over which the discounts rise linearly from ``anneal_from`` to ``final``."""
+    """Episodes over which the discounts rise from ``anneal_from`` to ``final`` (0: all episodes)."""
+    anneal: str = "linear"
+    """``linear``: each discount moves linearly (Bozkurt et al. 2020); ``geometric``: each
+    log(1 - discount) moves linearly (Even-Dar and Mansour 2003: the learning time grows with
+    1 / (1 - gamma), so the table learns at small horizons first and keeps contracting)."""
+    alpha_floor_at: float | None = None
+    """If set, alpha falls linearly from ``alpha_start`` to ``alpha_end`` over this fraction of
+    the episodes (it replaces ``alpha_decay``; Even-Dar and Mansour 2003: a rate that falls to a
+    small floor; measured in ``shared/notes/learning-quality.md``)."""
+    epsilon_floor_at: float | None = None
+    """The same for epsilon (replaces ``epsilon_decay``)."""
+    snapshots: tuple[float, ...] = ()
+    """Values of 1 - gamma at which ``learning.run.learn`` keeps a copy of the table (the first
+    episode whose annealed 1 - gamma is at or below the value; the end of the run if never):
+    tie-breakers for the ``snapshot`` and ``lex`` extractions (``learning.lexicographic``)."""
+    extract: str = "greedy"
+    """How ``learning.run.learn`` turns the table into the controller it writes: ``greedy``
+    (``learning.greedy``), ``snapshot`` (greedy of the first snapshot), ``lex`` (near-ties of
+    the final table broken by the first snapshot, ``learning.lexicographic``) or ``progress``
+    (loop-safe, no tuning: ``learning.progress``)."""
+    lex_tau: float = 0.005
+    """Near-tie width of the ``lex`` extraction."""
+    preset_name: str = ""
+    """The preset this configuration was made from (informational, recorded in manifests)."""
     skip_attacker: bool = False
     """The paper's attacker-turn skipping where every attack completes the IDS."""
     attack_ap: str = "attack"
@@ -99,44 +144,166 @@ class MinimaxQConfig:
                 raise ValueError(f"{name} = {v!r} must lie in [0, 1]")
         if self.threads < 1:
             raise ValueError(f"threads = {self.threads} must be at least 1")
-        if self.anneal_from is not None and self.anneal_episodes < 1:
-            raise ValueError("discount annealing needs anneal_episodes >= 1")
+        if self.anneal_episodes < 0:
+            raise ValueError(f"anneal_episodes = {self.anneal_episodes} must be >= 0 (0: all episodes)")
+        if self.anneal_from is not None and self.anneal_episodes < 1 and self.episodes < 1:
+            raise ValueError("discount annealing needs anneal_episodes >= 1 or episodes >= 1")
+        if self.anneal not in ANNEALS:
+            raise ValueError(f"anneal = {self.anneal!r}: one of {', '.join(ANNEALS)}")
+        if self.anneal == "geometric" and self.anneal_from is not None:
+            for name in ("gamma", "gamma_B", "gamma_C"):
+                if getattr(self.anneal_from, name) >= 1.0 or getattr(self.final, name) >= 1.0:
+                    raise ValueError(f"geometric annealing needs {name} < 1 at both ends")
+        for name in ("alpha_floor_at", "epsilon_floor_at"):
+            v = getattr(self, name)
+            if v is not None and not 0.0 < v <= 1.0:
+                raise ValueError(f"{name} = {v!r} must lie in (0, 1]")
+        if any(not 0.0 < x < 1.0 for x in self.snapshots):
+            raise ValueError(f"snapshots = {self.snapshots!r}: values of 1 - gamma in (0, 1)")
+        if self.extract not in EXTRACTIONS:
+            raise ValueError(f"extract = {self.extract!r}: one of {', '.join(EXTRACTIONS)}")
+        if self.extract in ("snapshot", "lex") and not self.snapshots:
+            raise ValueError(f"extract = {self.extract!r} needs at least one snapshot")
+        if not self.lex_tau >= 0.0:
+            raise ValueError(f"lex_tau = {self.lex_tau!r} must be >= 0")
+
+    # -- presets ------------------------------------------------------------------------------
+    @staticmethod
+    def preset(name: str, **changes: Any) -> MinimaxQConfig:
+        """The configuration of preset ``name`` (``PRESETS``), with ``changes`` on top.
+
+        ``paper`` is the paper's recipe, exactly the defaults (the same table, bit for bit);
+        ``certified`` the near-optimal recipe (see the module docstring and ``PRESETS``).
+
+        Examples
+        --------
+        >>> MinimaxQConfig.preset("paper") == MinimaxQConfig(preset_name="paper")
+        True
+        >>> c = MinimaxQConfig.preset("certified", episodes=100)
+        >>> c.counterfactual, c.anneal, c.extract, c.episodes, c.anneal_episodes
+        (True, 'geometric', 'progress', 100, 0)
+        """
+        if name not in PRESETS:
+            raise ValueError(f"unknown preset {name!r}: one of {', '.join(PRESETS)}")
+        return MinimaxQConfig(**{**PRESETS[name], "preset_name": name, **changes})
+
+    # -- schedules ------------------------------------------------------------------------------
+    @property
+    def alpha_decay_used(self) -> float:
+        """The per-episode decay of alpha: ``alpha_decay``, or the one ``alpha_floor_at`` implies."""
+        return _decay(self.alpha_start, self.alpha_end, self.alpha_decay, self.alpha_floor_at, self.episodes)
+
+    @property
+    def epsilon_decay_used(self) -> float:
+        """The per-episode decay of epsilon (see :attr:`alpha_decay_used`)."""
+        return _decay(self.epsilon_start, self.epsilon_end, self.epsilon_decay, self.epsilon_floor_at, self.episodes)
+
+    @property
+    def anneal_episodes_used(self) -> int:
+        """Episodes of discount annealing (``anneal_episodes``, or all when it is 0)."""
+        return self.anneal_episodes if self.anneal_episodes > 0 else self.episodes
+
+    def schedule(self, k0: int, k1: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Alpha, epsilon and the discounts (gamma, gamma_B, gamma_C) of episodes ``k0 .. k1 - 1``.
+
+        The one implementation of the schedules: the reference loop and the kernel read it.
+
+        Returns
+        -------
+        alpha, epsilon : float64 (k1 - k0,)
+        discounts : float64 (k1 - k0, 3)
+
+        Examples
+        --------
+        >>> c = MinimaxQConfig(episodes=4, anneal_from=Discounts(0.9, 0.9, 0.9),
+        ...                    final=Discounts(0.999, 0.999, 0.999), anneal="geometric")
+        >>> a, e, d = c.schedule(0, 5)
+        >>> a.tolist()[:2], (1 - d[:, 0]).round(6).tolist()
+        ([0.5, 0.5], [0.1, 0.031623, 0.01, 0.003162, 0.001])
+        """
+        k = np.arange(int(k0), int(k1), dtype=np.int64)
+        alpha = np.maximum(self.alpha_start - k * self.alpha_decay_used, self.alpha_end)
+        epsilon = np.maximum(self.epsilon_start - k * self.epsilon_decay_used, self.epsilon_end)
+        f = np.array([self.final.gamma, self.final.gamma_B, self.final.gamma_C])
+        disc = np.tile(f, (k.size, 1))
+        a = self.anneal_from
+        if a is not None:
+            A = self.anneal_episodes_used
+            on = k < A
+            w = (k[on] / A)[:, None]
+            g0 = np.array([a.gamma, a.gamma_B, a.gamma_C])
+            if self.anneal == "linear":
+                disc[on] = g0 + (f - g0) * w
+            else:  # log(1 - g) linear in k
+                l0, l1 = np.log1p(-g0), np.log1p(-f)
+                disc[on] = -np.expm1(l0 + (l1 - l0) * w)
+        return alpha, epsilon, disc
 
     def alpha(self, k: int) -> float:
         """Learning rate in episode k."""
-        return linear_decay(k, self.alpha_start, self.alpha_end, self.alpha_decay)
+        return float(self.schedule(k, k + 1)[0][0])
 
     def epsilon(self, k: int) -> float:
         """Exploration rate in episode k."""
-        return linear_decay(k, self.epsilon_start, self.epsilon_end, self.epsilon_decay)
+        return float(self.schedule(k, k + 1)[1][0])
 
     def discounts(self, k: int) -> Discounts:
         """The discounts in episode k (annealed, or the final ones)."""
-        a = self.anneal_from
-        if a is None or k >= self.anneal_episodes:
+        if self.anneal_from is None or k >= self.anneal_episodes_used:
             return self.final
-        w = k / self.anneal_episodes
-        f = self.final
-        return Discounts(
-            a.gamma + (f.gamma - a.gamma) * w,
-            a.gamma_B + (f.gamma_B - a.gamma_B) * w,
-            a.gamma_C + (f.gamma_C - a.gamma_C) * w,
-        )
+        d = self.schedule(k, k + 1)[2][0]
+        return Discounts(float(d[0]), float(d[1]), float(d[2]))
+
+    def snapshot_episodes(self) -> list[int]:
+        """For each of ``snapshots``, the episode before which the table is copied: the first
+        whose 1 - gamma is at or below the value (``episodes`` if none is).
+
+        Examples
+        --------
+        >>> c = MinimaxQConfig(episodes=4, anneal_from=Discounts(0.9, 0.9, 0.9),
+        ...                    final=Discounts(0.999, 0.999, 0.999), anneal="geometric",
+        ...                    snapshots=(0.01, 1e-4))
+        >>> c.snapshot_episodes()
+        [2, 4]
+        """
+        if not self.snapshots:
+            return []
+        g = self.schedule(0, self.episodes)[2][:, 0]
+        out = []
+        for x in self.snapshots:
+            hit = np.flatnonzero(1.0 - g <= x)
+            out.append(int(hit[0]) if hit.size else int(self.episodes))
+        return out
 
     def replace(self, **changes: Any) -> MinimaxQConfig:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-ready description (for manifests)."""
+        """A JSON-ready description (for manifests): every field, resolved."""
         d = dataclasses.asdict(self)
+        d["snapshots"] = list(self.snapshots)
         return d
+
+    def resolved(self) -> dict[str, Any]:
+        """:meth:`to_dict` plus the schedules' derived numbers (decays, annealing length,
+        snapshot episodes): what a run's manifest records."""
+        return {
+            **self.to_dict(),
+            "alpha_decay_used": self.alpha_decay_used,
+            "epsilon_decay_used": self.epsilon_decay_used,
+            "anneal_episodes_used": self.anneal_episodes_used if self.anneal_from is not None else 0,
+            "snapshot_episodes": self.snapshot_episodes(),
+        }
 
     @staticmethod
     def from_dict(d: dict[str, Any]) -> MinimaxQConfig:
-        d = dict(d)
+        names = {f.name for f in dataclasses.fields(MinimaxQConfig)}
+        d = {k: v for k, v in d.items() if k in names}
         d["final"] = Discounts(**d["final"])
         if d.get("anneal_from") is not None:
             d["anneal_from"] = Discounts(**d["anneal_from"])
+        if "snapshots" in d:
+            d["snapshots"] = tuple(float(x) for x in d["snapshots"])
         return MinimaxQConfig(**d)
 
     @staticmethod
@@ -154,3 +321,33 @@ class MinimaxQConfig:
                 kw[name] = float(getattr(h, name))
         kw.update(changes)
         return MinimaxQConfig(**kw)
+
+
+def _decay(start: float, end: float, decay: float, floor_at: float | None, episodes: int) -> float:
+    """Per-episode decay: ``decay``, or the one that reaches ``end`` at ``floor_at * episodes``."""
+    if floor_at is None:
+        return decay
+    return (start - end) / max(floor_at * episodes, 1.0)
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {},
+    "certified": {
+        "episodes": 2**15,
+        "steps": 2**10,
+        "final": Discounts(1.0 - 2e-6, 0.99, 0.9),
+        "anneal_from": Discounts(0.999, 0.99, 0.9),
+        "anneal_episodes": 0,
+        "anneal": "geometric",
+        "alpha_start": 0.5,
+        "alpha_end": 0.005,
+        "alpha_floor_at": 0.75,
+        "epsilon_start": 0.5,
+        "epsilon_end": 0.05,
+        "epsilon_floor_at": 0.45,
+        "counterfactual": True,
+        "snapshots": (1e-5,),
+        "extract": "progress",
+    },
+}
+"""Preset name -> the fields it sets (everything else keeps the paper's default)."""

@@ -98,12 +98,12 @@ def _state_value(values, p, q, s, owner, row_start, skip, forced):  # pragma: no
 
 @njit(cache=True)
 def _episodes(
-    values, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class,
-    starts, skip, forced, direct, learn_nature, random_ties, counterfactual, k0, k1, stride, T, sched, anneal, state,
+    values, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class, next_t, class_t,
+    starts, skip, forced, direct, learn_nature, random_ties, counterfactual, k0, k1, stride, T,
+    alphas, epsilons, discs, first_k, state, seen,
 ):  # pragma: no cover - compiled
-    # episodes k0, k0 + stride, ... below k1, one after the other, on one stream
-    # sched = [alpha_start, alpha_end, alpha_decay, eps_start, eps_end, eps_decay]
-    # anneal = [episodes (0: off), g0, gB0, gC0, g, gB, gC]
+    # episodes k0, k0 + stride, ... below k1, one after the other, on one stream; the schedules
+    # of episode k are alphas/epsilons/discs[k - first_k] (MinimaxQConfig.schedule)
     P = values.shape[0]
     Q = values.shape[1]
     nstarts = starts.shape[0]
@@ -112,22 +112,15 @@ def _episodes(
     cR = np.zeros(Q)  # counterfactual reward, discount and automaton state per start x
     cD = np.ones(Q)
     cq = np.zeros(Q, dtype=np.int64)
-    A = anneal[0]
     for k in range(k0, k1, stride):
-        # -- schedules (the same expressions as MinimaxQConfig) --
-        alpha = max(sched[0] - k * sched[2], sched[1])
-        epsilon = max(sched[3] - k * sched[5], sched[4])
-        if A > 0 and k < A:
-            w = k / A
-            g = anneal[1] + (anneal[4] - anneal[1]) * w
-            gb = anneal[2] + (anneal[5] - anneal[2]) * w
-            gc = anneal[3] + (anneal[6] - anneal[3]) * w
-        else:
-            g, gb, gc = anneal[4], anneal[5], anneal[6]
-        rewards[1] = 1.0 - gb
-        discount[0] = g
-        discount[1] = gb
-        discount[2] = gc
+        # -- schedules (MinimaxQConfig.schedule) --
+        i = k - first_k
+        alpha = alphas[i]
+        epsilon = epsilons[i]
+        rewards[1] = 1.0 - discs[i, 1]
+        discount[0] = discs[i, 0]
+        discount[1] = discs[i, 1]
+        discount[2] = discs[i, 2]
         # -- reset --
         state, u = splitmix_next(state)
         s = starts[int(u * nstarts)]
@@ -223,6 +216,7 @@ def _episodes(
                 u = u * cumulative[hi - 1]
                 while e < hi - 1 and u >= cumulative[e]:
                     e += 1
+            seen[e] = 1
             l = letter[e]
             r_e = 0.0
             d_e = 1.0
@@ -250,24 +244,232 @@ def _episodes(
     return state
 
 
+@njit(cache=True, inline="always")
+def _state_value_t(vt, p, q, s, owner, row_start, skip, forced):  # pragma: no cover - compiled
+    # _state_value on the transposed table vt[p, r, q]
+    r0 = row_start[s]
+    o = owner[s]
+    if o == 1 and skip[s, q]:
+        return vt[p, r0 + forced[s], q]
+    v = vt[p, r0, q]
+    for c in range(1, row_start[s + 1] - r0):
+        x = vt[p, r0 + c, q]
+        if o == 0:
+            if x > v:
+                v = x
+        elif x < v:
+            v = x
+    return v
+
+
+@njit(cache=True)
+def _episodes_cf(
+    vt, owner, row_start, entry_start, successor, cumulative, letter, aut_next, entry_class, next_t, class_t,
+    starts, skip, forced, direct, learn_nature, random_ties, counterfactual, k0, k1, stride, T,
+    alphas, epsilons, discs, first_k, state, seen,
+):  # pragma: no cover - compiled
+    # _episodes with counterfactual updates on the transposed table vt[p, r, q] = values[p, q, r]:
+    # the replay from every automaton state x runs along contiguous rows of vt, V(s, y) is
+    # computed once for every y (vectorised), and the per-letter tables next_t[l, x],
+    # class_t[p, l, x] are contiguous in x. Same draws, same arithmetic, same order of the
+    # updates as _episodes (where the order could matter -- the pending row belongs to the
+    # current state -- it falls back to the sequential replay), hence the same table.
+    P = vt.shape[0]
+    Q = vt.shape[2]
+    nstarts = starts.shape[0]
+    rewards = np.zeros(3)
+    discount = np.zeros(3)
+    cR = np.zeros(Q)
+    cD = np.ones(Q)
+    cq = np.zeros(Q, dtype=np.int64)
+    vs = np.zeros(Q)
+    for k in range(k0, k1, stride):
+        i = k - first_k
+        alpha = alphas[i]
+        epsilon = epsilons[i]
+        rewards[1] = 1.0 - discs[i, 1]
+        discount[0] = discs[i, 0]
+        discount[1] = discs[i, 1]
+        discount[2] = discs[i, 2]
+        state, u = splitmix_next(state)
+        s = starts[int(u * nstarts)]
+        state, u = splitmix_next(state)
+        q = int(u * Q)
+        p = 0
+        if P > 1:
+            state, u = splitmix_next(state)
+            p = int(u * P)
+        pending_row = -1
+        nature_row = -1
+        nature_q = -1
+        nature_r = 0.0
+        nature_d = 1.0
+        t = 0
+        while True:
+            o = owner[s]
+            r0 = row_start[s]
+            nchoice = row_start[s + 1] - r0
+            skipped = o == 1 and skip[s, q]
+            best = forced[s] if skipped else 0
+            v = vt[p, r0 + best, q]
+            ties = 1
+            if o == 0:
+                for c in range(1, nchoice):
+                    x = vt[p, r0 + c, q]
+                    if x > v:
+                        best = c
+                        v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
+            elif o == 1 and not skipped:
+                for c in range(1, nchoice):
+                    x = vt[p, r0 + c, q]
+                    if x < v:
+                        best = c
+                        v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
+            if nature_row >= 0:
+                old = vt[p, nature_row, nature_q]
+                vt[p, nature_row, nature_q] = old + alpha * (nature_r + nature_d * v - old)
+                nature_row = -1
+            stop_here = t >= T and (o != 2 or learn_nature)
+            if pending_row >= 0 and (o != 2 or stop_here):
+                dr = direct[pending_row]
+                if r0 <= pending_row < r0 + nchoice:
+                    # the row is one of s's own: sequential, as the reference loop
+                    for x in range(Q):
+                        vx = _state_value_t(vt, p, cq[x], s, owner, row_start, skip, forced)
+                        if dr:
+                            vt[p, pending_row, x] = cR[x] + cD[x] * vx
+                        else:
+                            old = vt[p, pending_row, x]
+                            vt[p, pending_row, x] = old + alpha * (cR[x] + cD[x] * vx - old)
+                else:
+                    # V(s, y) for every automaton state y at once
+                    for y in range(Q):
+                        vs[y] = vt[p, r0, y]
+                    if o == 0:
+                        for c in range(1, nchoice):
+                            for y in range(Q):
+                                x = vt[p, r0 + c, y]
+                                vs[y] = x if x > vs[y] else vs[y]
+                    else:
+                        for c in range(1, nchoice):
+                            for y in range(Q):
+                                x = vt[p, r0 + c, y]
+                                vs[y] = x if x < vs[y] else vs[y]
+                        if o == 1 and forced[s] >= 0:
+                            rf = r0 + forced[s]
+                            for y in range(Q):
+                                if skip[s, y]:
+                                    vs[y] = vt[p, rf, y]
+                    if dr:
+                        for x in range(Q):
+                            vt[p, pending_row, x] = cR[x] + cD[x] * vs[cq[x]]
+                    else:
+                        for x in range(Q):
+                            old = vt[p, pending_row, x]
+                            vt[p, pending_row, x] = old + alpha * (cR[x] + cD[x] * vs[cq[x]] - old)
+                pending_row = -1
+            if stop_here:
+                break
+            c = best
+            if o != 2 and not skipped:
+                state, u = splitmix_next(state)
+                if u < epsilon:
+                    state, u = splitmix_next(state)
+                    c = int(u * nchoice)
+                elif ties > 1 and random_ties:
+                    state, u = splitmix_next(state)
+                    # _best_with_ties on the transposed table
+                    bv = vt[p, r0, q]
+                    nt = 1
+                    for cc in range(1, nchoice):
+                        x = vt[p, r0 + cc, q]
+                        if (x > bv) if o == 0 else (x < bv):
+                            bv = x
+                            nt = 1
+                        elif x == bv:
+                            nt += 1
+                    j = int(u * nt)
+                    c = 0
+                    for cc in range(nchoice):
+                        if vt[p, r0 + cc, q] == bv:
+                            if j == 0:
+                                c = cc
+                                break
+                            j -= 1
+            row = r0 + c
+            if o != 2:
+                pending_row = row
+                for x in range(Q):
+                    cR[x] = 0.0
+                    cD[x] = 1.0
+                    cq[x] = x
+            lo = entry_start[row]
+            hi = entry_start[row + 1]
+            e = lo
+            if hi - lo > 1:
+                state, u = splitmix_next(state)
+                u = u * cumulative[hi - 1]
+                while e < hi - 1 and u >= cumulative[e]:
+                    e += 1
+            seen[e] = 1
+            l = letter[e]
+            r_e = 0.0
+            d_e = 1.0
+            if l >= 0:
+                cls = class_t[p, l, q]
+                r_e = rewards[cls]
+                d_e = discount[cls]
+                t += 1
+                if pending_row >= 0:
+                    for x in range(Q):
+                        y = cq[x]
+                        cx = class_t[p, l, y]
+                        cR[x] = cR[x] + cD[x] * rewards[cx]
+                        cD[x] = cD[x] * discount[cx]
+                        cq[x] = next_t[l, y]
+            if o == 2 and learn_nature:
+                nature_row = row
+                nature_q = q
+                nature_r = r_e
+                nature_d = d_e
+            if l >= 0:
+                q = next_t[l, q]
+            s = successor[e]
+    return state
+
+
 _ARRAYS: "weakref.WeakKeyDictionary[ProductEnvironment, dict]" = weakref.WeakKeyDictionary()
 
 
 @njit(cache=True, parallel=True)
 def _episodes_parallel(
-    values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_, entry_class_,
-    starts_, skip_, forced_, direct_, learn_nature_, random_ties_, counterfactual_, first, last, steps_, schedule_, annealing_, states,
+    values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_, entry_class_, next_t_,
+    class_t_, starts_, skip_, forced_, direct_, learn_nature_, random_ties_, counterfactual_, first, last, steps_,
+    alphas_, epsilons_, discs_, states, seen_, transposed,
 ):  # pragma: no cover - compiled
     # worker w runs episodes first + w, first + w + W, ... on its own stream states[w]; all
     # workers update the one shared table without locks (Hogwild!)
     W = states.shape[0]
     out = states.copy()
     for w in prange(W):
-        out[w] = _episodes(
-            values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_,
-            entry_class_, starts_, skip_, forced_, direct_, learn_nature_, random_ties_, counterfactual_, first + w, last, W, steps_,
-            schedule_, annealing_, states[w],
-        )
+        if transposed:
+            out[w] = _episodes_cf(
+                values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_,
+                entry_class_, next_t_, class_t_, starts_, skip_, forced_, direct_, learn_nature_, random_ties_,
+                counterfactual_, first + w, last, W, steps_, alphas_, epsilons_, discs_, first, states[w], seen_,
+            )
+        else:
+            out[w] = _episodes(
+                values_, owner_, row_start_, entry_start_, successor_, cumulative_, letter_, aut_next_,
+                entry_class_, next_t_, class_t_, starts_, skip_, forced_, direct_, learn_nature_, random_ties_,
+                counterfactual_, first + w, last, W, steps_, alphas_, epsilons_, discs_, first, states[w], seen_,
+            )
     return out
 
 
@@ -285,6 +487,9 @@ class _Arrays:
         self.letter = np.ascontiguousarray(g.letter, dtype=i32)
         self.aut_next = np.ascontiguousarray(env.aut_next, dtype=i32)
         self.entry_class = np.ascontiguousarray(env.entry_class, dtype=i32)
+        # per-letter tables, contiguous over automaton states (the counterfactual replay)
+        self.next_t = np.ascontiguousarray(self.aut_next.T)
+        self.class_t = np.ascontiguousarray(self.entry_class.transpose(0, 2, 1))
         self.starts = np.ascontiguousarray(env.starts, dtype=i32)
         if config.skip_attacker:
             skip, forced = env.attacker_skip(config.attack_ap)
@@ -304,6 +509,7 @@ def run_fast(
     rng_state: int | Sequence[int],
     start_episode: int = 0,
     stop_episode: int | None = None,
+    seen: NDArray[np.uint8] | None = None,
 ) -> int | list[int]:
     """The numba twin of :func:`learning.minimax_q.run_reference` (same signature, same result).
 
@@ -312,7 +518,12 @@ def run_fast(
     (episode k to worker ``(k - start_episode) % W``) that update the one shared table without
     locks (Hogwild!, Niu et al. 2011): the same schedules and updates, but the interleaving of
     the workers' updates -- hence the table -- depends on thread timing and is not reproducible
-    bit for bit. Returns the new state(s) in the form given.
+    bit for bit. Returns the new state(s) in the form given. ``seen`` (uint8, one per game
+    entry), if given, gets a 1 at every entry sampled (the graph the samples revealed).
+
+    With ``config.counterfactual`` the kernel runs on a transposed copy of the table
+    (automaton states last, so that the replay from every automaton state reads and writes
+    contiguous memory) and copies it back: the same table as the reference loop, bit for bit.
 
     Examples
     --------
@@ -339,28 +550,33 @@ def run_fast(
     _check_env(env, config, values)
     if not values.flags.c_contiguous:
         raise ValueError("values must be C-contiguous (it is updated in place)")
-    sched = np.array(
-        [config.alpha_start, config.alpha_end, config.alpha_decay, config.epsilon_start, config.epsilon_end, config.epsilon_decay]
-    )
-    a, f = config.anneal_from, config.final
-    anneal = np.array(
-        [float(config.anneal_episodes) if a is not None else 0.0]
-        + ([a.gamma, a.gamma_B, a.gamma_C] if a is not None else [0.0, 0.0, 0.0])
-        + [f.gamma, f.gamma_B, f.gamma_C]
-    )
+    if seen is None:
+        seen = np.zeros(env.game.num_entries, dtype=np.uint8)
+    elif seen.shape != (env.game.num_entries,) or seen.dtype != np.uint8 or not seen.flags.c_contiguous:
+        raise ValueError(f"seen must be contiguous uint8 of shape ({env.game.num_entries},)")
+    k0 = int(start_episode)
+    alphas, epsilons, discs = config.schedule(k0, max(int(stop), k0))
+    cf = bool(config.counterfactual)
+    table = np.ascontiguousarray(values.transpose(0, 2, 1)) if cf else values
     common = (
-        values, arr.owner, arr.row_start, arr.entry_start, arr.successor, arr.cumulative, arr.letter,
-        arr.aut_next, arr.entry_class, arr.starts, arr.skip, arr.forced, arr.direct, env.nature_cycles,
-        bool(config.random_ties), bool(config.counterfactual),
+        table, arr.owner, arr.row_start, arr.entry_start, arr.successor, arr.cumulative, arr.letter,
+        arr.aut_next, arr.entry_class, arr.next_t, arr.class_t, arr.starts, arr.skip, arr.forced, arr.direct,
+        env.nature_cycles, bool(config.random_ties), cf,
     )
-    if isinstance(rng_state, (int, np.integer)):
-        state = _episodes(*common, int(start_episode), int(stop), 1, int(config.steps), sched, anneal, np.uint64(rng_state))
-        return int(state)
-    states = np.array([int(x) for x in rng_state], dtype=np.uint64)
-    if states.size == 0:
-        raise ValueError("rng_state: an empty sequence of stream states")
-    if states.size == 1:
-        states[0] = _episodes(*common, int(start_episode), int(stop), 1, int(config.steps), sched, anneal, states[0])
-    else:
-        states = _episodes_parallel(*common, int(start_episode), int(stop), int(config.steps), sched, anneal, states)
-    return [int(x) for x in states]
+    kernel = _episodes_cf if cf else _episodes
+    T = int(config.steps)
+    try:
+        if isinstance(rng_state, (int, np.integer)):
+            state = kernel(*common, k0, int(stop), 1, T, alphas, epsilons, discs, k0, np.uint64(rng_state), seen)
+            return int(state)
+        states = np.array([int(x) for x in rng_state], dtype=np.uint64)
+        if states.size == 0:
+            raise ValueError("rng_state: an empty sequence of stream states")
+        if states.size == 1:
+            states[0] = kernel(*common, k0, int(stop), 1, T, alphas, epsilons, discs, k0, states[0], seen)
+        else:
+            states = _episodes_parallel(*common, k0, int(stop), T, alphas, epsilons, discs, states, seen, cf)
+        return [int(x) for x in states]
+    finally:
+        if cf:
+            values[...] = table.transpose(0, 2, 1)

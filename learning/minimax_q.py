@@ -131,11 +131,14 @@ def run_reference(
     rng_state: int,
     start_episode: int = 0,
     stop_episode: int | None = None,
+    seen: NDArray[np.uint8] | None = None,
 ) -> int:
     """Run episodes ``start_episode .. stop_episode - 1`` of minimax-Q in plain Python.
 
     ``values`` (from :func:`new_values`) is updated in place. Returns the stream state after
-    the last episode (pass it back to continue).
+    the last episode (pass it back to continue). ``seen`` (uint8, one per game entry), if
+    given, gets a 1 at every entry sampled: the game graph the samples revealed (what the
+    ``progress`` extraction may use; never a probability).
 
     Examples
     --------
@@ -170,6 +173,10 @@ def run_reference(
     random_ties = config.random_ties
     direct = env.direct_rows if config.direct_moves else np.zeros(game.num_choices, dtype=bool)
     counterfactual = config.counterfactual
+    if seen is None:
+        seen = np.zeros(game.num_entries, dtype=np.uint8)
+    # the schedules of all episodes (MinimaxQConfig.schedule, the kernel reads the same arrays)
+    alphas, epsilons, discs = config.schedule(start_episode, max(stop, start_episode))
     cR: list[float] = []
     cD: list[float] = []
     cq: list[int] = []
@@ -188,10 +195,11 @@ def run_reference(
 
     for k in range(start_episode, stop):
         # -- schedules for episode k ------------------------------------------------------------
-        alpha = config.alpha(k)
-        epsilon = config.epsilon(k)
-        discounts = config.discounts(k)
-        rewards, discount = discounts.tables()  # Prop. 1: R and Gamma per entry class
+        i = k - start_episode
+        alpha = float(alphas[i])
+        epsilon = float(epsilons[i])
+        g, g_B, g_C = (float(x) for x in discs[i])
+        rewards, discount = [0.0, 1.0 - g_B, 0.0], [g, g_B, g_C]  # Prop. 1: R and Gamma per class
 
         # -- reset: random cell, random automaton state, random pair ----------------------------
         s, q = env.reset(rng)
@@ -267,6 +275,7 @@ def run_reference(
 
             # -- environment: sample an entry, advance the automaton, collect reward/discount -----
             e = env.sample_entry(row, rng)
+            seen[e] = 1
             l = int(letter[e])
             r_e, d_e = 0.0, 1.0  # silent entry
             if l >= 0:

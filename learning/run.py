@@ -4,14 +4,23 @@
 ``checkpoints`` evenly spaced episodes, records a learning-curve point -- the *certified*
 worst-case value of the greedy controller (``verify.evaluation.evaluate_controller``, exact) at
 every game state with the automaton in its initial state, next to the table's own estimate --
-and writes a checkpoint (:mod:`learning.checkpoint`). At the end it writes the greedy controller
-and attacker in the strategy format ``secplan evaluate`` reads (``verify.strategy_io``).
+and writes a checkpoint (:mod:`learning.checkpoint`). At the end it writes the extracted controller
+(``config.extract``: greedy, snapshot, lex or progress) with the greedy attacker, and the plain
+greedy pair, in the strategy format ``secplan evaluate`` reads (``verify.strategy_io``).
 
 Run directory::
 
-    DIR/strategy.npz, DIR/manifest.json     the learned strategies (verify.strategy_io)
-    DIR/checkpoint.npz, DIR/checkpoint.json the last checkpoint (learning.checkpoint)
-    DIR/curve.npz, DIR/curve.json           the learning curve
+    DIR/strategy.npz, DIR/manifest.json     the extracted controller, greedy attacker
+    DIR/greedy/strategy.npz, manifest.json  the plain greedy controller and attacker
+    DIR/snapshots.npz                       the tables kept at config.snapshots (if any)
+    DIR/checkpoint.npz, DIR/checkpoint.json the last checkpoint (learning.checkpoint), with the
+                                            snapshots and the sampled graph, so --resume keeps them
+    DIR/curve.npz, DIR/curve.json           the learning curve (of the extracted controller)
+
+Snapshots: before the first episode whose annealed 1 - gamma is at or below a value of
+``config.snapshots`` the table is copied (``MinimaxQConfig.snapshot_episodes``); the chunks are
+cut there, which does not change the table. The kernel also records which game entries were
+sampled (``seen``): the graph, never the probabilities, that the ``progress`` extraction reads.
 
 ``curve.npz`` holds ``episodes`` (K,), ``certified`` and ``estimate`` (K, S) over game states
 (NaN at states that are not the controller's), ``seconds`` (K,); ``curve.json`` the same points
@@ -31,6 +40,8 @@ Bozkurt, Wang, Pajic, ICRA 2021, Section V (learning curves of the learned contr
 
 from __future__ import annotations
 
+import dataclasses
+import io
 import json
 import os
 import time
@@ -44,17 +55,21 @@ from numpy.typing import NDArray
 
 from secplan.models.game import Owner
 from secplan.models.io import write_atomic
+from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.product import Product
+from secplan.verify.problem.strategy_io import write_strategy
 
 from secplan.learning.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from secplan.learning.config import MinimaxQConfig
+from secplan.learning.config import EXTRACTIONS, MinimaxQConfig
 from secplan.learning.environment import ProductEnvironment
 from secplan.learning.greedy import best_pair, greedy_strategies
 from secplan.learning.kernel import run_fast
+from secplan.learning.lexicographic import lexicographic_controller
 from secplan.learning.minimax_q import new_values
+from secplan.learning.progress import progress_controller
 from secplan.learning.random_stream import stream_state
 
-__all__ = ["LearningResult", "learn", "checkpoint_marks"]
+__all__ = ["LearningResult", "learn", "checkpoint_marks", "extract_controller"]
 
 Progress = Callable[[int, int, int, float], None]
 """``progress(episodes_done, episodes_total, steps_since_last_call, seconds_of_that_chunk)``."""
@@ -75,6 +90,12 @@ class LearningResult:
     curve : dict of arrays (see the module docstring)
     seconds_learning : seconds spent in the kernel (this call and the resumed part)
     directory : the run directory
+    controllers : extraction name -> int64 (N,) controller (``config.extract`` and ``greedy``,
+        plus those asked for with ``extractions``)
+    certified : extraction name -> float64 (S,), the certified value of that controller at
+        (s, q0) for every game state (NaN at non-controller states; empty without ``evaluate``)
+    snapshots : float64 (M, P, Q, R), the tables kept at ``config.snapshots``
+    seen : uint8 (E_game,), the game entries sampled
     """
 
     status: str
@@ -87,6 +108,36 @@ class LearningResult:
     curve: dict[str, NDArray[Any]]
     seconds_learning: float
     directory: Path
+    controllers: dict[str, NDArray[np.int64]] = dataclasses.field(default_factory=dict)
+    certified: dict[str, NDArray[np.float64]] = dataclasses.field(default_factory=dict)
+    snapshots: NDArray[np.float64] | None = None
+    seen: NDArray[np.uint8] | None = None
+
+
+def extract_controller(
+    name: str,
+    product: Product,
+    values: NDArray[np.float64],
+    config: MinimaxQConfig,
+    snapshots: NDArray[np.float64] | None = None,
+    seen: NDArray[np.uint8] | None = None,
+    pair: int = 0,
+    skip: NDArray[np.bool_] | None = None,
+    forced: NDArray[np.int64] | None = None,
+) -> NDArray[np.int64]:
+    """The controller of extraction ``name`` (``greedy``, ``snapshot``, ``lex``, ``progress``;
+    see ``MinimaxQConfig.extract``). ``snapshot`` and ``lex`` use the first snapshot and fall back
+    to greedy while there is none."""
+    if name not in EXTRACTIONS:
+        raise ValueError(f"unknown extraction {name!r}: one of {', '.join(EXTRACTIONS)}")
+    have = snapshots is not None and len(snapshots) > 0
+    if name == "snapshot" and have:
+        return greedy_strategies(product, snapshots[0], pair, skip, forced)[0]
+    if name == "lex" and have:
+        return lexicographic_controller(product, values, snapshots[0], config.lex_tau, pair)
+    if name == "progress":
+        return progress_controller(product, values, seen, pair)
+    return greedy_strategies(product, values, pair, skip, forced)[0]
 
 
 def checkpoint_marks(episodes: int, checkpoints: int) -> NDArray[np.int64]:
@@ -124,6 +175,7 @@ def learn(
     until: int | None = None,
     evaluate: bool = True,
     chunk_steps: int = 2**23,
+    extractions: tuple[str, ...] = (),
 ) -> LearningResult:
     """Learn with minimax-Q on ``product``'s game and automaton and write the run directory.
 
@@ -141,6 +193,8 @@ def learn(
     progress : called after every chunk of about ``chunk_steps`` steps
     until : stop after the first checkpoint at or after this episode (status "stopped")
     evaluate : compute certified values for the curve (exact; off only for benchmarks)
+    extractions : further extractions to compute (and certify) at the end, besides
+        ``config.extract`` and ``greedy`` (``LearningResult.controllers`` / ``certified``)
 
     Raises
     ------
@@ -163,6 +217,12 @@ def learn(
 
     # -- start or resume -----------------------------------------------------------------------
     curve: dict[str, list[Any]] = {"episodes": [], "certified": [], "estimate": [], "seconds": []}
+    snap_at = config.snapshot_episodes()
+    M = len(snap_at)
+    seen = np.zeros(product.game.num_entries, dtype=np.uint8)
+    values_shape = (env.num_pairs, env.num_aut_states, product.game.num_choices)
+    snapshots = np.zeros((M, *values_shape))
+    taken = np.full(M, -1, dtype=np.int64)  # the episode each snapshot was taken at (-1: not yet)
     if resume:
         ck = load_checkpoint(out, product)
         stored = MinimaxQConfig.from_dict(ck.manifest["config"])
@@ -175,6 +235,11 @@ def learn(
             raise CheckpointError(f"{out / 'checkpoint.json'}: already {ck.episode} episodes, more than {config.episodes}")
         values, episode, state = ck.values.copy(), ck.episode, ck.stream
         seconds = float(ck.manifest.get("seconds", 0.0))
+        if "snapshots" in ck.extras:
+            snapshots = np.ascontiguousarray(ck.extras["snapshots"], dtype=np.float64)
+            taken = np.asarray(ck.extras["snapshot_episodes"], dtype=np.int64)
+        if "seen" in ck.extras:
+            seen = np.ascontiguousarray(ck.extras["seen"], dtype=np.uint8)
         curve = {
             "episodes": list(ck.curve_episodes),
             "certified": list(ck.curve_certified),
@@ -189,31 +254,42 @@ def learn(
         )
         episode, seconds = 0, 0.0
 
+    if snapshots.shape != (M, *values_shape) or taken.shape != (M,):
+        raise CheckpointError(f"{out / 'checkpoint.npz'}: snapshots do not fit config.snapshots")
+
+    def take_snapshots() -> None:
+        for i in range(M):
+            if taken[i] < 0 and snap_at[i] <= episode:
+                snapshots[i] = values
+                taken[i] = episode
+
     marks = [int(m) for m in checkpoint_marks(config.episodes, checkpoints) if m > episode]
     chunk = max(1, chunk_steps // config.steps)
     status = "done"
     pair = 0
     for mark in marks:
-        # -- learn up to the next checkpoint, in chunks (progress bar) --------------------------
+        # -- learn up to the next checkpoint, in chunks (progress bar), cut at snapshots -------------
         while episode < mark:
-            stop = min(mark, episode + chunk)
+            take_snapshots()
+            stop = min([mark, episode + chunk] + [a for a in snap_at if a > episode])
             t0 = time.perf_counter()
-            state = run_fast(env, config, values, state, episode, stop)
+            state = run_fast(env, config, values, state, episode, stop, seen)
             dt = time.perf_counter() - t0
             seconds += dt
             if progress is not None:
                 progress(stop, config.episodes, (stop - episode) * config.steps, dt)
             episode = stop
+        take_snapshots()
 
-        # -- learning-curve point: certified value of the greedy controller at (s, q0) -----------
+        # -- learning-curve point: certified value of the extracted controller at (s, q0) --------
         pair = best_pair(product, values, q0s[controller_states])
-        ctrl, _, V = greedy_strategies(product, values, pair, skip, forced)
+        _, _, V = greedy_strategies(product, values, pair, skip, forced)
+        ctrl = extract_controller(config.extract, product, values, config, snapshots[taken >= 0], seen, pair,
+                                  skip, forced)
         cert = np.full(S, np.nan)
         est = np.full(S, np.nan)
         est[controller_states] = V[q0s[controller_states]]
         if evaluate:
-            from secplan.verify.evaluation import evaluate_controller
-
             L = evaluate_controller(product, ctrl).values
             cert[controller_states] = L[q0s[controller_states]]
         curve["episodes"].append(episode)
@@ -223,7 +299,8 @@ def learn(
         arrays = _curve_arrays(curve, S)
         save_checkpoint(out, product, values=values, episode=episode, stream=state, curve=arrays,
                         config=config.to_dict(), seed=seed, checkpoints=checkpoints, seconds=seconds,
-                        model=model, formula=formula)
+                        model=model, formula=formula,
+                        extras={"snapshots": snapshots, "snapshot_episodes": taken, "seen": seen})
         _write_curve(out, arrays, product, cell_state)
         if until is not None and episode >= until and episode < config.episodes:
             status = "stopped"
@@ -231,26 +308,43 @@ def learn(
 
     # -- the learned strategies -------------------------------------------------------------------
     pair = best_pair(product, values, q0s[controller_states])
-    ctrl, att, V = greedy_strategies(product, values, pair, skip, forced)
+    greedy_ctrl, att, V = greedy_strategies(product, values, pair, skip, forced)
+    have = snapshots[taken >= 0]
+    names = list(dict.fromkeys((config.extract, "greedy", *extractions)))
+    controllers = {n: (greedy_ctrl if n == "greedy" else
+                       extract_controller(n, product, values, config, have, seen, pair, skip, forced)) for n in names}
+    certified: dict[str, NDArray[np.float64]] = {}
+    if evaluate:
+        for n, c in controllers.items():
+            cert = np.full(S, np.nan)
+            cert[controller_states] = evaluate_controller(product, c).values[q0s[controller_states]]
+            certified[n] = cert
+    ctrl = controllers[config.extract]
     arrays = _curve_arrays(curve, S)
     if status == "done":
-        from secplan.verify.problem.strategy_io import write_strategy
-
-        i0 = int(q0s[int(product.game.initial[0])])
-        write_strategy(
-            out, product, ctrl, att, model=model, formula=formula, source="minimax-q",
-            extra={
-                "seed": int(seed),
-                "config": config.to_dict(),
-                "episodes_done": int(episode),
-                "rabin_pair": int(pair),
-                "seconds_learning": float(seconds),
-                "estimate_at_initial": _num(V[i0]),
-                "certified_at_initial": _num(arrays["certified"][-1][int(product.game.initial[0])])
-                if arrays["certified"].shape[0] else None,
-            },
-        )
-    return LearningResult(status, values, ctrl, att, V, pair, episode, arrays, seconds, out)
+        s0 = int(product.game.initial[0])
+        i0 = int(q0s[s0])
+        extra = {
+            "seed": int(seed),
+            "config": config.resolved(),
+            "episodes_done": int(episode),
+            "rabin_pair": int(pair),
+            "seconds_learning": float(seconds),
+            "estimate_at_initial": _num(V[i0]),
+        }
+        for n, d in ((config.extract, out), ("greedy", out / "greedy")):
+            write_strategy(
+                d, product, controllers[n], att, model=model, formula=formula, source="minimax-q",
+                extra={**extra, "extraction": n,
+                       "certified_at_initial": _num(certified[n][s0]) if n in certified else None},
+            )
+        if M:
+            buf = io.BytesIO()
+            np.savez(buf, snapshots=snapshots, snapshot_episodes=taken,
+                     one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64))
+            write_atomic(out / "snapshots.npz", buf.getvalue())
+    return LearningResult(status, values, ctrl, att, V, pair, episode, arrays, seconds, out,
+                          controllers, certified, snapshots, seen)
 
 
 def _num(x: float) -> float | None:
@@ -268,8 +362,6 @@ def _curve_arrays(curve: dict[str, list[Any]], S: int) -> dict[str, NDArray[Any]
 
 
 def _write_curve(out: Path, arrays: dict[str, NDArray[Any]], product: Product, cell_state: NDArray[np.int64] | None) -> None:
-    import io
-
     buf = io.BytesIO()
     np.savez(buf, **arrays)
     write_atomic(out / "curve.npz", buf.getvalue())

@@ -54,23 +54,47 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("learn", help="learn controller and attacker strategies with minimax-Q")
     _add_model(p)
     p.add_argument("--formula", metavar="LTL", default=None)
-    p.add_argument("--episodes", type=int, default=None, help="episodes (default: the paper's 2^19)")
-    p.add_argument("--steps", type=int, default=None, help="steps per episode (default: the paper's 2^10)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--preset", choices=["certified", "paper"], default="certified",
+                   help="certified (default): the recipe certified near-optimal by benchmarks/learner.py "
+                        "--quality; paper: the paper's recipe (the model's hyperparameters). Every option "
+                        "below overrides one field of it")
+    p.add_argument("--episodes", type=int, default=None, help="episodes (paper: 2^19, certified: 2^15)")
+    p.add_argument("--steps", type=int, default=None, help="steps per episode (both presets: 2^10)")
+    p.add_argument("--seed", type=int, default=None, help="the run's SeedSequence seed (default 0; resume: the stored one)")
     p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     p.add_argument("--checkpoints", type=int, default=8, help="number of checkpoints (learning-curve points)")
-    p.add_argument("--skip-attacker", action="store_true",
+    bo = argparse.BooleanOptionalAction
+    p.add_argument("--skip-attacker", action=bo, default=None,
                    help="skip the attacker's turn where every attack completes the IDS (the paper's option)")
     p.add_argument("--discounts", metavar="G,GB,GC", default=None,
-                   help="gamma, gamma_B, gamma_C (default: the model's, the paper's 0.999,0.99,0.9)")
+                   help="final gamma, gamma_B, gamma_C (paper: the model's 0.999,0.99,0.9; certified: 0.999998,0.99,0.9)")
     p.add_argument("--anneal-from", metavar="G,GB,GC", default=None,
-                   help="discount annealing: start from these discounts and raise them linearly")
+                   help="discount annealing: start from these discounts (certified: 0.999,0.99,0.9)")
+    p.add_argument("--anneal", choices=["linear", "geometric"], default=None,
+                   help="linear: each discount moves linearly (paper, Bozkurt et al. 2020); geometric: "
+                        "log(1 - gamma) moves linearly (certified; Even-Dar and Mansour 2003)")
     p.add_argument("--anneal-episodes", type=int, default=None,
-                   help="episodes of discount annealing (default: half the episodes)")
-    p.add_argument("--prune-marks", action="store_true",
+                   help="episodes of discount annealing (0: all; paper preset: half the episodes)")
+    p.add_argument("--alpha-start", type=float, default=None, help="initial learning rate (0.5)")
+    p.add_argument("--alpha-end", type=float, default=None, help="final learning rate (paper 0.05, certified 0.005)")
+    p.add_argument("--alpha-decay", type=float, default=None, help="learning-rate decay per episode (paper 2^-15)")
+    p.add_argument("--alpha-floor-at", type=float, default=None, metavar="FRACTION",
+                   help="alpha reaches --alpha-end after this fraction of the episodes (replaces --alpha-decay; certified 0.75)")
+    p.add_argument("--epsilon-start", type=float, default=None, help="initial exploration rate (0.5)")
+    p.add_argument("--epsilon-end", type=float, default=None, help="final exploration rate (0.05)")
+    p.add_argument("--epsilon-decay", type=float, default=None, help="exploration decay per episode (paper 2^-15)")
+    p.add_argument("--epsilon-floor-at", type=float, default=None, metavar="FRACTION",
+                   help="epsilon reaches --epsilon-end after this fraction of the episodes (certified 0.45)")
+    p.add_argument("--prune-marks", action=bo, default=None,
                    help="drop acceptance marks that cannot matter (transient edges; C where B cannot recur)")
-    p.add_argument("--counterfactual", action="store_true",
-                   help="replay every sample from every automaton state (not in the paper; fewer episodes needed)")
+    p.add_argument("--counterfactual", action=bo, default=None,
+                   help="replay every sample from every automaton state (certified; Toro Icarte et al. 2022)")
+    p.add_argument("--snapshots", metavar="X,Y", default=None,
+                   help="keep the table when the annealed 1 - gamma reaches these values (certified: 1e-5; 'none')")
+    p.add_argument("--extract", choices=["greedy", "snapshot", "lex", "progress"], default=None,
+                   help="the controller written to --out: greedy, snapshot (greedy of the first snapshot), lex "
+                        "(near-ties broken by the snapshot, --lex-tau) or progress (loop-safe, certified's)")
+    p.add_argument("--lex-tau", type=float, default=None, help="near-tie width of --extract lex (0.005)")
     p.add_argument("--out", metavar="DIR", required=True)
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")

@@ -1,14 +1,19 @@
-"""``secplan learn MODEL [--ids ...] [--episodes K] [--steps T] [--seed S] [--resume]
-[--checkpoints N] --out DIR``: minimax-Q on the model's product (DESIGN §8, §9).
+"""``secplan learn MODEL [--preset paper|certified] [options] --out DIR``: minimax-Q on the
+model's product (DESIGN §8, §9).
 
-Runs :func:`learning.run.learn` with the model's hyperparameters (the paper's by default) and
-writes DIR: ``strategy.npz`` + ``manifest.json`` (what ``secplan evaluate --strategy DIR``
-reads), ``checkpoint.npz`` + ``checkpoint.json`` (``--resume`` continues from them, with the
-checkpoint's episodes and steps unless given), and the learning curve ``curve.npz`` +
-``curve.json``. A tqdm progress bar (episodes, steps per second) goes to stderr; a summary to
-stdout. ``--resume`` takes the checkpoint's seed and options unless they are given again
-(a different seed or configuration is refused: exit code 2). An automaton with several Rabin pairs is learned with the pair index in the state (a
-lower bound).
+Runs :func:`learning.run.learn` with a preset (``MinimaxQConfig.preset``): ``certified`` (the
+default) is the recipe that the quality benchmark certifies near-optimal, ``paper`` the paper's
+recipe with the model's hyperparameters, exactly as before presets existed. Every option below
+overrides one field of the preset; the run's manifests record the fully resolved configuration
+(``MinimaxQConfig.resolved``). Writes DIR: ``strategy.npz`` + ``manifest.json`` (the extracted
+controller, what ``secplan evaluate --strategy DIR`` reads), ``greedy/`` (the plain greedy
+strategies, also readable by ``evaluate``), ``snapshots.npz``, ``checkpoint.npz`` +
+``checkpoint.json`` (``--resume`` continues from them with the stored configuration, the
+options given again applied on top), and the learning curve ``curve.npz`` + ``curve.json``. A
+tqdm progress bar (episodes, steps per second) goes to stderr; a summary to stdout. ``--resume``
+takes the checkpoint's seed unless one is given (a different seed or configuration is refused:
+exit code 2). An automaton with several Rabin pairs is learned with the pair index in the state
+(a lower bound).
 """
 
 from __future__ import annotations
@@ -18,13 +23,23 @@ import json
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
-__all__ = ["run"]
+from tqdm import tqdm
+
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.environment import Discounts
+from secplan.learning.run import learn
+from secplan.reports.commands._common import problem_from_args
+
+__all__ = ["run", "config_from_args"]
+
+_FLOATS = ("alpha_start", "alpha_end", "alpha_decay", "alpha_floor_at", "epsilon_start", "epsilon_end",
+           "epsilon_decay", "epsilon_floor_at", "lex_tau")
+_FLAGS = ("skip_attacker", "prune_marks", "counterfactual")
 
 
-def _triple(text: str | None, flag: str):
-    from secplan.learning import Discounts
-
+def _triple(text: str | None, flag: str) -> Discounts | None:
     if text is None:
         return None
     try:
@@ -36,11 +51,54 @@ def _triple(text: str | None, flag: str):
     return Discounts(*g)
 
 
-def run(args: argparse.Namespace) -> int:
-    from secplan.learning import MinimaxQConfig
-    from secplan.learning.run import learn
-    from secplan.reports.commands._common import problem_from_args
+def _snapshots(text: str | None) -> tuple[float, ...] | None:
+    if text is None:
+        return None
+    if text.strip() in ("", "none"):
+        return ()
+    try:
+        return tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise ValueError(f"--snapshots {text!r}: expected comma-separated values of 1 - gamma") from None
 
+
+def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[str, Any] | None = None,
+                     multi_pair: bool = False) -> MinimaxQConfig:
+    """The configuration of ``secplan learn``: the stored one when resuming, else the preset
+    (``paper``: the model's hyperparameters), then every option given on top."""
+    changes: dict[str, Any] = {}
+    for name in ("episodes", "steps", "anneal_episodes", "anneal", "extract"):
+        if getattr(args, name) is not None:
+            changes[name] = getattr(args, name)
+    for name in _FLOATS:
+        if getattr(args, name) is not None:
+            changes[name] = float(getattr(args, name))
+    for name in _FLAGS:
+        if getattr(args, name) is not None:
+            changes[name] = bool(getattr(args, name))
+    disc = _triple(args.discounts, "--discounts")
+    if disc is not None:
+        changes["final"] = disc
+    start = _triple(args.anneal_from, "--anneal-from")
+    if start is not None:
+        changes["anneal_from"] = start
+    snaps = _snapshots(args.snapshots)
+    if snaps is not None:
+        changes["snapshots"] = snaps
+    if stored is not None:
+        return MinimaxQConfig.from_dict(stored).replace(**changes)
+    preset = args.preset
+    if preset == "paper":
+        # exactly the configuration before presets: the model's hyperparameters
+        cfg = MinimaxQConfig.from_hyperparameters(model_hyper, preset_name="paper")
+        if start is not None and args.anneal_episodes is None:
+            changes["anneal_episodes"] = max(1, changes.get("episodes", cfg.episodes) // 2)
+    else:
+        cfg = MinimaxQConfig.preset(preset)
+    return cfg.replace(multi_pair=multi_pair, **changes)
+
+
+def run(args: argparse.Namespace) -> int:
     if args.episodes is not None and args.episodes < 1:
         raise ValueError(f"--episodes {args.episodes}: must be at least 1")
     if args.steps is not None and args.steps < 1:
@@ -48,46 +106,19 @@ def run(args: argparse.Namespace) -> int:
     if args.checkpoints < 1:
         raise ValueError(f"--checkpoints {args.checkpoints}: must be at least 1")
     out = Path(args.out)
-    episodes, steps = args.episodes, args.steps
     stored = None
     if args.resume:
         mpath = out / "checkpoint.json"
         if not mpath.is_file():
             raise ValueError(f"--resume: {mpath} does not exist (nothing to resume)")
         stored = json.loads(mpath.read_text())
-        episodes = episodes if episodes is not None else int(stored["config"]["episodes"])
-        steps = steps if steps is not None else int(stored["config"]["steps"])
 
     problem = problem_from_args(args)
     P = problem.product
     model = problem.model
-    changes = {}
-    if episodes is not None:
-        changes["episodes"] = episodes
-    if steps is not None:
-        changes["steps"] = steps
-    disc = _triple(args.discounts, "--discounts")
-    if disc is not None:
-        changes["final"] = disc
-    start = _triple(args.anneal_from, "--anneal-from")
-    if start is not None:
-        changes["anneal_from"] = start
-    cfg = MinimaxQConfig.from_hyperparameters(model.hyper, **changes)
-    if start is not None:
-        cfg = cfg.replace(anneal_episodes=args.anneal_episodes or max(1, cfg.episodes // 2))
-    cfg = cfg.replace(skip_attacker=bool(args.skip_attacker), multi_pair=P.num_pairs > 1,
-                      prune_marks=bool(args.prune_marks), counterfactual=bool(args.counterfactual))
-    if stored is not None:
-        # keep the stored options a resumed run was started with unless changed explicitly
-        old = MinimaxQConfig.from_dict(stored["config"])
-        if (args.discounts is None and args.anneal_from is None and not args.skip_attacker
-                and not args.prune_marks and not args.counterfactual):
-            cfg = old.replace(episodes=cfg.episodes, steps=cfg.steps)
-    seed = int(args.seed)
-    if stored is not None and args.seed == 0 and int(stored.get("seed", 0)) != 0:
-        seed = int(stored["seed"])
-
-    from tqdm import tqdm
+    cfg = config_from_args(args, model.hyper, stored["config"] if stored is not None else None,
+                           multi_pair=P.num_pairs > 1)
+    seed = int(args.seed) if args.seed is not None else (int(stored.get("seed", 0)) if stored is not None else 0)
 
     done0 = int(stored["episode"]) if stored is not None else 0
     bar = tqdm(total=cfg.episodes, initial=done0, unit="ep", desc="minimax-Q", file=sys.stderr,
@@ -109,14 +140,16 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     s0 = int(model.game.initial[0])
-    cert = res.curve["certified"][-1][s0] if res.curve["certified"].shape[0] else float("nan")
     n0 = int(P.index.encode(s0, int(P.dra.initial)))
-    print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed})")
+    print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed}, "
+          f"preset {cfg.preset_name or 'custom'}, extraction {cfg.extract})")
     print(f"learning: {res.seconds_learning:.1f} s in the kernel, "
           f"{res.episode * cfg.steps / max(res.seconds_learning, 1e-9):,.0f} steps/s "
           f"(this run and any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
-    print(f"at the initial state: certified value of the learned controller {cert:.6f}, "
-          f"Q estimate {float(res.estimate[n0]):.6f}")
+    for name, cert in res.certified.items():
+        where = out if name == cfg.extract else out / "greedy"
+        print(f"at the initial state: certified value of the {name} controller {cert[s0]:.6f} ({where})")
+    print(f"at the initial state: Q estimate {float(res.estimate[n0]):.6f}")
     if P.num_pairs > 1:
         print(f"{P.num_pairs} Rabin pairs: strategies for pair {res.pair} (a lower bound)")
     return 0

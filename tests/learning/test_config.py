@@ -31,6 +31,6 @@ def test_config_round_trips_through_a_dict_and_rejects_bad_values():
     with pytest.raises(ValueError, match="steps"):
         MinimaxQConfig(steps=0)
     with pytest.raises(ValueError, match="anneal"):
-        MinimaxQConfig(anneal_from=Discounts())
+        MinimaxQConfig(anneal="cubic")
     with pytest.raises(ValueError, match="gamma_B"):
         Discounts(0.9, 1.5, 0.5)

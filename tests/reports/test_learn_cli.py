@@ -17,7 +17,7 @@ def _secplan(*args, check=True):
 
 def test_learn_writes_a_strategy_that_evaluate_reads_and_resume_continues(tmp_path):
     out = tmp_path / "run"
-    r = _secplan("learn", "surveillance", "--episodes", "30", "--steps", "64", "--checkpoints", "2",
+    r = _secplan("learn", "surveillance", "--preset", "paper", "--episodes", "30", "--steps", "64", "--checkpoints", "2",
                  "--seed", "4", "--out", str(out))
     assert "30 episodes x 64 steps, seed 4" in r.stdout
     for name in ("strategy.npz", "manifest.json", "checkpoint.npz", "checkpoint.json", "curve.npz", "curve.json"):
@@ -35,9 +35,27 @@ def test_learn_writes_a_strategy_that_evaluate_reads_and_resume_continues(tmp_pa
     # resume to 40 episodes: same table as a fresh 40-episode run
     _secplan("learn", "surveillance", "--episodes", "40", "--resume", "--checkpoints", "2", "--seed", "4", "--out", str(out))
     fresh = tmp_path / "fresh"
-    _secplan("learn", "surveillance", "--episodes", "40", "--steps", "64", "--checkpoints", "2", "--seed", "4", "--out", str(fresh))
+    _secplan("learn", "surveillance", "--preset", "paper", "--episodes", "40", "--steps", "64", "--checkpoints", "2",
+             "--seed", "4", "--out", str(fresh))
     with np.load(out / "checkpoint.npz") as a, np.load(fresh / "checkpoint.npz") as b:
         assert int(a["episode"][0]) == 40 and np.array_equal(a["values"], b["values"])
+
+
+def test_learn_certified_preset_writes_both_strategies_and_overrides_one_by_one(tmp_path):
+    out = tmp_path / "cert"
+    r = _secplan("learn", "surveillance", "--episodes", "16", "--steps", "64", "--checkpoints", "1",
+                 "--alpha-end", "0.01", "--no-counterfactual", "--extract", "lex", "--lex-tau", "0.01", "--out", str(out))
+    assert "preset certified, extraction lex" in r.stdout
+    for d in (out, out / "greedy"):
+        ev = json.loads(_secplan("evaluate", "surveillance", "--strategy", str(d), "--json").stdout)
+        assert 0.0 <= ev["value"] <= 1.0
+    assert (out / "snapshots.npz").is_file()
+    cfg = json.loads((out / "manifest.json").read_text())["extra"]["config"]
+    # the preset's fields, the overrides, and the derived schedule numbers
+    assert cfg["preset_name"] == "certified" and cfg["anneal"] == "geometric" and cfg["alpha_end"] == 0.01
+    assert cfg["counterfactual"] is False and cfg["extract"] == "lex" and cfg["lex_tau"] == 0.01
+    assert cfg["anneal_episodes_used"] == 16 and cfg["alpha_decay_used"] == pytest.approx((0.5 - 0.01) / 12)
+    assert json.loads((out / "greedy" / "manifest.json").read_text())["extra"]["extraction"] == "greedy"
 
 
 def test_learn_bad_input_exits_2(tmp_path):
