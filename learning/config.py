@@ -218,8 +218,8 @@ class MinimaxQConfig:
         >>> c = MinimaxQConfig(episodes=4, anneal_from=Discounts(0.9, 0.9, 0.9),
         ...                    final=Discounts(0.999, 0.999, 0.999), anneal="geometric")
         >>> a, e, d = c.schedule(0, 5)
-        >>> a.tolist()[:2], (1 - d[:, 0]).round(6).tolist()
-        ([0.5, 0.5], [0.1, 0.031623, 0.01, 0.003162, 0.001])
+        >>> float(a[0]), (1 - d[:, 0]).round(6).tolist()
+        (0.5, [0.1, 0.031623, 0.01, 0.003162, 0.001])
         """
         k = np.arange(int(k0), int(k1), dtype=np.int64)
         alpha = np.maximum(self.alpha_start - k * self.alpha_decay_used, self.alpha_end)
@@ -256,7 +256,7 @@ class MinimaxQConfig:
 
     def snapshot_episodes(self) -> list[int]:
         """For each of ``snapshots``, the episode before which the table is copied: the first
-        whose 1 - gamma is at or below the value (``episodes`` if none is).
+        whose 1 - gamma is at or below the value, up to rounding (``episodes`` if none is).
 
         Examples
         --------
@@ -271,7 +271,7 @@ class MinimaxQConfig:
         g = self.schedule(0, self.episodes)[2][:, 0]
         out = []
         for x in self.snapshots:
-            hit = np.flatnonzero(1.0 - g <= x)
+            hit = np.flatnonzero(1.0 - g <= x * (1.0 + 1e-9))  # a value the schedule meets exactly
             out.append(int(hit[0]) if hit.size else int(self.episodes))
         return out
 
