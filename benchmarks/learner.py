@@ -11,21 +11,26 @@ with ``--full`` the wall time of the paper's whole budget (2^19 episodes of 2^10
 steps) with the kernel. The kernel's compilation is cached (``cache=True``) and warmed up
 before timing.
 
-With ``--quality`` it instead learns ``--seeds`` runs with :func:`learning.run.learn` (the
-paper's hyperparameters and budget unless changed) and compares, per cell, the exact game value
-(``verify.solvers.solve_game``, automaton in its initial state) with the certified value of the
-learned greedy controller (``verify.evaluation.evaluate_controller``): the gap per cell at the
-end, and the smallest learning-curve budget (checkpoint) at which the certified value at the
-case study's initial cell is within 0.01 of the game value. ``--json-out`` saves the numbers.
+The counterfactual kernel (``counterfactual=True``: every sample replayed from every automaton
+state) is timed in the same repeats, interleaved, and its rate printed as a fraction of the plain
+kernel's.
+
+With ``--quality`` it instead learns ``--seeds`` runs with :func:`learning.run.learn` and
+``--preset`` (``certified`` by default; ``paper``: the model's hyperparameters) and compares, per
+cell, the exact game value (``verify.solvers.solve_game``, automaton in its initial state) with
+the certified value (``verify.evaluation.evaluate_controller``) of each extracted controller
+(greedy, snapshot, lex, progress; see ``learning.run.extract_controller``): per seed the value at
+the initial cell, its gap, the mean gap over all cells, the wall time and the steps; then the
+medians. ``--json-out`` saves the numbers.
 
 Usage::
 
     python benchmarks/learner.py                 # surveillance, 5 repeats
     python benchmarks/learner.py --full          # and the full paper budget
     python benchmarks/learner.py --case sequence --start-episode 100000
-    python benchmarks/learner.py --quality --case sequence --seeds 5 --checkpoints 8
-    python benchmarks/learner.py --quality --case sequence --prune-marks \
-        --anneal-from 0.999,0.99,0.9 --discounts 0.9999,0.999,0.99
+    python benchmarks/learner.py --quality --case sequence --preset certified --seeds 5
+    python benchmarks/learner.py --quality --case sequence --ids reference --preset certified --seeds 5
+    python benchmarks/learner.py --quality --case examples/warehouse.toml --preset certified --seeds 5
 """
 
 from __future__ import annotations
@@ -35,15 +40,17 @@ import statistics
 import time
 
 
-def _problem(case: str):
+def _problem(case: str, ids: str = "paper"):
     from secplan.verify.problem.problem import load_problem
 
-    return load_problem(case)
+    return load_problem(case, ids=ids)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--case", default="surveillance")
+    ap.add_argument("--case", default="surveillance", help="a case study or a grid spec (.toml)")
+    ap.add_argument("--ids", choices=["paper", "reference"], default="paper")
+    ap.add_argument("--preset", choices=["paper", "certified"], default="certified", help="--quality: the preset")
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--ref-episodes", type=int, default=4, help="reference-loop episodes per repeat")
     ap.add_argument("--fast-episodes", type=int, default=4096, help="kernel episodes per repeat")
@@ -55,13 +62,14 @@ def main(argv: list[str] | None = None) -> int:
                     help="kernel worker threads for the timings (Hogwild!, see learning.kernel)")
     ap.add_argument("--quality", action="store_true", help="learning quality against the exact game values")
     ap.add_argument("--seeds", type=int, default=5)
-    ap.add_argument("--checkpoints", type=int, default=8)
-    ap.add_argument("--episodes", type=int, default=None, help="--quality: episodes (default: the paper's)")
+    ap.add_argument("--checkpoints", type=int, default=1, help="--quality: learning-curve points per seed")
+    ap.add_argument("--episodes", type=int, default=None, help="--quality: episodes (default: the preset's)")
     ap.add_argument("--discounts", default=None, metavar="G,GB,GC", help="--quality: final discounts")
     ap.add_argument("--anneal-from", default=None, metavar="G,GB,GC", help="--quality: discount annealing start")
     ap.add_argument("--anneal-episodes", type=int, default=None, help="--quality: default half the episodes")
     ap.add_argument("--prune-marks", action="store_true")
-    ap.add_argument("--counterfactual", action="store_true", help="counterfactual automaton updates")
+    ap.add_argument("--counterfactual", action="store_true",
+                    help="counterfactual automaton updates (timings: the counterfactual kernel is always timed too)")
     ap.add_argument("--json-out", default=None, metavar="FILE")
     args = ap.parse_args(argv)
     if args.quality:
@@ -71,11 +79,12 @@ def main(argv: list[str] | None = None) -> int:
 
     from secplan.learning import MinimaxQConfig, ProductEnvironment, new_values, run_fast, run_reference, stream_state
 
-    prob = _problem(args.case)
+    prob = _problem(args.case, args.ids)
     P = prob.product
     env = ProductEnvironment.build(P.game, P.dra)
     cfg = MinimaxQConfig.from_hyperparameters(prob.model.hyper, skip_attacker=args.skip_attacker,
                                               counterfactual=args.counterfactual)
+    cf_cfg = cfg.replace(counterfactual=True)
     print(f"case {args.case}: game states {P.game.num_states}, game choices {P.game.num_choices}, "
           f"automaton states {P.dra.num_states}, product states {P.num_states}")
     for case in ("surveillance", "sequence"):
@@ -88,6 +97,7 @@ def main(argv: list[str] | None = None) -> int:
     state = stream_state(np.random.SeedSequence(0))
     fstate = state if args.threads == 1 else [stream_state(c) for c in np.random.SeedSequence(0).spawn(args.threads)]
     run_fast(env, cfg, new_values(env, cfg), fstate, k0, k0 + 1)  # warm-up (loads the cached compilation)
+    run_fast(env, cf_cfg, new_values(env, cf_cfg), fstate, k0, k0 + 1)
 
     def timed(fn, n):
         v = new_values(env, cfg)
@@ -96,6 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         return n * T / (time.perf_counter() - t), n * T / max(time.process_time() - c, 1e-9)
 
     ref, fast, ratio, ref_cpu, fast_cpu, ratio_cpu = [], [], [], [], [], []
+    cf, cf_cpu, cf_ratio, cf_ratio_cpu = [], [], [], []
+    cf_episodes = max(1, args.fast_episodes // 4)
     for _ in range(args.repeats):
         r, rc = timed(lambda v: run_reference(env, cfg, v, state, k0, k0 + args.ref_episodes), args.ref_episodes)
         f, fc = timed(lambda v: run_fast(env, cfg, v, fstate, k0, k0 + args.fast_episodes), args.fast_episodes)
@@ -105,6 +117,11 @@ def main(argv: list[str] | None = None) -> int:
         ref_cpu.append(rc)
         fast_cpu.append(fc)
         ratio_cpu.append(fc / rc)
+        g, gc = timed(lambda v: run_fast(env, cf_cfg, v, fstate, k0, k0 + cf_episodes), cf_episodes)
+        cf.append(g)
+        cf_cpu.append(gc)
+        cf_ratio.append(g / f)
+        cf_ratio_cpu.append(gc / fc)
     med = statistics.median
     print(f"reference loop: median {med(ref):,.0f} steps/s wall, {med(ref_cpu):,.0f} steps per CPU second "
           f"over {args.repeats} repeats (wall min {min(ref):,.0f}, max {max(ref):,.0f}; {args.ref_episodes} x {T} steps each)")
@@ -113,6 +130,10 @@ def main(argv: list[str] | None = None) -> int:
           f"{args.threads} thread{'s' if args.threads > 1 else ''})")
     print(f"ratio kernel/reference: median {med(ratio):,.0f} wall (min {min(ratio):,.0f}, max {max(ratio):,.0f}), "
           f"{med(ratio_cpu):,.0f} CPU")
+    print(f"counterfactual kernel: median {med(cf):,.0f} steps/s wall, {med(cf_cpu):,.0f} steps per CPU second "
+          f"(wall min {min(cf):,.0f}, max {max(cf):,.0f}; {cf_episodes} x {T} steps each, interleaved with the above)")
+    print(f"ratio counterfactual/plain kernel: median 1/{1 / med(cf_ratio):.1f} wall, 1/{1 / med(cf_ratio_cpu):.1f} CPU "
+          f"(per repeat, min 1/{1 / min(cf_ratio):.1f}, max 1/{1 / max(cf_ratio):.1f} wall)")
     if args.full:
         v = new_values(env, cfg)
         t, c = time.perf_counter(), time.process_time()
@@ -136,68 +157,77 @@ def quality(args: argparse.Namespace) -> int:
     def triple(text):
         return None if text is None else Discounts(*[float(x) for x in text.split(",")])
 
-    prob = _problem(args.case)
+    prob = _problem(args.case, args.ids)
     P, model = prob.product, prob.model
     lay = model.grid.layout
-    changes = {"skip_attacker": args.skip_attacker, "prune_marks": args.prune_marks,
-               "counterfactual": args.counterfactual}
+    changes = {}
+    for name in ("skip_attacker", "prune_marks", "counterfactual"):
+        if getattr(args, name):
+            changes[name] = True
     if args.episodes is not None:
         changes["episodes"] = args.episodes
     if args.discounts is not None:
         changes["final"] = triple(args.discounts)
-    cfg = MinimaxQConfig.from_hyperparameters(model.hyper, **changes)
     if args.anneal_from is not None:
-        cfg = cfg.replace(anneal_from=triple(args.anneal_from), anneal_episodes=args.anneal_episodes or cfg.episodes // 2)
+        changes["anneal_from"] = triple(args.anneal_from)
+        if args.anneal_episodes is not None:
+            changes["anneal_episodes"] = args.anneal_episodes
+    if args.preset == "paper":
+        cfg = MinimaxQConfig.from_hyperparameters(model.hyper, preset_name="paper", **changes)
+        if args.anneal_from is not None and args.anneal_episodes is None:
+            cfg = cfg.replace(anneal_episodes=cfg.episodes // 2)
+    else:
+        cfg = MinimaxQConfig.preset(args.preset, **changes)
+    extractions = ("greedy", "snapshot", "lex", "progress") if cfg.snapshots else ("greedy", "progress")
     t = time.perf_counter()
     sol = solve_game(P)
     q0 = P.dra.initial
-    cells = lay.cell_state  # rows x columns of controller states
-    exact = np.asarray(sol.values)[P.index.table[cells, q0]]
+    cells = lay.cell_state  # rows x columns of controller states (-1: obstacle)
+    ok = cells >= 0
+    exact_all = np.asarray(sol.values)[P.index.table[:, q0]]  # per game state
+    exact = exact_all[cells[ok]]
     s0 = int(model.game.initial[0])
     r0, c0 = (int(x) for x in lay.state_cell[s0])
-    e0 = float(exact[r0, c0])
-    print(f"case {args.case}: exact game value at the initial cell {(r0, c0)}: {e0:.6f} "
-          f"(solver status {sol.status}, {time.perf_counter() - t:.1f} s); cell values min {exact.min():.4f} max {exact.max():.4f}")
-    print(f"config: {json.dumps(cfg.to_dict())}")
+    e0 = float(exact_all[s0])
+    print(f"case {args.case} (ids {args.ids}): exact game value at the initial cell {(r0, c0)}: {e0:.6f} "
+          f"(solver status {sol.status}, {time.perf_counter() - t:.1f} s); cell values min {exact.min():.4f} "
+          f"max {exact.max():.4f} mean {exact.mean():.4f}")
+    print(f"preset {args.preset}: {json.dumps(cfg.resolved())}")
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.seeds):
             t = time.perf_counter()
             res = learn(P, f"{tmp}/{seed}", cfg, seed=seed, checkpoints=args.checkpoints,
-                        model=model.name, formula=prob.objective.text, cell_state=cells)
-            cert = res.curve["certified"]  # (K, S)
-            final = cert[-1][cells]
-            gap = exact - final
-            within = [int(k) for k, row in zip(res.curve["episodes"], cert) if abs(e0 - row[s0]) <= 0.01]
-            run = {
-                "seed": seed,
-                "certified_at_initial": float(final[r0, c0]),
-                "estimate_at_initial": float(res.curve["estimate"][-1][s0]),
-                "gap_at_initial": float(gap[r0, c0]),
-                "max_gap": float(gap.max()),
-                "mean_gap": float(gap.mean()),
-                "min_gap": float(gap.min()),
-                "curve_episodes": res.curve["episodes"].tolist(),
-                "curve_certified_at_initial": cert[:, s0].tolist(),
-                "first_budget_within_0.01": within[0] if within else None,
-                "gap_per_cell": gap.tolist(),
-                "seconds_learning": res.seconds_learning,
-                "seconds_total": time.perf_counter() - t,
-            }
+                        model=model.name, formula=prob.objective.text, cell_state=cells, extractions=extractions)
+            wall = time.perf_counter() - t
+            run = {"seed": seed, "seconds_learning": res.seconds_learning, "seconds_wall": wall,
+                   "steps": int(res.episode) * cfg.steps, "extractions": {}}
+            parts = []
+            for name in extractions:
+                cert = res.certified[name]
+                gap = exact - cert[cells[ok]]
+                run["extractions"][name] = {
+                    "certified_at_initial": float(cert[s0]), "gap_at_initial": float(e0 - cert[s0]),
+                    "mean_gap": float(gap.mean()), "max_gap": float(gap.max()), "gap_per_cell": gap.tolist(),
+                }
+                parts.append(f"{name} {cert[s0]:.4f} (gap {e0 - cert[s0]:.4f}, mean gap {gap.mean():.4f})")
+            run["curve_certified_at_initial"] = res.curve["certified"][:, s0].tolist()
             runs.append(run)
-            print(f"seed {seed}: certified at initial {run['certified_at_initial']:.6f} (Q estimate "
-                  f"{run['estimate_at_initial']:.6f}), gap at initial {run['gap_at_initial']:.6f}, gap per cell max "
-                  f"{run['max_gap']:.6f} mean {run['mean_gap']:.6f}; within 0.01 at initial from episode "
-                  f"{run['first_budget_within_0.01']}; curve {[round(x, 4) for x in run['curve_certified_at_initial']]}; "
-                  f"learning {run['seconds_learning']:.1f} s, total {run['seconds_total']:.1f} s", flush=True)
+            print(f"seed {seed}: certified at {(r0, c0)}: " + ", ".join(parts)
+                  + f"; wall {wall:.1f} s (learning {res.seconds_learning:.1f} s), {run['steps']:,} steps", flush=True)
     med = statistics.median
-    print(f"over {len(runs)} seeds: median certified at initial {med([r['certified_at_initial'] for r in runs]):.6f}, "
-          f"median max gap per cell {med([r['max_gap'] for r in runs]):.6f}, median mean gap {med([r['mean_gap'] for r in runs]):.6f}; "
-          f"seeds within 0.01 at the end: {sum(abs(r['gap_at_initial']) <= 0.01 for r in runs)}")
+    for name in extractions:
+        g = [r["extractions"][name]["gap_at_initial"] for r in runs]
+        m = [r["extractions"][name]["mean_gap"] for r in runs]
+        print(f"{name:8s} over {len(runs)} seeds: gap at {(r0, c0)} median {med(g):.4f} max {max(g):.4f}; "
+              f"mean gap over cells median {med(m):.4f} max {max(m):.4f}; seeds within 0.01: "
+              f"{sum(x <= 0.01 for x in g)}, within 0.03: {sum(x <= 0.03 for x in g)}")
+    print(f"wall per seed: median {med([r['seconds_wall'] for r in runs]):.1f} s, max "
+          f"{max(r['seconds_wall'] for r in runs):.1f} s")
     if args.json_out:
         with open(args.json_out, "w") as fh:
-            json.dump({"case": args.case, "exact_at_initial": e0, "exact_cells": exact.tolist(),
-                       "config": cfg.to_dict(), "runs": runs}, fh, indent=1)
+            json.dump({"case": args.case, "ids": args.ids, "preset": args.preset, "exact_at_initial": e0,
+                       "exact_cells": exact.tolist(), "config": cfg.resolved(), "runs": runs}, fh, indent=1)
     return 0
 
 
