@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 
 from secplan.learning.config import MinimaxQConfig
 from secplan.learning.environment import ProductEnvironment
-from secplan.learning.minimax_q import _check_env
+from secplan.learning.minimax_q import check_table
 
 __all__ = ["run_fast", "splitmix_next", "splitmix_stream"]
 
@@ -547,7 +547,7 @@ def run_fast(
         cache[key] = _Arrays(env, config)
     arr = cache[key]
     stop = config.episodes if stop_episode is None else stop_episode
-    _check_env(env, config, values)
+    check_table(env, config, values)
     if not values.flags.c_contiguous:
         raise ValueError("values must be C-contiguous (it is updated in place)")
     if seen is None:

@@ -75,7 +75,7 @@ from secplan.learning.config import MinimaxQConfig
 from secplan.learning.environment import ProductEnvironment
 from secplan.learning.random_stream import SplitMix64
 
-__all__ = ["new_values", "run_reference"]
+__all__ = ["new_values", "run_reference", "check_table"]
 
 
 def new_values(env: ProductEnvironment, config: MinimaxQConfig) -> NDArray[np.float64]:
@@ -95,7 +95,7 @@ def new_values(env: ProductEnvironment, config: MinimaxQConfig) -> NDArray[np.fl
     return np.zeros((P, env.num_aut_states, env.game.num_choices), dtype=np.float64)
 
 
-def _check_env(env: ProductEnvironment, config: MinimaxQConfig, values: NDArray[np.float64]) -> None:
+def check_table(env: ProductEnvironment, config: MinimaxQConfig, values: NDArray[np.float64]) -> None:
     """The table and the environment must fit the configuration."""
     shape = (env.num_pairs, env.num_aut_states, env.game.num_choices)
     if values.shape != shape or values.dtype != np.float64:
@@ -157,7 +157,7 @@ def run_reference(
     True
     """
     # -- setup: the game's arrays as plain lookups (the loop below reads only these) ----------
-    _check_env(env, config, values)
+    check_table(env, config, values)
     game = env.game
     owner, row_start, successor, letter = game.owner, game.row_start, game.successor, game.letter
     aut_next, entry_class = env.aut_next, env.entry_class

@@ -7,7 +7,7 @@ import pytest
 
 from secplan.learning.checkpoint import CheckpointError, load_checkpoint
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import ProductEnvironment
+from secplan.learning.environment import Discounts, ProductEnvironment
 from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values
 from secplan.learning.random_stream import stream_state
@@ -109,3 +109,31 @@ def test_checkpoint_marks():
     assert checkpoint_marks(2**19, 8).tolist() == [2**16 * k for k in range(1, 9)]
     with pytest.raises(ValueError):
         checkpoint_marks(10, 0)
+
+
+def test_snapshots_and_the_sampled_graph_survive_resume(tmp_path):
+    _, P = _problem()
+    cfg = MinimaxQConfig.preset("certified", episodes=40, steps=64, final=Discounts(0.9999, 0.99, 0.9),
+                                anneal_from=Discounts(0.99, 0.99, 0.9), snapshots=(1e-3, 1e-6), extract="lex")
+    at = cfg.snapshot_episodes()
+    assert 0 < at[0] < 40 and at[1] == 40  # the second is never reached: the end of the run
+    full = learn(P, tmp_path / "a", cfg, seed=2, checkpoints=4, extractions=("snapshot", "progress"))
+    # the first snapshot is the table of an uninterrupted kernel run stopped at its episode
+    env = ProductEnvironment.build(P.game, P.dra)
+    v = new_values(env, cfg)
+    run_fast(env, cfg, v, stream_state(np.random.SeedSequence(2)), 0, at[0])
+    assert np.array_equal(full.snapshots[0], v) and np.array_equal(full.snapshots[1], full.values)
+    with np.load(tmp_path / "a" / "snapshots.npz") as z:
+        assert z["snapshot_episodes"].tolist() == at and np.array_equal(z["snapshots"], full.snapshots)
+    assert set(full.certified) == {"lex", "greedy", "snapshot", "progress"}
+    assert full.seen.sum() > 20
+    # stopped before the first snapshot and resumed: the same snapshots, graph, table, strategies
+    part = learn(P, tmp_path / "b", cfg, seed=2, checkpoints=4, until=1)
+    assert part.episode < at[0] and "snapshots" in load_checkpoint(tmp_path / "b", P).extras
+    rest = learn(P, tmp_path / "b", cfg, seed=2, checkpoints=4, resume=True, extractions=("snapshot", "progress"))
+    assert np.array_equal(rest.snapshots, full.snapshots) and np.array_equal(rest.seen, full.seen)
+    assert np.array_equal(rest.values, full.values)
+    for name in full.controllers:
+        assert np.array_equal(rest.controllers[name], full.controllers[name]), name
+    assert np.array_equal(load_strategy(tmp_path / "b", P).controller, full.controllers["lex"])
+    assert np.array_equal(load_strategy(tmp_path / "b" / "greedy", P).controller, full.controllers["greedy"])
