@@ -44,6 +44,7 @@ from __future__ import annotations
 import heapq
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
@@ -115,27 +116,19 @@ def progress_controller(
     target = valid & ((marks & inf_bit(pair)) != 0) & ((marks & fin_bit(pair)) == 0) if product.dra.num_pairs else np.zeros_like(valid)
 
     # -- live: states from which some target entry can be reached at all (backward search) ------
-    live = np.zeros(N, dtype=bool)
-    pred_order = np.argsort(succ, kind="stable")
-    pred_start = np.searchsorted(succ[pred_order], np.arange(N + 1))
-    stack = list(np.unique(cs[ec[target]]))
-    live[stack] = True
-    while stack:
-        m = stack.pop()
-        for e in pred_order[pred_start[m]:pred_start[m + 1]]:
-            if valid[e]:
-                n = int(cs[ec[e]])
-                if not live[n]:
-                    live[n] = True
-                    stack.append(n)
+    pred_order = np.argsort(succ, kind="stable").astype(np.int64)
+    pred_start = np.searchsorted(succ[pred_order], np.arange(N + 1)).astype(np.int64)
+    live = _live(cs, ec, valid, target, pred_order, pred_start, N)
     # a row is relevant if one of its valid entries is a target or leads to a live state
     ent_ok = valid & (target | live[succ])
     relevant = np.zeros(product.num_choices, dtype=bool)
     np.logical_or.at(relevant, ec[ent_ok], True)
 
     controller = np.full(N, -1, dtype=np.int64)
+    owner8 = owner.astype(np.int64)
+    target_rows = np.unique(ec[target]).astype(np.int64)
     for strict in (True, False):
-        controller = _attract(owner, rs, es, cs, ec, succ, qv, valid, target, relevant, pred_order,
+        controller = _attract(owner8, rs, cs, ec, qv.astype(np.float64), valid, target_rows, relevant, pred_order,
                               pred_start, controller, strict)
     # -- fallback: greedy wherever no progress can be forced --------------------------------------
     greedy = greedy_strategies(product, values, pair)[0]
@@ -143,56 +136,102 @@ def progress_controller(
     return np.where(ctl & (controller < 0), greedy, controller).astype(np.int64)
 
 
-def _attract(owner, rs, es, cs, ec, succ, qv, valid, target, relevant, pred_order, pred_start, controller, strict):
-    """One value-ordered attractor pass; ``controller`` (kept where already set) is extended."""
+@njit(cache=True)
+def _live(cs, ec, valid, target, pred_order, pred_start, N):  # pragma: no cover - compiled
+    # states with a path of valid entries to a target entry
+    live = np.zeros(N, dtype=np.bool_)
+    stack = np.empty(N, dtype=np.int64)
+    top = 0
+    for e in range(target.shape[0]):
+        if target[e]:
+            n = cs[ec[e]]
+            if not live[n]:
+                live[n] = True
+                stack[top] = n
+                top += 1
+    while top > 0:
+        top -= 1
+        m = stack[top]
+        for i in range(pred_start[m], pred_start[m + 1]):
+            e = pred_order[i]
+            if valid[e]:
+                n = cs[ec[e]]
+                if not live[n]:
+                    live[n] = True
+                    stack[top] = n
+                    top += 1
+    return live
+
+
+@njit(cache=True)
+def _attract(owner, rs, cs, ec, qv, valid, target_rows, relevant, pred_order, pred_start, controller, strict):
+    # pragma: no cover - compiled
+    # one value-ordered attractor pass; controller (kept where already set) is extended
     N = owner.shape[0]
-    done = np.zeros(N, dtype=bool)
-    hit = np.zeros(rs[-1], dtype=bool)
+    R = rs[N]
+    done = np.zeros(N, dtype=np.bool_)
+    hit = np.zeros(R, dtype=np.bool_)
     remaining = np.zeros(N, dtype=np.int64)  # attacker: relevant rows not yet hitting
-    np.add.at(remaining, cs[relevant], 1)
-    heap: list[tuple[float, int]] = []
-    queue: list[int] = []  # states that just became done
-
-    def row_hits(r: int) -> None:
-        if hit[r]:
-            return
-        hit[r] = True
-        n = int(cs[r])
-        if done[n]:
-            return
-        o = owner[n]
-        if o == Owner.CONTROLLER:
-            heapq.heappush(heap, (-float(qv[r]), r))
-        elif o == Owner.NATURE:
+    for r in range(R):
+        if relevant[r]:
+            remaining[cs[r]] += 1
+    heap = [(0.0, np.int64(0))]  # (-value, row): a max-heap on the learned value
+    heap.pop()
+    queue = np.empty(N, dtype=np.int64)  # states that just became done
+    top = 0
+    out = controller.copy()
+    for n in range(N):
+        if out[n] >= 0:
             done[n] = True
-            queue.append(n)
-        elif relevant[r]:
-            remaining[n] -= 1
-            if remaining[n] == 0 or not strict:
-                done[n] = True
-                queue.append(n)
-
-    def settle(n: int, r: int) -> None:
-        done[n] = True
-        controller[n] = r - rs[n]
-        queue.append(n)
-
-    # controller states assigned by an earlier pass count as done, with their choice
-    for n in np.flatnonzero(controller >= 0):
-        done[n] = True
-        queue.append(int(n))
-    for r in np.unique(ec[target]):
-        row_hits(int(r))
+            queue[top] = n
+            top += 1
+    pending = np.empty(pred_order.shape[0] + target_rows.shape[0], dtype=np.int64)  # rows that now hit
+    np_ = 0
+    for k in range(target_rows.shape[0]):
+        pending[np_] = target_rows[k]
+        np_ += 1
     while True:
-        while queue:
-            m = queue.pop()
-            for e in pred_order[pred_start[m]:pred_start[m + 1]]:
-                if valid[e]:
-                    row_hits(int(ec[e]))
-        if not heap:
+        while np_ > 0 or top > 0:
+            while np_ > 0:
+                np_ -= 1
+                r = pending[np_]
+                if hit[r]:
+                    continue
+                hit[r] = True
+                n = cs[r]
+                if done[n]:
+                    continue
+                o = owner[n]
+                if o == 0:  # controller: waits for its turn by value
+                    heapq.heappush(heap, (-qv[r], r))
+                elif o == 2:  # nature: some entry makes progress
+                    done[n] = True
+                    queue[top] = n
+                    top += 1
+                elif relevant[r]:  # attacker: every relevant choice (strict) or one
+                    remaining[n] -= 1
+                    if remaining[n] == 0 or not strict:
+                        done[n] = True
+                        queue[top] = n
+                        top += 1
+            if top > 0:
+                top -= 1
+                m = queue[top]
+                for i in range(pred_start[m], pred_start[m + 1]):
+                    e = pred_order[i]
+                    if valid[e]:
+                        r = ec[e]
+                        if not hit[r]:
+                            pending[np_] = r
+                            np_ += 1
+        if len(heap) == 0:
             break
-        _, r = heapq.heappop(heap)
-        n = int(cs[r])
+        item = heapq.heappop(heap)
+        r = item[1]
+        n = cs[r]
         if not done[n]:
-            settle(n, r)
-    return controller
+            done[n] = True
+            out[n] = r - rs[n]
+            queue[top] = n
+            top += 1
+    return out
