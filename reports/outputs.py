@@ -17,7 +17,7 @@ from pathlib import Path
 __all__ = ["LEARN_RUN_FILES", "REPORT_FILES", "prepare_output_dir"]
 
 LEARN_RUN_FILES: tuple[str, ...] = ("strategy.npz", "manifest.json", "checkpoint.npz", "checkpoint.json",
-                                    "curve.npz", "curve.json")
+                                    "curve.npz", "curve.json", "snapshots.npz", "greedy")
 """What ``secplan learn`` writes into its ``--out`` folder."""
 
 REPORT_FILES: tuple[str, ...] = ("index.html", "index.md", "results.csv", "manifest.json", "figures", "runs")
