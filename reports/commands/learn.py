@@ -119,6 +119,9 @@ def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[st
     if stored is not None:
         return MinimaxQConfig.from_dict(stored).replace(**changes)
     preset = args.preset
+    if preset == "paper" and args.anneal_episodes is not None and start is None:
+        raise ValueError("--anneal-episodes: the paper preset does not anneal; give --anneal-from G,GB,GC "
+                         "(the discounts annealing starts from)")
     if preset == "paper":
         # exactly the configuration before presets: the model's hyperparameters
         cfg = MinimaxQConfig.from_hyperparameters(model_hyper, preset_name="paper")

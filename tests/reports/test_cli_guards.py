@@ -23,20 +23,21 @@ def test_anneal_from_with_anneal_episodes_learns(tmp_path, capsys):
     """Item 1: the documented option always failed (the config was validated before the annealing
     length was filled in)."""
     out = tmp_path / "run"
-    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--anneal-from", "0.9,0.9,0.5",
+    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--preset", "paper", "--anneal-from", "0.9,0.9,0.5",
                         "--anneal-episodes", "2", "--out", str(out))
     assert code == 0, err
     cfg = json.loads((out / "checkpoint.json").read_text())["config"]
     assert cfg["anneal_episodes"] == 2 and cfg["anneal_from"]["gamma"] == 0.9
-    # without --anneal-episodes: half the episodes
-    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--anneal-from", "0.9,0.9,0.5",
+    # the paper preset without --anneal-episodes: half the episodes
+    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--preset", "paper", "--anneal-from", "0.9,0.9,0.5",
                         "--out", str(tmp_path / "half"))
     assert code == 0, err
     assert json.loads((tmp_path / "half" / "checkpoint.json").read_text())["config"]["anneal_episodes"] == 2
 
 
 def test_anneal_episodes_alone_names_the_missing_option(tmp_path, capsys):
-    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--anneal-episodes", "2", "--out", str(tmp_path / "r"))
+    code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--preset", "paper", "--anneal-episodes", "2",
+                        "--out", str(tmp_path / "r"))
     assert code == 2 and "--anneal-episodes" in err and "--anneal-from" in err
 
 
@@ -114,5 +115,7 @@ def test_outputs_get_the_umask_permissions(tmp_path, capsys):
         assert _learn(capsys, tmp_path / "run")[0] == 0
     finally:
         os.umask(old)
-    for f in (tmp_path / "run").iterdir():
-        assert stat.S_IMODE(f.stat().st_mode) == 0o644, f.name
+    written = sorted((tmp_path / "run").rglob("*"))
+    assert any(f.is_dir() for f in written) and sum(f.is_file() for f in written) >= 6
+    for f in written:
+        assert stat.S_IMODE(f.stat().st_mode) == (0o755 if f.is_dir() else 0o644), f.name
