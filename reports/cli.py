@@ -73,10 +73,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replay every sample from every automaton state (not in the paper; fewer episodes needed)")
     p.add_argument("--out", metavar="DIR", required=True)
 
-    p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")
+    p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy or policy")
     _add_model(p)
     p.add_argument("--formula", metavar="LTL", default=None)
-    p.add_argument("--strategy", metavar="DIR", required=True)
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--strategy", metavar="DIR", default=None, help="a strategy directory (secplan learn, solve)")
+    g.add_argument("--policy", metavar="MODULE:CALLABLE", default=None,
+                   help="a Python callable from an observation to an action or a probability vector "
+                        "(MODULE is an importable module or a path to a .py file)")
     p.add_argument("--json", action="store_true")
 
     p = sub.add_parser("reproduce", help="the paper's case study end to end: solve, learn, evaluate, report")

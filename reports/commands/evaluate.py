@@ -1,5 +1,5 @@
-"""``secplan evaluate MODEL --strategy DIR [--json]``: the certified worst-case value of a
-controller strategy (DESIGN §7, §9).
+"""``secplan evaluate MODEL (--strategy DIR | --policy MODULE:CALLABLE) [--json]``: the certified
+worst-case value of a controller strategy or of any policy callable (DESIGN §7, §9).
 
 Loads the strategy directory (:mod:`verify.strategy_io`), checks that it was written for this
 model's product, and evaluates the controller exactly: ``lower`` is its guaranteed satisfaction
@@ -11,40 +11,52 @@ solver (:mod:`verify.solvers`) when it is available, else null. ``cell_values`` 
 is L from every cell with the automaton in its initial state.
 
 ``optimal`` is null when the solver is missing or did not certify the value at the initial state.
+
+With ``--policy MODULE:CALLABLE`` the controller is a Python callable from the controller's
+observation (``[row, column, q]`` on grids, ``[s, q]`` otherwise: the observation of the
+Gymnasium environment, :mod:`learning.envs`) to an action or a probability vector; it is asked
+once per controller state of the product (:func:`learning.envs.policy.evaluate_policy`) and
+evaluated exactly against the attacker's best response, randomised policies included. MODULE is
+an importable module (the current directory is on the path) or a ``.py`` file; CALLABLE may be
+dotted (``module:Class.method``). ``upper`` is then the best controller value against that best
+response, ``attacker`` is ``"best response"``; the JSON adds ``policy``, ``randomised`` and
+``queries``. A policy that raises or returns an illegal action is bad input (exit 2, the message
+names the observation).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
+import os
+import sys
 import time
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["run", "evaluate_problem", "game_value"]
+from secplan.verify.evaluation import certify
+from secplan.verify.problem.problem import cell_values, initial_product_state
+from secplan.verify.problem.strategy_io import load_strategy
+from secplan.verify.solvers import solve_game
+from secplan.learning.envs.policy import PolicyError, evaluate_policy
+from secplan.reports.commands._common import print_json, problem_from_args
+
+__all__ = ["run", "evaluate_problem", "evaluate_policy_problem", "load_policy", "game_value"]
 
 TOL = 1e-9
 
 
-def game_value(product: Any) -> Any | None:
-    """The exact game solution (:func:`verify.solvers.solve_game`), or ``None`` when no exact
-    solver is installed (the import is lazy)."""
-    try:
-        from secplan.verify import solvers
-    except ImportError:  # pragma: no cover
-        return None
-    solve = getattr(solvers, "solve_game", None)
-    if solve is None:  # pragma: no cover - solver not yet available
-        return None
-    return solve(product)
+def game_value(product: Any) -> Any:
+    """The exact game solution (:func:`verify.solvers.solve_game`)."""
+    return solve_game(product)
 
 
 def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True) -> dict[str, Any]:
     """The JSON object of ``evaluate --json`` for a loaded problem."""
-    from secplan.verify.problem.problem import cell_values, initial_product_state
-    from secplan.verify.evaluation import certify
-    from secplan.verify.problem.strategy_io import load_strategy
-
     t0 = time.perf_counter()
     P = problem.product
     sf = load_strategy(strategy_dir, P)
@@ -79,16 +91,111 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
     }
 
 
-def run(args: argparse.Namespace) -> int:
-    from secplan.reports.commands._common import print_json, problem_from_args
+def load_policy(spec: str) -> Callable[..., Any]:
+    """The callable ``MODULE:CALLABLE`` names (MODULE importable from the current directory or a
+    ``.py`` file; CALLABLE possibly dotted).
 
-    problem = problem_from_args(args)
-    out = evaluate_problem(problem, args.strategy)
+    Raises
+    ------
+    PolicyError
+        A malformed spec, a module that cannot be imported, a missing or non-callable attribute.
+
+    Examples
+    --------
+    >>> load_policy("math:floor")(2.5)
+    2
+    >>> try:
+    ...     load_policy("math")
+    ... except PolicyError as exc:
+    ...     print(exc)
+    --policy math: expected MODULE:CALLABLE
+    """
+    module_name, sep, attr = spec.rpartition(":")
+    if not sep or not module_name or not attr:
+        raise PolicyError(f"--policy {spec}: expected MODULE:CALLABLE")
+    try:
+        if module_name.endswith(".py") or os.sep in module_name or "/" in module_name:
+            path = Path(module_name)
+            if not path.is_file():
+                raise PolicyError(f"--policy {spec}: no such file {module_name}")
+            name = f"_secplan_policy_{path.stem}"
+            sp = importlib.util.spec_from_file_location(name, path)
+            module = importlib.util.module_from_spec(sp)
+            sys.modules[name] = module
+            sp.loader.exec_module(module)
+        else:
+            if os.getcwd() not in sys.path:
+                sys.path.insert(0, os.getcwd())
+            module = importlib.import_module(module_name)
+    except PolicyError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - any import failure is bad input
+        raise PolicyError(f"--policy {spec}: cannot import {module_name}: {type(exc).__name__}: {exc}") from exc
+    obj: Any = module
+    for part in attr.split("."):
+        if not hasattr(obj, part):
+            raise PolicyError(f"--policy {spec}: {module_name} has no attribute {attr!r}")
+        obj = getattr(obj, part)
+    if not callable(obj):
+        raise PolicyError(f"--policy {spec}: {attr} is not callable")
+    return obj
+
+
+def evaluate_policy_problem(problem: Any, policy: Callable[..., Any], name: str = "",
+                            with_optimal: bool = True) -> dict[str, Any]:
+    """The JSON object of ``evaluate --policy --json`` for a loaded problem and a policy."""
+    t0 = time.perf_counter()
+    P = problem.product
+    ev = evaluate_policy(problem, policy, tol=TOL)
+    n0 = initial_product_state(problem)
+    optimal = None
+    if with_optimal:
+        sol = game_value(P)
+        if sol is not None and bool(np.asarray(sol.certified)[n0]):
+            optimal = float(np.asarray(sol.values)[n0])
+    low, up = float(ev.values[n0]), float(ev.upper[n0])
+    return {
+        "model": problem.model.name,
+        "formula": problem.objective.text,
+        "policy": name,
+        "randomised": ev.randomised,
+        "queries": ev.queries,
+        "value": low,
+        "optimal": optimal,
+        "lower": low,
+        "upper": up,
+        "certified": bool(ev.certified[n0]),
+        "gap": abs(up - low),
+        "max_gap": float(np.max(np.abs(ev.upper - ev.values))) if ev.values.size else 0.0,
+        "certified_states": int(ev.certified.sum()),
+        "status": ev.lower_eval.status if ev.lower_eval.status != "optimal" else
+        ("certified" if bool(ev.certified.all()) else "gap"),
+        "attacker": "best response",
+        "cell_values": cell_values(problem, ev.values),
+        "game_states": P.game.num_states,
+        "product_states": P.num_states,
+        "automaton_states": P.dra.num_states,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    if getattr(args, "policy", None):
+        policy = load_policy(args.policy)  # before the model: a bad spec fails fast
+        problem = problem_from_args(args)
+        out = evaluate_policy_problem(problem, policy, args.policy)
+    else:
+        problem = problem_from_args(args)
+        out = evaluate_problem(problem, args.strategy)
     if args.json:
         print_json(out)
         return 0
     print(f"model: {out['model']}  ({out['product_states']} product states, {out['automaton_states']} automaton states)")
-    print(f"strategy: {out['strategy']}")
+    if "policy" in out:
+        kind = "randomised" if out["randomised"] else "deterministic"
+        print(f"policy: {out['policy']} ({kind}, queried at {out['queries']} controller states)")
+    else:
+        print(f"strategy: {out['strategy']}")
     print(f"worst-case value of the controller at the initial state: {out['value']:.6f} (exact)")
     who = "the file's attacker" if out["attacker"] == "file" else "the attacker's best response"
     print(f"best controller value against {who}: {out['upper']:.6f}")
