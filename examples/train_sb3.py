@@ -2,14 +2,15 @@
 
 Needs the ``rl`` extra (``pip install -e '.[rl]'``: stable-baselines3 and PyTorch, CPU is enough).
 
-Train (writes ``OUT/model.zip`` and ``OUT/training.json``)::
+Train (writes ``OUT/model.zip`` and ``OUT/training.json``; the defaults are the README's run on
+``examples/warehouse.toml``)::
 
-    python examples/train_sb3.py --model sequence --attacker optimal --timesteps 200000 --out runs/sb3
+    python examples/train_sb3.py --model examples/warehouse.toml --attacker optimal --timesteps 100000 --out runs/sb3
 
 Certify the trained network against the attacker's best response (exact, every cell)::
 
-    secplan evaluate sequence --policy examples/train_sb3.py:greedy --json     # argmax action
-    secplan evaluate sequence --policy examples/train_sb3.py:softmax --json    # the network's distribution
+    secplan evaluate examples/warehouse.toml --policy examples/train_sb3.py:greedy --json    # argmax action
+    secplan evaluate examples/warehouse.toml --policy examples/train_sb3.py:softmax --json   # its distribution
 
 ``greedy`` and ``softmax`` load ``runs/sb3/model.zip`` (or the file named by the environment
 variable ``SECPLAN_SB3_MODEL``) on first use. The agent is PPO with an MLP on the one-hot
@@ -43,13 +44,15 @@ def make_env(model: str, attacker: str, max_steps: int, start: str) -> gymnasium
     return gymnasium.make("secplan/Controller-v0", model=model, attacker=attacker, max_steps=max_steps, start=start)
 
 
-def train(model: str, attacker: str, timesteps: int, seed: int, out: Path, max_steps: int = 128,
-          start: str = "random") -> dict:
+def train(model: str, attacker: str, timesteps: int, seed: int, out: Path, max_steps: int = 64,
+          start: str = "random", gamma: float = 0.999) -> dict:
     """Train PPO on the environment and save it to ``out/model.zip``; returns the run record."""
+    import torch
     from stable_baselines3 import PPO
 
+    torch.set_num_threads(1)  # a small MLP: more threads only contend
     env = make_env(model, attacker, max_steps, start)
-    agent = PPO("MlpPolicy", env, seed=seed, gamma=0.99, n_steps=1024, batch_size=256, ent_coef=0.01,
+    agent = PPO("MlpPolicy", env, seed=seed, gamma=gamma, n_steps=1024, batch_size=256, ent_coef=0.01,
                 learning_rate=1e-3, verbose=0, device="cpu")
     t0 = time.perf_counter()
     agent.learn(total_timesteps=timesteps)
@@ -57,7 +60,7 @@ def train(model: str, attacker: str, timesteps: int, seed: int, out: Path, max_s
     out.mkdir(parents=True, exist_ok=True)
     agent.save(out / "model.zip")
     record = {"model": model, "attacker": attacker, "timesteps": timesteps, "seed": seed, "max_steps": max_steps,
-              "start": start, "algorithm": "PPO", "seconds": seconds}
+              "start": start, "gamma": gamma, "algorithm": "PPO", "seconds": seconds}
     (out / "training.json").write_text(json.dumps(record, indent=2) + "\n")
     return record
 
@@ -93,14 +96,15 @@ def softmax(obs: np.ndarray) -> np.ndarray:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--model", default="sequence", help="a case study, grid spec or PRISM-games file")
+    p.add_argument("--model", default="examples/warehouse.toml", help="a case study, grid spec or PRISM-games file")
     p.add_argument("--attacker", default="optimal", help="none, optimal or a strategy directory")
-    p.add_argument("--timesteps", type=int, default=200_000)
-    p.add_argument("--max-steps", type=int, default=128, help="rounds per episode")
+    p.add_argument("--timesteps", type=int, default=100_000)
+    p.add_argument("--max-steps", type=int, default=64, help="rounds per episode")
+    p.add_argument("--gamma", type=float, default=0.999, help="PPO's discount")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", type=Path, default=DEFAULT_MODEL.parent)
     args = p.parse_args(argv)
-    record = train(args.model, args.attacker, args.timesteps, args.seed, args.out, args.max_steps)
+    record = train(args.model, args.attacker, args.timesteps, args.seed, args.out, args.max_steps, gamma=args.gamma)
     print(json.dumps(record))
     return 0
 

@@ -14,6 +14,7 @@ from scipy.stats import chi2, chisquare
 from secplan.models.game import Owner
 from secplan.models.grid import ACTIONS, move_distribution
 from secplan.verify.problem.problem import load_problem
+from secplan.verify.problem.strategy_io import write_strategy
 from secplan.learning.environment import Discounts
 from secplan.learning.envs import ControllerEnv, ProductGameEnv, attacker_strategy, make_controller_env
 import secplan.reports.envs as registered
@@ -214,3 +215,19 @@ def test_render_needs_a_renderer(problems):
     env = registered.make_game_env("examples/robot_intruder.smg", formula='F "goal"', render_mode="rgb_array")
     env.reset(seed=0)
     assert env.render().shape[2] == 3
+
+
+def test_attacker_from_a_strategy_file(problems, tmp_path):
+    p = problems["surveillance"]
+    P = p.product
+    ctrl = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    att = np.where(P.owner == Owner.ATTACKER, 3, -1)
+    d = write_strategy(tmp_path / "s", P, ctrl, att, model="surveillance", formula=p.objective.text, source="test")
+    assert np.array_equal(attacker_strategy(p, d), att)
+    env = make_controller_env(p, d, max_steps=3)
+    env.reset(seed=0, options={"state": _start(p, (2, 3))})
+    obs, *_ = env.step(0)  # N, replayed as W by the file's attacker: (2,2) with probability 0.8
+    assert (int(obs[0]), int(obs[1])) in set(move_distribution(p.model.grid.world, (2, 3), "W"))
+    write_strategy(tmp_path / "c", P, ctrl, None, model="surveillance", formula=p.objective.text, source="test")
+    with pytest.raises(ValueError, match="has no attacker strategy"):
+        attacker_strategy(p, tmp_path / "c")

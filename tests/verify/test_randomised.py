@@ -12,6 +12,7 @@ from secplan.verify.evaluation import StrategyError, evaluate_controller
 from secplan.verify.problem.problem import load_problem
 from secplan.verify.randomised import evaluate_randomised_controller, mix_controller, validate_distribution
 from secplan.verify.solvers import solve_game
+from secplan.verify.storm import check_controller
 
 from tests.conftest import requires_stormpy
 from tests.verify.test_evaluation import all_strategies, chain_rabin, random_products
@@ -118,8 +119,6 @@ def test_randomised_controller_matches_storm_on_the_induced_mdp(tmp_path, noise)
     """Storm checks the ORIGINAL LTL formula on the MDP induced by a randomised controller (the
     optimal one, mixed with uniform noise) with its own automaton and MDP analysis; ours: the
     product's DRA and end components."""
-    from secplan.verify.storm import check_controller
-
     spec = tmp_path / "small.toml"
     spec.write_text(SPEC)
     problem = load_problem(spec)
@@ -142,8 +141,6 @@ def test_randomised_controller_matches_storm_on_the_induced_mdp(tmp_path, noise)
 
 @requires_stormpy
 def test_coin_policy_matches_storm_on_a_prism_game():
-    from secplan.verify.storm import check_controller
-
     problem = load_problem("examples/robot_intruder.smg", formula='F "goal"')
     P = problem.product
     pi = _dirichlet(P, np.random.default_rng(3))
