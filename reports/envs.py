@@ -70,12 +70,12 @@ def render_state(layout: ObservationLayout, n: int) -> NDArray[np.uint8]:
         world = layout.cells
         draw_grid(ax, layout.grid.world, title=f"automaton state {q}, {owner} to move", legend=False)
         r, c = world.cell_of(s)
-        ax.plot([c], [r], "o", color="#1f4e9c", markersize=12, zorder=5)
+        ax.plot([c], [r], "o", color="#1f4e9c", markersize=9, zorder=3)
         a = int(world.control_action[s])
         if a >= 0:
             acts = np.full(world.shape, -1, dtype=np.int64)
             acts[r, c] = a
-            draw_arrows(ax, acts)
+            draw_arrows(ax, acts, pivot="tail")
     else:
         ax.axis("off")
         ax.text(0.5, 0.5, f"{P.game.state_name(s)}\nautomaton state {q}\n{owner} to move",
