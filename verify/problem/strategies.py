@@ -23,14 +23,15 @@ from numpy.typing import ArrayLike, NDArray
 from secplan.models.game import Owner
 from secplan.verify.problem.product import Product
 
-__all__ = ["StrategyError", "validate_strategy", "allowed_choices", "lift_game_strategy"]
+__all__ = ["StrategyError", "describe_state", "validate_strategy", "allowed_choices", "lift_game_strategy"]
 
 
 class StrategyError(ValueError):
     """A strategy array does not fit the product (length, range, owner)."""
 
 
-def _where(product: Product, n: int) -> str:
+def describe_state(product: Product, n: int) -> str:
+    """``product state n (game state s: NAME, automaton state q)``, for error messages."""
     s, q = product.index.decode(n)
     return f"product state {n} (game state {s}: {product.game.state_name(s)}, automaton state {q})"
 
@@ -63,14 +64,14 @@ def validate_strategy(product: Product, strategy: ArrayLike, player: Owner | int
     if bad.any():
         n = int(np.flatnonzero(bad)[0])
         raise StrategyError(
-            f"{who} strategy at {_where(product, n)}: choice {int(arr[n])} is out of range 0..{int(k[n]) - 1}"
+            f"{who} strategy at {describe_state(product, n)}: choice {int(arr[n])} is out of range 0..{int(k[n]) - 1}"
         )
     other = ~mine & (arr != -1)
     if other.any():
         n = int(np.flatnonzero(other)[0])
         owner = Owner(int(product.owner[n])).name.lower()
         raise StrategyError(
-            f"{who} strategy at {_where(product, n)}: the state is owned by the {owner}, so the entry must be -1, "
+            f"{who} strategy at {describe_state(product, n)}: the state is owned by the {owner}, so the entry must be -1, "
             f"not {int(arr[n])}"
         )
     return arr
