@@ -99,3 +99,11 @@ def test_surveillance_attacker_strategy_holds_every_controller_to_zero_in_storm(
     st = check_attacker(problem.product, sol.attacker, problem.objective.text)
     assert st.checked.sum() >= 63
     assert np.max(st.values[st.checked]) <= 1e-9
+
+
+def test_truncated_automaton_exits_2_naming_the_line(tiny, tmp_path):
+    hoa = tmp_path / "cut.hoa"
+    hoa.write_text('HOA: v1\nStates: 1\nStart: 0\nAP: 1 "g"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[0] 0 {0}\n')
+    r = _cli("solve", str(tiny), "--automaton", str(hoa))
+    assert r.returncode == 2, r.stderr
+    assert "HOA line 8: unexpected end of input" in r.stderr and "Traceback" not in r.stderr

@@ -106,3 +106,16 @@ def test_spot_automata_import_and_export_equivalently(formula, acc):
     back = spot.automaton(to_hoa(dra))
     assert spot.is_deterministic(back) and spot.is_complete(back)
     assert spot.are_equivalent(back, spot.formula(formula))
+
+
+_FULL = 'HOA: v1\nStates: 1\nStart: 0\nAP: 1 "p"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[0] 0 {0}\n[!0] 0\n--END--\n'
+
+
+@pytest.mark.parametrize("cut", range(1, _FULL.count("\n")))
+def test_truncated_text_is_a_hoa_error_naming_the_line(cut):
+    """Every prefix that stops at a line end (the text cut off, e.g. a partial download) is
+    rejected as malformed, with the line where the input ends, never with an AssertionError."""
+    lines = _FULL.splitlines(keepends=True)
+    text = "".join(lines[:cut])
+    with pytest.raises(HoaError, match=rf"HOA line {cut}: unexpected end of input"):
+        from_hoa(text)

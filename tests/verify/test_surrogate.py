@@ -92,9 +92,12 @@ def test_value_iteration_option_agrees():
     P = round_game(np.random.default_rng(3), 4)
     a = solve_surrogate(P, 0.99, 0.95, 0.9)
     b = solve_surrogate(P, 0.99, 0.95, 0.9, method="value", tol=1e-13)
-    assert b.status == "optimal"
+    assert a.status == b.status == "optimal"
     assert np.max(np.abs(a.values - b.values)) <= 1e-9
-    assert np.array_equal(a.controller, b.controller) or np.max(np.abs(a.values - b.values)) <= 1e-9
+    # the greedy strategies of value iteration are optimal for policy iteration's Q (they may
+    # break ties differently, so compare values at their rows, not the strategies themselves)
+    rows = P.row_start[:-1] + np.maximum(b.controller, 0) + np.maximum(b.attacker, 0)
+    assert np.max(np.abs(a.q[rows] - a.values)) <= 1e-9
 
 
 def test_hand_solved_two_state_chain():
@@ -170,3 +173,22 @@ def test_annealing_certifies_and_agrees_with_the_exact_values():
         else:
             assert res.certified_at is None and len(res.steps) == 4
     assert seen >= 1
+
+
+def test_a_solve_cut_off_inside_the_attackers_loop_is_not_converged():
+    """max_iterations also caps the attacker's best-response loop; a solve cut off there must
+    say so (before the fix: 50 of 300 random games "optimal" at max_iterations=1, errors up to
+    0.098). Whatever is reported optimal must have the reference values."""
+    discounts = (0.95, 0.9, 0.5)
+    seen = {"optimal": 0, "not_converged": 0}
+    for seed in range(40):
+        P = round_game(np.random.default_rng(seed), 3)
+        full = solve_surrogate(P, *discounts)
+        assert full.status == "optimal"
+        cut = solve_surrogate(P, *discounts, max_iterations=1)
+        seen[str(cut.status)] += 1
+        if cut.status == "optimal":
+            assert np.max(np.abs(cut.values - full.values)) <= 1e-9
+        else:
+            assert cut.status == "not_converged"
+    assert seen["not_converged"] > 0

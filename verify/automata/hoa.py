@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import os
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -399,76 +399,105 @@ def from_hoa(text: str) -> DRA:
     (2, (0, 10), (0, 12))
     """
     s = _Stream(_tokenize(text))
+    h = _read_header(s)
+    k, clauses = _check_header(h)
+    body = _read_body(s, _Labels(k, h.aliases), h.n_sets, k)
+    n_states, start = _states_and_start(h, body)
+    edges = _complete_edges(body, n_states, h.ap, clauses)
+    try:
+        return DRA(ap=tuple(h.ap), initial=start, num_pairs=len(clauses), edges=edges, name=h.name)
+    except AutomatonError as exc:  # pragma: no cover - the checks above should make this impossible
+        raise HoaError(f"HOA: {exc}") from exc
+
+
+@dataclass
+class _Header:
+    """What the header items before ``--BODY--`` say."""
+
+    n_states: int | None = None
+    starts: list[int] = field(default_factory=list)
+    ap: list[str] = field(default_factory=list)
+    aliases: dict[str, list[_Tok]] = field(default_factory=dict)
+    acc_tokens: list[_Tok] | None = None
+    n_sets: int = 0
+    acc_line: int = 0
+    name: str = ""
+    body_line: int = 0
+
+
+#: per state: its edges as (letter mask, destination, acceptance sets, line)
+_Body = dict[int, list[tuple[np.ndarray, int, int, int]]]
+
+
+def _values_until_next_item(s: _Stream, what: str) -> list[_Tok]:
+    """The tokens of a header item's value: up to the next header item or separator."""
+    toks = []
+    while not (s.at("header") or s.at("sep")):
+        toks.append(s.next(what))
+    return toks
+
+
+def _read_header(s: _Stream) -> _Header:
+    """Step 1: ``HOA: v1`` and the header items, through ``--BODY--``."""
     s.expect("header", "HOA:", what="'HOA: v1' at the start")
     v = s.expect("ident", what="a version after HOA:")
     if not v.text.startswith("v1"):
         raise HoaError(f"HOA line {v.line}: unsupported version {v.text!r} (expected v1)")
-    n_states: int | None = None
-    starts: list[int] = []
-    ap: list[str] | None = None
-    aliases: dict[str, list[_Tok]] = {}
-    acc_tokens: list[_Tok] | None = None
-    n_sets = 0
-    acc_line = 0
-    name = ""
+    h = _Header()
     while not s.at("sep", "--BODY--"):
         t = s.next("--BODY--")
         if t.kind != "header":
             raise HoaError(f"HOA line {t.line}: expected a header item or --BODY--, found {t.text!r}")
         if t.text == "States:":
-            n_states = int(s.expect("int", what="a number of states").text)
+            h.n_states = int(s.expect("int", what="a number of states").text)
         elif t.text == "Start:":
             first = int(s.expect("int", what="a start state").text)
             if s.at("punct", "&"):
                 raise HoaError(f"HOA line {t.line}: conjunctive start states (alternation) are not supported")
-            starts.append(first)
+            h.starts.append(first)
         elif t.text == "AP:":
-            k = int(s.expect("int", what="a number of atomic propositions").text)
-            ap = []
-            for _ in range(k):
-                st = s.expect("string", what="an atomic proposition name in quotes")
-                ap.append(_unquote(st.text))
-            if len(set(ap)) != len(ap):
-                raise HoaError(f"HOA line {t.line}: duplicate atomic propositions {ap}")
+            n = int(s.expect("int", what="a number of atomic propositions").text)
+            h.ap = [_unquote(s.expect("string", what="an atomic proposition name in quotes").text) for _ in range(n)]
+            if len(set(h.ap)) != len(h.ap):
+                raise HoaError(f"HOA line {t.line}: duplicate atomic propositions {h.ap}")
         elif t.text == "Alias:":
             al = s.expect("alias", what="an alias name @...")
-            toks = []
-            while not (s.at("header") or s.at("sep")):
-                toks.append(s.next("a label"))
-            aliases[al.text] = toks
+            h.aliases[al.text] = _values_until_next_item(s, "a label")
         elif t.text == "Acceptance:":
-            acc_line = t.line
-            n_sets = int(s.expect("int", what="a number of acceptance sets").text)
-            acc_tokens = []
-            while not (s.at("header") or s.at("sep")):
-                acc_tokens.append(s.next("an acceptance condition"))
+            h.acc_line = t.line
+            h.n_sets = int(s.expect("int", what="a number of acceptance sets").text)
+            h.acc_tokens = _values_until_next_item(s, "an acceptance condition")
         elif t.text == "name:":
-            name = _unquote(s.expect("string", what="a name in quotes").text)
+            h.name = _unquote(s.expect("string", what="a name in quotes").text)
         else:
             # acc-name, tool, properties, controllable-AP and unknown headers: skip their values
-            while not (s.at("header") or s.at("sep")):
-                s.next("a header value")
-    body_line = s.expect("sep", "--BODY--").line
-    if acc_tokens is None:
-        raise HoaError(f"HOA line {body_line}: no Acceptance: header")
-    if len(starts) > 1:
-        raise HoaError(f"HOA line {body_line}: {len(starts)} initial states: the automaton is not deterministic")
-    if ap is None:
-        ap = []
-    k = len(ap)
+            _values_until_next_item(s, "a header value")
+    h.body_line = s.expect("sep", "--BODY--").line
+    return h
+
+
+def _check_header(h: _Header) -> tuple[int, list[_Clause]]:
+    """Step 2: the header's constraints; the number of propositions and the acceptance
+    condition's DNF clauses (one Rabin pair each)."""
+    if h.acc_tokens is None:
+        raise HoaError(f"HOA line {h.body_line}: no Acceptance: header")
+    if len(h.starts) > 1:
+        raise HoaError(f"HOA line {h.body_line}: {len(h.starts)} initial states: the automaton is not deterministic")
+    k = len(h.ap)
     if k > MAX_ENUM_AP:
         raise HoaError(f"HOA: {k} atomic propositions (at most {MAX_ENUM_AP} are supported)")
-    acc_stream = _Stream(acc_tokens)
-    clauses = _acc_parse(acc_stream, n_sets) if acc_tokens else []
-    if not acc_tokens:
-        raise HoaError(f"HOA line {acc_line}: empty acceptance condition")
+    if not h.acc_tokens:
+        raise HoaError(f"HOA line {h.acc_line}: empty acceptance condition")
+    acc_stream = _Stream(h.acc_tokens)
+    clauses = _acc_parse(acc_stream, h.n_sets)
     if acc_stream.peek() is not None:
         raise HoaError(f"HOA line {acc_stream.line()}: junk after the acceptance condition: {acc_stream.peek().text!r}")
-    clauses = _clean_clauses(clauses, acc_line)
-    labels = _Labels(k, aliases)
+    return k, _clean_clauses(clauses, h.acc_line)
 
-    # -- body: per state a list of (mask, dst, sets, line) ----------------------------------------
-    body: dict[int, list[tuple[np.ndarray, int, int, int]]] = {}
+
+def _read_body(s: _Stream, labels: _Labels, n_sets: int, k: int) -> _Body:
+    """Step 3: the states and their edges, through ``--END--``."""
+    body: _Body = {}
     while not s.at("sep", "--END--"):
         t = s.expect("header", "State:", what="State: or --END--")
         state_label = None
@@ -482,53 +511,71 @@ def from_hoa(text: str) -> DRA:
         if s.at("string"):
             s.next("a state name")
         state_sets = _read_sets(s, n_sets) if s.at("punct", "{") else 0
-        edges: list[tuple[np.ndarray, int, int, int]] = []
-        implicit = 0
-        while not (s.at("header", "State:") or s.at("sep")):
-            et = s.peek()
-            assert et is not None
-            if s.at("punct", "["):
-                if state_label is not None:
-                    raise HoaError(f"HOA line {et.line}: edge label in a state that has a state label")
-                s.next("[")
-                mask = labels.parse(s)
-                s.expect("punct", "]")
-            elif state_label is not None:
-                mask = state_label
-            else:
-                if implicit >= (1 << k):
-                    raise HoaError(f"HOA line {et.line}: more implicit edges than the {1 << k} letters")
-                mask = np.zeros(1 << k, dtype=bool)
-                mask[implicit] = True  # implicit labels enumerate letters with AP 0 least significant
-                implicit += 1
-            dt = s.expect("int", what="a destination state")
-            if s.at("punct", "&"):
-                raise HoaError(f"HOA line {dt.line}: conjunction of destinations (alternation) is not supported")
-            sets = state_sets | (_read_sets(s, n_sets) if s.at("punct", "{") else 0)
-            edges.append((mask, int(dt.text), sets, dt.line))
-        body[q] = edges
+        body[q] = _read_edges(s, labels, state_label, state_sets, n_sets, k)
     s.expect("sep", "--END--")
+    return body
 
+
+def _read_edges(s: _Stream, labels: _Labels, state_label, state_sets: int, n_sets: int, k: int):
+    """The edges of one state, up to the next ``State:`` or separator."""
+    edges: list[tuple[np.ndarray, int, int, int]] = []
+    implicit = 0
+    while not (s.at("header", "State:") or s.at("sep")):
+        et = s.peek()
+        if et is None:
+            raise HoaError(f"HOA line {s.line()}: unexpected end of input, expected an edge, State: or --END--")
+        if s.at("punct", "["):
+            if state_label is not None:
+                raise HoaError(f"HOA line {et.line}: edge label in a state that has a state label")
+            s.next("[")
+            mask = labels.parse(s)
+            s.expect("punct", "]")
+        elif state_label is not None:
+            mask = state_label
+        else:
+            if implicit >= (1 << k):
+                raise HoaError(f"HOA line {et.line}: more implicit edges than the {1 << k} letters")
+            mask = np.zeros(1 << k, dtype=bool)
+            mask[implicit] = True  # implicit labels enumerate letters with AP 0 least significant
+            implicit += 1
+        dt = s.expect("int", what="a destination state")
+        if s.at("punct", "&"):
+            raise HoaError(f"HOA line {dt.line}: conjunction of destinations (alternation) is not supported")
+        sets = state_sets | (_read_sets(s, n_sets) if s.at("punct", "{") else 0)
+        edges.append((mask, int(dt.text), sets, dt.line))
+    return edges
+
+
+def _states_and_start(h: _Header, body: _Body) -> tuple[int, int]:
+    """Step 4: the number of states (``States:`` or the largest number used) and the start."""
+    n_states = h.n_states
     if n_states is None:
-        n_states = 1 + max([*body, *starts, *(d for es in body.values() for _, d, _, _ in es)], default=0)
+        n_states = 1 + max([*body, *h.starts, *(d for es in body.values() for _, d, _, _ in es)], default=0)
     if n_states == 0:
         raise HoaError("HOA: an automaton with no states has an empty language; give it a rejecting state")
-    start = starts[0] if starts else 0
-    if not starts:
-        raise HoaError(f"HOA line {body_line}: no Start: header (an automaton without initial state)")
+    if not h.starts:
+        raise HoaError(f"HOA line {h.body_line}: no Start: header (an automaton without initial state)")
+    start = h.starts[0]
     if not 0 <= start < n_states:
         raise HoaError(f"HOA: start state {start} out of range 0..{n_states - 1}")
+    return n_states, start
 
-    # -- acceptance: edge sets -> Rabin marks ---------------------------------------------------------
-    def marks_of(sets: int) -> int:
-        m = 0
-        for i, (fins, infs) in enumerate(clauses):
-            if any(_lit_holds(l, sets) for l in fins):
-                m |= fin_bit(i)
-            if not infs or any(_lit_holds(l, sets) for l in infs):
-                m |= inf_bit(i)
-        return m
 
+def _marks_of(clauses: list[_Clause], sets: int) -> int:
+    """The Rabin marks of an edge in the acceptance ``sets`` (one pair per DNF clause)."""
+    m = 0
+    for i, (fins, infs) in enumerate(clauses):
+        if any(_lit_holds(l, sets) for l in fins):
+            m |= fin_bit(i)
+        if not infs or any(_lit_holds(l, sets) for l in infs):
+            m |= inf_bit(i)
+    return m
+
+
+def _complete_edges(body: _Body, n_states: int, ap: list[str], clauses: list[_Clause]) -> tuple[tuple[Edge, ...], ...]:
+    """Step 5: per state, the edges grouped by (destination, marks) with cube guards; checks
+    determinism and sends missing letters to a rejecting sink (added only when needed)."""
+    k = len(ap)
     pairs = len(clauses)
     sink = n_states
     need_sink = False
@@ -547,7 +594,7 @@ def from_hoa(text: str) -> DRA:
                     "the automaton is not deterministic"
                 )
             covered |= mask
-            key = (dst, marks_of(sets))
+            key = (dst, _marks_of(clauses, sets))
             groups[key] = groups[key] | mask if key in groups else mask
         if not covered.all():
             need_sink = True
@@ -557,10 +604,7 @@ def from_hoa(text: str) -> DRA:
     if need_sink:
         all_fin = sum(fin_bit(i) for i in range(pairs))
         states.append((Edge(((0, 0),), sink, all_fin),))
-    try:
-        return DRA(ap=tuple(ap), initial=start, num_pairs=pairs, edges=tuple(states), name=name)
-    except AutomatonError as exc:  # pragma: no cover - the checks above should make this impossible
-        raise HoaError(f"HOA: {exc}") from exc
+    return tuple(states)
 
 
 def _unquote(s: str) -> str:
