@@ -5,7 +5,7 @@ import itertools
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from secplan.models.game import GameBuilder, Owner
@@ -118,8 +118,9 @@ def random_products(draw, max_states=6, num_pairs=1):
 def test_evaluations_match_brute_force(P):
     attackers = list(all_strategies(P, Owner.ATTACKER))
     controllers = list(all_strategies(P, Owner.CONTROLLER))
-    if len(attackers) * len(controllers) > 96:
-        return
+    # too many strategy pairs for the brute force: let hypothesis draw another product (an
+    # example filtered out is not counted as passed; too many filtered fail the health check)
+    assume(len(attackers) * len(controllers) <= 96)
     table = np.array([[induced_value(P, s, t) for t in attackers] for s in controllers])  # (σ, τ, N)
     for i, sigma in enumerate(controllers):
         ev = evaluate_controller(P, sigma, method="iterative")

@@ -48,10 +48,13 @@ def test_case_studies_fixed_strategies(name, ids):
     # a greedy controller of U (a different, less trivial strategy) and the greedy attacker
     gc, ga = greedy_strategies(P, 0.5 * (low.values + up.values))
     low2 = evaluate_controller(P, gc)
-    _agree(low2.values, check_controller(P, gc, m.formula))
+    storm2 = check_controller(P, gc, m.formula)
+    _agree(low2.values, storm2)
     _agree(evaluate_attacker(P, ga).values, check_attacker(P, ga, m.formula))
+    # the initial product state is among the checked ones, and there both agree
     n0 = P.index.encode(int(m.game.initial[0]), P.dra.initial)
-    assert 0.0 <= low2.values[n0] <= 1.0
+    assert storm2.checked[n0]
+    assert abs(low2.values[n0] - storm2.values[n0]) <= TOL
 
 
 def _fragment_game():

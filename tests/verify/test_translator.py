@@ -146,6 +146,9 @@ def test_internal_nnf_and_rewrites_are_equivalences(f):
 
 NON_DELTA2 = ["G(a -> (b U G c))", "F(a & G(b U c)) | G(!a)", "G(F a U G b)", "(a U G b) U c",
               "F(!Xc W (b xor FX(d | XXa)))", "G((c U b) xor X(G(Fa M a) R c))", "GF(a U (F(!b W c) xor FX!G!c))"]
+# the formulas of NON_DELTA2 that reach the Master-Theorem fallback; the others are not Δ2 as
+# written but their normal form is, so the fast path takes them
+FALLBACK = {"G(a -> (b U G c))", "G((c U b) xor X(G(Fa M a) R c))", "GF(a U (F(!b W c) xor FX!G!c))"}
 
 
 @pytest.mark.parametrize("formula", NON_DELTA2)
@@ -163,7 +166,7 @@ def test_master_theorem_fallback_on_lassos(formula):
         u = [rng.choice(letters) for _ in range(rng.randint(0, 3))]
         v = [rng.choice(letters) for _ in range(rng.randint(1, 4))]
         assert a.accepts_lasso(u, v) == holds(f, u, v), (formula, u, v)
-    assert isinstance(fast_path_applies(f), bool)
+    assert fast_path_applies(f) is (formula not in FALLBACK)
 
 
 @requires_spot
