@@ -22,6 +22,7 @@ from secplan.models.game import GameBuilder, Owner
 from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
 from secplan.verify.problem.product import build_product
 from secplan.verify.solvers.qualitative import rabin_priorities, solve_qualitative
+from tests.verify.drawing import DrawnRng
 
 # ---------------------------------------------------------------------------------------------
 # random games whose entries carry Rabin marks through a one-state automaton
@@ -81,10 +82,10 @@ def random_product(rng: np.random.Generator, n: int, num_pairs: int = 1, max_cho
 
 @st.composite
 def random_games(draw, max_states: int = 7, num_pairs: int = 1, max_choices: int = 2):
-    """Hypothesis wrapper of :func:`random_product` (a seed and a size)."""
+    """Hypothesis wrapper of :func:`random_product`: every random choice of the game is a
+    hypothesis draw (:class:`tests.verify.drawing.DrawnRng`), so failures shrink."""
     n = draw(st.integers(2, max_states))
-    seed = draw(st.integers(0, 2**32 - 1))
-    return random_product(np.random.default_rng(seed), n, num_pairs=num_pairs, max_choices=max_choices)
+    return random_product(DrawnRng(draw), n, num_pairs=num_pairs, max_choices=max_choices)
 
 
 # ---------------------------------------------------------------------------------------------

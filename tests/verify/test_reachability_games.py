@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from secplan.models.game import GameBuilder, Owner
 from secplan.verify.solvers.reachability import solve_reachability, solve_safety
+from tests.verify.drawing import drawn_rng
 
 
 def random_game(rng, n, max_choices=2):
@@ -102,9 +103,8 @@ def test_controller_cycle_with_a_leak_reaches_almost_surely():
     assert sol.values.tolist() == [1.0, 1.0, 1.0] and sol.controller[0] == 1
 
 
-@given(st.integers(2, 7), st.integers(0, 2**32 - 1))
-def test_reachability_matches_brute_force(n, seed):
-    rng = np.random.default_rng(seed)
+@given(st.integers(2, 7), drawn_rng())
+def test_reachability_matches_brute_force(n, rng):
     g = random_game(rng, n)
     target = rng.random(n) < 0.3
     sol = solve_reachability(g, target)
@@ -112,11 +112,10 @@ def test_reachability_matches_brute_force(n, seed):
     assert np.max(np.abs(sol.values - brute_reach(g, target))) <= 1e-9
 
 
-@given(st.integers(2, 6), st.integers(0, 2**32 - 1))
-def test_safety_is_one_minus_the_attackers_reachability(n, seed):
+@given(st.integers(2, 6), drawn_rng())
+def test_safety_is_one_minus_the_attackers_reachability(n, rng):
     """P_max,min(G safe) = 1 - P(reach unsafe) with the roles of the players swapped in the
     brute force (the attacker maximises reaching, the controller minimises)."""
-    rng = np.random.default_rng(seed)
     g = random_game(rng, n)
     safe = rng.random(n) < 0.7
     sol = solve_safety(g, safe)

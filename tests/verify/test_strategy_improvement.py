@@ -23,6 +23,7 @@ from tests.verify.test_qualitative import (
 from secplan.verify.problem.product import build_product
 from secplan.verify.solvers.game import solve_game
 from secplan.verify.solvers.strategy_improvement import improve_once
+from tests.verify.drawing import drawn_rng
 
 
 def test_pitfall_reach_almost_sure_region_is_not_the_value():
@@ -84,9 +85,8 @@ def test_values_match_brute_force(P):
 
 
 @settings(max_examples=30)
-@given(random_games(max_states=6), st.integers(0, 2**32 - 1))
-def test_any_warm_start_gives_the_value(P, seed):
-    rng = np.random.default_rng(seed)
+@given(random_games(max_states=6), drawn_rng())
+def test_any_warm_start_gives_the_value(P, rng):
     k = np.diff(P.row_start)
     sigma = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 1 << 30, size=P.num_states) % k, -1)
     _check_against_brute_force(P, solve_game(P, controller=sigma))

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from secplan.models.game import SILENT, GameBuilder, Owner
 from secplan.verify.problem.product import build_product
 from secplan.verify.solvers.surrogate import solve_surrogate, surrogate_rewards
+from tests.verify.drawing import drawn_rng
 from tests.verify.test_qualitative import mark_dra
 
 
@@ -74,10 +75,10 @@ def reference_value_iteration(P, gamma, gamma_b, gamma_c, sweeps=200_000, tol=1e
     return V, Q
 
 
-@given(st.integers(0, 2**32 - 1), st.integers(2, 4),
+@given(drawn_rng(), st.integers(2, 4),
        st.sampled_from([(0.9, 0.8, 0.7), (0.95, 0.9, 0.5), (0.8, 0.8, 0.8), (0.99, 0.9, 0.9)]))
-def test_policy_iteration_matches_value_iteration_reference(seed, cells, discounts):
-    P = round_game(np.random.default_rng(seed), cells)
+def test_policy_iteration_matches_value_iteration_reference(rng, cells, discounts):
+    P = round_game(rng, cells)
     sol = solve_surrogate(P, *discounts)
     assert sol.status == "optimal"
     V, Q = reference_value_iteration(P, *discounts)
