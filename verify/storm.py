@@ -308,10 +308,20 @@ def to_stormpy(mdp: InducedMDP) -> Any:
     return stormpy.models.SparseMdp[float](comp)
 
 
-def _environment(precision: float) -> Any:
+#: Storm's min-max methods that :func:`storm_check` offers
+MINMAX_METHODS = ("interval", "lp")
+
+
+def _environment(precision: float, minmax: str = "interval") -> Any:
     import stormpy
     from stormpy import environments as E
 
+    if minmax not in MINMAX_METHODS:
+        raise ValueError(f"minmax must be one of {MINMAX_METHODS}, not {minmax!r}")
+    if minmax == "lp":  # no bounds, but it finishes where the iterations stall (notes/storm.md)
+        env = E.Environment()
+        env.solver().min_max().method = E.MinMaxMethod.LINEAR_PROGRAMMING
+        return env
     env = E.sound()
     mm = env.solver().min_max()
     mm.method = E.MinMaxMethod.INTERVAL_ITERATION
@@ -345,9 +355,15 @@ def storm_check(
     states: NDArray[np.bool_] | None = None,
     precision: float = 1e-10,
     mark_labels: bool = False,
+    minmax: str = "interval",
 ) -> StormCheck:
     """Storm's optimum of ``formula`` for the non-fixed player (Pmin for the attacker, Pmax for
     the controller) at the checked product states (default: automaton in its initial state).
+
+    ``minmax``: Storm's min-max method, "interval" (sound interval iteration to absolute
+    ``precision``, the default) or "lp" (Storm's linear program: no error bound, but it
+    finishes on induced MDPs where the iterations stall, e.g. the task sequence's exact
+    strategies).
 
     ``formula=None`` checks the product's own Rabin condition through mark labels
     (:func:`rabin_formula`); then every product state can be checked, whatever its automaton
@@ -364,7 +380,7 @@ def storm_check(
     opt = "Pmin" if fixed == Owner.CONTROLLER else "Pmax"
     text = f"{opt}=? [X ({storm_formula(formula)})]"
     props = stormpy.parse_properties(text)
-    env = _environment(precision)
+    env = _environment(precision, minmax)
     t1 = time.perf_counter()
     res = stormpy.model_checking(model, props[0], environment=env)
     t2 = time.perf_counter()
