@@ -27,11 +27,12 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.models.sparse import SparseLayout
+
 __all__ = [
     "Owner",
     "SILENT",
     "Game",
-    "SparseLayout",
     "GameBuilder",
     "GameValidationError",
     "step",
@@ -53,36 +54,6 @@ class Owner(enum.IntEnum):
 
 class GameValidationError(ValueError):
     """A game violates one of the rules of DESIGN §2; the message names the state (and choice)."""
-
-
-class SparseLayout:
-    """Sizes and index maps of Storm's sparse layout, derived from ``row_start`` (S+1,) and
-    ``entry_start`` (R+1,); shared by games, products and the MDPs built from them."""
-
-    row_start: NDArray[np.int64]
-    entry_start: NDArray[np.int64]
-
-    @property
-    def num_states(self) -> int:
-        return int(self.row_start.shape[0] - 1)
-
-    @property
-    def num_choices(self) -> int:
-        return int(self.row_start[-1])
-
-    @property
-    def num_entries(self) -> int:
-        return int(self.entry_start[-1])
-
-    @property
-    def choice_state(self) -> NDArray[np.int64]:
-        """The state that owns every choice (R,)."""
-        return np.repeat(np.arange(self.num_states, dtype=np.int64), np.diff(self.row_start))
-
-    @property
-    def entry_choice(self) -> NDArray[np.int64]:
-        """The choice of every entry (E,)."""
-        return np.repeat(np.arange(self.num_choices, dtype=np.int64), np.diff(self.entry_start))
 
 
 @dataclass(frozen=True, eq=False)

@@ -40,8 +40,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.verify.mdp import SparseMDP, max_reachability, rabin_targets, streett_targets
-from secplan.verify.mdp._sparse import arrays, forward_reach
+from secplan.models.sparse import restrict
+from secplan.verify.mdp import max_reachability, rabin_targets, reachable_from, streett_targets
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategies import allowed_choices, validate_strategy
 from secplan.verify.status import Result, Status
@@ -144,24 +144,9 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         start = np.asarray(states, dtype=bool)
         if start.shape != (N,):
             raise ValueError(f"states must be a boolean array over the {N} product states, got shape {start.shape}")
-        a = arrays(product, allowed)
-        keep = forward_reach(a, start, a.allowed)
-        rows_of = np.flatnonzero(a.allowed & keep[a.choice_state])  # kept global rows
-        col = np.cumsum(keep) - 1
-        nrows = np.bincount(col[a.choice_state[rows_of]], minlength=int(keep.sum()))
-        lo, hi = product.entry_start[rows_of], product.entry_start[rows_of + 1]
-        lens = hi - lo
-        ent = np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
-        succ = product.successor[ent]
-        # only probability-0 entries can leave the kept part: point them at their own state
-        own = col[a.choice_state[np.repeat(rows_of, lens)]]
-        model = SparseMDP(
-            np.concatenate([[0], np.cumsum(nrows)]).astype(np.int64),
-            np.concatenate([[0], np.cumsum(lens)]).astype(np.int64),
-            np.where(keep[succ], col[succ], own).astype(np.int64),
-            product.probability[ent],
-            product.marks[ent],
-        )
+        keep = reachable_from(product, start, allowed)
+        rows_of = np.flatnonzero(allowed & keep[product.choice_state])  # kept global rows
+        model = restrict(product, keep, rows_of, product.marks)
         marks = model.marks
         sub_allowed = None
     if streett:

@@ -43,7 +43,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from secplan.models.game import SILENT, Owner, SparseLayout
+from secplan.models.game import SILENT, Owner
+from secplan.models.sparse import SparseLayout
 from secplan.verify.ltl import parse, to_storm
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategies import validate_strategy

@@ -11,10 +11,10 @@ References
 Baier and Katoen, *Principles of Model Checking*, MIT Press 2008, Chapter 10.6.
 """
 
+from secplan.models.sparse import SparseMDP
 from secplan.verify.mdp.acceptance import TargetRegion, accepting_end_components, rabin_targets, streett_targets
 from secplan.verify.mdp.end_components import EndComponents, maximal_end_components
-from secplan.verify.mdp.model import SparseMDP
-from secplan.verify.mdp.precomputation import prob0_max, prob0_min, prob1_max, prob1_min
+from secplan.verify.mdp.precomputation import prob0_max, prob0_min, prob1_max, prob1_min, reachable_from
 from secplan.verify.mdp.reachability import ReachabilityResult, max_reachability, min_reachability
 
 __all__ = [
@@ -29,6 +29,7 @@ __all__ = [
     "prob1_max",
     "prob0_min",
     "prob1_min",
+    "reachable_from",
     "ReachabilityResult",
     "max_reachability",
     "min_reachability",

@@ -17,10 +17,12 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
+from secplan.models.sparse import LayoutSizes
+
 
 @dataclass(frozen=True, eq=False)
-class Arrays:
-    """Flat views of an MDP plus derived index arrays."""
+class Arrays(LayoutSizes):
+    """Flat views of an MDP plus derived index arrays (stored, not recomputed on every use)."""
 
     row_start: NDArray[np.int64]
     entry_start: NDArray[np.int64]
@@ -30,14 +32,6 @@ class Arrays:
     entry_choice: NDArray[np.int64]  # (E,)
     entry_state: NDArray[np.int64]  # (E,) source state of every entry
     allowed: NDArray[np.bool_]  # (R,)
-
-    @property
-    def num_states(self) -> int:
-        return int(self.row_start.shape[0] - 1)
-
-    @property
-    def num_choices(self) -> int:
-        return int(self.row_start[-1])
 
     @property
     def positive(self) -> NDArray[np.bool_]:

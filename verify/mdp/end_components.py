@@ -26,18 +26,10 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
+from secplan.models.sparse import gather_ranges
 from secplan.verify.mdp._sparse import arrays
 from secplan.verify.status import Result, Status
 
-
-def _gather(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Concatenation of the ranges ptr[n]:ptr[n+1] for ``nodes``."""
-    lo, hi = ptr[nodes], ptr[nodes + 1]
-    lens = hi - lo
-    total = int(lens.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    return np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(total, dtype=np.int64)
 
 __all__ = ["EndComponents", "maximal_end_components"]
 
@@ -144,7 +136,7 @@ def maximal_end_components(
     def propagate(dead: NDArray[np.int64]) -> None:
         """Choices entering a dead state die; states without choices die; until stable."""
         while dead.size:
-            ents = e_pos[_gather(ptr, dead)]
+            ents = e_pos[gather_ranges(ptr, dead)]
             dead = drop_choices(np.unique(a.entry_choice[ents]))
 
     first_dead = alive_s & (remaining == 0)

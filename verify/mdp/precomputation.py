@@ -27,9 +27,30 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.verify.mdp._sparse import Arrays, any_per_choice, arrays, backward_reach, choice_toward, first_choice
+from secplan.models.sparse import gather_ranges
+from secplan.verify.mdp._sparse import (
+    Arrays,
+    any_per_choice,
+    arrays,
+    backward_reach,
+    choice_toward,
+    first_choice,
+    forward_reach,
+)
 
-__all__ = ["target_mask", "prob0_max", "prob1_max", "prob0_min", "prob1_min"]
+__all__ = ["target_mask", "reachable_from", "prob0_max", "prob1_max", "prob0_min", "prob1_min"]
+
+
+def reachable_from(model: Any, start: NDArray[np.bool_], allowed: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
+    """(N,) the states reachable from ``start`` along positive entries of the ``allowed`` choices.
+
+    >>> from secplan.verify.mdp import SparseMDP
+    >>> m = SparseMDP.from_rows([[{1: 1.0}], [{1: 1.0}], [{0: 1.0}]])
+    >>> reachable_from(m, np.array([True, False, False])).tolist()
+    [True, True, False]
+    """
+    a = arrays(model, allowed)
+    return forward_reach(a, np.asarray(start, dtype=bool), a.allowed)
 
 
 def target_mask(a: Arrays, target: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -86,17 +107,6 @@ def prob1_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
     return prob1_max_with_strategy(a, target_mask(a, target))[0]
 
 
-def _gather(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Concatenation of ranges ptr[n]:ptr[n+1] for ``nodes``."""
-    lo, hi = ptr[nodes], ptr[nodes + 1]
-    lens = hi - lo
-    total = int(lens.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    starts = np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens)
-    return starts + np.arange(total, dtype=np.int64)
-
-
 def prob0_min_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
     """Prob0E and, at its states, rows that avoid the forced attractor of T (stay in Prob0E)."""
     N = a.num_states
@@ -109,7 +119,7 @@ def prob0_min_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np
     ptr = np.searchsorted(a.successor[e], np.arange(N + 1))
     frontier = np.flatnonzero(t)
     while frontier.size:
-        ch = np.unique(a.entry_choice[e[_gather(ptr, frontier)]])
+        ch = np.unique(a.entry_choice[e[gather_ranges(ptr, frontier)]])
         ch = ch[~hit[ch]]
         hit[ch] = True
         st, cnt = np.unique(a.choice_state[ch], return_counts=True)

@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import MatrixRankWarning, spsolve
 
+from secplan.models.sparse import best_per_state, gather_ranges
 from secplan.verify.mdp._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
 from secplan.verify.mdp.end_components import maximal_end_components
 from secplan.verify.mdp.precomputation import prob0_min_with_strategy, prob1_max_with_strategy, target_mask
@@ -294,9 +295,8 @@ def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterati
     owner = node[a.choice_state[qrows]]
     order = np.argsort(owner, kind="stable")
     qrows, owner = qrows[order], owner[order]
-    lo_, hi_ = a.entry_start[qrows], a.entry_start[qrows + 1]
-    lens = hi_ - lo_
-    ent = np.repeat(lo_ - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
+    lens = a.entry_start[qrows + 1] - a.entry_start[qrows]
+    ent = gather_ranges(a.entry_start, qrows)
     erow = np.repeat(np.arange(qrows.size), lens)
     succ, p = a.successor[ent], a.probability[ent]
     inm = maybe[succ]
@@ -350,9 +350,8 @@ class _System:
         self.rows = np.flatnonzero(a.allowed & maybe[a.choice_state])  # global rows
         self.row_owner = self.col[a.choice_state[self.rows]]  # local state of every row
         # entries of those rows
-        lo, hi = a.entry_start[self.rows], a.entry_start[self.rows + 1]
-        lens = hi - lo
-        self.ent = np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(int(lens.sum()))
+        lens = a.entry_start[self.rows + 1] - a.entry_start[self.rows]
+        self.ent = gather_ranges(a.entry_start, self.rows)
         self.ent_row = np.repeat(np.arange(self.rows.size), lens)
         succ = a.successor[self.ent]
         p = a.probability[self.ent]
@@ -482,11 +481,5 @@ def _policy_iteration(sys: _System, policy: NDArray[np.int64], maximize: bool, t
             return v, policy, it, not better.any()
         # switch to the best choice where it strictly improves
         score = np.where(better, q, -np.inf if maximize else np.inf)
-        red = np.maximum if maximize else np.minimum
-        best = red.reduceat(score, sys.group[:-1])
-        improve = np.isfinite(best)
-        # the first row attaining the best score
-        hit = np.flatnonzero(better & (score == best[sys.row_owner]))
-        new = policy.copy()
-        new[sys.row_owner[hit][::-1]] = sys.rows[hit][::-1]
-        policy = np.where(improve, new, policy)
+        best, first = best_per_state(score, sys.group, maximize)  # the first row attaining it
+        policy = np.where(np.isfinite(best), sys.rows[sys.group[:-1] + first], policy)

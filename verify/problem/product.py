@@ -26,7 +26,8 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order
 
-from secplan.models.game import SILENT, Game, SparseLayout
+from secplan.models.game import SILENT, Game
+from secplan.models.sparse import SparseLayout
 
 from secplan.verify.automata.dra import DRA
 

@@ -31,6 +31,8 @@ class StrategyError(ValueError):
 
 
 def _where(product: Product, n: int) -> str:
+    if getattr(product, "index", None) is None:  # a bare game (e.g. solvers.reachability.ArrayGame)
+        return f"state {n}"
     s, q = product.index.decode(n)
     return f"product state {n} (game state {s}: {product.game.state_name(s)}, automaton state {q})"
 

@@ -48,6 +48,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
 from secplan.models.io import package_versions, write_atomic
+from secplan.models.sparse import best_per_state, row_values
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategies import validate_strategy
@@ -105,19 +106,10 @@ def greedy_strategies(product: Product, values: ArrayLike) -> tuple[NDArray[np.i
     if v.shape != (N,):
         raise ValueError(f"values must have one entry per product state ({N}), got shape {v.shape}")
     v = np.nan_to_num(v, nan=0.0)
-    ec = product.entry_choice
-    q = np.bincount(ec, weights=product.probability * v[product.successor], minlength=product.num_choices)
-    rs = product.row_start
-    starts = rs[:-1]
-    hi = np.maximum.reduceat(q, starts)
-    lo = np.minimum.reduceat(q, starts)
-    cs = product.choice_state
-    local = np.arange(product.num_choices, dtype=np.int64) - rs[cs]
+    q = row_values(product, v)
     out = []
-    for owner, best in ((Owner.CONTROLLER, hi), (Owner.ATTACKER, lo)):
-        hit = np.flatnonzero(q == best[cs])
-        first = np.full(N, -1, dtype=np.int64)
-        first[cs[hit][::-1]] = local[hit][::-1]
+    for owner in (Owner.CONTROLLER, Owner.ATTACKER):
+        _, first = best_per_state(q, product.row_start, maximise=owner == Owner.CONTROLLER)
         out.append(np.where(product.owner == owner, first, -1).astype(np.int64))
     return out[0], out[1]
 

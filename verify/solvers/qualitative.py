@@ -57,6 +57,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
+from secplan.models.sparse import gather_ranges
 from secplan.verify.status import Result, Status
 
 __all__ = [
@@ -192,13 +193,7 @@ class Arena:
 
     # -- attractors ------------------------------------------------------------
     def _gather_pred(self, nodes: NDArray[np.int64]) -> NDArray[np.int64]:
-        lo = self.pred_ptr[nodes]
-        ln = self.pred_ptr[nodes + 1] - lo
-        tot = int(ln.sum())
-        if tot == 0:
-            return np.empty(0, dtype=np.int64)
-        off = np.repeat(lo - np.concatenate([[0], np.cumsum(ln)[:-1]]), ln)
-        return self.pred_edge[off + np.arange(tot)]
+        return self.pred_edge[gather_ranges(self.pred_ptr, nodes)]
 
     def positive_attractor(
         self, player: int, target: NDArray[np.bool_], alive: NDArray[np.bool_]

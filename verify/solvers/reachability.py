@@ -27,13 +27,14 @@ CAV 2018 (why end components need care); Chatterjee and Henzinger, CONCUR 2006.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from secplan.models.game import Owner, SparseLayout
+from secplan.models.game import Owner
+from secplan.models.sparse import SparseMDP
 from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.solvers.game import solve_game
 from secplan.verify.status import Result
@@ -42,18 +43,12 @@ __all__ = ["ReachabilitySolution", "ArrayGame", "solve_reachability", "solve_saf
 
 
 @dataclass(frozen=True, eq=False)
-class ArrayGame(SparseLayout):
-    """A bare game in the sparse layout with entry marks (what the evaluators read)."""
+class ArrayGame(SparseMDP):
+    """A bare game: a :class:`models.sparse.SparseMDP` (layout and entry marks) with an owner
+    per state and the number of Rabin pairs of its marks (what the solver reads)."""
 
-    owner: NDArray[np.int8]
-    row_start: NDArray[np.int64]
-    entry_start: NDArray[np.int64]
-    successor: NDArray[np.int64]
-    probability: NDArray[np.float64]
-    marks: NDArray[np.int64]
-    num_pairs: int = 1
-    index: Any = None
-    game: Any = None
+    owner: NDArray[np.int8] = field(kw_only=True)
+    num_pairs: int = field(default=1, kw_only=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +126,7 @@ def _absorbing(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_mar
     dst_entries = np.concatenate([np.arange(new_es[r], new_es[r + 1]) for r in norm_rows]) if norm_rows.size else np.empty(0, dtype=np.int64)
     new_succ[dst_entries] = succ[src_entries]
     new_prob[dst_entries] = prob[src_entries]
-    return ArrayGame(np.asarray(model.owner, dtype=np.int8), new_rs, new_es, new_succ, new_prob, new_marks)
+    return ArrayGame(new_rs, new_es, new_succ, new_prob, new_marks, owner=np.asarray(model.owner, dtype=np.int8))
 
 
 def _solve(model: Any, absorb: NDArray[np.bool_], loop_marks: int, other_marks: int, objective: str,

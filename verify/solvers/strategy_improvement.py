@@ -51,6 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
+from secplan.models.sparse import best_per_state, row_matrix, row_values
 from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, certify, evaluate_attacker, evaluate_controller
 from secplan.verify.problem.strategies import validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
@@ -102,11 +103,6 @@ class GameSolution(Result):
     parity: Any = None
 
 
-def _row_values(product, values: NDArray[np.float64]) -> NDArray[np.float64]:
-    ec = np.repeat(np.arange(product.num_choices), np.diff(product.entry_start))
-    return np.bincount(ec, weights=product.probability * values[product.successor], minlength=product.num_choices)
-
-
 def improve_once(
     product, strategy: NDArray[np.int64], values: NDArray[np.float64], tol: float, player: int = Owner.CONTROLLER
 ) -> tuple[NDArray[np.int64], int]:
@@ -115,18 +111,9 @@ def improve_once(
     that row beats ``values`` by more than ``tol``. Returns the new strategy and the number of
     switches."""
     sign = 1.0 if int(player) == Owner.CONTROLLER else -1.0
-    q = sign * _row_values(product, values)
-    v = sign * np.asarray(values)
-    rs = product.row_start
-    nrows = np.diff(rs)
-    best = np.maximum.reduceat(q, rs[:-1])
-    local = np.arange(product.num_choices) - np.repeat(rs[:-1], nrows)
-    hit = q >= np.repeat(best, nrows)
-    first = np.full(product.num_states, -1, dtype=np.int64)
-    idx = np.flatnonzero(hit)[::-1]
-    first[np.repeat(np.arange(product.num_states), nrows)[idx]] = local[idx]
+    best, first = best_per_state(row_values(product, values), product.row_start, maximise=sign > 0)
     mine = product.owner == int(player)
-    switch = mine & (best > v + tol)
+    switch = mine & (sign * best > sign * np.asarray(values) + tol)
     return np.where(switch, first, strategy).astype(np.int64), int(switch.sum())
 
 
@@ -136,12 +123,8 @@ def reach_warm_start(product, qual: QualitativeSolution, sweeps: int = 1000, tol
     at most ``sweeps`` rounds of value iteration (only a heuristic start: its values are never
     reported, strategy improvement and the certificate decide)."""
     rs = product.row_start
-    nrows = np.diff(rs)
-    N, R = product.num_states, product.num_choices
-    ec = np.repeat(np.arange(R), np.diff(product.entry_start))
-    from scipy.sparse import csr_matrix
-
-    M = csr_matrix((product.probability, (ec, product.successor)), shape=(R, N))
+    N = product.num_states
+    M = row_matrix(product)
     win, lose = qual.controller_region, qual.attacker_region
     att = product.owner == Owner.ATTACKER
     v = win.astype(np.float64)
@@ -155,21 +138,15 @@ def reach_warm_start(product, qual: QualitativeSolution, sweeps: int = 1000, tol
         v = vn
         if done:
             break
-    q = M @ v
-    best = np.maximum.reduceat(q, rs[:-1])
-    local = np.arange(R) - np.repeat(rs[:-1], nrows)
-    hit = q >= np.repeat(best, nrows) - 1e-12
-    first = np.full(N, -1, dtype=np.int64)
-    idx = np.flatnonzero(hit)[::-1]
-    first[np.repeat(np.arange(N), nrows)[idx]] = local[idx]
+    _, first = best_per_state(M @ v, rs, tol=1e-12)
     ctrl = product.owner == Owner.CONTROLLER
     sigma = np.where(win & (qual.controller >= 0), qual.controller, first)
     return np.where(ctrl, sigma, -1).astype(np.int64)
 
 
 def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
-    q = _row_values(product, lower)
-    cs = np.repeat(np.arange(product.num_states), np.diff(product.row_start))
+    q = row_values(product, lower)
+    cs = product.choice_state
     own = product.owner[cs]
     return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= tol)
 

@@ -35,10 +35,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix, identity
+from scipy.sparse import identity
 from scipy.sparse.linalg import splu
 
 from secplan.models.game import SILENT, Owner
+from secplan.models.sparse import best_per_state, row_matrix
 from secplan.verify.status import Result, Status
 
 __all__ = ["SurrogateSolution", "surrogate_rewards", "solve_surrogate", "PAPER_DISCOUNTS"]
@@ -123,10 +124,9 @@ class _Model:
         self.row_start = np.asarray(product.row_start, dtype=np.int64)
         ec = np.repeat(np.arange(self.R, dtype=np.int64), np.diff(np.asarray(product.entry_start)))
         self.r_row = np.bincount(ec, weights=p * r, minlength=self.R)
-        self.M = csr_matrix((p * d, (ec, np.asarray(product.successor))), shape=(self.R, self.N))
+        self.M = row_matrix(product, weights=d)
         self.owner = np.asarray(product.owner)
         self.nrows = np.diff(self.row_start)
-        self.row_state = np.repeat(np.arange(self.N, dtype=np.int64), self.nrows)
         self.ctrl = self.owner == Owner.CONTROLLER
         self.att = self.owner == Owner.ATTACKER
 
@@ -140,14 +140,7 @@ class _Model:
 
     def best(self, q: NDArray[np.float64], maximise: bool) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
         """Per state: the best Q over its rows and the first local index reaching it."""
-        key = q if maximise else -q
-        red = np.maximum.reduceat(key, self.row_start[:-1])
-        hit = key >= np.repeat(red, self.nrows)
-        local = np.arange(self.R) - np.repeat(self.row_start[:-1], self.nrows)
-        first = np.full(self.N, -1, dtype=np.int64)
-        idx = np.flatnonzero(hit)[::-1]
-        first[self.row_state[idx]] = local[idx]
-        return (red if maximise else -red), first
+        return best_per_state(q, self.row_start, maximise)
 
     def bellman(self, v: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         q = self.q(v)

@@ -1,0 +1,229 @@
+"""Storm's sparse layout and the idioms every analysis of it uses, one implementation each.
+
+A sparse model has states ``0..S-1``; state ``s`` owns the contiguous rows (choices)
+``row_start[s]:row_start[s+1]``, and row ``r`` the entries ``entry_start[r]:entry_start[r+1]``
+with ``successor`` and ``probability``. :class:`models.game.Game`, ``verify``'s ``Product``,
+``InducedMDP`` and ``ArrayGame`` and :class:`SparseMDP` all have this layout
+(:class:`SparseModel`); they share the sizes and index maps of :class:`SparseLayout`.
+
+The idioms:
+
+- :func:`gather_ranges`: the concatenated index ranges ``ptr[n]:ptr[n+1]`` of some nodes (the
+  entries of some rows, the rows of some states, the predecessors of some states);
+- :func:`row_values`: ``Q(r) = sum_e p(e) v(succ(e))`` of every row;
+- :func:`row_matrix`: the same as a sparse (rows x states) matrix, for repeated products;
+- :func:`best_per_state`: the best row value of every state and the first local choice that
+  attains it (first on ties);
+- :func:`restrict`: the sub-model on some states and rows, renumbered.
+
+References
+----------
+Storm's sparse matrices with row groups (``SparseMatrixBuilder``, ``state_player_indications``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+
+__all__ = [
+    "SparseModel",
+    "LayoutSizes",
+    "SparseLayout",
+    "SparseMDP",
+    "gather_ranges",
+    "row_values",
+    "row_matrix",
+    "best_per_state",
+    "restrict",
+]
+
+
+class SparseModel(Protocol):
+    """What the analyses read: the four arrays of Storm's sparse layout."""
+
+    row_start: NDArray[np.int64]
+    entry_start: NDArray[np.int64]
+    successor: NDArray[np.int64]
+    probability: NDArray[np.float64]
+
+
+class LayoutSizes:
+    """The sizes of Storm's sparse layout, from ``row_start`` (S+1,) and ``entry_start`` (R+1,)."""
+
+    row_start: NDArray[np.int64]
+    entry_start: NDArray[np.int64]
+
+    @property
+    def num_states(self) -> int:
+        return int(self.row_start.shape[0] - 1)
+
+    @property
+    def num_choices(self) -> int:
+        return int(self.row_start[-1])
+
+    @property
+    def num_entries(self) -> int:
+        return int(self.entry_start[-1])
+
+
+class SparseLayout(LayoutSizes):
+    """Sizes and index maps of Storm's sparse layout, derived from ``row_start`` (S+1,) and
+    ``entry_start`` (R+1,); shared by games, products and the MDPs built from them. (Classes
+    that store the index maps themselves derive from :class:`LayoutSizes` only.)"""
+
+    @property
+    def choice_state(self) -> NDArray[np.int64]:
+        """The state that owns every choice (R,)."""
+        return np.repeat(np.arange(self.num_states, dtype=np.int64), np.diff(self.row_start))
+
+    @property
+    def entry_choice(self) -> NDArray[np.int64]:
+        """The choice of every entry (E,)."""
+        return np.repeat(np.arange(self.num_choices, dtype=np.int64), np.diff(self.entry_start))
+
+
+@dataclass(frozen=True, eq=False)
+class SparseMDP(SparseLayout):
+    """An MDP: state ``s`` owns rows ``row_start[s]:row_start[s+1]``; row ``r`` owns entries
+    ``entry_start[r]:entry_start[r+1]`` with ``successor``, ``probability`` and acceptance
+    ``marks`` (bit 2i: C_i, bit 2i+1: B_i, as on product entries). The minimal
+    :class:`SparseModel`, handy for tests, hand-made examples and sub-models.
+
+    Examples
+    --------
+    >>> m = SparseMDP.from_rows([[{0: 0.5, 1: 0.5}, [(1, 1.0, 2)]], [{1: 1.0}]])
+    >>> m.num_states, m.row_start.tolist(), m.marks.tolist()
+    (2, [0, 2, 3], [0, 0, 2, 0])
+    """
+
+    row_start: NDArray[np.int64]
+    entry_start: NDArray[np.int64]
+    successor: NDArray[np.int64]
+    probability: NDArray[np.float64]
+    marks: NDArray[np.int64]
+
+    @staticmethod
+    def from_rows(
+        states: Sequence[Sequence[Mapping[int, float] | Sequence[tuple[int, float] | tuple[int, float, int]]]],
+    ) -> SparseMDP:
+        """Build from, for every state, a list of choices; a choice is ``{successor: p}`` or a
+        list of ``(successor, p)`` / ``(successor, p, marks)`` tuples."""
+        rs, es, succ, prob, marks = [0], [0], [], [], []
+        for choices in states:
+            if not choices:
+                raise ValueError(f"state {len(rs) - 1} has no choices")
+            for ch in choices:
+                items = list(ch.items()) if isinstance(ch, Mapping) else list(ch)
+                for it in items:
+                    succ.append(int(it[0]))
+                    prob.append(float(it[1]))
+                    marks.append(int(it[2]) if len(it) > 2 else 0)
+                es.append(len(succ))
+            rs.append(len(es) - 1)
+        N = len(rs) - 1
+        if any(not 0 <= t < N for t in succ):
+            raise ValueError(f"a successor is out of range 0..{N - 1}")
+        return SparseMDP(
+            np.asarray(rs, dtype=np.int64),
+            np.asarray(es, dtype=np.int64),
+            np.asarray(succ, dtype=np.int64),
+            np.asarray(prob, dtype=np.float64),
+            np.asarray(marks, dtype=np.int64),
+        )
+
+
+def gather_ranges(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The concatenation of the index ranges ``ptr[n]:ptr[n+1]`` for ``nodes``, in order (a
+    ragged gather: the entries of some rows, the rows of some states, ...).
+
+    >>> gather_ranges(np.array([0, 2, 2, 5]), np.array([2, 0, 1])).tolist()
+    [2, 3, 4, 0, 1]
+    """
+    nodes = np.asarray(nodes, dtype=np.int64)
+    lo = ptr[nodes]
+    lens = ptr[nodes + 1] - lo
+    total = int(lens.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    return np.repeat(lo - np.concatenate([[0], np.cumsum(lens)[:-1]]), lens) + np.arange(total, dtype=np.int64)
+
+
+def row_values(model: SparseModel, values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``Q(r) = sum_e p(e) values(succ(e))`` for every row (R,).
+
+    >>> m = SparseMDP.from_rows([[{0: 0.5, 1: 0.5}, {1: 1.0}], [{1: 1.0}]])
+    >>> row_values(m, np.array([0.0, 1.0])).tolist()
+    [0.5, 1.0, 1.0]
+    """
+    R = int(model.row_start[-1])
+    ec = np.repeat(np.arange(R), np.diff(model.entry_start))
+    return np.bincount(ec, weights=model.probability * values[model.successor], minlength=R)
+
+
+def row_matrix(model: SparseModel, weights: NDArray[np.float64] | None = None) -> csr_matrix:
+    """The (rows x states) matrix of entry probabilities (times ``weights`` (E,) when given),
+    so that ``row_matrix(m) @ v`` is :func:`row_values` for many ``v``."""
+    R = int(model.row_start[-1])
+    N = int(model.row_start.shape[0] - 1)
+    ec = np.repeat(np.arange(R), np.diff(model.entry_start))
+    p = model.probability if weights is None else model.probability * weights
+    return csr_matrix((p, (ec, model.successor)), shape=(R, N))
+
+
+def best_per_state(
+    q: NDArray[np.float64], row_start: NDArray[np.int64], maximise: bool = True, tol: float = 0.0
+) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Per state: the best of ``q`` over its rows (largest, or smallest with
+    ``maximise=False``) and the first local choice index within ``tol`` of it (first on ties).
+    Every state needs at least one row.
+
+    >>> best, first = best_per_state(np.array([0.2, 0.7, 0.7, 0.1]), np.array([0, 3, 4]))
+    >>> best.tolist(), first.tolist()
+    ([0.7, 0.1], [1, 0])
+    >>> best_per_state(np.array([0.2, 0.7, 0.7, 0.1]), np.array([0, 3, 4]), maximise=False)[1].tolist()
+    [0, 0]
+    """
+    rs = np.asarray(row_start)
+    nrows = np.diff(rs)
+    key = q if maximise else -q
+    best = np.maximum.reduceat(key, rs[:-1])
+    hit = key >= np.repeat(best, nrows) - tol
+    local = np.arange(key.shape[0]) - np.repeat(rs[:-1], nrows)
+    first = np.full(nrows.shape[0], -1, dtype=np.int64)
+    idx = np.flatnonzero(hit)[::-1]
+    first[np.repeat(np.arange(nrows.shape[0]), nrows)[idx]] = local[idx]
+    return (best if maximise else -best), first
+
+
+def restrict(
+    model: SparseModel, keep: NDArray[np.bool_], rows: NDArray[np.int64], marks: NDArray[np.int64]
+) -> SparseMDP:
+    """The sub-model on the states ``keep`` (N,) with the global ``rows`` (sorted, each of a kept
+    state), renumbered in order; only probability-0 entries may leave the kept states (they
+    are pointed at their own state).
+
+    >>> m = SparseMDP.from_rows([[{1: 1.0}, {2: 1.0}], [{1: 1.0}], [{2: 1.0}]])
+    >>> s = restrict(m, np.array([True, True, False]), np.array([0, 2]), m.marks)
+    >>> s.row_start.tolist(), s.successor.tolist()
+    ([0, 1, 2], [1, 1])
+    """
+    cs = np.repeat(np.arange(model.row_start.shape[0] - 1), np.diff(model.row_start))
+    col = np.cumsum(keep) - 1
+    nrows = np.bincount(col[cs[rows]], minlength=int(keep.sum()))
+    lens = model.entry_start[rows + 1] - model.entry_start[rows]
+    ent = gather_ranges(model.entry_start, rows)
+    succ = model.successor[ent]
+    own = col[cs[np.repeat(rows, lens)]]
+    return SparseMDP(
+        np.concatenate([[0], np.cumsum(nrows)]).astype(np.int64),
+        np.concatenate([[0], np.cumsum(lens)]).astype(np.int64),
+        np.where(keep[succ], col[succ], own).astype(np.int64),
+        model.probability[ent],
+        marks[ent],
+    )
