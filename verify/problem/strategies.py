@@ -32,6 +32,8 @@ class StrategyError(ValueError):
 
 def describe_state(product: Product, n: int) -> str:
     """``product state n (game state s: NAME, automaton state q)``, for error messages."""
+    if getattr(product, "index", None) is None:  # a bare game (e.g. solvers.reachability.ArrayGame)
+        return f"state {n}"
     s, q = product.index.decode(n)
     return f"product state {n} (game state {s}: {product.game.state_name(s)}, automaton state {q})"
 
