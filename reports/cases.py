@@ -13,6 +13,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+import numpy as np
+
 from secplan.models.grid import ANOMALY, GridWorld
 from secplan.reports import claims as C
 from secplan.reports.pipeline import Outcome
@@ -26,7 +28,7 @@ from secplan.reports.plots.modes import (
 )
 
 __all__ = ["PanelMode", "PaperCase", "PAPER_CASE_REPORTS", "paper_case", "panel_modes", "judge_claims",
-           "cells_with", "b_to_c_path"]
+           "cells_with", "b_to_c_path", "learned_nothing"]
 
 Cell = tuple[int, int]
 
@@ -156,7 +158,20 @@ def panel_modes(model) -> list[PanelMode]:
     return case.modes(model.grid.world) if case is not None else [PanelMode("initial", "initial mode", ())]
 
 
+def learned_nothing(pair) -> bool:
+    """A learned pair whose Q estimate is 0 everywhere: its strategies are the default choices,
+    not something the learner found, so claims about them have no evidence."""
+    est = pair.estimate
+    return pair.name.startswith("learned") and est is not None and not np.any(np.nan_to_num(np.asarray(est)) != 0)
+
+
 def judge_claims(outcome: Outcome, modes: Mapping[str, int]) -> list[C.Claim]:
-    """The claims the model's declared paper case makes, judged on every pair (none otherwise)."""
+    """The claims the model's declared paper case makes, judged on every pair (none otherwise).
+    A claim about a learned pair that learned nothing (:func:`learned_nothing`) is not judged."""
     case = paper_case(outcome.problem.model)
-    return case.judge(outcome, modes) if case is not None else []
+    if case is None:
+        return []
+    empty = {p.name for p in outcome.learned if learned_nothing(p)}
+    why = "the learner's Q estimate is 0 everywhere (it learned nothing), so its strategy is the default choice"
+    return [c.unjudged(why) if c.strategy.split(", mode ")[0] in empty and c.holds is not None else c
+            for c in case.judge(outcome, modes)]

@@ -1,7 +1,8 @@
 """The paper's qualitative claims, computed from strategies and values rather than asserted.
 
 Each check returns a :class:`Claim`: the claim in words, the strategy it is about, whether it
-holds (``None`` when it cannot be judged) and the numbers behind the verdict. The thresholds
+holds (``None``: "not judged", when there is no evidence to judge it on, e.g. no attacked cell;
+never counted as holding) and the numbers behind the verdict. The thresholds
 that turn numbers into a verdict are module constants and are stated in every claim's detail.
 
 The claims (Bozkurt, Wang, Pajic, ICRA 2021, Section V):
@@ -74,7 +75,12 @@ class Claim:
     numbers: dict[str, Any] = field(default_factory=dict)
 
     def verdict(self) -> str:
-        return {True: "holds", False: "does not hold", None: "cannot be judged"}[self.holds]
+        return {True: "holds", False: "does not hold", None: "not judged"}[self.holds]
+
+    def unjudged(self, why: str) -> "Claim":
+        """This claim as "not judged", with ``why`` in front of its detail."""
+        return Claim(self.key, self.statement, self.strategy, None, f"not judged: {why} ({self.detail})",
+                     dict(self.numbers, not_judged=why))
 
 
 def _fmt_cells(cells) -> str:
@@ -237,15 +243,19 @@ def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: 
     frac = len(cells) / n_exist if n_exist else float("nan")
     few = bool(n_exist > 0 and frac <= FEW_CELLS_FRACTION)
     near_frac = (sum(near) / len(cells)) if cells else 1.0
-    holds = bool(few and near_frac >= NEAR_FRACTION)
+    holds: bool | None = bool(few and near_frac >= NEAR_FRACTION)
     statement = ("In high-alert mode the attacker acts in only a few cells, next to the danger zone or where the "
                  "controller is about to win.")
+    if not cells:  # 0 of 0 attacked cells next to anything: no evidence either way
+        holds = None
     detail = (f"the attacker deviates in {len(cells)} of {n_exist} cells ({frac:.1%}; 'few' means at most "
               f"{FEW_CELLS_FRACTION:.0%}); {sum(near)} of them are within one cell of the danger zone or of the goal "
               f"(needed: {NEAR_FRACTION:.0%}); attacked cells: {_fmt_cells(cells) if cells else 'none'}.")
     if idle:
         detail += (f" (Its strategy also deviates in {idle} cells where the deviation does not change the game "
                    "value; those are not counted.)")
+    if holds is None:
+        detail = "not judged: the attacker acts in no cell of this mode, so there is nothing to judge; " + detail
     return Claim("high-alert", statement, f"{strategy}, mode {mode}", holds, detail,
                  {"attacked": len(cells), "cells": n_exist, "fraction": frac, "near": int(sum(near)),
                   "attacked_cells": [list(c) for c in cells], "indifferent_deviations": idle})

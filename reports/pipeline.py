@@ -117,11 +117,36 @@ class LearningCurve:
 
 @dataclass(frozen=True)
 class StormCheck:
-    """Storm's check of one evaluation: status "agrees", "disagrees", "skipped" or "failed"."""
+    """Storm's check of the evaluations of some strategy pairs.
+
+    ``status`` is "agrees" or "disagrees" (over the pairs in ``checked``), or, when no pair was
+    checked, "skipped", "timed out" or "failed"; ``not_checked`` holds "pair: reason" for every
+    pair Storm did not check. Use :meth:`summary` for one line that never says more than that.
+    """
 
     status: str
     detail: str
     max_difference: float | None = None
+    checked: tuple[str, ...] = ()
+    not_checked: tuple[str, ...] = ()
+
+    def summary(self) -> str:
+        """One line: what agreed or disagreed, and what was not checked and why.
+
+        Examples
+        --------
+        >>> StormCheck("agrees", "", 0.0, ("learned",), ("exact optimal: timed out",)).summary()
+        'agrees for learned (max difference 0.00e+00); not checked: exact optimal: timed out'
+        >>> StormCheck("skipped", "stormpy is not installed").summary()
+        'not checked (skipped): stormpy is not installed'
+        """
+        if self.status not in ("agrees", "disagrees"):
+            return f"not checked ({self.status}): {self.detail}"
+        diff = f" (max difference {self.max_difference:.2e})" if self.max_difference is not None else ""
+        line = f"{self.status} for {', '.join(self.checked) or 'every pair'}{diff}"
+        if self.not_checked:
+            line += "; not checked: " + "; ".join(self.not_checked)
+        return line
 
 
 @dataclass(frozen=True, eq=False)
@@ -324,14 +349,14 @@ def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
         states = int(chk.sum())
     if not names:
         timed_out = all("did not finish" in n for n in notes)
-        return StormCheck("timed out" if timed_out else "failed", "; ".join(notes))
+        return StormCheck("timed out" if timed_out else "failed", "; ".join(notes), None, (), tuple(notes))
     status = "agrees" if worst <= tol else "disagrees"
     detail = (f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
               f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
               f"(automaton initial): max difference {worst:.2e} (Storm check {secs:.1f} s)")
     if notes:
         detail += "; not checked: " + "; ".join(notes)
-    return StormCheck(status, detail, worst)
+    return StormCheck(status, detail, worst, tuple(names), tuple(notes))
 
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,

@@ -115,26 +115,34 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
     summary = [f"secplan reproduce of {getattr(model, 'name', 'the model')}: exact solution of the product game, "
                "minimax-Q learning, and exact (certified) evaluation of the learned strategies."]
     line = (f"Exact game value at the initial state: {float(outcome.exact.lower[i0]):.6f} "
-            f"({'certified' if outcome.certified else 'not certified'}).")
+            f"({'exact: L = U' if outcome.certified else 'NOT exact: the solver did not reach L = U'}).")
     if outcome.learned:
         cert = np.array([p.lower[i0] for p in outcome.learned])
-        line += f" Learned controllers ({cert.size} seeds) certify {cert.mean():.6f} on average there."
+        line += (f" Learned controllers ({cert.size} seeds): exact worst-case value {cert.mean():.6f} on average "
+                 "there.")
+    line += f" Storm cross-check: {outcome.storm.summary()}."
     if claims:
         by_key: dict[str, list[C.Claim]] = {}
         for c in claims:
             by_key.setdefault(c.key, []).append(c)
-        line += " Paper claims: " + "; ".join(
-            f"{k}: holds for {sum(c.holds is True for c in cs)} of {len(cs)} strategy checks" for k, cs in by_key.items()
-        ) + " (details below)."
+        line += " Paper claims: " + "; ".join(f"{k}: {_tally(cs)}" for k, cs in by_key.items()) + " (details below)."
     summary.append(line)
     intro = tuple(summary)
     man = dict(manifest or {})
     man.setdefault("modes", {m.key: {"state": qs[m.key], "word": [sorted(l) for l in m.word]} for m in modes})
-    man.setdefault("claims", [{"key": c.key, "strategy": c.strategy, "holds": c.holds, "numbers": c.numbers}
-                              for c in claims])
+    man.setdefault("claims", [{"key": c.key, "strategy": c.strategy, "holds": c.holds, "verdict": c.verdict(),
+                               "numbers": c.numbers} for c in claims])
     man.setdefault("headline", {str(k): v for k, v in head.rows})
     return Report(f"secplan reproduce: {getattr(model, 'name', '')}", head, tuple(sections), results(outcome), man,
                   intro), claims
+
+
+def _tally(claims: list[C.Claim]) -> str:
+    """"holds for 2, does not hold for 1, not judged for 2 of 5 strategy checks"."""
+    parts = [f"{v} for {n}" for v, n in (("holds", sum(c.holds is True for c in claims)),
+                                          ("does not hold", sum(c.holds is False for c in claims)),
+                                          ("not judged", sum(c.holds is None for c in claims))) if n]
+    return ", ".join(parts) + f" of {len(claims)} strategy checks"
 
 
 def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | None = None,
@@ -182,7 +190,7 @@ def _manifest(outcome: Outcome, model: str, ids: str, formula: str | None, budge
         "learning": outcome.extra.get("learning"),
         "exact": {"value": float(outcome.exact.lower[i0]), "status": outcome.exact_status,
                   "certified": outcome.certified},
-        "storm": dataclass_dict(outcome.storm),
+        "storm": dict(dataclass_dict(outcome.storm), summary=outcome.storm.summary()),
         "seconds": outcome.seconds,
         "versions": versions,
     }

@@ -183,7 +183,9 @@ def headline(outcome: Outcome) -> Table:
         rows.append(("learned: optimality gap (exact - certified), mean", float(ex.lower[i0] - cert.mean())))
         b = outcome.budget
         rows.append(("learning budget", f"{b.name}: {len(outcome.learned)} seeds x {b.episodes} episodes x {b.steps} steps"))
-    rows.append(("Storm cross-check", f"{outcome.storm.status}: {outcome.storm.detail}"))
+    rows.append(("Storm cross-check", outcome.storm.summary()))
+    if outcome.storm.status in ("agrees", "disagrees"):
+        rows.append(("Storm cross-check, details", outcome.storm.detail))
     for k, v in outcome.seconds.items():
         rows.append((f"time: {k} (s)", round(float(v), 2)))
     return Table(("quantity", "value"), tuple(rows), ident="headline")

@@ -1,16 +1,24 @@
-"""``secplan evaluate MODEL --strategy DIR [--json]``: the certified worst-case value of a
-controller strategy (DESIGN §7, §9).
+"""``secplan evaluate MODEL --strategy DIR [--json]``: the exact worst-case value of a
+controller strategy, and how far it is from optimal (DESIGN §7, §9).
 
 Loads the strategy directory (:mod:`verify.strategy_io`), checks that it was written for this
-model's product, and evaluates the controller exactly: ``lower`` is its guaranteed satisfaction
-probability L (the attacker's best response), ``upper`` the controller's best value U against
-the file's attacker strategy (or, without one, against L's best response), ``certified`` whether
-U = L at the model's initial state (then the controller is optimal there). ``value`` is L at the
-initial state: exact, hence certified whatever U is. ``optimal`` is the game value from the exact
-solver (:mod:`verify.solvers`) when it is available, else null. ``cell_values`` (grid models)
-is L from every cell with the automaton in its initial state.
+model's product, and evaluates the controller exactly. The words are the README's ("Words"):
 
-``optimal`` is null when the solver is missing or did not certify the value at the initial state.
+* ``value`` (= ``lower``, L) is the controller's worst case over every attacker at the model's
+  initial state; ``exact`` says it was computed exactly (the attacker MDP left by the controller
+  solved exactly: L is both attained by the attacker's best response and a lower bound for every
+  attacker). A value is never called exact or certified otherwise.
+* ``game_value`` is the exact game value from the solver (:mod:`verify.solvers`) where it
+  certified it at the initial state, else null; ``optimality_gap`` = ``game_value - value`` (null
+  when the game value is not known), ``is_optimal`` whether that gap is at most 1e-9.
+* ``upper`` (U) is the best any controller reaches against the file's attacker (or, without one,
+  against L's best response); ``equilibrium`` whether U = L (the controller and that attacker
+  form an equilibrium at the initial state), ``equilibrium_gap`` = U - L. U says nothing about
+  whether ``value`` is exact.
+* ``cell_values`` (grid models) is L from every cell with the automaton in its initial state.
+
+Deprecated keys (read for one release, see ``deprecated`` in the output): ``optimal`` (now
+``game_value``), ``certified`` (now ``equilibrium``), ``gap`` (now ``equilibrium_gap``).
 """
 
 from __future__ import annotations
@@ -50,17 +58,34 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
         if bool(np.asarray(sol.certified)[n0]):
             optimal = float(np.asarray(sol.values)[n0])
     low, up = float(cert.lower[n0]), float(cert.upper[n0])
+    exact = str(getattr(cert.lower_eval.status, "value", cert.lower_eval.status)) == "optimal"
+    gap = None if optimal is None else optimal - low
     return {
         "model": problem.model.name,
         "formula": problem.objective.text,
         "strategy": str(sf.path),
         "value": low,
-        "optimal": optimal,
+        "exact": exact,
+        "evaluation_status": str(getattr(cert.lower_eval.status, "value", cert.lower_eval.status)),
+        "game_value": optimal,
+        "optimality_gap": gap,
+        "is_optimal": None if gap is None else bool(abs(gap) <= CERTIFICATE_TOL),
         "lower": low,
         "upper": up,
+        "equilibrium": bool(cert.certified[n0]),
+        "equilibrium_gap": abs(up - low),
+        "max_equilibrium_gap": cert.max_gap,
+        "optimal": optimal,
         "certified": bool(cert.certified[n0]),
         "gap": abs(up - low),
         "max_gap": cert.max_gap,
+        "deprecated": {
+            "optimal": "renamed game_value; removed in the next release",
+            "certified": "renamed equilibrium (U = L of this controller and that attacker, not whether value is "
+                         "exact: see exact); removed in the next release",
+            "gap": "renamed equilibrium_gap; removed in the next release",
+            "max_gap": "renamed max_equilibrium_gap; removed in the next release",
+        },
         "certified_states": int(cert.certified.sum()),
         "status": cert.status,
         "attacker": "file" if sf.attacker is not None else "best response",
@@ -80,13 +105,23 @@ def run(args: argparse.Namespace) -> int:
         return 0
     print(f"model: {out['model']}  ({out['product_states']} product states, {out['automaton_states']} automaton states)")
     print(f"strategy: {out['strategy']}")
-    print(f"worst-case value of the controller at the initial state: {out['value']:.6f} (exact)")
-    who = "the file's attacker" if out["attacker"] == "file" else "the attacker's best response"
-    print(f"best controller value against {who}: {out['upper']:.6f}")
-    if out["certified"]:
-        print("certified: the controller is optimal at the initial state (lower = upper)")
+    if out["exact"]:
+        print(f"worst-case value of the controller at the initial state: {out['value']:.6f} "
+              "(exact: its worst case over every attacker)")
     else:
-        print(f"not certified: gap {out['gap']:.3g} at the initial state")
-    if out["optimal"] is not None:
-        print(f"game value: {out['optimal']:.6f}")
+        print(f"worst-case value of the controller at the initial state: {out['value']:.6f} "
+              f"(not exact: the evaluation ended with status {out['evaluation_status']})")
+    if out["game_value"] is None:
+        print("game value: not known (the exact solver did not certify it at the initial state), "
+              "so the optimality gap is not known")
+    elif out["is_optimal"]:
+        print(f"game value: {out['game_value']:.6f}; optimality gap {out['optimality_gap']:.3g}: "
+              "the controller is optimal at the initial state")
+    else:
+        print(f"game value: {out['game_value']:.6f}; optimality gap {out['optimality_gap']:.6f} "
+              "(game value minus the controller's worst-case value)")
+    who = "the file's attacker" if out["attacker"] == "file" else "the attacker's best response"
+    rel = "they form an equilibrium" if out["equilibrium"] else "not an equilibrium"
+    print(f"best controller value against {who}: {out['upper']:.6f} ({rel}; this does not change the "
+          "worst-case value above)")
     return 0

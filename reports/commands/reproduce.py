@@ -32,11 +32,13 @@ def run(args: argparse.Namespace) -> int:
     i0 = int(o.problem.product.index.encode(int(o.problem.model.game.initial[0]), int(o.problem.product.dra.initial)))
     print(f"report: {res.paths['html']}")
     print(f"exact game value at the initial state: {float(o.exact.lower[i0]):.6f} "
-          f"({'certified' if o.certified else 'not certified'})")
+          f"({'exact: L = U' if o.certified else 'NOT exact: the solver did not reach L = U'})")
     for p in o.learned:
-        print(f"{p.name}: certified value {float(p.lower[i0]):.6f}")
+        print(f"{p.name}: exact worst-case value {float(p.lower[i0]):.6f}, optimality gap "
+              f"{float(o.exact.lower[i0] - p.lower[i0]):.6f}" if o.certified else
+              f"{p.name}: exact worst-case value {float(p.lower[i0]):.6f}")
     for c in res.claims:
         print(f"claim [{c.verdict()}] {c.strategy}: {c.statement}")
-    print(f"Storm cross-check: {o.storm.status}")
+    print(f"Storm cross-check: {o.storm.summary()}")
     print(f"total seconds: {res.seconds:.1f}")
     return 0

@@ -6,7 +6,11 @@ The product is built from every game state with the automaton in its initial sta
 (:func:`verify.solvers.solve_game`) and certified at every product state. ``value``, ``lower``,
 ``upper`` and ``certified`` refer to the model's initial state; ``cell_values`` (grid models) is
 the value from every cell with the automaton in its initial state (null for obstacles). Progress
-goes to stderr, the result to stdout.
+goes to stderr, the result to stdout; the per-cell matrix is printed only for grids of at most
+:data:`MAX_PRINTED_CELLS` cells (``--json`` always holds it).
+
+``exact`` (and its older name ``certified``, same meaning) says the value at the initial state was
+computed exactly: L = U for the optimal strategies, so it is the game value (README, "Words").
 """
 
 from __future__ import annotations
@@ -21,7 +25,10 @@ from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.solvers import solve_game
 
-__all__ = ["run", "solve_problem"]
+__all__ = ["run", "solve_problem", "MAX_PRINTED_CELLS"]
+
+MAX_PRINTED_CELLS = 400
+"""Larger per-cell matrices are not printed to the terminal (``--json`` has them)."""
 
 
 
@@ -37,6 +44,7 @@ def solve_problem(problem: Any, progress=None) -> tuple[dict[str, Any], Any]:
         "value": float(sol.values[n0]),
         "lower": float(sol.lower[n0]),
         "upper": float(sol.upper[n0]),
+        "exact": bool(sol.certified[n0]),
         "certified": bool(sol.certified[n0]),
         "status": sol.status,
         "max_gap": float(sol.max_gap),
@@ -74,16 +82,20 @@ def run(args: argparse.Namespace) -> int:
         print(f"objective: {out['formula']}")
     print(f"product: {out['product_states']} states = reachable part of {out['game_states']} game states "
           f"x {out['automaton_states']} automaton states ({out['rabin_pairs']} Rabin pair(s))")
-    print(f"value at the initial state: {out['value']:.6f}")
-    state = "certified" if out["certified"] else f"NOT certified (lower {out['lower']:.6f}, upper {out['upper']:.6f})"
-    print(f"initial state: {state}; every state: {out['certified_states']}/{out['product_states']} certified, "
+    state = ("exact: L = U" if out["exact"]
+             else f"NOT exact: lower {out['lower']:.6f}, upper {out['upper']:.6f}")
+    print(f"game value at the initial state: {out['value']:.6f} ({state})")
+    print(f"every state: {out['certified_states']}/{out['product_states']} exact (L = U), "
           f"max gap {out['max_gap']:.3g} ({out['status']})")
     print(f"almost-sure regions: controller {out['controller_almost_sure_states']}, "
           f"attacker {out['attacker_almost_sure_states']} product states")
     grid = out["cell_values"]
-    if grid is not None:
+    if grid is not None and len(grid) * len(grid[0]) <= MAX_PRINTED_CELLS:
         print("value from every cell (automaton in its initial state):")
         for row in grid:
             print("  " + " ".join("   -  " if v is None else f"{v:6.4f}" for v in row))
+    elif grid is not None:
+        print(f"value from every cell: {len(grid)} x {len(grid[0])} values, not printed "
+              f"(more than {MAX_PRINTED_CELLS} cells; --json has them as cell_values)")
     print(f"{out['iterations']} strategy evaluations, {out['escapes']} escape steps, {out['seconds']:.2f} s")
     return 0

@@ -77,7 +77,10 @@ def test_always_north_has_a_gap(tiny, tmp_path):
     assert out["upper"] == pytest.approx(0.8, abs=1e-9)  # the controller's best reply to "never attack"
     assert out["certified"] is False and out["gap"] == pytest.approx(0.7, abs=1e-9)
     text = _cli("evaluate", str(spec), "--strategy", str(d))
-    assert text.returncode == 0 and "0.100000" in text.stdout and "not certified" in text.stdout
+    assert text.returncode == 0 and "0.100000" in text.stdout and "(exact:" in text.stdout
+    assert "optimality gap 0.700000" in text.stdout and "certified" not in text.stdout
+    assert out["exact"] is True and out["optimality_gap"] == pytest.approx(0.7, abs=1e-9)
+    assert out["equilibrium"] is False and out["is_optimal"] is False
 
 
 def test_file_attacker_is_used(tiny, tmp_path):
