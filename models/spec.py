@@ -65,6 +65,12 @@ __all__ = ["SpecError", "load_spec", "dump_spec", "loads_spec", "dumps_spec"]
 
 _LABEL_RE = re.compile(r"[a-z_][a-z0-9_]*\Z")
 _RESERVED = {"true", "false", "xor", ATTACK, ANOMALY}
+MAX_GRID_CELLS = 2**20
+"""Largest grid a spec may describe (about 22 million game states; the product with the
+automaton is larger still and is checked against ``--max-states`` before it is built)."""
+GAME_STATES_PER_CELL = 21
+"""Game states per free cell (1 controller, 4 attacker, 16 nature states; models.grid)."""
+
 _TOP_KEYS = {"name", "description", "paper_case", "grid", "labels", "formulas", "hyper"}
 _GRID_KEYS = {"shape", "slip", "initial", "obstacles", "absorbing"}
 _FORMULA_KEYS = {"task", "ids"}
@@ -346,6 +352,10 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
     shape = _int_pair(ctx, grid["shape"], "grid.shape")
     if shape[0] < 1 or shape[1] < 1:
         raise ctx.error("grid.shape", f"shape {list(shape)} must be two positive integers")
+    if shape[0] * shape[1] > MAX_GRID_CELLS:
+        raise ctx.error("grid.shape", f"shape {list(shape)} has {shape[0] * shape[1]:,} cells, more than the "
+                        f"{MAX_GRID_CELLS:,} a grid spec may have ({GAME_STATES_PER_CELL} game states per cell, "
+                        "times the automaton's states in the product)")
     slip = _number(ctx, grid, "slip", "grid.slip", 0.2)
     if not 0.0 <= slip <= 1.0:
         raise ctx.error("grid.slip", f"slip {slip!r} must lie in [0, 1]")

@@ -30,6 +30,12 @@ def _add_model(p: argparse.ArgumentParser, ids: bool = True) -> None:
                    help="PRISM-games models: the player that is the controller (default: the first declared)")
 
 
+def _add_max_states(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--max-states", type=int, metavar="N", default=None,
+                   help="refuse before building a product that may have more than N states "
+                        "(game states x automaton states; default 2,000,000, about 2.6 GB)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="secplan", description="Security-aware planning against stealthy actuation attacks.")
     parser.add_argument("--version", action="version", version=f"secplan {__version__}")
@@ -50,6 +56,7 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--formula", metavar="LTL", default=None, help="objective of the controller (default: the model's phi_win)")
     g.add_argument("--automaton", metavar="FILE.hoa", default=None, help="a deterministic automaton in HOA v1 instead of a formula")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    _add_max_states(p)
 
     p = sub.add_parser("learn", help="learn controller and attacker strategies with minimax-Q")
     _add_model(p)
@@ -75,12 +82,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the run folder (strategy, checkpoint, learning curve); refused if it holds another run")
     p.add_argument("--force", action="store_true",
                    help="replace the learning run already in --out (its files are removed first)")
+    _add_max_states(p)
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")
     _add_model(p)
     p.add_argument("--formula", metavar="LTL", default=None)
     p.add_argument("--strategy", metavar="DIR", required=True)
     p.add_argument("--json", action="store_true")
+    _add_max_states(p)
 
     p = sub.add_parser("reproduce", help="the paper's case study end to end: solve, learn, evaluate, report")
     p.add_argument("case", metavar="CASE", help="surveillance, sequence, or any MODEL that solve accepts")
@@ -94,6 +103,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the report folder; refused if it holds another report")
     p.add_argument("--force", action="store_true",
                    help="replace the report already in --out (its files are removed first)")
+    _add_max_states(p)
 
     p = sub.add_parser("ids-analysis", help="false-alarm rate of a window IDS without attacker")
     p.add_argument("--window", type=int, required=True, metavar="W")

@@ -148,7 +148,7 @@ def _tally(claims: list[C.Claim]) -> str:
 def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | None = None,
               controller: str | None = None, budget: str = "quick", seeds: int | None = None, seed: int = 0,
               backend: str = "own", progress: Callable[[str], None] | None = None,
-              force: bool = False) -> ReproduceResult:
+              force: bool = False, max_states: int | None = None) -> ReproduceResult:
     """Run the whole pipeline for ``model`` and write the report folder ``out``.
 
     ``out`` is checked first: a folder that holds another report is refused unless ``force``
@@ -164,8 +164,12 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
         raise ValueError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
     t0 = time.perf_counter()
     out = prepare_output_dir(out, REPORT_FILES, force=force, what="a report")
-    problem = load_problem(model, ids=ids, formula=formula, controller=controller, backend=backend)
+    say = progress or (lambda m: None)
+    say(f"loading {model}, translating the objective, building the product")
+    problem = load_problem(model, ids=ids, formula=formula, controller=controller, backend=backend,
+                           max_states=max_states)
     t_load = time.perf_counter() - t0
+    say(f"product: {problem.product.num_states} states; solving it exactly")
     outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs",
                       seconds={"model, translation and product": t_load}, backend=backend)
     manifest = _manifest(outcome, model, ids, formula, budget, seed)

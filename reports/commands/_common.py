@@ -12,7 +12,7 @@ import numpy as np
 from secplan.models.io import write_atomic
 from secplan.verify.problem.problem import Problem, load_problem
 
-__all__ = ["problem_from_args", "print_json", "write_atomic"]
+__all__ = ["problem_from_args", "max_states_option", "print_json", "write_atomic"]
 
 
 def problem_from_args(args: argparse.Namespace, backend: str = "own") -> Problem:
@@ -20,7 +20,16 @@ def problem_from_args(args: argparse.Namespace, backend: str = "own") -> Problem
     ``--controller``, ``--formula`` and ``--automaton`` (the options a subcommand lacks are None)."""
     return load_problem(args.model, ids=getattr(args, "ids", "paper"), controller=getattr(args, "controller", None),
                         formula=getattr(args, "formula", None), automaton=getattr(args, "automaton", None),
-                        backend=backend)
+                        backend=backend, max_states=max_states_option(args))
+
+
+def max_states_option(args: argparse.Namespace) -> int | None:
+    """``--max-states`` (None: the default limit), checked to be a positive integer."""
+    n = getattr(args, "max_states", None)
+    if n is not None and not 1 <= n <= 2**63 - 1:
+        raise ValueError(f"--max-states {n if abs(n) < 10**30 else str(n)[:12] + '...'}: "
+                         "must be an integer from 1 to 2^63-1")
+    return n
 
 
 def print_json(obj: Any) -> None:

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.problem.strategy_io import load_strategy
@@ -98,8 +99,10 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
 
 
 def run(args: argparse.Namespace) -> int:
-    problem = problem_from_args(args)
-    out = evaluate_problem(problem, args.strategy)
+    with phase("secplan evaluate: loading the model, translating, building the product"):
+        problem = problem_from_args(args)
+    with phase("secplan evaluate: evaluating the controller and solving the game"):
+        out = evaluate_problem(problem, args.strategy)
     if args.json:
         print_json(out)
         return 0

@@ -23,6 +23,7 @@ from secplan.learning import Discounts, MinimaxQConfig
 from secplan.learning.run import learn
 from secplan.reports.commands._common import problem_from_args
 from secplan.reports.outputs import LEARN_RUN_FILES, prepare_output_dir
+from secplan.reports.progress import phase
 
 __all__ = ["run"]
 
@@ -86,7 +87,8 @@ def run(args: argparse.Namespace) -> int:
         episodes = episodes if episodes is not None else old.episodes
         steps = steps if steps is not None else old.steps
 
-    problem = problem_from_args(args)
+    with phase("secplan learn: loading the model, translating, building the product"):
+        problem = problem_from_args(args)
     P = problem.product
     model = problem.model
     changes = {}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from secplan.reports.commands._common import max_states_option
 from secplan.reports.reproduce import reproduce
 
 __all__ = ["run"]
@@ -27,6 +28,7 @@ def run(args: argparse.Namespace) -> int:
         backend=getattr(args, "backend", "own"),
         progress=progress,
         force=bool(getattr(args, "force", False)),
+        max_states=max_states_option(args),
     )
     o = res.outcome
     i0 = int(o.problem.product.index.encode(int(o.problem.model.game.initial[0]), int(o.problem.product.dra.initial)))

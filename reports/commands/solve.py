@@ -21,6 +21,7 @@ import time
 from typing import Any
 
 from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.solvers import solve_game
@@ -69,10 +70,12 @@ def _progress(msg: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    problem = problem_from_args(args)
+    with phase("secplan solve: loading the model, translating, building the product"):
+        problem = problem_from_args(args)
     P = problem.product
     _progress(f"product: {P.num_states} states ({P.game.num_states} game states x {P.dra.num_states} automaton states)")
-    out, _ = solve_problem(problem, progress=_progress)
+    with phase("secplan solve: solving the product game"):
+        out, _ = solve_problem(problem, progress=_progress)
     out["seconds"] = time.perf_counter() - t0
     if args.json:
         print_json(out)

@@ -27,7 +27,49 @@ from secplan.models.model import Model, load_model
 from secplan.verify.problem.objective import Objective, resolve_objective
 from secplan.verify.problem.product import Product, build_product
 
-__all__ = ["Problem", "load_problem", "initial_product_state", "cell_values"]
+__all__ = ["Problem", "load_problem", "initial_product_state", "cell_values", "ProductTooLarge",
+           "DEFAULT_MAX_STATES", "BYTES_PER_PRODUCT_STATE", "check_product_size"]
+
+DEFAULT_MAX_STATES = 2_000_000
+"""Largest product (upper bound: game states x automaton states) built unless a caller raises it
+(``--max-states``)."""
+
+BYTES_PER_PRODUCT_STATE = 1300
+"""Memory to build and solve the product, per product state (measured on ``sequence``: 41013
+states, 1.3 KB each for the product arrays and the exact solver)."""
+
+
+class ProductTooLarge(ValueError):
+    """The product would have more states than the limit; nothing was built."""
+
+
+def check_product_size(game_states: int, automaton_states: int, max_states: int | None = None) -> int:
+    """The upper bound ``game_states * automaton_states`` on the product's size, checked against
+    ``max_states`` (default :data:`DEFAULT_MAX_STATES`) before anything is built.
+
+    Raises
+    ------
+    ProductTooLarge
+        With the estimate, the memory it would take and how to raise the limit.
+
+    Examples
+    --------
+    >>> check_product_size(1323, 31)
+    41013
+    >>> check_product_size(840_000, 11)
+    Traceback (most recent call last):
+    ...
+    secplan.verify.problem.problem.ProductTooLarge: --max-states: the product of 840,000 game states and 11 automaton states may have up to 9,240,000 states (about 12.0 GB to build and solve), more than the limit of 2,000,000 states; raise it with --max-states 9240000 if the machine has the memory
+    """
+    limit = DEFAULT_MAX_STATES if max_states is None else int(max_states)
+    n = int(game_states) * int(automaton_states)
+    if n > limit:
+        gb = n * BYTES_PER_PRODUCT_STATE / 1e9
+        raise ProductTooLarge(
+            f"--max-states: the product of {game_states:,} game states and {automaton_states:,} automaton states "
+            f"may have up to {n:,} states (about {gb:.1f} GB to build and solve), more than the limit of "
+            f"{limit:,} states; raise it with --max-states {n} if the machine has the memory")
+    return n
 
 
 @dataclass(frozen=True, eq=False)
@@ -40,7 +82,7 @@ class Problem:
 
 
 def load_problem(model: str | Path, *, ids: str = "paper", controller: str | None = None, formula: str | None = None,
-                 automaton: str | Path | None = None, backend: str = "own") -> Problem:
+                 automaton: str | Path | None = None, backend: str = "own", max_states: int | None = None) -> Problem:
     """Load ``model``, resolve its objective and build the product from every game state.
 
     Parameters
@@ -57,6 +99,9 @@ def load_problem(model: str | Path, *, ids: str = "paper", controller: str | Non
         model's phi_win).
     backend
         The LTL translator (``own`` or ``spot``).
+    max_states
+        Refuse (:class:`ProductTooLarge`) before building a product that may have more states
+        than this (default :data:`DEFAULT_MAX_STATES`; see :func:`check_product_size`).
 
     Returns
     -------
@@ -75,6 +120,7 @@ def load_problem(model: str | Path, *, ids: str = "paper", controller: str | Non
     objective = resolve_objective(loaded, formula=formula,
                                   automaton_path=None if automaton is None else str(automaton), backend=backend)
     game = loaded.game
+    check_product_size(game.num_states, objective.dra.num_states, max_states)
     product = build_product(game, objective.dra, initial=np.arange(game.num_states, dtype=np.int64))
     return Problem(loaded, objective, product)
 
