@@ -116,3 +116,20 @@ def test_outputs_get_the_umask_permissions(tmp_path, capsys):
         os.umask(old)
     for f in (tmp_path / "run").iterdir():
         assert stat.S_IMODE(f.stat().st_mode) == 0o644, f.name
+
+
+@pytest.mark.parametrize("backend", ["own", "spot"])
+@pytest.mark.parametrize("text", ["F !" * 300 + "a", "X " * 600 + "a", "a & " * 30000 + "a"])
+def test_translate_deep_or_huge_formula_is_an_input_error(capsys, backend, text):
+    """Item 7: more than about 500 chained prefix operators gave a RecursionError traceback (and
+    Spot segfaulted on a 100 KB formula); item 10: the formula was echoed whole."""
+    code, out, err = _run(capsys, "translate", text, "--backend", backend)
+    assert code == 2 and out == ""
+    if "Spot" not in err:  # without Spot installed: the limits still come first
+        assert "nested at most 300 deep" in err or "at most 20000 characters" in err
+    assert len(err) < 400
+
+
+def test_solve_formula_too_deep_is_an_input_error(capsys):
+    code, _, err = _run(capsys, "solve", "surveillance", "--formula", "X " * 400 + "b")
+    assert code == 2 and "nested at most 300 deep" in err and len(err) < 400

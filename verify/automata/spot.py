@@ -21,6 +21,7 @@ from typing import Any
 from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.hoa import HoaError, from_hoa
 from secplan.verify.ltl import parse, to_spot
+from secplan.verify.ltl.parser import excerpt
 
 __all__ = ["SpotUnavailable", "have_spot", "spot_module", "to_spot_syntax", "spot_translate", "spot_automaton"]
 
@@ -70,7 +71,7 @@ def _parse(text: str) -> Any:
     try:
         return spot.formula(text)
     except SyntaxError as exc:
-        raise ValueError(f"Spot cannot parse the formula {text!r}: {exc}") from exc
+        raise ValueError(f"Spot cannot parse the formula {excerpt(text)}: {exc}") from exc
 
 
 def spot_automaton(formula: Any) -> Any:

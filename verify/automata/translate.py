@@ -17,6 +17,7 @@ from typing import Any
 from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.spot import spot_translate
 from secplan.verify.automata.translator import translate_own
+from secplan.verify.ltl.parser import DEFAULT_MAX_LENGTH, DEFAULT_MAX_NESTING, nesting_depth, parse
 
 __all__ = ["translate", "BACKENDS", "TranslationError"]
 
@@ -51,6 +52,14 @@ def translate(formula: Any, backend: str = "own", **options: Any) -> DRA:
     verify.spot_backend.SpotUnavailable
         ``backend="spot"`` without Spot installed.
     """
+    if backend not in BACKENDS:
+        raise ValueError(f"unknown translator backend {backend!r}; choose one of {', '.join(BACKENDS)}")
+    # both translators (and Spot behind them) recurse on the syntax tree: bound it first
+    if isinstance(formula, str):
+        formula = parse(formula, max_nesting=DEFAULT_MAX_NESTING, max_length=DEFAULT_MAX_LENGTH)
+    elif nesting_depth(formula) > DEFAULT_MAX_NESTING:
+        raise TranslationError(f"the formula nests {nesting_depth(formula)} operators deep; the translators "
+                               f"accept at most {DEFAULT_MAX_NESTING}")
     if backend == "spot":
         return spot_translate(formula)
     if backend == "own":

@@ -71,15 +71,22 @@ from dataclasses import dataclass
 from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, Finally, Formula,
     FormulaError, Globally, Implies, Next, NextN, Not, Or, Release, StrongRelease, Until,
-    WeakUntil, Xor,
+    WeakUntil, Xor, children, subformulas,
 )
 
-__all__ = ["parse", "ParseError", "DEFAULT_MAX_BOUND", "DEFAULT_MAX_DEPTH", "KEYWORDS"]
+__all__ = ["parse", "ParseError", "DEFAULT_MAX_BOUND", "DEFAULT_MAX_DEPTH", "DEFAULT_MAX_NESTING",
+           "DEFAULT_MAX_LENGTH", "KEYWORDS", "nesting_depth", "excerpt"]
 
 #: Largest number accepted in ``X[n]``, ``F[i..j]``, ``G[i..j]`` and ``F<=k``.
 DEFAULT_MAX_BOUND = 10_000
 #: Deepest parenthesis nesting accepted (the parser recurses about 5 frames per level).
 DEFAULT_MAX_DEPTH = 1000
+DEFAULT_MAX_NESTING = 300
+"""Deepest operator nesting of the syntax tree (prefix operators included) the translators
+accept: their passes recurse on the tree, and Python's stack holds about 500 levels."""
+DEFAULT_MAX_LENGTH = 20_000
+"""Longest formula text the translators accept, in characters (Spot crashes on some 100 KB
+formulas)."""
 
 KEYWORDS = frozenset({"true", "false", "True", "False", "TRUE", "FALSE", "xor",
                       "U", "R", "V", "W", "M", "X", "F", "G"})
@@ -101,7 +108,33 @@ class ParseError(ValueError):
 
     def __init__(self, text: str, column: int, expected: str, found: str):
         self.text, self.column, self.expected, self.found = text, column, expected, found
-        super().__init__(f"column {column}: expected {expected} but found {found} in {text!r}")
+        super().__init__(f"column {column}: expected {expected} but found {found} in {excerpt(text, column)}")
+
+
+def excerpt(text: str, column: int = 1, width: int = 60) -> str:
+    """``repr(text)``, or for a long text the part around ``column`` and its length.
+
+    >>> excerpt("a" * 1000, 500)
+    "...'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa'... (a formula of 1000 characters)"
+    """
+    if len(text) <= width + 20:
+        return repr(text)
+    lo = max(0, min(column - 1 - width // 2, len(text) - width))
+    part = text[lo:lo + width]
+    return (("..." if lo > 0 else "") + repr(part) + ("..." if lo + width < len(text) else "")
+            + f" (a formula of {len(text)} characters)")
+
+
+def nesting_depth(f: Formula) -> int:
+    """Height of the syntax tree of ``f`` (an atom: 1), computed without recursion.
+
+    >>> nesting_depth(parse("X X a & b"))
+    4
+    """
+    memo: dict[Formula, int] = {}
+    for g in subformulas(f):
+        memo[g] = 1 + max((memo[c] for c in children(g)), default=0)
+    return memo[f]
 
 
 @dataclass(frozen=True)
@@ -354,7 +387,8 @@ class _Parser:
         raise self.fail(_FORMULA)
 
 
-def parse(text: str, *, max_bound: int = DEFAULT_MAX_BOUND, max_depth: int = DEFAULT_MAX_DEPTH) -> Formula:
+def parse(text: str, *, max_bound: int = DEFAULT_MAX_BOUND, max_depth: int = DEFAULT_MAX_DEPTH,
+          max_nesting: int | None = None, max_length: int | None = None) -> Formula:
     """Parse an LTL formula written in Spot's syntax (see the module docstring).
 
     Parameters
@@ -365,6 +399,12 @@ def parse(text: str, *, max_bound: int = DEFAULT_MAX_BOUND, max_depth: int = DEF
         Largest number accepted in a bounded operator.
     max_depth : int
         Deepest parenthesis nesting accepted.
+    max_nesting : int, optional
+        Deepest operator nesting of the result (:func:`nesting_depth`) accepted (default: any;
+        the translator passes :data:`DEFAULT_MAX_NESTING`).
+    max_length : int, optional
+        Longest text accepted, in characters (default: any; the translator passes
+        :data:`DEFAULT_MAX_LENGTH`).
 
     Returns
     -------
@@ -387,13 +427,16 @@ def parse(text: str, *, max_bound: int = DEFAULT_MAX_BOUND, max_depth: int = DEF
     """
     if not isinstance(text, str):
         raise TypeError(f"parse() needs a str, got {type(text).__name__}")
+    if max_length is not None and len(text) > max_length:
+        raise ParseError(text, max_length + 1, f"a formula of at most {max_length} characters",
+                         f"{len(text)} characters")
     p = _Parser(text, max_bound, max_depth)
     old_limit = sys.getrecursionlimit()
     need = 8 * max_depth + 500  # Python 3.11 frames do not use the C stack, so this is safe
     try:
         if need > old_limit:
             sys.setrecursionlimit(need)
-        return p.formula()
+        f = p.formula()
     except RecursionError:  # pragma: no cover - the depth limit should catch this first
         raise ParseError(text, 1, "a less deeply nested formula", "too deep a nesting") from None
     except FormulaError as e:  # a node rejected its arguments
@@ -401,3 +444,8 @@ def parse(text: str, *, max_bound: int = DEFAULT_MAX_BOUND, max_depth: int = DEF
     finally:
         if need > old_limit:
             sys.setrecursionlimit(old_limit)
+    if max_nesting is not None:
+        d = nesting_depth(f)
+        if d > max_nesting:
+            raise ParseError(text, 1, f"operators nested at most {max_nesting} deep", f"{d} levels")
+    return f
