@@ -164,6 +164,8 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
         raise ValueError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
     t0 = time.perf_counter()
     out = prepare_output_dir(out, REPORT_FILES, force=force, what="a report")
+    if formula is None and str(model).endswith((".prism", ".smg")):  # reproduce has no --automaton
+        raise ValueError(f"{model}: a PRISM-games model has no objective formula; give one with --formula")
     say = progress or (lambda m: None)
     say(f"loading {model}, translating the objective, building the product")
     problem = load_problem(model, ids=ids, formula=formula, controller=controller, backend=backend,

@@ -15,9 +15,18 @@ from secplan.verify.problem.problem import Problem, load_problem
 __all__ = ["problem_from_args", "max_states_option", "print_json", "write_atomic"]
 
 
+PRISM_SUFFIXES = (".prism", ".smg")
+
+
 def problem_from_args(args: argparse.Namespace, backend: str = "own") -> Problem:
     """:func:`secplan.verify.problem.problem.load_problem` on a subcommand's MODEL, ``--ids``,
-    ``--controller``, ``--formula`` and ``--automaton`` (the options a subcommand lacks are None)."""
+    ``--controller``, ``--formula`` and ``--automaton`` (the options a subcommand lacks are None).
+
+    A PRISM-games model has no formula of its own; a subcommand without ``--automaton`` says
+    so naming only ``--formula`` (the library's message offers both)."""
+    if (not hasattr(args, "automaton") and getattr(args, "formula", None) is None
+            and str(args.model).endswith(PRISM_SUFFIXES)):
+        raise ValueError(f"{args.model}: a PRISM-games model has no objective formula; give one with --formula")
     return load_problem(args.model, ids=getattr(args, "ids", "paper"), controller=getattr(args, "controller", None),
                         formula=getattr(args, "formula", None), automaton=getattr(args, "automaton", None),
                         backend=backend, max_states=max_states_option(args))

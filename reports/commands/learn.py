@@ -124,10 +124,15 @@ def run(args: argparse.Namespace) -> int:
     bar = tqdm(total=cfg.episodes, initial=done0, unit="ep", desc="minimax-Q", file=sys.stderr,
                dynamic_ncols=True, mininterval=0.5)
 
+    # the bar and the summary show the same rate: kernel steps over kernel seconds of this call
+    ran = {"steps": 0, "seconds": 0.0}
+
     def progress(done: int, total: int, steps_done: int, seconds: float) -> None:
+        ran["steps"] += steps_done
+        ran["seconds"] += seconds
         bar.update(done - bar.n)
-        if seconds > 0:
-            bar.set_postfix_str(f"{steps_done / seconds / 1e6:.1f}M steps/s", refresh=False)
+        if ran["seconds"] > 0:
+            bar.set_postfix_str(f"{ran['steps'] / ran['seconds'] / 1e6:.1f}M steps/s", refresh=False)
 
     t0 = time.perf_counter()
     try:
@@ -143,9 +148,9 @@ def run(args: argparse.Namespace) -> int:
     cert = res.curve["certified"][-1][s0] if res.curve["certified"].shape[0] else float("nan")
     n0 = int(P.index.encode(s0, int(P.dra.initial)))
     print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed})")
-    print(f"learning: {res.seconds_learning:.1f} s in the kernel, "
-          f"{res.episode * cfg.steps / max(res.seconds_learning, 1e-9):,.0f} steps/s "
-          f"(this run and any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
+    rate = f"{ran['steps'] / ran['seconds']:,.0f} steps/s" if ran["seconds"] > 0 else "no steps"
+    print(f"learning: {ran['seconds']:.1f} s in the kernel in this call, {rate} (the progress bar's rate; "
+          f"{res.seconds_learning:.1f} s with any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
     print(f"at the initial state: certified value of the learned controller {cert:.6f}, "
           f"Q estimate {float(res.estimate[n0]):.6f}")
     if P.num_pairs > 1:

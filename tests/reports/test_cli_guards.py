@@ -133,3 +133,21 @@ def test_translate_deep_or_huge_formula_is_an_input_error(capsys, backend, text)
 def test_solve_formula_too_deep_is_an_input_error(capsys):
     code, _, err = _run(capsys, "solve", "surveillance", "--formula", "X " * 400 + "b")
     assert code == 2 and "nested at most 300 deep" in err and len(err) < 400
+
+
+@pytest.mark.parametrize("command", ["learn", "evaluate", "reproduce"])
+def test_no_automaton_hint_for_commands_without_that_option(tmp_path, capsys, command):
+    """Item 10: "give one with --formula or an automaton with --automaton" was offered to
+    commands that reject --automaton."""
+    model = tmp_path / "m.prism"
+    model.write_text("smg\nplayer p\n  [a]\nendplayer\nmodule m\n  s : [0..1] init 0;\n  [a] s=0 -> (s'=1);\nendmodule\n")
+    extra = {"learn": ["--out", str(tmp_path / "o")], "evaluate": ["--strategy", str(tmp_path)],
+             "reproduce": ["--out", str(tmp_path / "o")]}[command]
+    code, _, err = _run(capsys, command, str(model), *extra)
+    assert code == 2 and "--formula" in err and "--automaton" not in err
+
+
+def test_learn_rate_in_the_summary_is_the_progress_bar_rate(tmp_path, capsys):
+    """Item 10: the bar's steps/s (last chunk) disagreed with the summary's (whole run)."""
+    code, out, err = _learn(capsys, tmp_path / "run")
+    assert code == 0 and "(the progress bar's rate;" in out
