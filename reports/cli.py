@@ -17,7 +17,7 @@ __all__ = ["main", "build_parser"]
 
 MODEL_HELP = (
     "a case-study name (surveillance, sequence), a grid spec file (.toml) "
-    "or a PRISM-games file (.prism)"
+    "or a PRISM-games file (.prism, .smg)"
 )
 
 
@@ -46,9 +46,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="PNG", default=None, help="where to write the grid picture (default: MODEL.png here)")
 
     p = sub.add_parser("translate", help="translate an LTL formula to a deterministic Rabin automaton")
-    p.add_argument("formula", metavar="FORMULA")
-    p.add_argument("--backend", choices=["own", "spot"], default="own")
-    p.add_argument("--format", choices=["hoa", "json"], default="hoa")
+    p.add_argument("formula", metavar="FORMULA", help="an LTL formula in Spot's syntax, e.g. 'GF b & FG d'")
+    p.add_argument("--backend", choices=["own", "spot"], default="own",
+                   help="secplan's own translator (default) or Spot (optional, PyPI spottl)")
+    p.add_argument("--format", choices=["hoa", "json"], default="hoa", help="HOA v1 text (default) or one JSON object")
 
     p = sub.add_parser("solve", help="solve the product game exactly")
     _add_model(p)
@@ -60,10 +61,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("learn", help="learn controller and attacker strategies with minimax-Q")
     _add_model(p)
-    p.add_argument("--formula", metavar="LTL", default=None)
+    p.add_argument("--formula", metavar="LTL", default=None,
+                   help="objective of the controller (default: the model's phi_win)")
     p.add_argument("--episodes", type=int, default=None, help="episodes (default: the paper's 2^19)")
     p.add_argument("--steps", type=int, default=None, help="steps per episode (default: the paper's 2^10)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=int, default=0, help="seed of the random stream, 0 to 2^63-1 (default: 0)")
     p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
     p.add_argument("--checkpoints", type=int, default=8, help="number of checkpoints (learning-curve points)")
     p.add_argument("--skip-attacker", action="store_true",
@@ -86,17 +88,23 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")
     _add_model(p)
-    p.add_argument("--formula", metavar="LTL", default=None)
-    p.add_argument("--strategy", metavar="DIR", required=True)
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--formula", metavar="LTL", default=None,
+                   help="objective the strategy was learned for (default: the model's phi_win)")
+    p.add_argument("--strategy", metavar="DIR", required=True,
+                   help="a strategy directory (strategy.npz + manifest.json), e.g. the --out of secplan learn")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     _add_max_states(p)
 
     p = sub.add_parser("reproduce", help="the paper's case study end to end: solve, learn, evaluate, report")
     p.add_argument("case", metavar="CASE", help="surveillance, sequence, or any MODEL that solve accepts")
-    p.add_argument("--ids", choices=["paper", "reference"], default="paper")
-    p.add_argument("--formula", metavar="LTL", default=None)
-    p.add_argument("--controller", metavar="PLAYER", default=None)
-    p.add_argument("--budget", choices=["quick", "paper"], default="quick")
+    p.add_argument("--ids", choices=["paper", "reference"], default="paper",
+                   help="which phi_ids variant of a case study (default: paper)")
+    p.add_argument("--formula", metavar="LTL", default=None,
+                   help="objective of the controller (default: the model's phi_win)")
+    p.add_argument("--controller", metavar="PLAYER", default=None,
+                   help="PRISM-games models: the player that is the controller (default: the first declared)")
+    p.add_argument("--budget", choices=["quick", "paper"], default="quick",
+                   help="learning budget: quick (default, minutes) or the paper's 2^19 episodes x 2^10 steps")
     p.add_argument("--seeds", type=int, default=None, help="learning seeds (default: by budget)")
     p.add_argument("--backend", choices=["own", "spot"], default="own", help="LTL translator for phi_win (default: own)")
     p.add_argument("--out", metavar="DIR", required=True,
@@ -106,11 +114,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_max_states(p)
 
     p = sub.add_parser("ids-analysis", help="false-alarm rate of a window IDS without attacker")
-    p.add_argument("--window", type=int, required=True, metavar="W")
+    p.add_argument("--window", type=int, required=True, metavar="W", help="window length in steps")
     p.add_argument("--max-anomalies", type=int, required=True, metavar="K",
                    help="alarm when more than K anomalies fall in a window of W steps")
     p.add_argument("--p", type=float, required=True, metavar="P", help="anomaly probability per step")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     return parser
 
 
