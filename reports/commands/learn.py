@@ -32,6 +32,7 @@ from secplan.learning.environment import Discounts
 from secplan.learning.run import learn
 from secplan.reports.commands._common import problem_from_args
 from secplan.reports.outputs import LEARN_RUN_FILES, prepare_output_dir
+from secplan.reports.progress import phase
 
 __all__ = ["run", "config_from_args"]
 
@@ -143,7 +144,8 @@ def run(args: argparse.Namespace) -> int:
                              allow="--resume to continue it or --force to replace it")
     stored = _stored_run(out)[0] if args.resume else None
 
-    problem = problem_from_args(args)
+    with phase("secplan learn: loading the model, translating, building the product"):
+        problem = problem_from_args(args)
     P = problem.product
     model = problem.model
     cfg = config_from_args(args, model.hyper, stored["config"] if stored is not None else None,
@@ -154,10 +156,15 @@ def run(args: argparse.Namespace) -> int:
     bar = tqdm(total=cfg.episodes, initial=done0, unit="ep", desc="minimax-Q", file=sys.stderr,
                dynamic_ncols=True, mininterval=0.5)
 
+    # the bar and the summary show the same rate: kernel steps over kernel seconds of this call
+    ran = {"steps": 0, "seconds": 0.0}
+
     def progress(done: int, total: int, steps_done: int, seconds: float) -> None:
+        ran["steps"] += steps_done
+        ran["seconds"] += seconds
         bar.update(done - bar.n)
-        if seconds > 0:
-            bar.set_postfix_str(f"{steps_done / seconds / 1e6:.1f}M steps/s", refresh=False)
+        if ran["seconds"] > 0:
+            bar.set_postfix_str(f"{ran['steps'] / ran['seconds'] / 1e6:.1f}M steps/s", refresh=False)
 
     t0 = time.perf_counter()
     try:
@@ -173,9 +180,9 @@ def run(args: argparse.Namespace) -> int:
     n0 = int(P.index.encode(s0, int(P.dra.initial)))
     print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed}, "
           f"preset {cfg.preset_name or 'custom'}, extraction {cfg.extract})")
-    print(f"learning: {res.seconds_learning:.1f} s in the kernel, "
-          f"{res.episode * cfg.steps / max(res.seconds_learning, 1e-9):,.0f} steps/s "
-          f"(this run and any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
+    rate = f"{ran['steps'] / ran['seconds']:,.0f} steps/s" if ran["seconds"] > 0 else "no steps"
+    print(f"learning: {ran['seconds']:.1f} s in the kernel in this call, {rate} (the progress bar's rate; "
+          f"{res.seconds_learning:.1f} s with any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
     for name, cert in res.certified.items():
         where = out if name == cfg.extract else out / "greedy"
         print(f"at the initial state: certified value of the {name} controller {cert[s0]:.6f} ({where})")

@@ -6,7 +6,11 @@ The product is built from every game state with the automaton in its initial sta
 (:func:`verify.solvers.solve_game`) and certified at every product state. ``value``, ``lower``,
 ``upper`` and ``certified`` refer to the model's initial state; ``cell_values`` (grid models) is
 the value from every cell with the automaton in its initial state (null for obstacles). Progress
-goes to stderr, the result to stdout.
+goes to stderr, the result to stdout; the per-cell matrix is printed only for grids of at most
+:data:`MAX_PRINTED_CELLS` cells (``--json`` always holds it).
+
+``exact`` (and its older name ``certified``, same meaning) says the value at the initial state was
+computed exactly: L = U for the optimal strategies, so it is the game value (README, "Words").
 """
 
 from __future__ import annotations
@@ -17,11 +21,15 @@ import time
 from typing import Any
 
 from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.solvers import solve_game
 
-__all__ = ["run", "solve_problem"]
+__all__ = ["run", "solve_problem", "MAX_PRINTED_CELLS"]
+
+MAX_PRINTED_CELLS = 400
+"""Larger per-cell matrices are not printed to the terminal (``--json`` has them)."""
 
 
 
@@ -37,6 +45,7 @@ def solve_problem(problem: Any, progress=None) -> tuple[dict[str, Any], Any]:
         "value": float(sol.values[n0]),
         "lower": float(sol.lower[n0]),
         "upper": float(sol.upper[n0]),
+        "exact": bool(sol.certified[n0]),
         "certified": bool(sol.certified[n0]),
         "status": sol.status,
         "max_gap": float(sol.max_gap),
@@ -61,10 +70,12 @@ def _progress(msg: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    problem = problem_from_args(args)
+    with phase("secplan solve: loading the model, translating, building the product"):
+        problem = problem_from_args(args)
     P = problem.product
     _progress(f"product: {P.num_states} states ({P.game.num_states} game states x {P.dra.num_states} automaton states)")
-    out, _ = solve_problem(problem, progress=_progress)
+    with phase("secplan solve: solving the product game"):
+        out, _ = solve_problem(problem, progress=_progress)
     out["seconds"] = time.perf_counter() - t0
     if args.json:
         print_json(out)
@@ -74,16 +85,20 @@ def run(args: argparse.Namespace) -> int:
         print(f"objective: {out['formula']}")
     print(f"product: {out['product_states']} states = reachable part of {out['game_states']} game states "
           f"x {out['automaton_states']} automaton states ({out['rabin_pairs']} Rabin pair(s))")
-    print(f"value at the initial state: {out['value']:.6f}")
-    state = "certified" if out["certified"] else f"NOT certified (lower {out['lower']:.6f}, upper {out['upper']:.6f})"
-    print(f"initial state: {state}; every state: {out['certified_states']}/{out['product_states']} certified, "
+    state = ("exact: L = U" if out["exact"]
+             else f"NOT exact: lower {out['lower']:.6f}, upper {out['upper']:.6f}")
+    print(f"game value at the initial state: {out['value']:.6f} ({state})")
+    print(f"every state: {out['certified_states']}/{out['product_states']} exact (L = U), "
           f"max gap {out['max_gap']:.3g} ({out['status']})")
     print(f"almost-sure regions: controller {out['controller_almost_sure_states']}, "
           f"attacker {out['attacker_almost_sure_states']} product states")
     grid = out["cell_values"]
-    if grid is not None:
+    if grid is not None and len(grid) * len(grid[0]) <= MAX_PRINTED_CELLS:
         print("value from every cell (automaton in its initial state):")
         for row in grid:
             print("  " + " ".join("   -  " if v is None else f"{v:6.4f}" for v in row))
+    elif grid is not None:
+        print(f"value from every cell: {len(grid)} x {len(grid[0])} values, not printed "
+              f"(more than {MAX_PRINTED_CELLS} cells; --json has them as cell_values)")
     print(f"{out['iterations']} strategy evaluations, {out['escapes']} escape steps, {out['seconds']:.2f} s")
     return 0
