@@ -1,6 +1,7 @@
 """Hypothesis: on random small turn-based games (player choices with distributions, nature
-chains, silent entries, one or two Rabin pairs, with or without skipping and annealing) the
-kernel and the reference loop leave the same table from the same stream."""
+chains, silent entries, one or two Rabin pairs, with or without skipping, linear or geometric
+annealing, floored schedules and counterfactual updates) the kernel and the reference loop leave
+the same table and the same sampled graph from the same stream."""
 
 import numpy as np
 from hypothesis import given
@@ -38,15 +39,21 @@ def games(draw):
     return b.build(initial=0)
 
 
-@given(games(), st.integers(1, 3), st.integers(1, 2), st.booleans(), st.booleans(), st.booleans(), st.integers(0, 2**63))
-def test_kernel_equals_reference_on_random_games(game, nq, pairs, skip, anneal, counterfactual, seed):
+@given(games(), st.integers(1, 3), st.integers(1, 2), st.booleans(), st.sampled_from(["", "linear", "geometric"]),
+       st.booleans(), st.booleans(), st.integers(0, 2**63))
+def test_kernel_equals_reference_on_random_games(game, nq, pairs, skip, anneal, floors, counterfactual, seed):
     dra = random_dra(game.ap, nq, pairs, seed=seed % 1000)
     env = ProductEnvironment.build(game, dra)
-    extra = dict(anneal_from=Discounts(0.5, 0.6, 0.4), anneal_episodes=3) if anneal else {}
+    extra = dict(anneal_from=Discounts(0.5, 0.6, 0.4), anneal_episodes=3 if anneal == "linear" else 0,
+                 anneal=anneal) if anneal else {}
+    if floors:
+        extra.update(alpha_end=0.01, alpha_floor_at=0.6, epsilon_floor_at=0.4)
     cfg = MinimaxQConfig(episodes=5, steps=25, skip_attacker=skip, multi_pair=pairs > 1, counterfactual=counterfactual,
                          alpha_decay=0.05, epsilon_decay=0.05, **extra)
     v1, v2 = new_values(env, cfg), new_values(env, cfg)
-    s1 = run_reference(env, cfg, v1, seed)
-    s2 = run_fast(env, cfg, v2, seed)
+    seen1 = np.zeros(game.num_entries, dtype=np.uint8)
+    seen2 = seen1.copy()
+    s1 = run_reference(env, cfg, v1, seed, seen=seen1)
+    s2 = run_fast(env, cfg, v2, seed, seen=seen2)
     assert s1 == s2
-    assert np.array_equal(v1, v2)
+    assert np.array_equal(v1, v2) and np.array_equal(seen1, seen2)
