@@ -13,6 +13,8 @@ Format (schema ``secplan.learning-checkpoint`` version 1)::
         snapshots          float64 (M, P, Q, R)    optional: the tables kept at MinimaxQConfig.snapshots
         snapshot_episodes  int64 (M,)              optional: the episode each was taken at
         seen               uint8 (E_game,)         optional: game entries sampled so far
+        average            float64 (P, Q, R)       optional: running average of the table (average_from)
+        average_count      int64 (1,)              optional: tables averaged so far
     DIR/checkpoint.json
         schema, schema_version, model, formula, game_digest, product_digest,
         automaton {"hoa", "digest"}, config (MinimaxQConfig.to_dict()), seed, episode,
@@ -48,7 +50,7 @@ from secplan.verify.problem.product import Product
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint", "EXTRAS"]
 
-EXTRAS = ("snapshots", "snapshot_episodes", "seen")
+EXTRAS = ("snapshots", "snapshot_episodes", "seen", "average", "average_count")
 """Optional arrays a checkpoint may hold."""
 
 SCHEMA = "secplan.learning-checkpoint"

@@ -16,7 +16,8 @@ Presets (:meth:`MinimaxQConfig.preset`): ``paper`` is the paper's recipe (the de
 ``certified`` the recipe of ``shared/notes/learning-quality.md`` that the quality benchmark
 (``benchmarks/learner.py --quality``) certifies near-optimal: counterfactual updates, geometric
 annealing of 1 - gamma from 1e-3 to 2e-6 over the whole run, alpha falling to 0.005, a snapshot
-at 1 - gamma = 1e-5 and the loop-safe ``progress`` extraction (``learning.progress``).
+at 1 - gamma = 1e-5, the average of the table over the last quarter (Polyak-Ruppert) and the
+loop-safe ``progress`` extraction (``learning.progress``).
 
 References
 ----------
@@ -120,6 +121,15 @@ class MinimaxQConfig:
     (loop-safe, no tuning: ``learning.progress``)."""
     lex_tau: float = 0.005
     """Near-tie width of the ``lex`` extraction."""
+    average_from: float | None = None
+    """If set, ``learning.run.learn`` also keeps the running average of the table over the
+    episodes after this fraction of the run (Polyak-Ruppert averaging: the noise of a constant
+    small learning rate averages out), updated every ``average_every`` episodes; the
+    ``snapshot``/``lex``/``progress`` extractions then read the average instead of the final
+    table (``greedy`` always reads the final table). Polyak and Juditsky, SIAM J. Control Optim.
+    30, 1992."""
+    average_every: int = 32
+    """Episodes between two updates of the average."""
     preset_name: str = ""
     """The preset this configuration was made from (informational, recorded in manifests)."""
     skip_attacker: bool = False
@@ -164,6 +174,10 @@ class MinimaxQConfig:
             raise ValueError(f"extract = {self.extract!r}: one of {', '.join(EXTRACTIONS)}")
         if self.extract in ("snapshot", "lex") and not self.snapshots:
             raise ValueError(f"extract = {self.extract!r} needs at least one snapshot")
+        if self.average_from is not None and not 0.0 <= self.average_from < 1.0:
+            raise ValueError(f"average_from = {self.average_from!r} must lie in [0, 1)")
+        if self.average_every < 1:
+            raise ValueError(f"average_every = {self.average_every} must be at least 1")
         if not self.lex_tau >= 0.0:
             raise ValueError(f"lex_tau = {self.lex_tau!r} must be >= 0")
 
@@ -278,6 +292,21 @@ class MinimaxQConfig:
     def replace(self, **changes: Any) -> MinimaxQConfig:
         return dataclasses.replace(self, **changes)
 
+    def average_episodes(self) -> list[int]:
+        """The episode counts after which the average is updated (empty without averaging):
+        every ``average_every`` episodes after ``average_from * episodes``, and at the end.
+
+        Examples
+        --------
+        >>> MinimaxQConfig(episodes=100, average_from=0.75, average_every=10).average_episodes()
+        [85, 95, 100]
+        """
+        if self.average_from is None or self.episodes < 1:
+            return []
+        a0 = int(self.average_from * self.episodes)
+        marks = list(range(a0 + self.average_every, self.episodes, self.average_every))
+        return marks + [self.episodes]
+
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready description (for manifests): every field, resolved."""
         d = dataclasses.asdict(self)
@@ -348,6 +377,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "counterfactual": True,
         "snapshots": (1e-5,),
         "extract": "progress",
+        "average_from": 0.75,
     },
 }
 """Preset name -> the fields it sets (everything else keeps the paper's default)."""

@@ -12,7 +12,8 @@ Run directory::
 
     DIR/strategy.npz, DIR/manifest.json     the extracted controller, greedy attacker
     DIR/greedy/strategy.npz, manifest.json  the plain greedy controller and attacker
-    DIR/snapshots.npz                       the tables kept at config.snapshots (if any)
+    DIR/snapshots.npz                       the tables kept at config.snapshots (if any) and the
+                                            averaged table (config.average_from)
     DIR/checkpoint.npz, DIR/checkpoint.json the last checkpoint (learning.checkpoint), with the
                                             snapshots and the sampled graph, so --resume keeps them
     DIR/curve.npz, DIR/curve.json           the learning curve (of the extracted controller)
@@ -21,6 +22,9 @@ Snapshots: before the first episode whose annealed 1 - gamma is at or below a va
 ``config.snapshots`` the table is copied (``MinimaxQConfig.snapshot_episodes``); the chunks are
 cut there, which does not change the table. The kernel also records which game entries were
 sampled (``seen``): the graph, never the probabilities, that the ``progress`` extraction reads.
+With ``config.average_from`` the chunks are also cut every ``average_every`` episodes of the last
+part of the run, where the running average of the table is updated (Polyak-Ruppert averaging);
+the extractions other than ``greedy`` then read the average.
 
 ``curve.npz`` holds ``episodes`` (K,), ``certified`` and ``estimate`` (K, S) over game states
 (NaN at states that are not the controller's), ``seconds`` (K,); ``curve.json`` the same points
@@ -96,6 +100,7 @@ class LearningResult:
         (s, q0) for every game state (NaN at non-controller states; empty without ``evaluate``)
     snapshots : float64 (M, P, Q, R), the tables kept at ``config.snapshots``
     seen : uint8 (E_game,), the game entries sampled
+    average : float64 (P, Q, R), the averaged table (None without ``config.average_from``)
     """
 
     status: str
@@ -112,6 +117,7 @@ class LearningResult:
     certified: dict[str, NDArray[np.float64]] = dataclasses.field(default_factory=dict)
     snapshots: NDArray[np.float64] | None = None
     seen: NDArray[np.uint8] | None = None
+    average: NDArray[np.float64] | None = None
 
 
 def extract_controller(
@@ -223,6 +229,9 @@ def learn(
     values_shape = (env.num_pairs, env.num_aut_states, product.game.num_choices)
     snapshots = np.zeros((M, *values_shape))
     taken = np.full(M, -1, dtype=np.int64)  # the episode each snapshot was taken at (-1: not yet)
+    avg_at = config.average_episodes()
+    average = np.zeros(values_shape)
+    averaged = np.zeros(1, dtype=np.int64)  # tables averaged so far
     if resume:
         ck = load_checkpoint(out, product)
         stored = MinimaxQConfig.from_dict(ck.manifest["config"])
@@ -240,6 +249,9 @@ def learn(
             taken = np.asarray(ck.extras["snapshot_episodes"], dtype=np.int64)
         if "seen" in ck.extras:
             seen = np.ascontiguousarray(ck.extras["seen"], dtype=np.uint8)
+        if "average" in ck.extras:
+            average = np.ascontiguousarray(ck.extras["average"], dtype=np.float64)
+            averaged = np.asarray(ck.extras["average_count"], dtype=np.int64).reshape(1).copy()
         curve = {
             "episodes": list(ck.curve_episodes),
             "certified": list(ck.curve_certified),
@@ -271,7 +283,8 @@ def learn(
         # -- learn up to the next checkpoint, in chunks (progress bar), cut at snapshots -------------
         while episode < mark:
             take_snapshots()
-            stop = min([mark, episode + chunk] + [a for a in snap_at if a > episode])
+            nxt = [a for a in snap_at if a > episode] + [a for a in avg_at if a > episode][:1]
+            stop = min([mark, episode + chunk] + nxt)
             t0 = time.perf_counter()
             state = run_fast(env, config, values, state, episode, stop, seen)
             dt = time.perf_counter() - t0
@@ -279,13 +292,16 @@ def learn(
             if progress is not None:
                 progress(stop, config.episodes, (stop - episode) * config.steps, dt)
             episode = stop
+            if episode in avg_at:  # Polyak-Ruppert: the running mean of the tables
+                averaged[0] += 1
+                average += (values - average) / averaged[0]
         take_snapshots()
 
         # -- learning-curve point: certified value of the extracted controller at (s, q0) --------
         pair = best_pair(product, values, q0s[controller_states])
         _, _, V = greedy_strategies(product, values, pair, skip, forced)
-        ctrl = extract_controller(config.extract, product, values, config, snapshots[taken >= 0], seen, pair,
-                                  skip, forced)
+        ctrl = extract_controller(config.extract, product, average if averaged[0] else values, config,
+                                  snapshots[taken >= 0], seen, pair, skip, forced)
         cert = np.full(S, np.nan)
         est = np.full(S, np.nan)
         est[controller_states] = V[q0s[controller_states]]
@@ -300,7 +316,8 @@ def learn(
         save_checkpoint(out, product, values=values, episode=episode, stream=state, curve=arrays,
                         config=config.to_dict(), seed=seed, checkpoints=checkpoints, seconds=seconds,
                         model=model, formula=formula,
-                        extras={"snapshots": snapshots, "snapshot_episodes": taken, "seen": seen})
+                        extras={"snapshots": snapshots, "snapshot_episodes": taken, "seen": seen,
+                                **({"average": average, "average_count": averaged} if avg_at else {})})
         _write_curve(out, arrays, product, cell_state)
         if until is not None and episode >= until and episode < config.episodes:
             status = "stopped"
@@ -311,8 +328,9 @@ def learn(
     greedy_ctrl, att, V = greedy_strategies(product, values, pair, skip, forced)
     have = snapshots[taken >= 0]
     names = list(dict.fromkeys((config.extract, "greedy", *extractions)))
+    table = average if averaged[0] else values
     controllers = {n: (greedy_ctrl if n == "greedy" else
-                       extract_controller(n, product, values, config, have, seen, pair, skip, forced)) for n in names}
+                       extract_controller(n, product, table, config, have, seen, pair, skip, forced)) for n in names}
     certified: dict[str, NDArray[np.float64]] = {}
     if evaluate:
         for n, c in controllers.items():
@@ -338,13 +356,14 @@ def learn(
                 extra={**extra, "extraction": n,
                        "certified_at_initial": _num(certified[n][s0]) if n in certified else None},
             )
-        if M:
+        if M or avg_at:
             buf = io.BytesIO()
             np.savez(buf, snapshots=snapshots, snapshot_episodes=taken,
-                     one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64))
+                     one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64),
+                     **({"average": average, "average_count": averaged} if avg_at else {}))
             write_atomic(out / "snapshots.npz", buf.getvalue())
     return LearningResult(status, values, ctrl, att, V, pair, episode, arrays, seconds, out,
-                          controllers, certified, snapshots, seen)
+                          controllers, certified, snapshots, seen, average if avg_at else None)
 
 
 def _num(x: float) -> float | None:

@@ -95,6 +95,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the controller written to --out: greedy, snapshot (greedy of the first snapshot), lex "
                         "(near-ties broken by the snapshot, --lex-tau) or progress (loop-safe, certified's)")
     p.add_argument("--lex-tau", type=float, default=None, help="near-tie width of --extract lex (0.005)")
+    p.add_argument("--average-from", type=float, default=None, metavar="FRACTION",
+                   help="extract from the running average of the table over the episodes after this fraction "
+                        "(Polyak-Ruppert averaging; certified 0.75)")
+    p.add_argument("--average-every", type=int, default=None, help="episodes between updates of the average (32)")
+    p.add_argument("--no-average", action="store_true", help="extract from the final table (no averaging)")
     p.add_argument("--out", metavar="DIR", required=True)
 
     p = sub.add_parser("evaluate", help="certified worst-case value of a controller strategy")

@@ -35,7 +35,7 @@ from secplan.reports.commands._common import problem_from_args
 __all__ = ["run", "config_from_args"]
 
 _FLOATS = ("alpha_start", "alpha_end", "alpha_decay", "alpha_floor_at", "epsilon_start", "epsilon_end",
-           "epsilon_decay", "epsilon_floor_at", "lex_tau")
+           "epsilon_decay", "epsilon_floor_at", "lex_tau", "average_from")
 _FLAGS = ("skip_attacker", "prune_marks", "counterfactual")
 
 
@@ -67,7 +67,7 @@ def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[st
     """The configuration of ``secplan learn``: the stored one when resuming, else the preset
     (``paper``: the model's hyperparameters), then every option given on top."""
     changes: dict[str, Any] = {}
-    for name in ("episodes", "steps", "anneal_episodes", "anneal", "extract"):
+    for name in ("episodes", "steps", "anneal_episodes", "anneal", "extract", "average_every"):
         if getattr(args, name) is not None:
             changes[name] = getattr(args, name)
     for name in _FLOATS:
@@ -82,6 +82,8 @@ def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[st
     start = _triple(args.anneal_from, "--anneal-from")
     if start is not None:
         changes["anneal_from"] = start
+    if args.no_average:
+        changes["average_from"] = None
     snaps = _snapshots(args.snapshots)
     if snaps is not None:
         changes["snapshots"] = snaps

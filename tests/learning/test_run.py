@@ -114,8 +114,10 @@ def test_checkpoint_marks():
 def test_snapshots_and_the_sampled_graph_survive_resume(tmp_path):
     _, P = _problem()
     cfg = MinimaxQConfig.preset("certified", episodes=40, steps=64, final=Discounts(0.9999, 0.99, 0.9),
-                                anneal_from=Discounts(0.99, 0.99, 0.9), snapshots=(1e-3, 1e-6), extract="lex")
+                                anneal_from=Discounts(0.99, 0.99, 0.9), snapshots=(1e-3, 1e-6), extract="lex",
+                                average_every=3)
     at = cfg.snapshot_episodes()
+    assert cfg.average_episodes() == [33, 36, 39, 40]
     assert 0 < at[0] < 40 and at[1] == 40  # the second is never reached: the end of the run
     full = learn(P, tmp_path / "a", cfg, seed=2, checkpoints=4, extractions=("snapshot", "progress"))
     # the first snapshot is the table of an uninterrupted kernel run stopped at its episode
@@ -123,6 +125,14 @@ def test_snapshots_and_the_sampled_graph_survive_resume(tmp_path):
     v = new_values(env, cfg)
     run_fast(env, cfg, v, stream_state(np.random.SeedSequence(2)), 0, at[0])
     assert np.array_equal(full.snapshots[0], v) and np.array_equal(full.snapshots[1], full.values)
+    # the average: the running mean of the tables after episodes 33, 36, 39 and 40
+    v = new_values(env, cfg)
+    st, tables, k = stream_state(np.random.SeedSequence(2)), [], 0
+    for e in cfg.average_episodes():
+        st = run_fast(env, cfg, v, st, k, e)
+        tables.append(v.copy())
+        k = e
+    assert np.allclose(full.average, np.mean(tables, axis=0), rtol=0, atol=1e-15)
     with np.load(tmp_path / "a" / "snapshots.npz") as z:
         assert z["snapshot_episodes"].tolist() == at and np.array_equal(z["snapshots"], full.snapshots)
     assert set(full.certified) == {"lex", "greedy", "snapshot", "progress"}
@@ -132,7 +142,7 @@ def test_snapshots_and_the_sampled_graph_survive_resume(tmp_path):
     assert part.episode < at[0] and "snapshots" in load_checkpoint(tmp_path / "b", P).extras
     rest = learn(P, tmp_path / "b", cfg, seed=2, checkpoints=4, resume=True, extractions=("snapshot", "progress"))
     assert np.array_equal(rest.snapshots, full.snapshots) and np.array_equal(rest.seen, full.seen)
-    assert np.array_equal(rest.values, full.values)
+    assert np.array_equal(rest.values, full.values) and np.array_equal(rest.average, full.average)
     for name in full.controllers:
         assert np.array_equal(rest.controllers[name], full.controllers[name]), name
     assert np.array_equal(load_strategy(tmp_path / "b", P).controller, full.controllers["lex"])

@@ -44,7 +44,8 @@ def test_learn_writes_a_strategy_that_evaluate_reads_and_resume_continues(tmp_pa
 def test_learn_certified_preset_writes_both_strategies_and_overrides_one_by_one(tmp_path):
     out = tmp_path / "cert"
     r = _secplan("learn", "surveillance", "--episodes", "16", "--steps", "64", "--checkpoints", "1",
-                 "--alpha-end", "0.01", "--no-counterfactual", "--extract", "lex", "--lex-tau", "0.01", "--out", str(out))
+                 "--alpha-end", "0.01", "--no-counterfactual", "--extract", "lex", "--lex-tau", "0.01",
+                 "--average-every", "2", "--out", str(out))
     assert "preset certified, extraction lex" in r.stdout
     for d in (out, out / "greedy"):
         ev = json.loads(_secplan("evaluate", "surveillance", "--strategy", str(d), "--json").stdout)
@@ -54,6 +55,7 @@ def test_learn_certified_preset_writes_both_strategies_and_overrides_one_by_one(
     # the preset's fields, the overrides, and the derived schedule numbers
     assert cfg["preset_name"] == "certified" and cfg["anneal"] == "geometric" and cfg["alpha_end"] == 0.01
     assert cfg["counterfactual"] is False and cfg["extract"] == "lex" and cfg["lex_tau"] == 0.01
+    assert cfg["average_from"] == 0.75 and cfg["average_every"] == 2
     assert cfg["anneal_episodes_used"] == 16 and cfg["alpha_decay_used"] == pytest.approx((0.5 - 0.01) / 12)
     assert json.loads((out / "greedy" / "manifest.json").read_text())["extra"]["extraction"] == "greedy"
 
