@@ -2,8 +2,18 @@
 
 Same loop, same SplitMix64 stream, same arithmetic in the same order, compiled with
 ``@njit(cache=True)``; with the same stream state it leaves the same value table, bit for bit
-(``tests/learning/test_kernel.py``). See :mod:`learning.minimax_q` for the update and the
-episode structure. Single-threaded and deterministic: the whole case-study table (< 1 MB) stays
+(``tests/learning/test_kernel.py``, ``test_presets.py``, ``test_equivalence_random.py``). See
+:mod:`learning.minimax_q` for the update and the episode structure. The schedules of every
+episode (alpha, epsilon, the three discounts) come as arrays from ``MinimaxQConfig.schedule``,
+the same arrays the reference loop reads.
+
+Counterfactual updates (``_episodes_cf``) run on a transposed copy of the table, ``vt[p, r, q]``,
+so that replaying a sample from all Q automaton states reads and writes contiguous memory: V(s, y)
+is computed for every y at once (a loop over the choices with a vectorisable inner loop over y),
+the per-letter successor and class tables ``next_t[l, y]``, ``class_t[p, l, y]`` are contiguous in
+y, and each backup is one pass over the row. Where the order of the Q updates could matter (the
+pending choice belongs to the current state) it replays in the reference loop's order. About 5x
+the former rate on the task-sequence case (Q = 31; ``benchmarks/learner.py`` prints both kernels). Single-threaded and deterministic: the whole case-study table (< 1 MB) stays
 in cache, and one core reaches the throughput the benchmarks ask for (``benchmarks/learner.py``).
 
 References
