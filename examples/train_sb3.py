@@ -3,14 +3,14 @@
 Needs the ``rl`` extra (``pip install -e '.[rl]'``: stable-baselines3 and PyTorch, CPU is enough).
 
 Train (writes ``OUT/model.zip`` and ``OUT/training.json``; the defaults are the README's run on
-``examples/warehouse.toml``)::
+``examples/goal_trap.toml``)::
 
-    python examples/train_sb3.py --model examples/warehouse.toml --attacker optimal --timesteps 100000 --out runs/sb3
+    python examples/train_sb3.py --model examples/goal_trap.toml --attacker optimal --timesteps 100000 --out runs/sb3
 
 Certify the trained network against the attacker's best response (exact, every cell)::
 
-    secplan evaluate examples/warehouse.toml --policy examples/train_sb3.py:greedy --json    # argmax action
-    secplan evaluate examples/warehouse.toml --policy examples/train_sb3.py:softmax --json   # its distribution
+    secplan evaluate examples/goal_trap.toml --policy examples/train_sb3.py:greedy --json    # argmax action
+    secplan evaluate examples/goal_trap.toml --policy examples/train_sb3.py:softmax --json   # its distribution
 
 ``greedy`` and ``softmax`` load ``runs/sb3/model.zip`` (or the file named by the environment
 variable ``SECPLAN_SB3_MODEL``) on first use. The agent is PPO with an MLP on the one-hot
@@ -96,7 +96,7 @@ def softmax(obs: np.ndarray) -> np.ndarray:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--model", default="examples/warehouse.toml", help="a case study, grid spec or PRISM-games file")
+    p.add_argument("--model", default="examples/goal_trap.toml", help="a case study, grid spec or PRISM-games file")
     p.add_argument("--attacker", default="optimal", help="none, optimal or a strategy directory")
     p.add_argument("--timesteps", type=int, default=100_000)
     p.add_argument("--max-steps", type=int, default=64, help="rounds per episode")

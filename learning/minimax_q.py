@@ -75,7 +75,7 @@ from secplan.learning.config import MinimaxQConfig
 from secplan.learning.environment import ProductEnvironment
 from secplan.learning.random_stream import SplitMix64
 
-__all__ = ["new_values", "run_reference"]
+__all__ = ["new_values", "run_reference", "check_table"]
 
 
 def new_values(env: ProductEnvironment, config: MinimaxQConfig) -> NDArray[np.float64]:
@@ -95,7 +95,7 @@ def new_values(env: ProductEnvironment, config: MinimaxQConfig) -> NDArray[np.fl
     return np.zeros((P, env.num_aut_states, env.game.num_choices), dtype=np.float64)
 
 
-def _check_env(env: ProductEnvironment, config: MinimaxQConfig, values: NDArray[np.float64]) -> None:
+def check_table(env: ProductEnvironment, config: MinimaxQConfig, values: NDArray[np.float64]) -> None:
     """The table and the environment must fit the configuration."""
     shape = (env.num_pairs, env.num_aut_states, env.game.num_choices)
     if values.shape != shape or values.dtype != np.float64:
@@ -131,11 +131,14 @@ def run_reference(
     rng_state: int,
     start_episode: int = 0,
     stop_episode: int | None = None,
+    seen: NDArray[np.uint8] | None = None,
 ) -> int:
     """Run episodes ``start_episode .. stop_episode - 1`` of minimax-Q in plain Python.
 
     ``values`` (from :func:`new_values`) is updated in place. Returns the stream state after
-    the last episode (pass it back to continue).
+    the last episode (pass it back to continue). ``seen`` (uint8, one per game entry), if
+    given, gets a 1 at every entry sampled: the game graph the samples revealed (what the
+    ``progress`` extraction may use; never a probability).
 
     Examples
     --------
@@ -154,7 +157,7 @@ def run_reference(
     True
     """
     # -- setup: the game's arrays as plain lookups (the loop below reads only these) ----------
-    _check_env(env, config, values)
+    check_table(env, config, values)
     game = env.game
     owner, row_start, successor, letter = game.owner, game.row_start, game.successor, game.letter
     aut_next, entry_class = env.aut_next, env.entry_class
@@ -170,6 +173,10 @@ def run_reference(
     random_ties = config.random_ties
     direct = env.direct_rows if config.direct_moves else np.zeros(game.num_choices, dtype=bool)
     counterfactual = config.counterfactual
+    if seen is None:
+        seen = np.zeros(game.num_entries, dtype=np.uint8)
+    # the schedules of all episodes (MinimaxQConfig.schedule, the kernel reads the same arrays)
+    alphas, epsilons, discs = config.schedule(start_episode, max(stop, start_episode))
     cR: list[float] = []
     cD: list[float] = []
     cq: list[int] = []
@@ -188,10 +195,11 @@ def run_reference(
 
     for k in range(start_episode, stop):
         # -- schedules for episode k ------------------------------------------------------------
-        alpha = config.alpha(k)
-        epsilon = config.epsilon(k)
-        discounts = config.discounts(k)
-        rewards, discount = discounts.tables()  # Prop. 1: R and Gamma per entry class
+        i = k - start_episode
+        alpha = float(alphas[i])
+        epsilon = float(epsilons[i])
+        g, g_B, g_C = (float(x) for x in discs[i])
+        rewards, discount = [0.0, 1.0 - g_B, 0.0], [g, g_B, g_C]  # Prop. 1: R and Gamma per class
 
         # -- reset: random cell, random automaton state, random pair ----------------------------
         s, q = env.reset(rng)
@@ -267,6 +275,7 @@ def run_reference(
 
             # -- environment: sample an entry, advance the automaton, collect reward/discount -----
             e = env.sample_entry(row, rng)
+            seen[e] = 1
             l = int(letter[e])
             r_e, d_e = 0.0, 1.0  # silent entry
             if l >= 0:

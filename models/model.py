@@ -26,6 +26,8 @@ from numpy.typing import NDArray
 from secplan.models.casestudies import CASE_STUDIES, IDS_VARIANTS, CaseStudy, Hyperparameters
 from secplan.models.game import Game
 from secplan.models.grid import GridGame, compile_grid
+from secplan.models.prism import load_prism
+from secplan.models.spec import load_spec
 
 __all__ = ["Model", "ModelError", "load_model", "model_from_case", "win_formula"]
 
@@ -54,7 +56,7 @@ class Model:
     formula : the controller's objective, ``(phi_ids) | (phi_task)`` for grids (``phi_task``
         alone when the spec has no IDS formula); ``None`` for PRISM models
     formula_origin : where ``formula`` was written, for error messages, e.g.
-        ``"examples/sequence.toml line 21 (formulas.ids.paper) | line 18 (formulas.task)"``
+        ``"examples/sequence.toml line 22 (formulas.ids.paper) | line 19 (formulas.task)"``
     hyper : learning parameters
     initial : int64 array of initial game state(s)
     case : the :class:`CaseStudy` of grid models, else ``None``
@@ -171,13 +173,9 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
         if os.path.isdir(spec):
             raise ModelError(f"{spec}: is a folder, not a model file")
     if suffix in GRID_SUFFIXES:
-        from secplan.models.spec import load_spec
-
         _no_controller(spec, controller)
         return model_from_case(load_spec(spec), ids, kind="grid spec", source=spec)
     if suffix in PRISM_SUFFIXES:
-        from secplan.models.prism import load_prism
-
         pg = load_prism(spec, controller=controller)
         return Model(
             name=Path(spec).stem,

@@ -31,13 +31,13 @@ import gymnasium
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.models.game import Owner
 from secplan.learning.envs.aec import ProductGameEnv
 from secplan.learning.envs.controller import ControllerEnv, make_controller_env
 from secplan.learning.envs.observation import ObservationLayout
-from secplan.verify.problem.problem import load_problem
+from secplan.models.game import Owner
 from secplan.reports.plots.grid import draw_grid
 from secplan.reports.plots.strategy import draw_arrows
+from secplan.verify.problem.problem import load_problem
 
 __all__ = ["ENV_IDS", "render_state", "make_env", "make_game_env", "register_envs"]
 
@@ -57,8 +57,8 @@ def render_state(layout: ObservationLayout, n: int) -> NDArray[np.uint8]:
     >>> img.dtype, img.ndim, img.shape[2]
     (dtype('uint8'), 3, 3)
     """
-    from matplotlib.figure import Figure
     from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     P = layout.product
     s, q = P.index.decode(int(n))

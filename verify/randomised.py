@@ -31,18 +31,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.verify.evaluation import Evaluation, StrategyError, evaluate_controller
+from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, evaluate_controller
 from secplan.verify.problem.product import Product
+from secplan.verify.problem.strategies import StrategyError, describe_state
 
 __all__ = ["validate_distribution", "pure_strategy", "mix_controller", "evaluate_randomised_controller"]
-
-TOLERANCE = 1e-9
-
-
-def _where(product: Product, n: int) -> str:
-    s, q = product.index.decode(n)
-    return f"product state {n} (game state {s}: {product.game.state_name(s)}, automaton state {q})"
-
 
 def validate_distribution(product: Product, distribution: ArrayLike, tol: float = 1e-6) -> NDArray[np.float64]:
     """Check a randomised controller, a probability of every product choice (R,), and return it
@@ -77,14 +70,14 @@ def validate_distribution(product: Product, distribution: ArrayLike, tol: float 
     bad = mine & ~(np.isfinite(pi) & (pi >= 0))
     if bad.any():
         n = int(product.choice_state[np.flatnonzero(bad)[0]])
-        raise StrategyError(f"randomised controller at {_where(product, n)}: probabilities must be finite and >= 0")
+        raise StrategyError(f"randomised controller at {describe_state(product, n)}: probabilities must be finite and >= 0")
     pi = np.where(mine, pi, 0.0)
     sums = np.add.reduceat(pi, product.row_start[:-1]) if R else np.zeros(0)
     ctrl = product.owner == Owner.CONTROLLER
     off = ctrl & (np.abs(sums - 1.0) > tol)
     if off.any():
         n = int(np.flatnonzero(off)[0])
-        raise StrategyError(f"randomised controller at {_where(product, n)}: probabilities sum to {float(sums[n])!r}, not 1")
+        raise StrategyError(f"randomised controller at {describe_state(product, n)}: probabilities sum to {float(sums[n])!r}, not 1")
     scale = np.where(ctrl, sums, 1.0)[product.choice_state]
     out = pi / scale
     out.setflags(write=False)
@@ -96,7 +89,7 @@ def pure_strategy(product: Product, distribution: NDArray[np.float64]) -> NDArra
     controller distribution is a Dirac, else ``None``."""
     ctrl = product.owner == Owner.CONTROLLER
     mine = ctrl[product.choice_state]
-    dirac = mine & (distribution >= 1.0 - TOLERANCE)
+    dirac = mine & (distribution >= 1.0 - CERTIFICATE_TOL)
     count = np.bincount(product.choice_state[dirac], minlength=product.num_states)
     if np.any(count[ctrl] != 1):
         return None

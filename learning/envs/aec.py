@@ -27,11 +27,11 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 from pettingzoo import AECEnv
 
-from secplan.models.game import Owner
-from secplan.verify.problem.problem import Problem
 from secplan.learning.environment import Discounts, ProductEnvironment
 from secplan.learning.envs.observation import ObservationLayout
 from secplan.learning.envs.rollout import advance
+from secplan.models.game import Owner
+from secplan.verify.problem.problem import Problem
 
 __all__ = ["AGENTS", "Renderer", "start_states", "ProductGameEnv"]
 

@@ -33,15 +33,15 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from secplan.models.game import Owner
-from secplan.verify.evaluation import lift_game_strategy, validate_strategy
-from secplan.verify.problem.problem import Problem, load_problem
-from secplan.verify.problem.strategy_io import load_strategy
-from secplan.verify.solvers import solve_game
 from secplan.learning.environment import Discounts, ProductEnvironment
 from secplan.learning.envs.aec import Renderer, start_states
 from secplan.learning.envs.observation import ObservationLayout
 from secplan.learning.envs.rollout import advance
+from secplan.models.game import Owner
+from secplan.verify.problem.problem import Problem, load_problem
+from secplan.verify.problem.strategies import lift_game_strategy, validate_strategy
+from secplan.verify.problem.strategy_io import load_strategy
+from secplan.verify.solvers import solve_game
 
 __all__ = ["ATTACKERS", "attacker_strategy", "ControllerEnv", "make_controller_env"]
 

@@ -32,11 +32,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.learning.envs.observation import ObservationLayout
 from secplan.models.game import Owner
 from secplan.verify.evaluation import Evaluation, evaluate_attacker
 from secplan.verify.problem.problem import Problem
 from secplan.verify.randomised import evaluate_randomised_controller, pure_strategy
-from secplan.learning.envs.observation import ObservationLayout
 
 __all__ = ["Policy", "PolicyError", "PolicyEvaluation", "query_policy", "evaluate_policy"]
 

@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from secplan.models.game import Owner
 from secplan.learning.environment import Discounts, ProductEnvironment, UniformSource
+from secplan.models.game import Owner
 
 __all__ = ["Move", "advance"]
 

@@ -38,20 +38,19 @@ from typing import Any
 
 import numpy as np
 
-from secplan.verify.evaluation import certify
+from secplan.learning.envs.policy import PolicyError, evaluate_policy
+from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.problem.strategy_io import load_strategy
 from secplan.verify.solvers import solve_game
-from secplan.learning.envs.policy import PolicyError, evaluate_policy
-from secplan.reports.commands._common import print_json, problem_from_args
 
 __all__ = ["run", "evaluate_problem", "evaluate_policy_problem", "load_policy", "game_value"]
 
-TOL = 1e-9
 
 
 def game_value(product: Any) -> Any:
-    """The exact game solution (:func:`verify.solvers.solve_game`)."""
+    """The exact game solution (:func:`secplan.verify.solvers.solve_game`)."""
     return solve_game(product)
 
 
@@ -60,13 +59,13 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
     t0 = time.perf_counter()
     P = problem.product
     sf = load_strategy(strategy_dir, P)
-    cert = certify(P, sf.controller, sf.attacker, tol=TOL)
+    cert = certify(P, sf.controller, sf.attacker, tol=CERTIFICATE_TOL)
     n0 = initial_product_state(problem)
     optimal = None
     if with_optimal:
         sol = game_value(P)
         # the game value only where the solver certified it (L = U of its own strategies)
-        if sol is not None and bool(np.asarray(sol.certified)[n0]):
+        if bool(np.asarray(sol.certified)[n0]):
             optimal = float(np.asarray(sol.values)[n0])
     low, up = float(cert.lower[n0]), float(cert.upper[n0])
     return {
@@ -146,12 +145,12 @@ def evaluate_policy_problem(problem: Any, policy: Callable[..., Any], name: str 
     """The JSON object of ``evaluate --policy --json`` for a loaded problem and a policy."""
     t0 = time.perf_counter()
     P = problem.product
-    ev = evaluate_policy(problem, policy, tol=TOL)
+    ev = evaluate_policy(problem, policy, tol=CERTIFICATE_TOL)
     n0 = initial_product_state(problem)
     optimal = None
     if with_optimal:
         sol = game_value(P)
-        if sol is not None and bool(np.asarray(sol.certified)[n0]):
+        if bool(np.asarray(sol.certified)[n0]):
             optimal = float(np.asarray(sol.values)[n0])
     low, up = float(ev.values[n0]), float(ev.upper[n0])
     return {

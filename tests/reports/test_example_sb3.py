@@ -27,19 +27,19 @@ pytestmark = pytest.mark.skipif(
 def test_train_save_and_certify(tmp_path):
     out = tmp_path / "sb3"
     env = dict(os.environ, SECPLAN_SB3_MODEL=str(out / "model.zip"))
-    r = subprocess.run([sys.executable, str(EXAMPLE), "--model", "examples/warehouse.toml", "--attacker", "optimal",
+    r = subprocess.run([sys.executable, str(EXAMPLE), "--model", "examples/goal_trap.toml", "--attacker", "optimal",
                         "--timesteps", "2048", "--seed", "0", "--out", str(out)],
                        capture_output=True, text=True, timeout=300, cwd=ROOT, env=env)
     assert r.returncode == 0, r.stderr
     assert (out / "model.zip").is_file()
     record = json.loads((out / "training.json").read_text())
     assert record["timesteps"] == 2048 and record["algorithm"] == "PPO"
-    r = subprocess.run([sys.executable, "-m", "secplan.reports.cli", "evaluate", "examples/warehouse.toml",
+    r = subprocess.run([sys.executable, "-m", "secplan.reports.cli", "evaluate", "examples/goal_trap.toml",
                         "--policy", "examples/train_sb3.py:greedy", "--json"],
                        capture_output=True, text=True, timeout=300, cwd=ROOT, env=env)
     assert r.returncode == 0, r.stderr
     greedy = json.loads(r.stdout)
-    problem = load_problem(ROOT / "examples" / "warehouse.toml")
+    problem = load_problem(ROOT / "examples" / "goal_trap.toml")
     assert greedy["randomised"] is False and greedy["queries"] == int((problem.product.owner == 0).sum())
     assert 0.0 <= greedy["value"] <= greedy["optimal"] + 1e-9
     cells = np.array([[np.nan if v is None else v for v in row] for row in greedy["cell_values"]])

@@ -29,7 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.solvers.surrogate import PAPER_DISCOUNTS, solve_surrogate
+from secplan.verify.status import Result, Status
 
 __all__ = ["AnnealStep", "AnnealingResult", "default_schedule", "anneal"]
 
@@ -63,12 +65,12 @@ class AnnealStep:
 
 
 @dataclass(frozen=True, eq=False)
-class AnnealingResult:
+class AnnealingResult(Result):
     """Outcome of :func:`anneal`.
 
     Attributes
     ----------
-    status : "certified" (some step certified) or "not_certified" (the schedule ran out)
+    status : Status: CERTIFIED (some step certified) or NOT_CERTIFIED (the schedule ran out)
     steps : tuple of AnnealStep
     certified_at : (gamma, gamma_b, gamma_c) of the first certified step, or None
     controller, attacker : int64 (N,) the greedy strategies of the last step
@@ -76,14 +78,12 @@ class AnnealingResult:
     seconds : float
     """
 
-    status: str
     steps: tuple[AnnealStep, ...]
     certified_at: tuple[float, float, float] | None
     controller: NDArray[np.int64]
     attacker: NDArray[np.int64]
     lower: NDArray[np.float64]
     upper: NDArray[np.float64]
-    seconds: float
 
 
 def default_schedule(steps: int = 4, start: Sequence[float] = PAPER_DISCOUNTS, kind: str = "power") -> list[tuple[float, float, float]]:
@@ -123,7 +123,7 @@ def anneal(
     *,
     exact: NDArray[np.float64] | None = None,
     states: NDArray[np.bool_] | None = None,
-    tol: float = 1e-9,
+    tol: float = CERTIFICATE_TOL,
     stop_when_certified: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> AnnealingResult:
@@ -134,7 +134,7 @@ def anneal(
     product : verify.product.Product (one Rabin pair)
     schedule : sequence of (gamma, gamma_b, gamma_c); default :func:`default_schedule`
     exact : float array (N,), optional
-        The game values (e.g. from :func:`verify.solvers.strategy_improvement.solve_game`), to
+        The game values (e.g. from :func:`secplan.verify.solvers.game.solve_game`), to
         report the controller's regret ``value - L(sigma)`` as well.
     states : bool array (N,), optional
         The product states that must be certified (default: all).
@@ -164,8 +164,6 @@ def anneal(
     >>> res.status, res.certified_at, len(res.steps)
     ('certified', (0.999, 0.99, 0.9), 1)
     """
-    from secplan.verify.evaluation import certify
-
     t0 = time.perf_counter()
     sched = [tuple(float(g) for g in t) for t in (schedule if schedule is not None else default_schedule())]
     if not sched:
@@ -184,7 +182,7 @@ def anneal(
         sigma, tau = sur.controller, sur.attacker
         cert = certify(product, sigma, attacker=tau, tol=tol)
         gap = (cert.upper - cert.lower)[mask]
-        ok = bool(np.all(cert.certified[mask])) and cert.status in ("certified", "gap")
+        ok = bool(np.all(cert.certified[mask])) and cert.status in (Status.CERTIFIED, Status.GAP)
         regret = None
         c_opt = None
         if exact is not None:
@@ -204,7 +202,7 @@ def anneal(
                 break
     assert cert is not None and sigma is not None and tau is not None
     return AnnealingResult(
-        status="certified" if certified_at is not None else "not_certified",
+        status=Status.CERTIFIED if certified_at is not None else Status.NOT_CERTIFIED,
         steps=tuple(steps),
         certified_at=certified_at,
         controller=sigma,

@@ -51,21 +51,24 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-
+from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, certify, evaluate_attacker, evaluate_controller
+from secplan.verify.problem.strategies import validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
+from secplan.verify.status import Result, Status
 
-__all__ = ["GameSolution", "solve_game", "solve_chain_game", "improve_once", "reach_warm_start"]
+__all__ = ["GameSolution", "solve_chain_game", "improve_once", "reach_warm_start"]
 
 
 @dataclass(frozen=True, eq=False)
-class GameSolution:
+class GameSolution(Result):
     """Values and optimal strategies of the product game.
 
     Attributes
     ----------
-    status : str
-        "certified" (L = U within ``tol`` at every product state), "gap" (somewhere not; see
-        ``max_gap``), "not_converged" (iteration limit) or an evaluation status.
+    status : Status
+        CERTIFIED (L = U within ``tol`` at every product state), GAP (somewhere not; see
+        ``max_gap``), NOT_CONVERGED (iteration limit), MEMORY (several pairs, see
+        :func:`verify.solvers.parity.solve_rabin_game`) or an evaluation status.
     values : float64 (N,)
         The game value (L of the final controller strategy) at every product state.
     controller, attacker : int64 (N,)
@@ -86,7 +89,6 @@ class GameSolution:
         :func:`verify.solvers.parity.solve_rabin_game`.
     """
 
-    status: str
     values: NDArray[np.float64]
     controller: NDArray[np.int64]
     attacker: NDArray[np.int64]
@@ -97,7 +99,6 @@ class GameSolution:
     iterations: int
     escapes: int
     qualitative: QualitativeSolution
-    seconds: float
     parity: Any = None
 
 
@@ -173,141 +174,26 @@ def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np
     return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= tol)
 
 
-class _WarmEvaluator:
-    """Exact L of controller strategies inside the improvement loop, faster than calling
-    :func:`verify.evaluation.evaluate_controller` afresh: the same construction (the attacker
-    MDP, the good end components of the complementary Streett condition from
-    :func:`verify.mdp.streett_targets`, Prob0/Prob1 from :mod:`verify.mdp`), then the attacker's
-    maximal reachability by policy iteration warm-started from the previous iteration's attacker
-    choices (made proper first: every undecided state must reach the value-1 states in the
-    chain, else it takes its attractor choice). Strict improvements keep a proper strategy proper,
-    so every linear system is regular. Only the values are used; the certificate at the end is
-    computed by :mod:`verify.evaluation` itself."""
-
-    def __init__(self, product) -> None:
-        from scipy.sparse import csr_matrix
-
-        self.P = product
-        self.N, self.R = product.num_states, product.num_choices
-        self.rs = np.asarray(product.row_start)
-        self.nrows = np.diff(self.rs)
-        self.cs = np.repeat(np.arange(self.N), self.nrows)
-        self.ec = np.repeat(np.arange(self.R), np.diff(product.entry_start))
-        pos = product.probability > 0
-        self.M = csr_matrix((product.probability, (self.ec, product.successor)), shape=(self.R, self.N))
-        # reversed positive edges row -> successor, as (successor, row) CSR
-        e = np.flatnonzero(pos)
-        order = np.argsort(product.successor[e], kind="stable")
-        self.pred_row = self.ec[e][order]
-        self.pred_ptr = np.concatenate([[0], np.cumsum(np.bincount(product.successor[e], minlength=self.N))])
-        self.att = product.owner == Owner.ATTACKER
-        self.tau = np.zeros(self.N, dtype=np.int64)
-
-    def _pred_rows(self, states: NDArray[np.int64]) -> NDArray[np.int64]:
-        lo, hi = self.pred_ptr[states], self.pred_ptr[states + 1]
-        ln = hi - lo
-        if ln.sum() == 0:
-            return np.empty(0, dtype=np.int64)
-        off = np.repeat(lo - np.concatenate([[0], np.cumsum(ln)[:-1]]), ln)
-        return self.pred_row[off + np.arange(int(ln.sum()))]
-
-    def _attractor_rows(self, goal: NDArray[np.bool_], rows_ok: NDArray[np.bool_]) -> NDArray[np.int64]:
-        """Per state, an allowed row one step closer to ``goal`` (-1 where none)."""
-        inset = goal.copy()
-        out = np.full(self.N, -1, dtype=np.int64)
-        frontier = np.flatnonzero(goal)
-        while frontier.size:
-            r = self._pred_rows(frontier)
-            r = r[rows_ok[r]]
-            st = self.cs[r]
-            keep = ~inset[st]
-            r, st = r[keep], st[keep]
-            u, i = np.unique(st, return_index=True)
-            out[u] = r[i]
-            inset[u] = True
-            frontier = u
-        return out
-
-    def lower(self, sigma: NDArray[np.int64], tol: float = 1e-12) -> NDArray[np.float64]:
-        from scipy.sparse import identity
-        from scipy.sparse.linalg import splu
-
-        from secplan.verify.evaluation import allowed_choices
-        from secplan.verify.mdp import prob0_max, prob1_max, streett_targets
-
-        P = self.P
-        allowed = allowed_choices(P, sigma, Owner.CONTROLLER)
-        target = streett_targets(P, P.marks, P.num_pairs, allowed).states
-        zero = prob0_max(P, target, allowed)
-        one = prob1_max(P, target, allowed)
-        maybe = ~zero & ~one
-        x = one.astype(np.float64)
-        if not maybe.any():
-            return 1.0 - x
-        local = np.arange(self.R) - self.rs[self.cs]
-        # the rows a state may take: its allowed rows (one for the controller and nature)
-        fixed = np.full(self.N, -1, dtype=np.int64)
-        ar = np.flatnonzero(allowed)
-        fixed[self.cs[ar[::-1]]] = local[ar[::-1]]
-        tau = np.where(self.att, np.minimum(self.tau, self.nrows - 1), fixed)
-        attr = self._attractor_rows(one, allowed)
-        # properness: undecided states must reach `one` in the chain of tau
-        chosen = self.rs[:-1] + tau
-        ok_row = np.zeros(self.R, dtype=bool)
-        ok_row[chosen] = True
-        reach = self._attractor_rows(one, ok_row) >= 0
-        bad = maybe & ~reach & self.att
-        tau = np.where(bad & (attr >= 0), attr - self.rs[:-1], tau)
-        idx = np.flatnonzero(maybe)
-        pos_of = np.full(self.N, -1, dtype=np.int64)
-        pos_of[idx] = np.arange(idx.size)
-        Mm = self.M[:, idx]
-        b_all = self.M @ one.astype(np.float64)
-        for _ in range(10_000):
-            rows = self.rs[idx] + tau[idx]
-            A = identity(idx.size, format="csc") - Mm[rows].tocsc()
-            xm = splu(A).solve(b_all[rows])
-            x = one.astype(np.float64)
-            x[idx] = xm
-            q = self.M @ x
-            q = np.where(allowed, q, -np.inf)
-            best = np.maximum.reduceat(q, self.rs[:-1])
-            cur = q[self.rs[:-1] + tau]
-            sw = maybe & self.att & (best > cur + tol)
-            if not sw.any():
-                break
-            hit = q >= np.repeat(best, self.nrows)
-            first = np.full(self.N, -1, dtype=np.int64)
-            h = np.flatnonzero(hit)[::-1]
-            first[self.cs[h]] = local[h]
-            tau = np.where(sw, first, tau)
-        self.tau = np.where(self.att, tau, 0)
-        return 1.0 - x
-
-
 def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArray[np.int64], tol: float,
-             max_iterations: int, method: str, say: Callable[[str], None], fast: bool = True):
+             max_iterations: int, method: str, say: Callable[[str], None]):
     """Strategy improvement for one player (the controller maximises L of its strategy, the
     attacker minimises U of its strategy). Returns (status, strategy, last evaluation,
-    iterations, escapes)."""
-    from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
-
+    iterations, escapes). Inside the loop a controller strategy is evaluated warm-started from
+    the previous evaluation (the attacker's best response changes little between iterations);
+    the evaluation returned is a fresh one, so the result does not depend on the warm starts."""
     is_ctrl = int(player) == Owner.CONTROLLER
-    evaluate = evaluate_controller if is_ctrl else evaluate_attacker
-    warm = _WarmEvaluator(product) if is_ctrl and fast else None
     mine = product.owner == int(player)
     iterations = escapes = 0
-    status = "optimal"
+    ev: Evaluation | None = None
     while True:
         iterations += 1
-        if warm is not None:
-            ev = None
-            v = warm.lower(strategy)
+        if is_ctrl:
+            ev = evaluate_controller(product, strategy, method=method, warm=ev)
         else:
-            ev = evaluate(product, strategy, method=method)
-            if ev.status != "optimal":
-                return ev.status, strategy, ev, iterations, escapes
-            v = ev.values
+            ev = evaluate_attacker(product, strategy, method=method)
+        if ev.status is not Status.OPTIMAL:
+            return ev.status, strategy, ev, iterations, escapes
+        v = ev.values
         new, switched = improve_once(product, strategy, v, tol, player)
         how = "improved"
         if switched == 0:
@@ -325,111 +211,12 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
         say(f"iteration {iterations}: {how if switched else 'stable'}, {switched} switches, "
             f"mean value {float(v.mean()) if v.size else 0.0:.6f}")
         if switched == 0 or iterations >= max_iterations:
-            if ev is None:
-                ev = evaluate(product, strategy, method=method)
-                if ev.status != "optimal":
+            if is_ctrl and iterations > 1:  # the last one was warm-started: evaluate afresh
+                ev = evaluate_controller(product, strategy, method=method)
+                if ev.status is not Status.OPTIMAL:
                     return ev.status, strategy, ev, iterations, escapes
-            return (status if switched == 0 else "not_converged"), strategy, ev, iterations, escapes
+            return (Status.OPTIMAL if switched == 0 else Status.NOT_CONVERGED), strategy, ev, iterations, escapes
         strategy = new
-
-
-@dataclass(frozen=True, eq=False)
-class _Cert:
-    status: str
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    certified: NDArray[np.bool_]
-    max_gap: float
-    controller: NDArray[np.int64]
-    attacker: NDArray[np.int64]
-
-
-def _certificate(product, sigma, low, tau, tol: float, method: str) -> _Cert:
-    """What :func:`verify.evaluation.certify` computes, reusing the final evaluation ``low`` of
-    sigma (done by :func:`verify.evaluation.evaluate_controller`): U of tau by
-    :func:`verify.evaluation.evaluate_attacker` and where |U - L| <= tol."""
-    from secplan.verify.evaluation import evaluate_attacker, validate_strategy
-
-    tau = validate_strategy(product, tau, Owner.ATTACKER)
-    up = evaluate_attacker(product, tau, method=method)
-    gap = np.abs(up.values - low.values)
-    ok = gap <= tol
-    if low.status != "optimal" or up.status != "optimal":
-        status = low.status if low.status != "optimal" else up.status
-    else:
-        status = "certified" if ok.all() else "gap"
-    for arr in (gap, ok):
-        arr.setflags(write=False)
-    return _Cert(status, low.values, up.values, ok, float(gap.max()) if gap.size else 0.0,
-                 np.asarray(sigma, dtype=np.int64), tau)
-
-
-def solve_game(
-    product,
-    controller: ArrayLike | None = None,
-    *,
-    attacker: ArrayLike | None = None,
-    tol: float = 1e-9,
-    max_iterations: int = 500,
-    method: str = "iterative",
-    progress: Callable[[str], None] | None = None,
-) -> GameSolution:
-    """Solve the product game exactly by strategy improvement and certify the result.
-
-    Parameters
-    ----------
-    product : verify.product.Product
-    controller : int array (N,), optional
-        Warm start (e.g. a learned greedy strategy); default :func:`reach_warm_start` (the
-        qualitative almost-sure strategy on the controller's region, greedy for reaching it
-        elsewhere).
-    attacker : int array (N,), optional
-        The attacker strategy tried first in the certificate (e.g. a learned one); default: the
-        best response to the final controller strategy, with the qualitative almost-sure
-        strategy on the attacker's region. On a gap the attacker is improved from it. (One
-        Rabin pair or chains only; ignored with several pairs.)
-    tol : float
-        Improvement threshold, neutrality tolerance and certificate tolerance.
-    max_iterations : int
-    method : reachability method of the evaluations ("iterative": policy iteration with sparse
-        LU, the default, about five times faster than "lp" on the case studies; "lp"; "auto")
-    progress : callable, optional
-        Called with a short message after every iteration (the CLI prints it on stderr).
-
-    Returns
-    -------
-    GameSolution
-
-    Raises
-    ------
-    ValueError
-        A warm start that does not fit the product.
-
-    Examples
-    --------
-    DESIGN §7's stalling game: controller state s may loop without B or go to t, and t returns
-    to s through B. Under the loop every value is 0 and no single switch looks better; the
-    escape step finds value 1.
-
-    >>> from secplan.models.game import GameBuilder, Owner
-    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
-    >>> from secplan.verify.problem.product import build_product
-    >>> b = GameBuilder(ap=["p"])
-    >>> s = b.add_state(Owner.CONTROLLER); t = b.add_state(Owner.NATURE)
-    >>> b.add_choice(s, "loop", {s: 1.0}, letter=()); b.add_choice(s, "go", {t: 1.0}, letter=())
-    >>> b.add_choice(t, "back", {s: 1.0}, letter={"p"})
-    >>> gfp = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
-    >>> P = build_product(b.build(initial=s), gfp)
-    >>> sol = solve_game(P, controller=np.array([0, -1]))
-    >>> sol.status, sol.values.tolist(), sol.controller.tolist(), sol.escapes
-    ('certified', [1.0, 1.0], [1, -1], 1)
-    """
-    if product.num_pairs > 1:
-        from secplan.verify.solvers.parity import solve_rabin_game
-
-        return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
-    return solve_chain_game(product, controller, attacker=attacker, tol=tol, max_iterations=max_iterations, method=method,
-                            progress=progress)
 
 
 def solve_chain_game(
@@ -437,16 +224,14 @@ def solve_chain_game(
     controller: ArrayLike | None = None,
     *,
     attacker: ArrayLike | None = None,
-    tol: float = 1e-9,
+    tol: float = CERTIFICATE_TOL,
     max_iterations: int = 500,
     method: str = "iterative",
     progress: Callable[[str], None] | None = None,
 ) -> GameSolution:
-    """:func:`solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
+    """:func:`secplan.verify.solvers.game.solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
     output of :func:`verify.solvers.parity.to_parity`): a parity game on the entries, where pure
     memoryless strategies are optimal for both players."""
-    from secplan.verify.evaluation import validate_strategy
-
     t0 = time.perf_counter()
     priority = rabin_priorities(product.marks, product.num_pairs)
     qual = solve_qualitative(product, priority)
@@ -466,16 +251,16 @@ def solve_chain_game(
         tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
     else:
         tau = validate_strategy(product, attacker, Owner.ATTACKER)
-    cert = _certificate(product, sigma, ev, tau, tol, method)
+    cert = certify(product, sigma, tau, tol=tol, method=method, lower=ev)
     it_a = esc_a = 0
-    if status == "optimal" and cert.status == "gap":
+    if status is Status.OPTIMAL and cert.status is Status.GAP:
         say(f"certificate gap {cert.max_gap:.3g}: improving the attacker")
         st_a, tau, _, it_a, esc_a = _improve(product, Owner.ATTACKER, tau, priority, tol, max_iterations, method,
                                               lambda m: say("attacker " + m))
-        cert = _certificate(product, sigma, ev, tau, tol, method)
-        if st_a != "optimal":
+        cert = certify(product, sigma, tau, tol=tol, method=method, lower=ev)
+        if st_a is not Status.OPTIMAL:
             status = st_a
-    if status == "optimal":
+    if status is Status.OPTIMAL:
         status = cert.status
     iterations, escapes = it_c + it_a, esc_c + esc_a
     return GameSolution(
