@@ -22,6 +22,7 @@ import secplan.reports.envs as registered
 MODELS = [
     ("surveillance", {}),
     ("sequence", {}),
+    ("examples/goal_trap.toml", {}),
     ("examples/robot_intruder.smg", {"formula": 'F "goal"'}),
     ("tests/models/data/two_players.smg", {"formula": "GF true"}),
 ]
