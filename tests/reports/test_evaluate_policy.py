@@ -70,7 +70,8 @@ def test_greedy_policy_of_the_q_table_equals_the_strategy_file(learned, tmp_path
     assert by_file.returncode == 0, by_file.stderr
     a, b = json.loads(by_policy.stdout), json.loads(by_file.stdout)
     assert a["randomised"] is False and a["queries"] > 0 and a["attacker"] == "best response"
-    assert a["value"] == b["value"] and a["lower"] == b["lower"] and a["optimal"] == b["optimal"]
+    assert a["value"] == b["value"] and a["lower"] == b["lower"] and a["game_value"] == b["game_value"]
+    assert a["exact"] is b["exact"] is True and a["optimality_gap"] == b["optimality_gap"]
     assert a["cell_values"] == b["cell_values"]
     cells = [v for row in a["cell_values"] for v in row if v is not None]
     assert max(cells) - min(cells) > 0.5  # a comparison of real numbers, not of zeros
@@ -89,7 +90,9 @@ def test_randomised_policy_through_the_cli(tmp_path):
     out = json.loads(r.stdout)
     assert out["randomised"] is True and out["cell_values"] is None
     assert out["value"] == pytest.approx(0.75 * 0.2 / 0.5, abs=1e-9)  # waiting retries
-    assert out["optimal"] == pytest.approx(0.75) and out["certified"] is False
+    assert out["exact"] is True and out["game_value"] == pytest.approx(0.75)
+    assert out["optimality_gap"] == pytest.approx(0.75 - 0.3, abs=1e-9) and out["is_optimal"] is False
+    assert out["equilibrium"] is False
 
 
 def test_module_policy_from_the_current_directory(tmp_path):
