@@ -113,6 +113,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--backend", choices=["own", "spot"], default="own", help="LTL translator for phi_win (default: own)")
     p.add_argument("--out", metavar="DIR", required=True)
 
+    p = sub.add_parser("sweep", help="a study of many learning runs (models, presets, options, seeds) on Dask")
+    p.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (schema: learning/sweep.py)")
+    p.add_argument("--out", metavar="DIR", required=True, help="results.csv, the report, one run directory per task")
+    p.add_argument("--workers", type=int, default=None,
+                   help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="an existing Dask scheduler (tcp://HOST:PORT) instead of a local cluster")
+
     p = sub.add_parser("ids-analysis", help="false-alarm rate of a window IDS without attacker")
     p.add_argument("--window", type=int, required=True, metavar="W")
     p.add_argument("--max-anomalies", type=int, required=True, metavar="K",

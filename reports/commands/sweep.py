@@ -1,0 +1,84 @@
+"""``secplan sweep SPEC.toml --out DIR [--workers N] [--scheduler ADDRESS]``: a study of many
+learning runs on Dask (``learning.sweep``), its results table and report (``reports.sweep``).
+
+Without ``--scheduler`` a ``LocalCluster`` with ``--workers`` single-threaded worker processes
+(default: one per core) is started and closed at the end; with ``--scheduler tcp://HOST:PORT``
+the tasks go to that Dask scheduler (its workers must see the same files: the model files and
+``--out``). Running the same command again skips finished tasks and restarts unfinished ones.
+Progress (tasks done, running, failed, time left) goes to stderr; the table of what ran, what
+was skipped and what failed, with each error, to stdout. Exit code 2 on a bad spec (the message
+names the file, the key and its line), 1 when a task failed, 0 otherwise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from secplan.learning.sweep import SweepProgress, load_sweep_spec, plan_sweep, run_tasks, write_plan
+from secplan.reports.render import format_cell
+from secplan.reports.sweep import SUMMARY_COLUMNS, summary_rows, write_sweep_report
+
+__all__ = ["run"]
+
+
+def _clock(seconds: float | None) -> str:
+    if seconds is None:
+        return "?"
+    s = int(round(seconds))
+    return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+def _printer(every: float = 5.0):
+    last: dict[str, object] = {"state": None, "t": 0.0}
+
+    def show(p: SweepProgress) -> None:
+        state = (p.done, p.failed, p.running)
+        now = time.monotonic()
+        if state == last["state"] and now - float(last["t"]) < every:
+            return
+        last["state"], last["t"] = state, now
+        skipped = f" ({p.skipped} skipped)" if p.skipped else ""
+        print(f"secplan sweep: {p.done}/{p.total} done{skipped}, {p.running} running, {p.failed} failed, "
+              f"{_clock(p.elapsed)} elapsed, about {_clock(p.left)} left", file=sys.stderr, flush=True)
+
+    return show
+
+
+def _table(columns, rows) -> str:
+    text = [[str(c) for c in columns]] + [[format_cell(v) for v in r] for r in rows]
+    widths = [max(len(r[i]) for r in text) for i in range(len(columns))]
+    return "\n".join("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip() for r in text)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers {args.workers}: must be at least 1")
+    if args.workers is not None and args.scheduler is not None:
+        raise ValueError("--workers starts a local cluster; with --scheduler the scheduler's workers run the tasks")
+    spec = load_sweep_spec(args.spec)
+    out = Path(args.out)
+    plan = plan_sweep(spec, out)
+    write_plan(plan)
+    workers = args.scheduler or f"LocalCluster, {args.workers or os.cpu_count() or 1} single-threaded processes"
+    print(f"secplan sweep: {len(plan.tasks)} tasks ({len(spec.models)} models x {len(spec.cells)} configurations "
+          f"x {len(spec.seeds)} seeds), {len(plan.solves)} exact solves; {workers}", file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    outcomes, exact = run_tasks(plan.tasks, solves=plan.solves, scheduler=args.scheduler, workers=args.workers,
+                                progress=_printer())
+    seconds = time.perf_counter() - t0
+    paths = write_sweep_report(plan, outcomes, exact, out, seconds=seconds, workers=workers)
+    print(_table(SUMMARY_COLUMNS, summary_rows(outcomes, exact)))
+    failed = [o for o in outcomes if o.outcome == "failed"]
+    for o in failed:
+        print(f"failed: task {o.task.key} ({o.task.model.name}, {o.task.preset}, seed index {o.task.seed_index}): "
+              f"{o.error}")
+    n = {k: sum(o.outcome == k for o in outcomes) for k in ("ran", "skipped", "failed")}
+    print(f"tasks: {n['ran']} ran, {n['skipped']} skipped (finished before), {n['failed']} failed; "
+          f"{seconds:.1f} s")
+    print(f"results: {paths['csv']}")
+    print(f"report: {paths['html']}")
+    return 1 if failed else 0
