@@ -554,7 +554,10 @@ def plan_sweep(spec: SweepSpec, out: str | os.PathLike[str]) -> SweepPlan:
                 tasks.append(make_learn_task(ref, problem, cfg, cell_seed(spec.seed, cell, k), out / "runs",
                                              checkpoints=spec.checkpoints, seed_index=k, preset=preset, options=opts,
                                              digest=pd))
-    unique = tuple(dict((t.digest, t) for t in tasks).values())
+    first: dict[str, LearnTask] = {}
+    for t in tasks:  # the same computation listed twice (e.g. two files with one content) runs once
+        first.setdefault(t.digest, t)
+    unique = tuple(first.values())
     return SweepPlan(spec, unique, tuple(solves.values()), str(out))
 
 
