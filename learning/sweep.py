@@ -96,7 +96,7 @@ from secplan.verify.solvers import solve_game
 from secplan.learning.checkpoint import CheckpointError
 from secplan.learning.config import ANNEALS, EXTRACTIONS, PRESETS, MinimaxQConfig
 from secplan.learning.environment import Discounts
-from secplan.learning.run import learn
+from secplan.learning.run import LearningResult, learn
 
 __all__ = [
     "SweepSpec",
@@ -163,8 +163,8 @@ class ModelRef:
 
     @property
     def name(self) -> str:
-        """``label`` with the IDS variant (``surveillance/paper``)."""
-        return f"{self.label or self.model}/{self.ids}"
+        """``label`` with the IDS variant (``surveillance (ids paper)``)."""
+        return f"{self.label or self.model} (ids {self.ids})"
 
 
 @dataclass(frozen=True)
@@ -485,6 +485,9 @@ class LearnTask:
     seed: int
     checkpoints: int
     run_dir: str
+    full: bool = False
+    """Return the whole :class:`learning.run.LearningResult` (tables, controllers, curve) in
+    :attr:`TaskOutcome.learning`; such a task always runs (that result is not kept on disk)."""
 
     @property
     def key(self) -> str:
@@ -504,15 +507,24 @@ def config_for(problem: Problem, preset: str, options: Sequence[tuple[str, Any]]
 
 def make_learn_task(model: ModelRef, problem: Problem, config: MinimaxQConfig, seed: int, runs_dir: str | os.PathLike[str],
                     *, checkpoints: int = 2, seed_index: int = 0, preset: str = "",
-                    options: Sequence[tuple[str, Any]] = (), digest: str | None = None) -> LearnTask:
-    """One learning task (for :func:`run_tasks`), its run directory ``runs_dir/<digest[:16]>``.
+                    options: Sequence[tuple[str, Any]] = (), digest: str | None = None,
+                    run_dir: str | os.PathLike[str] | None = None, full: bool = False) -> LearnTask:
+    """One learning task (for :func:`run_tasks`), its run directory ``runs_dir/<digest[:16]>``
+    (or ``run_dir``); ``full``: return the whole ``LearningResult`` too.
 
-    ``secplan reproduce`` and library users build their seeds' tasks with this."""
+    ``secplan reproduce`` and library users build their seeds' tasks with this, e.g.::
+
+        ref = ModelRef("sequence", ids="paper")
+        tasks = [make_learn_task(ref, problem, cfg, s, out, run_dir=out / f"seed-{k}", full=True)
+                 for k, s in enumerate(seeds)]
+        outcomes, _ = run_tasks(tasks, workers=2)        # or client=..., scheduler=..., inline=True
+        results = [o.learning for o in outcomes]         # LearningResult, as learn() returns it
+    """
     pd = digest or problem_digest(problem)
     d = _sha({"schema": SCHEMA, "problem": pd, "config": config.resolved(), "seed": int(seed),
               "checkpoints": int(checkpoints)})
     return LearnTask(d, model, pd, preset or config.preset_name, tuple(options), config, int(seed_index), int(seed),
-                     int(checkpoints), str(Path(runs_dir) / d[:16]))
+                     int(checkpoints), str(Path(run_dir) if run_dir is not None else Path(runs_dir) / d[:16]), full)
 
 
 @dataclass(frozen=True)
@@ -616,8 +628,9 @@ def solve_problem(task: SolveTask) -> dict[str, Any]:
     return doc
 
 
-def run_learn_task(task: LearnTask) -> dict[str, Any]:
-    """Learn, certify, write ``result.json`` (last, atomically) and return it.
+def run_learn_task(task: LearnTask) -> dict[str, Any] | tuple[dict[str, Any], LearningResult]:
+    """Learn, certify, write ``result.json`` (last, atomically) and return it (with the
+    ``LearningResult`` for a ``full`` task).
 
     An unfinished run directory (a checkpoint, no result) is resumed from its checkpoint; one
     whose checkpoint does not fit is started again."""
@@ -652,13 +665,13 @@ def run_learn_task(task: LearnTask) -> dict[str, Any]:
         "config": cfg.resolved(), "secplan": __version__,
     }
     write_atomic(run / "result.json", json.dumps(doc) + "\n")
-    return doc
+    return (doc, res) if task.full else doc
 
 
 def finished(task: LearnTask) -> dict[str, Any] | None:
     """The stored result of a finished task (``result.json`` with its digest), else None."""
     doc = _read_json(Path(task.run_dir) / "result.json")
-    if doc is not None and doc.get("digest") == task.digest and doc.get("schema") == SCHEMA:
+    if not task.full and doc is not None and doc.get("digest") == task.digest and doc.get("schema") == SCHEMA:
         return doc
     return None
 
@@ -672,6 +685,8 @@ class TaskOutcome:
     outcome: str
     result: dict[str, Any] | None = None
     error: str | None = None
+    learning: LearningResult | None = None
+    """The whole learning result, for tasks made with ``full=True``."""
 
 
 @dataclass(frozen=True)
@@ -703,6 +718,7 @@ def run_tasks(
     workers: int | None = None,
     progress: Callable[[SweepProgress], None] | None = None,
     interval: float = 1.0,
+    inline: bool = False,
 ) -> tuple[list[TaskOutcome], dict[str, dict[str, Any]]]:
     """Run learning tasks (and exact solves) on Dask; return the tasks' outcomes in the order
     given and the solves' documents (or ``{"error": ...}``) by problem digest.
@@ -710,7 +726,9 @@ def run_tasks(
     Finished tasks (:func:`finished`) are skipped; the others are submitted with their digest
     as key. Without ``client`` or ``scheduler`` a ``LocalCluster`` is started with ``workers``
     single-threaded worker processes (default: one per core) and closed at the end.
-    ``progress`` is called about every ``interval`` seconds and when a task ends.
+    ``progress`` is called about every ``interval`` seconds and when a task ends. ``inline``
+    runs the same task functions one after the other in this process, without Dask (the same
+    results; for small studies and debugging).
     """
     t0 = time.perf_counter()
     outcomes: dict[str, TaskOutcome] = {}
@@ -744,7 +762,15 @@ def run_tasks(
         progress(SweepProgress(total, done, skipped, failed, running, time.perf_counter() - t0, left))
 
     report(0)
-    if todo or solve_todo:
+    if inline:
+        for kind, item in [*(("solve", s) for s in solve_todo), *(("learn", t) for t in todo)]:
+            try:
+                value, err = (solve_problem(item) if kind == "solve" else run_learn_task(item)), None
+            except Exception as exc:  # one failing task does not stop the others
+                value, err = None, _error_text(exc)
+            _record(kind, item, value, err, outcomes, exact)
+            report(0)
+    elif todo or solve_todo:
         own: list[Any] = []
         try:
             if client is None:
@@ -752,7 +778,7 @@ def run_tasks(
                     client = Client(scheduler)
                 else:
                     cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                           processes=True, dashboard_address=None, silence_logs=logging.ERROR)
+                                           processes=True, dashboard_address=None, silence_logs=logging.CRITICAL)
                     own.append(cluster)
                     client = Client(cluster)
                 own.insert(0, client)
@@ -762,6 +788,17 @@ def run_tasks(
                 x.close()
     report(0)
     return [outcomes[t.digest] for t in tasks], exact
+
+
+def _record(kind: str, item: Any, value: Any, err: str | None, outcomes: dict[str, TaskOutcome],
+            exact: dict[str, dict[str, Any]]) -> None:
+    if kind == "solve":
+        exact[item.problem] = value if value is not None else {"error": err}
+        return
+    learning = None
+    if isinstance(value, tuple):
+        value, learning = value
+    outcomes[item.digest] = TaskOutcome(item, "ran" if err is None else "failed", value, err, learning)
 
 
 def _execute(client: Client, todo: list[LearnTask], solve_todo: list[SolveTask], outcomes: dict[str, TaskOutcome],
@@ -788,10 +825,7 @@ def _execute(client: Client, todo: list[LearnTask], solve_todo: list[SolveTask],
             else:
                 value, err = None, _error_text(f.exception() if f.status == "error" else None)
             f.release()
-            if kind == "solve":
-                exact[item.problem] = value if value is not None else {"error": err}
-            else:
-                outcomes[item.digest] = TaskOutcome(item, "ran" if err is None else "failed", value, err)
+            _record(kind, item, value, err, outcomes, exact)
         now = time.perf_counter()
         if done or now - last >= interval:
             last = now

@@ -41,6 +41,11 @@ def _budget(o: TaskOutcome) -> int:
     return int(o.task.config.episodes) * int(o.task.config.steps)
 
 
+def _budget_text(o: TaskOutcome) -> str:
+    """``1024 x 1024``: episodes x steps."""
+    return f"{o.task.config.episodes} x {o.task.config.steps}"
+
+
 def _value(r: Mapping[str, Any] | None, key: str) -> float:
     v = None if r is None else r.get(key)
     return float("nan") if v is None else float(v)
@@ -58,9 +63,9 @@ def _mean_gap(o: TaskOutcome, exact: Mapping[str, Mapping[str, Any]]) -> float:
 def summary_rows(outcomes: Sequence[TaskOutcome], exact: Mapping[str, Mapping[str, Any]]) -> list[tuple[Any, ...]]:
     """One row per (model, variant, budget): outcome counts, the exact value, the certified
     value at the start over seeds (median, min, max), the median mean gap and wall time."""
-    groups: dict[tuple[str, str, int], list[TaskOutcome]] = defaultdict(list)
+    groups: dict[tuple[str, str, str], list[TaskOutcome]] = defaultdict(list)
     for o in outcomes:
-        groups[(o.task.model.name, variant_label(o), _budget(o))].append(o)
+        groups[(o.task.model.name, variant_label(o), _budget_text(o))].append(o)
     rows = []
     for (model, variant, budget), os_ in groups.items():
         cert = np.array([_value(o.result, "certified_at_initial") for o in os_])
@@ -128,11 +133,14 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
                            "Certified worst-case value of the learned controller at the start against the budget "
                            "(episodes x steps): mean over seeds, min-max band; dashed: the exact game value."))
 
-        fig, ax = plt.subplots(figsize=(max(5.0, 0.9 * len(models) * 4), 3.8))
+        fig, ax = plt.subplots(figsize=(max(5.0, 1.2 * len({(o.task.model.name, variant_label(o), _budget(o))
+                                                             for o in outcomes})), 3.8))
         samples: dict[str, list[float]] = defaultdict(list)
         for o in outcomes:
-            samples[f"{o.task.model.name}: {variant_label(o)}, {_budget(o)}"].append(_mean_gap(o, exact))
-        draw_gap_distribution(ax, samples, title="gap to the exact value, per run")
+            label = f"{variant_label(o)}, {_budget_text(o)}"
+            samples[f"{o.task.model.name}: {label}" if len(models) > 1 else label].append(_mean_gap(o, exact))
+        draw_gap_distribution(ax, samples, title="gap to the exact value, per run"
+                              + ("" if len(models) > 1 else f" ({models[0]})"))
         save_figure(fig, fig_dir / "gaps.png")
         figs.append(Figure("figures/gaps.png", "Distribution over seeds of the mean gap over cells "
                                                "(exact value minus certified value of the learned controller)."))
@@ -166,7 +174,7 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
     if failed:
         sections.append(Section("Failures", ("A failing task does not stop the others.",), (Table(
             ("task", "model", "variant", "episodes x steps", "seed index", "error"),
-            tuple((o.task.key, o.task.model.name, variant_label(o), _budget(o), o.task.seed_index, o.error)
+            tuple((o.task.key, o.task.model.name, variant_label(o), _budget_text(o), o.task.seed_index, o.error)
                   for o in failed)),)))
     intro = (f"Sweep {spec.name!r} from {spec.file}: {len(outcomes)} tasks. Each run directory "
              f"runs/<task> holds the strategy files that `secplan evaluate MODEL --strategy DIR` reads.",)

@@ -5,6 +5,7 @@ failing task does not stop the others, seeds do not depend on order, spec errors
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import logging
 import os
@@ -26,6 +27,7 @@ from secplan.learning.sweep import (
     result_rows,
     run_tasks,
 )
+from secplan.learning.run import LearningResult
 from secplan.models.spec import SpecError
 from secplan.reports.cli import main
 from secplan.reports.render import render_csv, Table
@@ -53,7 +55,7 @@ checkpoints = 2
 models = ["tiny.toml"]
 [grid]
 preset = ["paper", "certified"]
-episodes = [32, 64]
+episodes = [16, 32]
 steps = 128
 """
 
@@ -114,7 +116,7 @@ def test_one_and_two_workers_give_the_same_results_and_leave_no_process(study, r
     assert len(rows) == 8 and all(",ok," in r for r in rows)
     deadline = time.monotonic() + 10
     while {p.pid for p in _children()} - before and time.monotonic() < deadline:
-        time.sleep(0.2)
+        time.sleep(0.05)
     assert not ({p.pid for p in _children()} - before), "worker processes left behind"
     # every run directory is a strategy directory that `secplan evaluate` reads
     run = next((study / "two" / "runs").iterdir())
@@ -123,7 +125,8 @@ def test_one_and_two_workers_give_the_same_results_and_leave_no_process(study, r
 
 
 def test_a_killed_worker_ends_with_the_same_results(study, reference, client):
-    plan = plan_sweep(load_sweep_spec(study / "sweep.toml"), study / "killed")
+    """Through ``secplan sweep --scheduler ADDRESS`` (an existing cluster): one worker process is
+    killed in the middle of a task; the scheduler retries it elsewhere."""
     killed: list[int] = []
 
     def killer() -> None:
@@ -140,23 +143,24 @@ def test_a_killed_worker_ends_with_the_same_results(study, reference, client):
 
     th = threading.Thread(target=killer, daemon=True)
     th.start()
-    outcomes, exact = run_tasks(plan.tasks, solves=plan.solves, client=client)
+    rc, out, err = _sweep(str(study / "sweep.toml"), "--out", str(study / "killed"), "--scheduler",
+                          client.scheduler.address)
     th.join()
+    assert rc == 0, out + err
     assert killed, "no worker was killed"
     assert not psutil.pid_exists(killed[0]) or psutil.Process(killed[0]).status() == psutil.STATUS_ZOMBIE
-    assert [o.outcome for o in outcomes] == ["ran"] * 8
-    cols, rows = result_rows(plan, outcomes, exact)
-    assert _strip_wall(render_csv(Table(cols, tuple(rows)))) == _strip_wall(reference)
+    assert client.scheduler.address in err and "tasks: 8 ran, 0 skipped" in out
+    assert _strip_wall((study / "killed" / "results.csv").read_text()) == _strip_wall(reference)
 
 
-def test_resume_skips_finished_tasks_and_restarts_unfinished_ones(study, reference):
+def test_resume_skips_finished_tasks_and_restarts_unfinished_ones(study, reference, client):
     d = study / "resumed"
     shutil.copytree(study / "one", d)
     runs = sorted((d / "runs").iterdir())
     (runs[0] / "result.json").unlink()  # unfinished: its checkpoint is there
     shutil.rmtree(runs[1])  # never started
     kept = {r.name: (r / "result.json").stat().st_mtime_ns for r in runs[2:]}
-    rc, out, err = _sweep(str(study / "sweep.toml"), "--out", str(d), "--workers", "1")
+    rc, out, err = _sweep(str(study / "sweep.toml"), "--out", str(d), "--scheduler", client.scheduler.address)
     assert rc == 0, out + err
     assert "2 ran, 6 skipped" in out and "(6 skipped)" in err
     assert {r.name: (r / "result.json").stat().st_mtime_ns for r in runs[2:]} == kept
@@ -189,7 +193,7 @@ def test_seeds_come_from_one_seed_sequence_per_cell(study):
 
     a = seeds(SPEC)
     # another order of the grid, other seed indices: the same seed for the same cell and index
-    b = seeds(SPEC.replace('["paper", "certified"]', '["certified", "paper"]').replace("[32, 64]", "[64, 32]")
+    b = seeds(SPEC.replace('["paper", "certified"]', '["certified", "paper"]').replace("[16, 32]", "[32, 16]")
               .replace("seeds = 2", "seeds = [1, 3]"))
     assert {k: v for k, v in b.items() if k[3] == 1} == {k: v for k, v in a.items() if k[3] == 1}
     assert len(set(a.values())) == len(a)
@@ -217,3 +221,16 @@ def test_bad_input_exits_2_with_the_spec_line(study, capsys):
     err = capsys.readouterr().err
     assert "bad.toml line 2 (models[1])" in err and "nosuchmodel" in err
     assert main(["sweep", str(study / "sweep.toml"), "--out", str(study / "bad"), "--workers", "0"]) == 2
+
+
+def test_inline_full_tasks_give_the_same_rows_and_the_learning_results(study, reference):
+    """The executor API that ``secplan reproduce`` calls: tasks with full=True, in this process."""
+    plan = plan_sweep(load_sweep_spec(study / "sweep.toml"), study / "inline")
+    tasks = [dataclasses.replace(t, full=True) for t in plan.tasks[:2]]
+    outcomes, exact = run_tasks(tasks, solves=plan.solves, inline=True)
+    assert [o.outcome for o in outcomes] == ["ran", "ran"]
+    assert all(isinstance(o.learning, LearningResult) and o.learning.status == "done" for o in outcomes)
+    cols, rows = result_rows(dataclasses.replace(plan, tasks=tuple(tasks)), outcomes, exact)
+    want = _strip_wall(reference).splitlines()[:3]
+    assert _strip_wall(render_csv(Table(cols, tuple(rows)))).splitlines() == want
+
