@@ -14,7 +14,8 @@ grids and seeds::
     # [[models]]
     # model = "sequence"
     # ids = ["paper", "reference"]    # a string or a list (default "paper")
-    # formula = "..."                 # optional; controller = "..." for PRISM-games files
+    # formula = "..."                 # optional; controller = "..." for PRISM-games files;
+    # backend = "spot"                # optional: the LTL translator (default "own")
 
     [grid]                            # the cross product: every key a value or a list
     preset = ["paper", "certified"]   # default "certified"
@@ -74,9 +75,9 @@ import json
 import logging
 import math
 import os
-import shutil
 import time
 import tomllib
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -139,7 +140,7 @@ OPTIONS: dict[str, str] = {
 }
 _CHOICES = {"anneal": ANNEALS, "extract": EXTRACTIONS}
 _TOP_KEYS = {"name", "description", "seed", "seeds", "checkpoints", "models", "grid", "cells"}
-_MODEL_KEYS = {"model", "ids", "formula", "controller"}
+_MODEL_KEYS = {"model", "ids", "formula", "controller", "backend"}
 _IDS = ("paper", "reference")
 
 
@@ -157,9 +158,12 @@ class ModelRef:
     controller: str | None = None
     label: str = ""
     key: str = ""
+    backend: str = "own"
+    """The LTL translator (``own`` or ``spot``)."""
 
     def load(self) -> Problem:
-        return load_problem(self.model, ids=self.ids, controller=self.controller, formula=self.formula)
+        return load_problem(self.model, ids=self.ids, controller=self.controller, formula=self.formula,
+                            backend=self.backend)
 
     @property
     def name(self) -> str:
@@ -372,8 +376,11 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
         for k in ("formula", "controller"):
             if k in m and not isinstance(m[k], str):
                 raise ctx.error(f"{key}.{k}", f"expected a string, got {_kind(m[k])}")
+        backend = m.get("backend", "own")
+        if backend not in ("own", "spot"):
+            raise ctx.error(f"{key}.backend", f"expected own or spot, got {backend!r}")
         for x in dict.fromkeys(ids_list):
-            models.append(ModelRef(model, x, m.get("formula"), m.get("controller"), label, key))
+            models.append(ModelRef(model, x, m.get("formula"), m.get("controller"), label, key, backend))
 
     # configurations: the grid's cross product, then explicit cells
     cells: list[tuple[str, tuple[tuple[str, Any], ...], str]] = []
@@ -574,20 +581,24 @@ def plan_sweep(spec: SweepSpec, out: str | os.PathLike[str]) -> SweepPlan:
 
 
 # -- what a worker runs ---------------------------------------------------------------------------
-_PROBLEMS: dict[tuple[Any, ...], Problem] = {}
+_PROBLEMS: dict[tuple[Any, ...], tuple[Problem, str]] = {}
 
 
 def _problem(ref: ModelRef, digest: str) -> Problem:
-    """The problem of ``ref``, loaded once per worker process (a few are kept)."""
-    k = (ref.model, ref.ids, ref.formula, ref.controller)
+    """The problem of ``ref``, loaded once per worker process (a few are kept), checked against
+    the digest the sweep was planned with."""
+    k = (ref.model, ref.ids, ref.formula, ref.controller, ref.backend)
+    if k in _PROBLEMS and _PROBLEMS[k][1] != digest:
+        del _PROBLEMS[k]  # the file may have changed: load it again
     if k not in _PROBLEMS:
         if len(_PROBLEMS) >= 4:
             _PROBLEMS.pop(next(iter(_PROBLEMS)))
-        _PROBLEMS[k] = ref.load()
-    p = _PROBLEMS[k]
-    if problem_digest(p) != digest:
+        p = ref.load()
+        _PROBLEMS[k] = (p, problem_digest(p))
+    p, d = _PROBLEMS[k]
+    if d != digest:
         raise ValueError(f"model {ref.label or ref.model!r} changed since the sweep was planned "
-                         f"(problem digest {problem_digest(p)[:16]}, expected {digest[:16]})")
+                         f"(problem digest {d[:16]}, expected {digest[:16]})")
     return p
 
 
@@ -638,15 +649,16 @@ def run_learn_task(task: LearnTask) -> dict[str, Any] | tuple[dict[str, Any], Le
     problem = _problem(task.model, task.problem)
     t0 = time.perf_counter()
     kw: dict[str, Any] = dict(
-        checkpoints=task.checkpoints, model=task.model.label or task.model.model, formula=problem.objective.text,
+        checkpoints=task.checkpoints, model=problem.model.name, formula=problem.objective.text,
         cell_state=problem.model.grid.layout.cell_state if problem.model.grid is not None else None,
     )
     resumed = (run / "checkpoint.json").is_file()
     try:
         res = learn(problem.product, run, task.config, seed=task.seed, resume=resumed, **kw)
     except CheckpointError:
-        resumed = False
-        shutil.rmtree(run, ignore_errors=True)
+        resumed = False  # a checkpoint of another configuration: start again (learn overwrites every file)
+        for name in ("checkpoint.json", "checkpoint.npz"):
+            (run / name).unlink(missing_ok=True)
         res = learn(problem.product, run, task.config, seed=task.seed, **kw)
     cfg = task.config
     s0 = int(problem.model.game.initial[0])
@@ -732,13 +744,13 @@ def run_tasks(
     """
     t0 = time.perf_counter()
     outcomes: dict[str, TaskOutcome] = {}
-    todo: list[LearnTask] = []
+    todo: dict[str, LearnTask] = {}
     for t in tasks:
         doc = finished(t)
         if doc is not None:
             outcomes[t.digest] = TaskOutcome(t, "skipped", doc)
-        elif t.digest not in {u.digest for u in todo}:
-            todo.append(t)
+        else:
+            todo.setdefault(t.digest, t)
     exact: dict[str, dict[str, Any]] = {}
     solve_todo = []
     for s in solves:
@@ -763,7 +775,7 @@ def run_tasks(
 
     report(0)
     if inline:
-        for kind, item in [*(("solve", s) for s in solve_todo), *(("learn", t) for t in todo)]:
+        for kind, item in [*(("solve", s) for s in solve_todo), *(("learn", t) for t in todo.values())]:
             try:
                 value, err = (solve_problem(item) if kind == "solve" else run_learn_task(item)), None
             except Exception as exc:  # one failing task does not stop the others
@@ -777,12 +789,15 @@ def run_tasks(
                 if scheduler is not None:
                     client = Client(scheduler)
                 else:
-                    cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                           processes=True, dashboard_address=None, silence_logs=logging.CRITICAL)
+                    with warnings.catch_warnings():  # no dashboard; its HTTP port may be taken: harmless
+                        warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+                        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                               processes=True, dashboard_address=None,
+                                               silence_logs=logging.CRITICAL)
                     own.append(cluster)
                     client = Client(cluster)
                 own.insert(0, client)
-            _execute(client, todo, solve_todo, outcomes, exact, report, interval)
+            _execute(client, list(todo.values()), solve_todo, outcomes, exact, report, interval)
         finally:
             for x in own:
                 x.close()

@@ -101,7 +101,7 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
     n = {k: sum(o.outcome == k for o in outcomes) for k in ("ran", "skipped", "failed")}
     models = list(dict.fromkeys(o.task.model.name for o in outcomes))
     headline = Table(("quantity", "value"), (
-        ("tasks (models x variants x configurations x seeds)", len(outcomes)),
+        ("tasks (models x IDS variants x configurations x seeds)", len(outcomes)),
         ("ran / skipped (finished before) / failed", f"{n['ran']} / {n['skipped']} / {n['failed']}"),
         ("models", ", ".join(models)),
         ("seeds per cell", len(spec.seeds)),

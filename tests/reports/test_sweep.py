@@ -7,6 +7,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import io
+import json
 import logging
 import os
 import shutil
@@ -27,7 +28,7 @@ from secplan.learning.sweep import (
     result_rows,
     run_tasks,
 )
-from secplan.learning.run import LearningResult
+from secplan.learning.run import LearningResult, learn
 from secplan.models.spec import SpecError
 from secplan.reports.cli import main
 from secplan.reports.render import render_csv, Table
@@ -157,7 +158,13 @@ def test_resume_skips_finished_tasks_and_restarts_unfinished_ones(study, referen
     d = study / "resumed"
     shutil.copytree(study / "one", d)
     runs = sorted((d / "runs").iterdir())
-    (runs[0] / "result.json").unlink()  # unfinished: its checkpoint is there
+    # unfinished: stopped after its first checkpoint (a checkpoint, no result.json)
+    task = next(t for t in plan_sweep(load_sweep_spec(study / "sweep.toml"), d).tasks if Path(t.run_dir) == runs[0])
+    shutil.rmtree(runs[0])
+    res = learn(task.model.load().product, runs[0], task.config, seed=task.seed, checkpoints=task.checkpoints,
+                until=1)
+    assert res.status == "stopped" and 0 < res.episode < task.config.episodes
+    assert not (runs[0] / "result.json").exists()
     shutil.rmtree(runs[1])  # never started
     kept = {r.name: (r / "result.json").stat().st_mtime_ns for r in runs[2:]}
     rc, out, err = _sweep(str(study / "sweep.toml"), "--out", str(d), "--scheduler", client.scheduler.address)
@@ -165,6 +172,7 @@ def test_resume_skips_finished_tasks_and_restarts_unfinished_ones(study, referen
     assert "2 ran, 6 skipped" in out and "(6 skipped)" in err
     assert {r.name: (r / "result.json").stat().st_mtime_ns for r in runs[2:]} == kept
     assert (runs[0] / "result.json").is_file() and (runs[1] / "result.json").is_file()
+    assert json.loads((runs[0] / "result.json").read_text())["resumed"] is True
     assert _strip_wall((d / "results.csv").read_text()) == _strip_wall(reference)
 
 
@@ -209,6 +217,8 @@ def test_seeds_come_from_one_seed_sequence_per_cell(study):
     ('seeds = 1\nmodels = ["tiny.toml"]\n[[cells]]\npreset = "paper"\n[[cells]]\npreset = "nope"\n',
      "line 6 (cells[1].preset)"),
     ('seeds = 1\nmodels = ["tiny.toml"]\n[[cells]]\nextract = "lex"\nsnapshots = []\n', "line 3 (cells[0])"),
+    ('seeds = 1\n[[models]]\nmodel = "tiny.toml"\nbackend = "other"\n', "line 4 (models[0].backend)"),
+    ('seeds = 1\nmodels = ["tiny.toml"]\n[grid]\ndiscounts = [0.9, 0.9]\n', "line 4 (grid.discounts)"),
 ])
 def test_spec_errors_name_the_key_and_its_line(text, where):
     with pytest.raises(SpecError, match=__import__("re").escape(where)):
