@@ -6,8 +6,10 @@ Printed: for each worker count the makespan (first submission to last result, cl
 and worker warm-up excluded), the sum and mean of the tasks' own wall times, the speed-up of 2
 workers over 1, and two overhead figures: per task of the sweep, ``(makespan x workers - sum of
 task walls) / tasks`` (scheduling, transfers, result files, idle tail), and per no-op task
-(1000 trivial tasks through the same client: the scheduler alone). Both sweeps must give the
-same results table (wall columns aside); the script checks it.
+(1000 trivial tasks through the same client: the scheduler alone); and the CPU time of the
+worker processes during their tasks as a share of the tasks' wall time (below 100 %: a worker
+waited for a core, the machine was loaded). Both sweeps must give the same results table (wall
+columns aside); the script checks it.
 
 Usage::
 
@@ -64,11 +66,13 @@ def sweep_once(workers: int, text: str, out: str, noop: int) -> dict:
         client.gather(futures)
         noop_s = (time.perf_counter() - t1) / max(noop, 1)
     walls = [o.result["wall_s"] for o in outcomes if o.result is not None]
+    cpu = [o.result.get("cpu_s", float("nan")) for o in outcomes if o.result is not None]
     cols, rows = result_rows(plan, outcomes, exact)
     k = len(cols) - len(WALL_COLUMNS)
     return {"workers": workers, "makespan": makespan, "sum": sum(walls), "mean": sum(walls) / max(len(walls), 1),
             "n": len(walls), "failed": len(outcomes) - len(walls), "noop": noop_s,
             "overhead": (makespan * workers - sum(walls)) / max(len(walls), 1),
+            "cpu_share": sum(cpu) / max(sum(walls), 1e-9),
             "table": [r[:k] for r in rows]}
 
 
@@ -91,13 +95,16 @@ def main() -> None:
             r = sweep_once(w, text, os.path.join(d, f"w{w}"), args.noop)
             res.append(r)
             print(f"{w} worker{'s' if w > 1 else ' '}: makespan {r['makespan']:6.1f} s; tasks {r['n']} ok, "
-                  f"{r['failed']} failed; task wall mean {r['mean']:.2f} s, sum {r['sum']:.1f} s; overhead per task "
+                  f"{r['failed']} failed; task wall mean {r['mean']:.2f} s, sum {r['sum']:.1f} s, CPU "
+                  f"{100 * r['cpu_share']:.0f} % of it; overhead per task "
                   f"{1000 * r['overhead']:.0f} ms (sweep), {1000 * r['noop']:.1f} ms (no-op tasks)")
     one, two = res
     print(f"speed-up 2 workers over 1: {one['makespan'] / two['makespan']:.2f} "
           f"(per-task wall 2 vs 1 worker: {two['mean'] / one['mean']:.2f}x; >1 means the two workers slowed "
           f"each other or the machine was loaded)")
     print(f"results tables identical (wall columns aside): {one['table'] == two['table']}")
+    print("CPU % of task wall below 100: the workers waited for a core (other jobs on the machine); the "
+          "speed-up on a quiet machine is then higher than measured here")
     load = os.getloadavg()
     print(f"load average after {load[0]:.1f} {load[1]:.1f} {load[2]:.1f}")
 

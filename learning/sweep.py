@@ -647,7 +647,7 @@ def run_learn_task(task: LearnTask) -> dict[str, Any] | tuple[dict[str, Any], Le
     whose checkpoint does not fit is started again."""
     run = Path(task.run_dir)
     problem = _problem(task.model, task.problem)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     kw: dict[str, Any] = dict(
         checkpoints=task.checkpoints, model=problem.model.name, formula=problem.objective.text,
         cell_state=problem.model.grid.layout.cell_state if problem.model.grid is not None else None,
@@ -674,6 +674,7 @@ def run_learn_task(task: LearnTask) -> dict[str, Any] | tuple[dict[str, Any], Le
         "cells": [_num(x) for x in cert[cell_states(problem)]],
         "rabin_pair": int(res.pair), "resumed": resumed,
         "learn_s": float(res.seconds_learning), "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.process_time() - c0,  # of the worker process: below wall_s when it waited for a core
         "config": cfg.resolved(), "secplan": __version__,
     }
     write_atomic(run / "result.json", json.dumps(doc) + "\n")
