@@ -97,7 +97,7 @@ def main() -> None:
             print(f"{w} worker{'s' if w > 1 else ' '}: makespan {r['makespan']:6.1f} s; tasks {r['n']} ok, "
                   f"{r['failed']} failed; task wall mean {r['mean']:.2f} s, sum {r['sum']:.1f} s, CPU "
                   f"{100 * r['cpu_share']:.0f} % of it; overhead per task "
-                  f"{1000 * r["overhead"]:.0f} ms (sweep, with the idle tail), {1000 * r['noop']:.1f} ms (no-op tasks)")
+                  f"{1000 * r['overhead']:.0f} ms (sweep, with the idle tail), {1000 * r['noop']:.1f} ms (no-op tasks)")
     one, two = res
     print(f"speed-up 2 workers over 1: {one['makespan'] / two['makespan']:.2f} "
           f"(per-task wall 2 vs 1 worker: {two['mean'] / one['mean']:.2f}x; >1 means the two workers slowed "
