@@ -741,7 +741,8 @@ def run_tasks(
     single-threaded worker processes (default: one per core) and closed at the end.
     ``progress`` is called about every ``interval`` seconds and when a task ends. ``inline``
     runs the same task functions one after the other in this process, without Dask (the same
-    results; for small studies and debugging).
+    results; for small studies and debugging). A script that starts a local cluster this way
+    needs the usual ``if __name__ == "__main__":`` guard (Dask starts its workers by spawning).
     """
     t0 = time.perf_counter()
     outcomes: dict[str, TaskOutcome] = {}
