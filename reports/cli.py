@@ -147,6 +147,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="replace the report already in --out (its files are removed first)")
     _add_max_states(p)
 
+    p = sub.add_parser("sweep", help="a study of many learning runs (models, presets, options, seeds) on Dask")
+    p.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (schema: learning/sweep.py)")
+    p.add_argument("--out", metavar="DIR", required=True, help="results.csv, the report, one run directory per task")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="an existing Dask scheduler (tcp://HOST:PORT) instead of a local cluster")
+
     p = sub.add_parser("ids-analysis", help="false-alarm rate of a window IDS without attacker")
     p.add_argument("--window", type=int, required=True, metavar="W", help="window length in steps")
     p.add_argument("--max-anomalies", type=int, required=True, metavar="K",
