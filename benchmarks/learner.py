@@ -36,13 +36,20 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
+import tempfile
 import time
+
+import numpy as np
+
+from secplan.learning import (Discounts, MinimaxQConfig, ProductEnvironment, learn, new_values, run_fast,
+                              run_reference, stream_state)
+from secplan.verify.problem.problem import load_problem
+from secplan.verify.solvers import solve_game
 
 
 def _problem(case: str, ids: str = "paper"):
-    from secplan.verify.problem.problem import load_problem
-
     return load_problem(case, ids=ids)
 
 
@@ -74,10 +81,6 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.quality:
         return quality(args)
-
-    import numpy as np
-
-    from secplan.learning import MinimaxQConfig, ProductEnvironment, new_values, run_fast, run_reference, stream_state
 
     prob = _problem(args.case, args.ids)
     P = prob.product
@@ -145,15 +148,6 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def quality(args: argparse.Namespace) -> int:
-    import json
-    import tempfile
-
-    import numpy as np
-
-    from secplan.learning import Discounts, MinimaxQConfig
-    from secplan.learning.run import learn
-    from secplan.verify.solvers import solve_game
-
     def triple(text):
         return None if text is None else Discounts(*[float(x) for x in text.split(",")])
 

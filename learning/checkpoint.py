@@ -46,6 +46,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.io import package_versions, write_atomic
+from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint", "EXTRAS"]
@@ -81,8 +82,6 @@ class Checkpoint:
 
 
 def _hoa(product: Product) -> str:
-    from secplan.verify.automata.hoa import to_hoa
-
     return to_hoa(product.dra)
 
 

@@ -39,6 +39,7 @@ from numpy.typing import NDArray
 
 from secplan.models.game import SILENT, Game, Owner
 from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
+from secplan.verify.automata.minimise import clear_dead_marks_tables
 
 __all__ = [
     "prune_marks",
@@ -76,8 +77,6 @@ def prune_marks(dst: NDArray[np.int64], marks: NDArray[np.int64], num_pairs: int
     >>> prune_marks(dst, marks, 1).tolist()
     [[0], [2]]
     """
-    from secplan.verify.automata.minimise import clear_dead_marks_tables
-
     Q, L = dst.shape
     if Q == 0 or L == 0:
         return np.array(marks, dtype=np.int64, copy=True)
