@@ -77,6 +77,10 @@ __all__ = [
 ]
 
 
+MAX_SEEDS = 1000
+"""Most learning runs one report may hold (``--seeds``), checked before anything runs."""
+
+
 @dataclass(frozen=True, eq=False)
 class ReproduceResult:
     """What :func:`reproduce` wrote."""
@@ -162,6 +166,9 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
 
     if budget not in BUDGETS:
         raise ValueError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
+    if seeds is not None and not 0 <= seeds <= MAX_SEEDS:
+        raise ValueError(f"--seeds {seeds if abs(seeds) < 10**30 else str(seeds)[:12] + '...'}: "
+                         f"must be an integer from 0 to {MAX_SEEDS}")
     t0 = time.perf_counter()
     out = prepare_output_dir(out, REPORT_FILES, force=force, what="a report")
     if formula is None and str(model).endswith((".prism", ".smg")):  # reproduce has no --automaton

@@ -47,7 +47,7 @@ def dra_json(dra) -> dict:
 def run(args: argparse.Namespace) -> int:
     """Translate ``args.formula`` with ``args.backend`` and print it in ``args.format``."""
     if not args.formula.strip():
-        raise ValueError("empty formula")
+        raise ValueError("FORMULA: empty formula")
     try:
         dra = translate(args.formula, backend=args.backend)
     except SpotUnavailable as exc:

@@ -67,17 +67,29 @@ class WindowIDSAnalysis:
     status: str
 
 
+MAX_WINDOW = 2**31 - 1
+"""Longest window accepted (the binomial tail is computed in C integers)."""
+
+
+def _short(v: object) -> str:
+    text = repr(v)
+    return text if len(text) <= 30 else text[:12] + "..."
+
+
 def _check(window: int, max_anomalies: int, p: float) -> tuple[int, int, float]:
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 1:
-        raise ValueError(f"the window W must be an integer >= 1, got {window!r}")
-    if isinstance(max_anomalies, bool) or not isinstance(max_anomalies, (int, np.integer)) or max_anomalies < 0:
-        raise ValueError(f"the maximum number of anomalies K must be an integer >= 0, got {max_anomalies!r}")
+    if (isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 1
+            or window > MAX_WINDOW):
+        raise ValueError(f"the window W (--window) must be an integer from 1 to {MAX_WINDOW}, got {_short(window)}")
+    if (isinstance(max_anomalies, bool) or not isinstance(max_anomalies, (int, np.integer)) or max_anomalies < 0
+            or max_anomalies > MAX_WINDOW):
+        raise ValueError(f"the maximum number of anomalies K (--max-anomalies) must be an integer from 0 to "
+                         f"{MAX_WINDOW}, got {_short(max_anomalies)}")
     try:
         pf = float(p)
     except (TypeError, ValueError):
-        raise ValueError(f"the anomaly probability p must be a number in [0, 1], got {p!r}") from None
+        raise ValueError(f"the anomaly probability p (--p) must be a number in [0, 1], got {_short(p)}") from None
     if not (0.0 <= pf <= 1.0):  # also rejects NaN
-        raise ValueError(f"the anomaly probability p must be in [0, 1], got {p!r}")
+        raise ValueError(f"the anomaly probability p (--p) must be in [0, 1], got {_short(p)}")
     return int(window), int(max_anomalies), pf
 
 
@@ -102,8 +114,16 @@ def _patterns(bits: int, k: int) -> list[int]:
     return out
 
 
-def _chain_size(bits: int, k: int) -> int:
-    return sum(math.comb(bits, c) for c in range(min(k, bits) + 1))
+def _chain_size(bits: int, k: int, limit: int | None = None) -> int:
+    """Number of bit masks over ``bits`` bits with at most k ones; stops counting once past
+    ``limit`` (huge windows would take long to count exactly)."""
+    n, term = 0, 1  # term = comb(bits, c)
+    for c in range(min(k, bits) + 1):
+        n += term
+        if limit is not None and n > limit:
+            return n
+        term = term * (bits - c) // (c + 1)
+    return n
 
 
 def expected_steps_to_first_alarm(window: int, max_anomalies: int, p: float) -> float:
@@ -128,10 +148,10 @@ def expected_steps_to_first_alarm(window: int, max_anomalies: int, p: float) -> 
 
 def _solve(w: int, k: int, p: float) -> tuple[float, int]:
     bits = w - 1
-    n = _chain_size(bits, k)
+    n = _chain_size(bits, k, MAX_CHAIN_STATES)
     if n > MAX_CHAIN_STATES:
-        raise ValueError(f"the Markov chain of a window IDS with W = {w}, K = {k} has {n} states, "
-                         f"over the limit of {MAX_CHAIN_STATES}")
+        raise ValueError(f"the Markov chain of a window IDS with W = {w} (--window), K = {k} (--max-anomalies) has "
+                         f"more than {MAX_CHAIN_STATES} states, over the limit")
     states = _patterns(bits, k)
     index = {s: i for i, s in enumerate(states)}
     full = (1 << bits) - 1

@@ -20,7 +20,7 @@ from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.hoa import load_hoa
 from secplan.verify.automata.translate import translate
 from secplan.verify.ltl.ast import Formula, atoms
-from secplan.verify.ltl.parser import ParseError, parse
+from secplan.verify.ltl.parser import DEFAULT_MAX_LENGTH, DEFAULT_MAX_NESTING, ParseError, parse
 
 __all__ = ["Objective", "ObjectiveError", "resolve_objective", "parse_for_model"]
 
@@ -84,7 +84,8 @@ def parse_for_model(model: Any, text: str, origin: str) -> Formula:
     secplan.verify.problem.objective.ObjectiveError: unknown label 'c' in formula (--formula); the model's propositions are a, b
     """
     try:
-        f = parse(text)
+        # the translators' limits, checked here so the message names where the formula came from
+        f = parse(text, max_nesting=DEFAULT_MAX_NESTING, max_length=DEFAULT_MAX_LENGTH)
     except ParseError as exc:
         raise ObjectiveError(f"formula ({origin}): {exc}") from exc
     _check_labels(atoms(f), _propositions(model), f"formula ({origin})")
