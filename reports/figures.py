@@ -17,7 +17,7 @@ from secplan.reports.cases import PanelMode, b_to_c_path, paper_case
 from secplan.reports.pipeline import Outcome, StrategyPair, initial_state
 from secplan.reports.plots.curves import draw_learning_curve, draw_surrogate_vs_exact
 from secplan.reports.plots.modes import grid_attack_effect, grid_attacker, grid_controller, grid_values
-from secplan.reports.plots.strategy import draw_path, draw_strategy
+from secplan.reports.plots.strategy import arrow_legend, draw_path, draw_strategy
 from secplan.reports.plots.values import draw_difference, draw_values, light_cmap
 from secplan.reports.render import Figure, Section, save_figure
 
@@ -34,6 +34,23 @@ def plt_agg():
     return plt
 
 
+PANEL_SIZE = (5.4, 4.6)
+"""Inches per panel; at most two panels side by side, so a figure is never wider than the
+report's page (``reports.plots.values.PAGE_WIDTH_IN``) and its text is shown at its own size."""
+
+
+def panels(plt, n: int, size: tuple[float, float] = PANEL_SIZE):
+    """A figure with ``n`` panels, two per row; returns ``(fig, axes)`` (a list of ``n`` axes)."""
+    cols = min(n, 2)
+    rows = (n + cols - 1) // cols
+    fig, grid = plt.subplots(rows, cols, figsize=(size[0] * cols, size[1] * rows), squeeze=False,
+                             layout="constrained")
+    axes = list(grid.ravel())
+    for ax in axes[n:]:
+        ax.set_visible(False)
+    return fig, axes[:n]
+
+
 def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode], qs: dict[str, int],
                      path_for: dict[str, Any], fname: Path, values: bool) -> None:
     """One panel per mode: arrows (controller black, attacker red where it deviates), on the
@@ -42,8 +59,8 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
     P = outcome.problem.product
     world, layout = outcome.problem.model.grid.world, outcome.problem.model.grid.layout
     n = len(modes)
-    fig, axes = plt.subplots(1, n, figsize=(4.8 * n, 3.9), squeeze=False, layout="constrained")
-    for i, (ax, m) in enumerate(zip(axes[0], modes)):
+    fig, axes = panels(plt, n)
+    for i, (ax, m) in enumerate(zip(axes, modes)):
         q = qs[m.key]
         gc = grid_controller(P, layout, pair.controller, q)
         ga = grid_attacker(P, layout, gc, pair.attacker, q)
@@ -58,7 +75,8 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
             draw_strategy(ax, gc, ga, world=world, title=title, legend=i == n - 1, indifferent=idle)
         if m.key in path_for:
             draw_path(ax, path_for[m.key].cells)
-    fig.suptitle(pair.name, fontsize=10)
+        arrow_legend(ax, indifferent=idle is not None and bool(np.any(idle)), path=m.key in path_for)
+    fig.suptitle(pair.name, fontsize=11)
     save_figure(fig, fname)
 
 
@@ -121,7 +139,7 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
         figs = []
         if outcome.learned:
             lc = np.nanmean([grid_values(P, layout, p.lower, q0) for p in outcome.learned], axis=0)
-            fig, axes = plt.subplots(1, 3, figsize=(15, 3.9), layout="constrained")
+            fig, axes = panels(plt, 3)
             draw_values(axes[0], ex, title="exact game value", world=world, annotate=True)
             draw_values(axes[1], lc, title=f"learned controller, certified (mean of {len(outcome.learned)} seeds)",
                         world=world, annotate=True)
@@ -131,7 +149,7 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
                                "exact game value, the certified (worst-case) value of the learned greedy controller, "
                                "and their difference (the learned controller's optimality gap)."))
         else:
-            fig, ax = plt.subplots(figsize=(5.5, 4))
+            fig, ax = plt.subplots(figsize=PANEL_SIZE, layout="constrained")
             draw_values(ax, ex, title="exact game value", world=world, annotate=True)
             save_figure(fig, figdir / "values_exact.png")
             figs.append(Figure("figures/values_exact.png", "Exact game value per cell (initial mode)."))
@@ -141,7 +159,7 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
     if outcome.curve is not None and outcome.curve.episodes.size:
         cv = outcome.curve
         two = cv.mean_certified is not None
-        fig, axes = plt.subplots(1, 2 if two else 1, figsize=(11 if two else 6, 3.8), squeeze=False,
+        fig, axes = plt.subplots(1, 2 if two else 1, figsize=(10.5 if two else 6, 4.2), squeeze=False,
                                  layout="constrained")
         draw_learning_curve(axes[0, 0], cv.episodes, cv.certified, exact=float(outcome.exact.lower[initial_state(prob)]),
                             estimate=cv.estimate, title="at the initial state")
@@ -191,8 +209,8 @@ def draw_why_value(outcome: Outcome, out: Path, stats: dict[str, Any], sigma, ta
         world, layout = model.grid.world, model.grid.layout
         plt = plt_agg()
         shown = modes[:2]
-        fig, axes = plt.subplots(1, 1 + len(shown), figsize=(4.8 * (1 + len(shown)), 3.9), squeeze=False,
-                                 layout="constrained")
+        fig, flat = panels(plt, 1 + len(shown))
+        axes = np.array([flat], dtype=object)
         occ = st["grid_occupancy"]
         draw_values(axes[0, 0], np.where(np.asarray([[world.kind((r, c)) != 1 for c in range(world.shape[1])]
                                                         for r in range(world.shape[0])]), occ, np.nan),
@@ -210,6 +228,7 @@ def draw_why_value(outcome: Outcome, out: Path, stats: dict[str, Any], sigma, ta
             gc = grid_controller(P, layout, sigma, q)
             ga = grid_attacker(P, layout, gc, tau, q)
             draw_strategy(ax, gc, ga, world=world, title=f"{m.title} (q={q})", legend=i == len(shown) - 1)
+            arrow_legend(ax)
         save_figure(fig, out / "figures" / "why_value.png")
         figs.append(Figure("figures/why_value.png",
                            f"Why the value is {which}: left, the long-run fraction of rounds the robot spends in each "

@@ -264,7 +264,7 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
             est_curve.append(ec)
             run_seeds.append(s)
             if progress:
-                progress(f"learned, seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state "
+                progress(f"learned, seed {k}: exact worst-case value {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state "
                          f"({res.seconds_learning:.1f} s of minimax-Q)")
     curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve), np.array(mean_cert), np.array(mean_est))
     info = {"config": cfg.to_dict(), "seeds": run_seeds, "seconds_minimax_q": t_learn,

@@ -52,7 +52,7 @@ def draw_learning_curve(
     ax.set_ylim(-0.03, 1.03)
     if x.size > 1 and x[0] > 0 and x[-1] / x[0] > 20:
         ax.set_xscale("log")
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=8, loc="best")
     if title:
         ax.set_title(title, fontsize=9)
     return ax
@@ -72,7 +72,7 @@ def draw_surrogate_vs_exact(ax, surrogate: NDArray[np.float64], exact: NDArray[n
     ax.set_xlim(-0.03, 1.03)
     ax.set_ylim(-0.03, 1.03)
     ax.set_aspect("equal")
-    ax.legend(fontsize=7, loc="upper left")
+    ax.legend(fontsize=8, loc="upper left")
     if title:
         ax.set_title(title, fontsize=9)
     return ax

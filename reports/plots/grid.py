@@ -111,7 +111,7 @@ def draw_grid(ax, world: GridWorld, title: str | None = None, region_fraction: f
             handles.append(Patch(facecolor=OBSTACLE_COLOUR, label="obstacle"))
         if world.absorbing:
             handles.append(Patch(facecolor="white", edgecolor="0.35", hatch="///", label="absorbing"))
-        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=8, frameon=False)
     if title:
         ax.set_title(title, fontsize=9, pad=14)
     ax.secplan_grid = {"rgb": rgb, "texts": texts, "regions": regions}

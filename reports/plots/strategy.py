@@ -1,5 +1,9 @@
 """Strategy arrows on a grid: the controller in black, the attacker in red where it deviates.
 
+Both arrows start at the cell centre (``pivot="tail"``), and the attacker's is drawn only where
+it differs from the controller's, so the two never lie on top of each other; every strategy
+panel can carry a legend of the arrow colours (:func:`arrow_legend`).
+
 One vectorised ``quiver`` per arrow layer (STYLE 13). Coordinates are data coordinates with x
 the column and y the row (row 0 at the top, the y axis inverted as ``imshow`` does); an arrow
 for action a at cell (r, c) sits at ``X = c, Y = r`` with ``U, V`` the column and row change
@@ -20,8 +24,8 @@ from numpy.typing import NDArray
 from secplan.models.grid import DELTA
 from secplan.reports.plots.grid import draw_grid
 
-__all__ = ["arrow_field", "draw_arrows", "draw_strategy", "draw_path", "CONTROLLER_COLOUR", "ATTACKER_COLOUR",
-           "INDIFFERENT_COLOUR"]
+__all__ = ["arrow_field", "draw_arrows", "draw_strategy", "draw_path", "arrow_legend", "CONTROLLER_COLOUR",
+           "ATTACKER_COLOUR", "INDIFFERENT_COLOUR"]
 
 CONTROLLER_COLOUR = "black"
 ATTACKER_COLOUR = "red"
@@ -109,7 +113,8 @@ def draw_strategy(
     if world is not None:
         draw_grid(ax, world, legend=legend)
     _frame(ax, controller.shape)
-    quivers = {"controller": draw_arrows(ax, controller, CONTROLLER_COLOUR, length=0.7, pivot="mid", label="controller")}
+    quivers = {"controller": draw_arrows(ax, controller, CONTROLLER_COLOUR, length=0.45, pivot="tail",
+                                         label="controller")}
     if attacker is not None:
         att = np.asarray(attacker).copy()
         if deviations_only:
@@ -119,11 +124,36 @@ def draw_strategy(
             att = np.where(np.asarray(indifferent, dtype=bool), -1, att)
             quivers["indifferent"] = draw_arrows(ax, pale, INDIFFERENT_COLOUR, length=0.45, pivot="tail",
                                                  label="attacker (no effect on the value)")
-        quivers["attacker"] = draw_arrows(ax, att, ATTACKER_COLOUR, length=0.45, pivot="tail", label="attacker")
+        quivers["attacker"] = draw_arrows(ax, att, ATTACKER_COLOUR, length=0.45, pivot="tail",
+                                          label="attacker (where it deviates)")
     ax.secplan_quivers = quivers
     if title:
         ax.set_title(title, fontsize=9)
     return ax
+
+
+def arrow_legend(ax, indifferent: bool = False, path: bool = False, loc: str = "upper center"):
+    """A legend of the arrow colours (and the intended path) below ``ax``; returns it.
+
+    >>> import matplotlib; matplotlib.use("Agg"); import matplotlib.pyplot as plt
+    >>> fig, ax = plt.subplots()
+    >>> [t.get_text() for t in arrow_legend(ax).get_texts()]
+    ['controller', 'attacker (where it deviates)']
+    >>> plt.close(fig)
+    """
+    from matplotlib.lines import Line2D
+
+    items = [(CONTROLLER_COLOUR, "controller"), (ATTACKER_COLOUR, "attacker (where it deviates)")]
+    if indifferent:
+        items.append((INDIFFERENT_COLOUR, "attacker (no effect on the value)"))
+    handles = [Line2D([], [], color=c, marker=">", markersize=7, linewidth=2, label=t) for c, t in items]
+    if path:
+        handles.append(Line2D([], [], color="tab:orange", linewidth=6, alpha=0.6, label="intended path"))
+    old = ax.get_legend()  # keep the grid's legend (labels, regions) beside this one
+    leg = ax.legend(handles=handles, loc=loc, bbox_to_anchor=(0.5, -0.08), ncol=2, fontsize=8, frameon=False)
+    if old is not None:
+        ax.add_artist(old)
+    return leg
 
 
 def draw_path(ax, cells: Sequence[tuple[int, int]], colour: str = "tab:orange", label: str | None = "intended path"):

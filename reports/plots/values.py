@@ -10,7 +10,26 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["draw_values", "draw_difference", "label_cells", "light_cmap"]
+__all__ = ["draw_values", "draw_difference", "label_cells", "light_cmap", "PAGE_WIDTH_IN", "MIN_TEXT_PT",
+           "readable_fontsize"]
+
+PAGE_WIDTH_IN = 11.0
+"""Width of the report's content (``reports.render``: 1100 px at 96 px per inch, less padding);
+a wider figure is scaled down to it in the browser."""
+
+MIN_TEXT_PT = 8.0
+"""Smallest text size in a figure as the reader sees it at page width."""
+
+
+def readable_fontsize(fig, minimum: float = MIN_TEXT_PT) -> float:
+    """The font size (pt) that shows as at least ``minimum`` pt once ``fig`` is scaled to the
+    report's page width (figures narrower than the page are shown at their own size).
+
+    >>> import matplotlib; matplotlib.use("Agg"); import matplotlib.pyplot as plt
+    >>> fig = plt.figure(figsize=(22, 4)); readable_fontsize(fig); plt.close(fig)
+    16.0
+    """
+    return minimum * max(1.0, float(fig.get_figwidth()) / PAGE_WIDTH_IN)
 
 
 def light_cmap(name: str = "PuBuGn", top: float = 0.75):
@@ -74,24 +93,29 @@ def draw_values(
     ax.set_xticks(range(cols))
     ax.set_yticks(range(rows))
     if annotate:
-        mid = 0.5 * (vmin + vmax)
+        size = readable_fontsize(ax.figure)
         for r in range(rows):
             for c in range(cols):
                 if np.isfinite(v[r, c]):
-                    ax.text(c, r, f"{v[r, c]:.2f}", ha="center", va="center", fontsize=6,
-                            color="black" if v[r, c] > mid else "white", zorder=5)
+                    # black on light cells, white on dark ones, whatever the colour map
+                    red, green, blue, _ = im.cmap(im.norm(v[r, c]))
+                    light = 0.299 * red + 0.587 * green + 0.114 * blue > 0.5
+                    ax.text(c, r, f"{v[r, c]:.2f}", ha="center", va="center", fontsize=size,
+                            color="black" if light else "white", zorder=5)
     if world is not None:
-        label_cells(ax, world)
+        label_cells(ax, world, fontsize=readable_fontsize(ax.figure))
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title, fontsize=readable_fontsize(ax.figure, 9.0))
     return ax
 
 
 def draw_difference(ax, a: NDArray[np.float64], b: NDArray[np.float64], title: str | None = None,
                     colorbar_label: str = "difference", annotate: bool = False):
-    """Heat map of ``a - b`` on a symmetric diverging scale centred at 0. Returns ``ax``."""
+    """Heat map of ``a - b`` on a symmetric diverging scale centred at 0. When every difference
+    is 0 the scale is +-1 and the colour bar says so (not a +-1e-6 bar of noise). Returns ``ax``."""
     d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
     m = float(np.nanmax(np.abs(d))) if np.any(np.isfinite(d)) else 0.0
-    m = max(m, 1e-6)
+    if m <= 1e-12:
+        m, colorbar_label = 1.0, f"{colorbar_label} (every difference is 0)"
     return draw_values(ax, d, title=title, vmin=-m, vmax=m, cmap="RdBu_r", colorbar_label=colorbar_label,
                        annotate=annotate)
