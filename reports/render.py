@@ -121,12 +121,13 @@ def format_cell(v: Any, digits: int = 4) -> str:
 # -- HTML ------------------------------------------------------------------------------------------
 _CSS = """
 body { font-family: sans-serif; max-width: 1100px; margin: 1.5em auto; padding: 0 1em; color: #222; }
-table { border-collapse: collapse; margin: 0.6em 0 1.2em 0; font-size: 0.9em; }
-th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; vertical-align: top; }
+table { border-collapse: collapse; margin: 0.6em 0 1.2em 0; font-size: 0.9em; max-width: 100%; }
+th, td { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: left; vertical-align: top;
+         overflow-wrap: anywhere; }
 th { background: #eee; } td.num { text-align: right; font-variant-numeric: tabular-nums; }
 td.yes { color: #060; font-weight: bold; } td.no { color: #a00; font-weight: bold; }
-figure { display: inline-block; margin: 0.5em 1em 1em 0; vertical-align: top; max-width: 100%; }
-figure img { max-width: 100%; border: 1px solid #ddd; }
+figure { display: inline-block; margin: 0.5em 0 1em 0; vertical-align: top; max-width: 100%; }
+figure img { max-width: 100%; height: auto; box-sizing: border-box; border: 1px solid #ddd; }
 figcaption { font-size: 0.85em; max-width: 40em; }
 """.strip()
 
