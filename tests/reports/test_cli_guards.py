@@ -151,3 +151,43 @@ def test_learn_rate_in_the_summary_is_the_progress_bar_rate(tmp_path, capsys):
     """Item 10: the bar's steps/s (last chunk) disagreed with the summary's (whole run)."""
     code, out, err = _learn(capsys, tmp_path / "run")
     assert code == 0 and "(the progress bar's rate;" in out
+
+
+TINY_SPEC = """name = "tiny"
+[grid]
+shape = [3, 4]
+initial = [2, 0]
+[labels]
+g = [[0, 3]]
+[formulas]
+task = "GF g"
+"""
+
+
+def test_reproduce_refuses_another_report_before_any_work_and_force_replaces_it(tmp_path, capsys):
+    """Item 5: an interrupted reproduce into an existing report left the old index.html beside
+    runs of another formula; item 10: --out was checked only after solving."""
+    import time
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_SPEC)
+    out = tmp_path / "report"
+    (out / "runs" / "seed-0").mkdir(parents=True)
+    (out / "index.html").write_text("old report")
+    (out / "runs" / "seed-0" / "strategy.npz").write_bytes(b"old")
+    t0 = time.perf_counter()
+    code, _, err = _run(capsys, "reproduce", str(spec), "--seeds", "0", "--out", str(out))
+    assert code == 2 and "holds a report" in err and "index.html" in err and "--force" in err
+    assert time.perf_counter() - t0 < 2.0 and (out / "index.html").read_text() == "old report"
+    code, _, err = _run(capsys, "reproduce", str(spec), "--seeds", "0", "--force", "--out", str(out))
+    assert code == 0, err
+    assert "old report" not in (out / "index.html").read_text() and not (out / "runs").exists()
+
+
+def test_reproduce_out_below_a_file_is_refused_before_solving(tmp_path, capsys):
+    import time
+
+    (tmp_path / "f").write_text("x")
+    t0 = time.perf_counter()
+    code, _, err = _run(capsys, "reproduce", "sequence", "--out", str(tmp_path / "f" / "r"))
+    assert code == 2 and "is a file, not a folder" in err and time.perf_counter() - t0 < 2.0
