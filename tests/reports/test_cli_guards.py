@@ -191,3 +191,23 @@ def test_reproduce_out_below_a_file_is_refused_before_solving(tmp_path, capsys):
     t0 = time.perf_counter()
     code, _, err = _run(capsys, "reproduce", "sequence", "--out", str(tmp_path / "f" / "r"))
     assert code == 2 and "is a file, not a folder" in err and time.perf_counter() - t0 < 2.0
+
+
+def test_write_errors_name_the_file_not_the_temporary_one(tmp_path, monkeypatch):
+    """Item 10: errors showed ``.tmp-XXXX-name`` paths."""
+    import errno
+
+    from secplan.models import io as mio
+
+    def refuse(src, dst):
+        raise OSError(errno.EACCES, "Permission denied", src)
+
+    monkeypatch.setattr(mio.os, "replace", refuse)
+    target = tmp_path / "out.json"
+    with pytest.raises(OSError) as info:
+        mio.write_atomic(target, "{}")
+    assert str(target) in str(info.value) and ".tmp-" not in str(info.value)
+    assert not list(tmp_path.iterdir())  # and the temporary file is gone
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(NotADirectoryError, match="a file is in the way"):
+        mio.write_atomic(tmp_path / "file" / "x.json", "{}")
