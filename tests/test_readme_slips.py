@@ -1,6 +1,7 @@
 """Issue 12 item 8: what the README and the help texts say is true."""
 
 import argparse
+import fnmatch
 import inspect
 import re
 import subprocess
@@ -40,9 +41,14 @@ def test_model_help_lists_every_model_kind():
 def test_readme_report_folders_are_ignored_by_git():
     folders = set(re.findall(r"--out (report-[a-z-]+)", README))
     assert folders
+    in_git = subprocess.run(["git", "rev-parse"], cwd=ROOT, capture_output=True).returncode == 0
+    patterns = [l.strip() for l in (ROOT / ".gitignore").read_text().splitlines() if l.strip()]
     for f in folders:
-        r = subprocess.run(["git", "check-ignore", "-q", f"{f}/index.html"], cwd=ROOT)
-        assert r.returncode == 0, f
+        if in_git:
+            r = subprocess.run(["git", "check-ignore", "-q", f"{f}/index.html"], cwd=ROOT)
+            assert r.returncode == 0, f
+        else:  # an unpacked archive: read .gitignore's folder patterns
+            assert any(fnmatch.fnmatch(f"/{f}/", p) for p in patterns if p.endswith("/")), f
 
 
 def test_every_option_has_a_help_text():
