@@ -15,7 +15,7 @@ import numpy as np
 from secplan.models.game import Owner
 from secplan.reports.cases import PanelMode, b_to_c_path, paper_case
 from secplan.reports.pipeline import Outcome, StrategyPair, initial_state
-from secplan.reports.plots.curves import draw_learning_curve, draw_surrogate_vs_exact
+from secplan.reports.plots.curves import draw_learning_curve, draw_preset_curves, draw_surrogate_vs_exact
 from secplan.reports.plots.modes import grid_attack_effect, grid_attacker, grid_controller, grid_values
 from secplan.reports.plots.strategy import draw_path, draw_strategy
 from secplan.reports.plots.values import draw_difference, draw_values, light_cmap
@@ -177,6 +177,18 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
         sections.append(Section("Learning and the surrogate", tuple(paras), (), tuple(figs)))
     return sections
 
+
+def draw_presets_figure(outcome: Outcome, figdir: Path) -> Figure:
+    """Each learning preset's curve of the exact worst-case value at the initial state of its
+    extracted controller, with the exact game value (``figures/learning_curves_presets.png``)."""
+    plt = plt_agg()
+    exact = float(outcome.exact.lower[initial_state(outcome.problem)])
+    fig, ax = plt.subplots(figsize=(7, 3.8), layout="constrained")
+    draw_preset_curves(ax, [(r.preset, r.curve_episodes, r.curve_certified) for r in outcome.presets], exact=exact)
+    save_figure(fig, figdir / "learning_curves_presets.png")
+    return Figure("figures/learning_curves_presets.png",
+                  "Exact worst-case value at the initial state of each preset's extracted controller at every "
+                  "checkpoint: median over seeds with the min-max band; dashed: the exact game value.")
 
 def draw_why_value(outcome: Outcome, out: Path, stats: dict[str, Any], sigma, tau, who: tuple[str, str],
                    which: int, modes: list[PanelMode], qs: Mapping[str, int]) -> list[Figure]:

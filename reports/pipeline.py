@@ -16,6 +16,7 @@ Nothing here draws or writes a report: :mod:`reports.reproduce` turns an outcome
 
 from __future__ import annotations
 
+import os
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -27,7 +28,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.learning import MinimaxQConfig
-from secplan.learning.run import learn
+from secplan.learning.presets import preset_config
+from secplan.learning.run import LearningResult, learn
+from secplan.learning.sweep import ModelRef, make_learn_task, problem_digest, run_tasks
 from secplan.models.game import Owner
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.solvers import solve_game, solve_surrogate
@@ -40,6 +43,7 @@ __all__ = [
     "LearningCurve",
     "StormCheck",
     "Outcome",
+    "PresetResult",
     "compute",
     "initial_state",
     "STORM_PRECISION",
@@ -58,6 +62,10 @@ class Budget:
     seeds : number of learning runs
     checkpoints : learning-curve points per run (the last one is the end of learning)
     storm_timeout : seconds each Storm cross-check may take
+    certified_budget : episodes and steps of the ``certified`` preset's runs, or None for the
+        preset's own budget (2^15 x 2^10)
+    executor : "inline" (the seeds one after the other in this process) or "dask" (a local Dask
+        cluster, one single-threaded worker per core: the executor of ``secplan sweep``)
     """
 
     name: str
@@ -66,13 +74,19 @@ class Budget:
     seeds: int
     checkpoints: int
     storm_timeout: float = 30.0
+    certified_budget: tuple[int, int] | None = None
+    executor: str = "inline"
 
 
 BUDGETS: dict[str, Budget] = {
-    # quick: the whole `reproduce surveillance` in well under 3 minutes on a 2-core machine
-    "quick": Budget("quick", episodes=2**14, steps=2**9, seeds=3, checkpoints=8, storm_timeout=30.0),
-    # the paper's budget (Section V): 2^19 episodes of 2^10 steps
-    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12, storm_timeout=120.0),
+    # quick: the whole `reproduce surveillance` in well under 3 minutes on a 2-core machine; the
+    # certified preset at the same number of steps
+    "quick": Budget("quick", episodes=2**14, steps=2**9, seeds=3, checkpoints=8, storm_timeout=30.0,
+                    certified_budget=(2**14, 2**9)),
+    # the paper's budget (Section V): 2^19 episodes of 2^10 steps; the certified preset at its own
+    # budget (2^15 x 2^10); the seeds on a local Dask cluster
+    "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12, storm_timeout=120.0,
+                    executor="dask"),
 }
 
 
@@ -150,6 +164,31 @@ class StormCheck:
 
 
 @dataclass(frozen=True, eq=False)
+class PresetResult:
+    """One learning preset over the seeds, for the side-by-side comparison of the report.
+
+    Attributes
+    ----------
+    preset : "paper" or "certified"
+    config : the fully resolved configuration every seed used (``MinimaxQConfig.resolved``)
+    extraction : the controller extraction of the preset (``greedy`` for paper)
+    certified : float (seeds,), exact worst-case value at the initial state of each seed's
+        extracted controller
+    curve_episodes : int (K,), the checkpoints
+    curve_certified : float (seeds, K), the same value along the learning curve
+    runs : the run directories (relative to the report), or () when none was kept
+    """
+
+    preset: str
+    config: Mapping[str, Any]
+    extraction: str
+    certified: NDArray[np.float64]
+    curve_episodes: NDArray[np.int64]
+    curve_certified: NDArray[np.float64]
+    runs: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
 class Outcome:
     """Everything the numbers of a report come from.
 
@@ -172,6 +211,8 @@ class Outcome:
     seeds: tuple[int, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
     backend: str = "own"
+    presets: tuple[PresetResult, ...] = ()
+    """Every learning preset side by side (``paper`` is the run behind ``learned``)."""
 
     def tie_values(self, pair: StrategyPair) -> NDArray[np.float64] | None:
         """Values that decide whether an attacker's deviation matters: the exact game values for
@@ -230,46 +271,90 @@ def _learning_config(problem, budget: Budget):
     return MinimaxQConfig.from_hyperparameters(problem.model.hyper, **changes)
 
 
+def _run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequence[int], base: Path,
+               checkpoints: int, executor: str) -> list[LearningResult]:
+    """One :func:`learning.run.learn` run per seed (directory ``base/seed-<k>``): one after the
+    other in this process, or (``executor`` "dask") as tasks of the executor of ``secplan sweep``
+    (:func:`learning.sweep.run_tasks`) on a local Dask cluster, one single-threaded worker per
+    core, whose workers load the model by ``ref``."""
+    if executor == "dask":
+        if ref is None:
+            raise ValueError("the Dask executor needs a ModelRef (how a worker loads the model)")
+        digest = problem_digest(problem)
+        tasks = [make_learn_task(ref, problem, cfg, s, base, checkpoints=checkpoints, seed_index=k,
+                                 run_dir=base / f"seed-{k}", full=True, digest=digest) for k, s in enumerate(seeds)]
+        outcomes, _ = run_tasks(tasks, workers=os.cpu_count())
+        failed = [o for o in outcomes if o.learning is None]
+        if failed:
+            raise RuntimeError(f"learning run {failed[0].task.run_dir} failed: {failed[0].error}")
+        return [o.learning for o in outcomes]
+    grid = problem.model.grid
+    return [learn(problem.product, base / f"seed-{k}", cfg, seed=s, checkpoints=checkpoints,
+                  model=str(getattr(problem.model, "name", "")), formula=getattr(problem.objective, "text", None),
+                  cell_state=grid.layout.cell_state if grid is not None else None)
+            for k, s in enumerate(seeds)]
+
+
 def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None,
-           progress: Callable[[str], None] | None) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any]]:
-    """``seeds`` runs of :func:`learning.run.learn` (each writes its run directory under
+           progress: Callable[[str], None] | None, ref: ModelRef | None = None,
+           ) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any], tuple[PresetResult, ...]]:
+    """``seeds`` runs of :func:`learning.run.learn` with the paper's recipe at ``budget`` and
+    ``seeds`` runs with the ``certified`` preset (each writes its run directory under
     ``runs_dir``, so ``secplan evaluate --strategy`` can read it), then the exact certificate of
     every learned pair."""
     P = problem.product
     g0 = int(problem.model.game.initial[0])
     cfg = _learning_config(problem, budget)
-    cell_state = problem.model.grid.layout.cell_state if problem.model.grid is not None else None
-    text = getattr(problem.objective, "text", None)
-    pairs, cert_curve, est_curve, run_seeds, marks = [], [], [], [], np.zeros(0, dtype=np.int64)
+    pairs, cert_curve, est_curve, marks = [], [], [], np.zeros(0, dtype=np.int64)
     mean_cert, mean_est = [], []
     ctrl_states = np.flatnonzero(np.asarray(problem.model.game.owner) == Owner.CONTROLLER)
     t0 = time.perf_counter()
-    t_learn = 0.0
+    # int seeds for learn's own SeedSequence: children 0..seeds-1 of one SeedSequence for the paper
+    # recipe (as before presets), the next `seeds` children for the certified preset
+    states = [int(s % 2**63) for s in _seed_states(seed, 2 * seeds)]
+    run_seeds, cert_seeds = states[:seeds], states[seeds:]
+    episodes, steps = budget.certified_budget or (None, None)
+    ccfg = preset_config(problem, "certified", **({"episodes": episodes, "steps": steps} if episodes else {}))
     with tempfile.TemporaryDirectory() as tmp:
         base = runs_dir if runs_dir is not None else Path(tmp)
-        for k, s in enumerate(_seed_states(seed, seeds)):
-            s = int(s % 2**63)  # an int seed for learn's own SeedSequence, derived from ours
-            res = learn(P, base / f"seed-{k}", cfg, seed=s, checkpoints=budget.checkpoints,
-                        model=str(getattr(problem.model, "name", "")), formula=text, cell_state=cell_state)
-            t_learn += res.seconds_learning
-            marks = np.asarray(res.curve["episodes"], dtype=np.int64)
-            cc = np.asarray(res.curve["certified"], dtype=float)[:, g0]
-            ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
-            mean_cert.append(np.nanmean(np.asarray(res.curve["certified"], dtype=float)[:, ctrl_states], axis=1))
-            mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
-            cert = certify(P, res.controller, res.attacker)
-            pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
-                                      res.estimate, cert.upper_eval.strategy))
-            cert_curve.append(cc)
-            est_curve.append(ec)
-            run_seeds.append(s)
-            if progress:
-                progress(f"learned, seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial state "
-                         f"({res.seconds_learning:.1f} s of minimax-Q)")
+        results = _run_seeds(problem, ref, cfg, run_seeds, base, budget.checkpoints, budget.executor)
+        cresults = _run_seeds(problem, ref, ccfg, cert_seeds, base / "certified", budget.checkpoints, budget.executor)
+    t_learn = sum(r.seconds_learning for r in results + cresults)
+    for k, res in enumerate(results):
+        marks = np.asarray(res.curve["episodes"], dtype=np.int64)
+        cc = np.asarray(res.curve["certified"], dtype=float)[:, g0]
+        ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
+        mean_cert.append(np.nanmean(np.asarray(res.curve["certified"], dtype=float)[:, ctrl_states], axis=1))
+        mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
+        cert = certify(P, res.controller, res.attacker)
+        pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
+                                  res.estimate, cert.upper_eval.strategy))
+        cert_curve.append(cc)
+        est_curve.append(ec)
+        if progress:
+            progress(f"learned (paper), seed {k}: certified {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial "
+                     f"state ({res.seconds_learning:.1f} s of minimax-Q)")
     curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve), np.array(mean_cert), np.array(mean_est))
+    kept = runs_dir is not None
+    presets = (
+        PresetResult("paper", cfg.resolved(), "greedy", np.array([p.lower[P.index.encode(g0, P.dra.initial)] for p in pairs]),
+                     marks, curve.certified, tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
+        PresetResult("certified", ccfg.resolved(), ccfg.extract,
+                     np.array([float(r.certified[ccfg.extract][g0]) for r in cresults]),
+                     np.asarray(cresults[0].curve["episodes"], dtype=np.int64) if cresults else np.zeros(0, np.int64),
+                     np.array([np.asarray(r.curve["certified"], dtype=float)[:, g0] for r in cresults]),
+                     tuple(f"runs/certified/seed-{k}" for k in range(seeds)) if kept else ()),
+    )
+    if progress:
+        for k, v in enumerate(presets[1].certified):
+            progress(f"learned (certified preset, {ccfg.extract} extraction), seed {k}: certified {v:.4f} at the "
+                     "initial state")
     info = {"config": cfg.to_dict(), "seeds": run_seeds, "seconds_minimax_q": t_learn,
-            "runs": [f"runs/seed-{k}" for k in range(seeds)] if runs_dir is not None else None}
-    return tuple(pairs), curve, time.perf_counter() - t0, info
+            "runs": [f"runs/seed-{k}" for k in range(seeds)] if kept else None,
+            "executor": budget.executor,
+            "certified_preset": {"config": ccfg.to_dict(), "seeds": cert_seeds,
+                                 "runs": list(presets[1].runs) if kept else None}}
+    return tuple(pairs), curve, time.perf_counter() - t0, info, presets
 
 
 STORM_PRECISION = 1e-8
@@ -361,11 +446,13 @@ def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
             progress: Callable[[str], None] | None = None, runs_dir: str | Path | None = None,
-            seconds: Mapping[str, float] | None = None, backend: str = "own") -> Outcome:
+            seconds: Mapping[str, float] | None = None, backend: str = "own",
+            model_ref: ModelRef | None = None) -> Outcome:
     """Solve, learn and evaluate: the numbers of a report. Learning runs are written under
     ``runs_dir`` (``seed-0``, ``seed-1``, ...) when given. ``seconds`` are the times of the steps
     that ran before (loading the model, translating, building the product), kept first in the
-    outcome's timings; ``backend`` is the LTL translator that built the automaton."""
+    outcome's timings; ``backend`` is the LTL translator that built the automaton; ``model_ref``
+    how a worker of the Dask executor loads the model (default: by its name)."""
     seeds = budget.seeds if seeds is None else int(seeds)
     if seeds < 0:
         raise ValueError(f"--seeds {seeds}: must be >= 0")
@@ -379,12 +466,13 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
         surrogate, secs["surrogate solve and evaluation"] = _solve_surrogate(problem)
     learned: tuple[StrategyPair, ...] = ()
     curve = None
+    presets: tuple[PresetResult, ...] = ()
     if seeds > 0:
-        learned, curve, secs["learning and evaluations"], extra["learning"] = _learn(
-            problem, budget, seeds, seed, Path(runs_dir) if runs_dir is not None else None, progress)
+        learned, curve, secs["learning and evaluations"], extra["learning"], presets = _learn(
+            problem, budget, seeds, seed, Path(runs_dir) if runs_dir is not None else None, progress, model_ref)
     t1 = time.perf_counter()
     storm = _storm_check(problem, [exact] + ([surrogate] if surrogate else []) + list(learned[:1]),
                          timeout=budget.storm_timeout)
     secs["Storm cross-check"] = time.perf_counter() - t1
     return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, storm, secs,
-                   tuple(range(seeds)), extra, backend)
+                   tuple(range(seeds)), extra, backend, presets)

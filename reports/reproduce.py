@@ -32,9 +32,10 @@ from typing import Any
 import numpy as np
 
 from secplan.models.io import package_versions
+from secplan.learning.sweep import ModelRef
 from secplan.reports import claims as C
 from secplan.reports.cases import PanelMode, judge_claims, panel_modes
-from secplan.reports.figures import draw_figures
+from secplan.reports.figures import draw_figures, draw_presets_figure
 from secplan.reports.outputs import REPORT_FILES, prepare_output_dir
 from secplan.reports.pipeline import (
     BUDGETS,
@@ -55,6 +56,7 @@ from secplan.reports.tables import (
     extreme_section_plain,
     headline,
     objective_text,
+    presets_table,
     results,
 )
 from secplan.verify.automata.hoa import to_hoa
@@ -110,16 +112,26 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
     if claims:
         sections.append(claims_section(claims))
     sections += draw_figures(outcome, out, modes, qs)
+    if outcome.presets:
+        i0 = initial_state(prob)
+        word = "exact" if outcome.certified else "not certified"
+        sections.append(Section(
+            "Learning presets side by side",
+            (f"Each preset learned {outcome.presets[0].certified.size} seeds; every number is the exact worst-case "
+             f"value (L of the extracted controller against every attacker) at the initial state, next to the game "
+             f"value {float(outcome.exact.lower[i0]):.6f} ({word}). paper: the paper's recipe (greedy "
+             "extraction); certified: counterfactual updates, geometric discount annealing, a falling learning rate, "
+             "an averaged table and the loop-safe progress extraction (the default of secplan learn).",),
+            (presets_table(outcome),), (draw_presets_figure(outcome, out / "figures"),)))
     head = headline(outcome)
     i0 = initial_state(prob)
     summary = [f"secplan reproduce of {getattr(model, 'name', 'the model')}: exact solution of the product game, "
                "minimax-Q learning, and exact (certified) evaluation of the learned strategies."]
     line = (f"Exact game value at the initial state: {float(outcome.exact.lower[i0]):.6f} "
             f"({'exact: L = U' if outcome.certified else 'NOT exact: the solver did not reach L = U'}).")
-    if outcome.learned:
-        cert = np.array([p.lower[i0] for p in outcome.learned])
-        line += (f" Learned controllers ({cert.size} seeds): exact worst-case value {cert.mean():.6f} on average "
-                 "there.")
+    for r in outcome.presets:
+        line += (f" Learned with preset {r.preset} ({r.certified.size} seeds, {r.config['episodes']} x "
+                 f"{r.config['steps']}): exact worst-case value {float(np.median(r.certified)):.6f} (median) there.")
     line += f" Storm cross-check: {outcome.storm.summary()}."
     if claims:
         by_key: dict[str, list[C.Claim]] = {}
@@ -172,8 +184,11 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
                            max_states=max_states)
     t_load = time.perf_counter() - t0
     say(f"product: {problem.product.num_states} states; solving it exactly")
+    is_file = Path(str(model)).suffix in (".toml", ".prism", ".smg", ".nm")
+    ref = ModelRef(str(Path(model).resolve()) if is_file else str(model), ids=ids, formula=formula,
+                   controller=controller, label=str(model), backend=backend)
     outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs",
-                      seconds={"model, translation and product": t_load}, backend=backend)
+                      seconds={"model, translation and product": t_load}, backend=backend, model_ref=ref)
     manifest = _manifest(outcome, model, ids, formula, budget, seed)
     report, claims = build_report(outcome, out, manifest)
     paths = write_report(out, report)

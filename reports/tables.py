@@ -252,3 +252,20 @@ def claims_section(claims: Sequence[C.Claim]) -> Section:
              "Paths follow the controller's intended moves with the automaton advanced on the cell letters.",)
     return Section("The paper's claims", paras, (t,))
 
+
+def presets_table(outcome: Outcome) -> Table:
+    """The learning presets side by side: per preset its budget and extraction, the exact
+    worst-case value at the initial state of each seed's extracted controller, their median and
+    the median gap to the game value (when the solver certified it)."""
+    i0 = initial_state(outcome.problem)
+    exact = float(outcome.exact.lower[i0]) if outcome.certified else None
+    n = max((r.certified.size for r in outcome.presets), default=0)
+    rows = []
+    for r in outcome.presets:
+        vals = [float(v) for v in r.certified] + [None] * (n - r.certified.size)
+        med = float(np.median(r.certified)) if r.certified.size else None
+        gap = None if exact is None or med is None else exact - med
+        rows.append((r.preset, f"{r.config['episodes']} x {r.config['steps']}", r.extraction, *vals, med, exact, gap))
+    return Table(("preset", "episodes x steps", "extraction", *(f"seed {k}" for k in range(n)), "median",
+                  "game value", "median gap"), tuple(rows), "Exact worst-case value at the initial state, by preset",
+                 "presets")

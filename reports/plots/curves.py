@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["draw_learning_curve", "draw_surrogate_vs_exact"]
+__all__ = ["draw_learning_curve", "draw_preset_curves", "draw_surrogate_vs_exact"]
 
 
 def draw_learning_curve(
@@ -75,4 +75,42 @@ def draw_surrogate_vs_exact(ax, surrogate: NDArray[np.float64], exact: NDArray[n
     ax.legend(fontsize=7, loc="upper left")
     if title:
         ax.set_title(title, fontsize=9)
+    return ax
+
+
+def draw_preset_curves(ax, curves, exact: float | None = None, title: str | None = None,
+                       ylabel: str = "exact worst-case value at the start"):
+    """Learning curves of several presets on one axes: for each ``(label, episodes, values)``
+    with ``values`` of shape (seeds, checkpoints), the median over seeds as a line and the
+    min-max band; the exact game value as a dashed line. Returns ``ax``.
+
+    Examples
+    --------
+    >>> import matplotlib; matplotlib.use("Agg"); import matplotlib.pyplot as plt
+    >>> fig, ax = plt.subplots()
+    >>> ax = draw_preset_curves(ax, [("a", np.array([1, 2]), np.array([[0.1, 0.5], [0.3, 0.9], [0.2, 0.6]])),
+    ...                              ("b", np.array([1, 2]), np.array([[0.0, 0.0]]))], exact=0.8)
+    >>> [line.get_ydata().tolist() for line in ax.lines]
+    [[0.2, 0.6], [0.0, 0.0], [0.8, 0.8]]
+    >>> [t.get_text() for t in ax.get_legend().get_texts()]
+    ['a', 'b', 'exact game value']
+    >>> plt.close(fig)
+    """
+    xs = []
+    for label, episodes, values in curves:
+        x = np.asarray(episodes, dtype=float)
+        v = np.atleast_2d(np.asarray(values, dtype=float))
+        if x.size == 0 or v.size == 0:
+            continue
+        line, = ax.plot(x, np.nanmedian(v, axis=0), marker="o", ms=3, label=label)
+        ax.fill_between(x, np.nanmin(v, axis=0), np.nanmax(v, axis=0), color=line.get_color(), alpha=0.2, lw=0)
+        xs.append(x)
+    if exact is not None and xs:
+        allx = np.concatenate(xs)
+        ax.plot([allx.min(), allx.max()], [exact, exact], "k--", lw=1, label="exact game value")
+    ax.set_xlabel("episodes")
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
     return ax
