@@ -21,10 +21,21 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
+
+from secplan.verify.automata.cubes import (
+    MAX_ENUM_AP,
+    AutomatonError,
+    Cube,
+    Edge,
+    bits_cubes,
+    edges_from_letter_sets,
+    guard_mask,
+    mask_cubes,
+    table_edges,
+)
 
 __all__ = [
     "Cube",
@@ -41,16 +52,6 @@ __all__ = [
     "table_edges",
 ]
 
-#: Most propositions for which letters are enumerated explicitly (2^k codes).
-MAX_ENUM_AP = 20
-
-Cube = tuple[int, int]
-
-
-class AutomatonError(ValueError):
-    """An automaton is malformed (not deterministic, not complete, bad marks)."""
-
-
 def fin_bit(pair: int) -> int:
     """Mark bit of C_pair (the Fin set)."""
     return 1 << (2 * pair)
@@ -59,92 +60,6 @@ def fin_bit(pair: int) -> int:
 def inf_bit(pair: int) -> int:
     """Mark bit of B_pair (the Inf set)."""
     return 1 << (2 * pair + 1)
-
-
-def guard_mask(guard: Iterable[Cube], k: int) -> NDArray[np.bool_]:
-    """Boolean array over the ``2^k`` letter codes: which letters satisfy ``guard``.
-
-    Examples
-    --------
-    >>> guard_mask([(1, 2)], 2).tolist()
-    [False, True, False, False]
-    """
-    if k > MAX_ENUM_AP:
-        raise AutomatonError(f"cannot enumerate 2^{k} letters (at most {MAX_ENUM_AP} propositions)")
-    codes = np.arange(1 << k, dtype=np.int64)
-    m = np.zeros(1 << k, dtype=bool)
-    for p, n in guard:
-        m |= ((codes & p) == p) & ((codes & n) == 0)
-    return m
-
-
-def mask_cubes(mask: NDArray[np.bool_], k: int) -> tuple[Cube, ...]:
-    """A small cover by cubes of the letter set ``mask`` (length ``2^k``), by Shannon expansion on
-    the highest variable with the shared part factored out; the cubes are pairwise disjoint.
-
-    Examples
-    --------
-    >>> mask_cubes(np.array([False, True, False, True]), 2)
-    ((1, 0),)
-    >>> mask_cubes(np.ones(4, dtype=bool), 2)
-    ((0, 0),)
-    """
-    bits = int.from_bytes(np.packbits(np.asarray(mask, dtype=bool), bitorder="little").tobytes(), "little")
-    return bits_cubes(bits, k)
-
-
-def bits_cubes(bits: int, k: int) -> tuple[Cube, ...]:
-    """:func:`mask_cubes` of a letter set given as an int (bit ``code`` set iff letter ``code``
-    is in the set).
-
-    >>> bits_cubes(0b1010, 2), bits_cubes(0b0001, 2)
-    (((1, 0),), ((0, 3),))
-    """
-    return _cubes(bits, k - 1)
-
-
-@lru_cache(maxsize=1 << 16)
-def _cubes(b: int, var: int) -> tuple[Cube, ...]:
-    """Disjoint cubes (over variables 0..var) covering the letter set ``b`` of 2^(var+1) codes."""
-    if b == 0:
-        return ()
-    n = 1 << (var + 1)
-    if b == (1 << n) - 1:
-        return ((0, 0),)
-    half = n >> 1
-    lo = b & ((1 << half) - 1)
-    hi = b >> half
-    both = lo & hi
-    bit = 1 << var
-    out: list[Cube] = []
-    if both:
-        out.extend(_cubes(both, var - 1))
-        hi &= ~both
-        lo &= ~both
-    out.extend((p | bit, q) for p, q in _cubes(hi, var - 1))
-    out.extend((p, q | bit) for p, q in _cubes(lo, var - 1))
-    return tuple(out)
-
-
-def table_edges(dst_row: Sequence[int], marks_row: Sequence[int], k: int) -> tuple[Edge, ...]:
-    """Edges of one state from its successor and marks over all ``2^k`` letter codes (one edge
-    per (successor, marks), guards as disjoint cubes)."""
-    groups: dict[tuple[int, int], int] = {}
-    for code, key in enumerate(zip(dst_row, marks_row)):
-        groups[key] = groups.get(key, 0) | (1 << code)
-    return tuple(Edge(bits_cubes(b, k), int(d), int(m)) for (d, m), b in groups.items())
-
-
-@dataclass(frozen=True)
-class Edge:
-    """One edge: a guard (tuple of cubes), a destination and acceptance marks."""
-
-    guard: tuple[Cube, ...]
-    dst: int
-    marks: int = 0
-
-    def holds(self, code: int) -> bool:
-        return any((code & p) == p and (code & n) == 0 for p, n in self.guard)
 
 
 @dataclass(frozen=True, eq=False)
@@ -228,24 +143,22 @@ class DRA:
 
     def check(self) -> None:
         """Raise :class:`AutomatonError` unless deterministic and complete (enumerates letters;
-        only for at most 16 propositions)."""
+        only for at most 16 propositions). Determinism is :meth:`code_table`'s check."""
         k = len(self.ap)
         if k > 16:
             raise AutomatonError(f"check() enumerates 2^{k} letters; too many propositions")
-        for q, es in enumerate(self.edges):
-            for code in range(1 << k):
-                hits = sum(1 for e in es if e.holds(code))
-                if hits == 0:
-                    raise AutomatonError(f"state {q} has no edge for letter {self.letter_of_code(code)}: not complete")
-                if hits > 1:
-                    raise AutomatonError(f"state {q} has {hits} edges for letter {self.letter_of_code(code)}: not deterministic")
+        missing = np.argwhere(self.code_table()[0] < 0)
+        if missing.size:
+            q, code = (int(x) for x in missing[0])
+            raise AutomatonError(f"state {q} has no edge for letter {self.letter_of_code(code)}: not complete")
 
     def letter_of_code(self, code: int) -> frozenset[str]:
         return frozenset(a for i, a in enumerate(self.ap) if code >> i & 1)
 
     def code_table(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Successor and marks over all ``2^k`` letter codes: arrays of shape ``(Q, 2^k)``; a
-        missing edge gives successor -1. Raises :class:`AutomatonError` for overlapping guards."""
+        missing edge gives successor -1. Raises :class:`AutomatonError` for overlapping guards
+        (the one determinism check: :meth:`check` and :meth:`is_complete` use it)."""
         k = len(self.ap)
         dst = np.full((self.num_states, 1 << k), -1, dtype=np.int64)
         marks = np.zeros((self.num_states, 1 << k), dtype=np.int64)
@@ -283,9 +196,7 @@ class DRA:
         sink = self.num_states
         states = []
         for q, es in enumerate(self.edges):
-            missing = dst[q] < 0
-            extra = (Edge(mask_cubes(missing, k), sink, 0),) if missing.any() else ()
-            states.append(tuple(es) + extra)
+            states.append(tuple(es) + edges_from_letter_sets({(sink, 0): dst[q] < 0}, k))
         all_fin = sum(fin_bit(i) for i in range(self.num_pairs))
         states.append((Edge(((0, 0),), sink, all_fin),))
         return DRA(ap=self.ap, initial=self.initial, num_pairs=self.num_pairs, edges=tuple(states), name=self.name)
@@ -365,15 +276,10 @@ class DRA:
             i += 1
         states = []
         for n, (q, m) in enumerate(order):
-            groups: dict[int, list[int]] = {}
+            groups: dict[tuple[int, int], int] = {}
             for code, t in enumerate(rows[n]):
-                groups.setdefault(t, []).append(code)
-            es = []
-            for t, codes in groups.items():
-                mask = np.zeros(1 << k, dtype=bool)
-                mask[codes] = True
-                es.append(Edge(mask_cubes(mask, k), t, m))
-            states.append(tuple(es))
+                groups[t, m] = groups.get((t, m), 0) | (1 << code)
+            states.append(edges_from_letter_sets(groups, k))
         view = DRA(ap=self.ap, initial=0, num_pairs=self.num_pairs, edges=tuple(states), name=self.name)
         return StateBasedDRA(
             dra=view,
@@ -409,11 +315,8 @@ class DRA:
             states = []
             for q in range(dst.shape[0]):
                 uniq, inv = np.unique(keys[q], return_inverse=True)
-                es = []
-                for g, key in enumerate(uniq.tolist()):
-                    bits = int.from_bytes(np.packbits(inv == g, bitorder="little").tobytes(), "little")
-                    es.append(Edge(bits_cubes(bits, k), key // stride, key % stride))
-                states.append(tuple(es))
+                states.append(edges_from_letter_sets(
+                    {(key // stride, key % stride): inv == g for g, key in enumerate(uniq.tolist())}, k))
             edges = tuple(states)
         return DRA(ap=ap, initial=int(initial), num_pairs=num_pairs, edges=edges, name=name)
 

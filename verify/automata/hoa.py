@@ -38,8 +38,8 @@ from secplan.verify.automata.dra import (
     Edge,
     fin_bit,
     inf_bit,
-    mask_cubes,
 )
+from secplan.verify.automata.cubes import edges_from_letter_sets
 
 __all__ = ["HoaError", "guard_label", "to_hoa", "from_hoa", "load_hoa", "save_hoa", "MAX_PAIRS"]
 
@@ -600,7 +600,7 @@ def _complete_edges(body: _Body, n_states: int, ap: list[str], clauses: list[_Cl
             need_sink = True
             key = (sink, 0)
             groups[key] = groups[key] | ~covered if key in groups else ~covered
-        states.append(tuple(Edge(mask_cubes(m, k), d, mk) for (d, mk), m in groups.items() if m.any()))
+        states.append(edges_from_letter_sets(groups, k))
     if need_sink:
         all_fin = sum(fin_bit(i) for i in range(pairs))
         states.append((Edge(((0, 0),), sink, all_fin),))
