@@ -124,6 +124,166 @@ def _default_states(product: Product) -> NDArray[np.bool_]:
     return product.index.aut_state == product.dra.initial
 
 
+@dataclass(frozen=True)
+class _NodeKey:
+    """A post-letter node of the induced MDP as one int: the product state entered, the letter
+    of the entry (of ``letters`` many) and, with mark labels, its marks (of ``marks`` many)."""
+
+    letters: int
+    marks: int
+
+    def pack(self, state: int, letter: int, marks: int = 0) -> int:
+        return (state * self.letters + letter) * self.marks + marks
+
+    def unpack(self, key: int) -> tuple[int, int, int]:
+        """(state, letter, marks) of a key."""
+        rest, marks = divmod(key, self.marks)
+        state, letter = divmod(rest, self.letters)
+        return state, letter, marks
+
+
+_Options = list[tuple[tuple[int, ...], tuple[float, ...]]]  # per decision: (node keys, probabilities)
+
+
+class _Decisions:
+    """The decisions of the deciding player from every product state, through silent fragments:
+    per state a list of distributions over post-letter node keys (deduplicated, memoised)."""
+
+    def __init__(self, product: Product, strat: NDArray[np.int64], fixed: Owner, key: _NodeKey,
+                 mark_labels: bool, max_options: int) -> None:
+        self.fixed = fixed
+        self.decider = Owner.ATTACKER if fixed == Owner.CONTROLLER else Owner.CONTROLLER
+        self.strat, self.key, self.mark_labels, self.max_options = strat, key, mark_labels, max_options
+        self.letter = product.letter.astype(np.int64)
+        self.mk = product.marks.astype(np.int64)
+        self.owner = product.owner
+        self.rs, self.es = product.row_start, product.entry_start
+        self.succ, self.prob = product.successor, product.probability
+        self.memo: dict[int, _Options] = {}
+
+    def row_options(self, r: int) -> list[dict[int, float]]:
+        """The distributions over node keys that row ``r`` can lead to (one per combination of
+        decisions in the silent fragments it enters)."""
+        base: dict[int, float] = {}
+        kids: list[tuple[float, _Options]] = []
+        for e in range(int(self.es[r]), int(self.es[r + 1])):
+            p = float(self.prob[e])
+            if p <= 0:
+                continue
+            t = int(self.succ[e])
+            if self.letter[e] == SILENT:
+                kids.append((p, self.options(t)))
+            else:
+                key = self.key.pack(t, int(self.letter[e]), int(self.mk[e]) if self.mark_labels else 0)
+                base[key] = base.get(key, 0.0) + p
+        if not kids:
+            return [base]
+        count = 1
+        for _, opts in kids:
+            count *= len(opts)
+        if count > self.max_options:
+            raise StormBridgeError(f"a silent fragment at product state {int(np.searchsorted(self.rs, r, side='right') - 1)} "
+                                   f"has more than {self.max_options} composite decisions")
+        out = []
+        for combo in itertools.product(*[opts for _, opts in kids]):
+            d = dict(base)
+            for (p, _), (keys, ps) in zip(kids, combo):
+                for k, q in zip(keys, ps):
+                    d[k] = d.get(k, 0.0) + p * q
+            out.append(d)
+        return out
+
+    def options(self, m: int) -> _Options:
+        """The distinct decisions at product state ``m``: all rows of the decider, the fixed
+        player's chosen row, nature's row."""
+        got = self.memo.get(m)
+        if got is not None:
+            return got
+        lo = int(self.rs[m])
+        if self.owner[m] == self.decider:
+            rows = range(lo, int(self.rs[m + 1]))
+        elif self.owner[m] == self.fixed:
+            rows = [lo + int(self.strat[m])]
+        else:
+            rows = [lo]
+        res: _Options = []
+        seen = set()
+        for r in rows:
+            for d in self.row_options(r):
+                keys = tuple(sorted(d))
+                item = (keys, tuple(d[k] for k in keys))
+                if item not in seen:
+                    seen.add(item)
+                    res.append(item)
+        if len(res) > self.max_options:
+            raise StormBridgeError(f"product state {m} has more than {self.max_options} composite decisions")
+        self.memo[m] = res
+        return res
+
+
+def _explore(pre: NDArray[np.int64], decisions: _Decisions, key: _NodeKey):
+    """Storm's states in order: the pre-states of the checked states, then the post-letter nodes
+    in BFS order; returns the sparse arrays and (state, letter, marks) of every node."""
+    node_id: dict[int, int] = {}
+    node_state = [int(n) for n in pre]
+    node_letter = [-1] * pre.size
+    node_marks = [0] * pre.size
+    queue: list[int] = []  # product state of every post-letter node, in order
+    rows_start = [0]
+    ent_start = [0]
+    cols: list[int] = []
+    vals: list[float] = []
+
+    def node(k: int) -> int:
+        i = node_id.get(k)
+        if i is None:
+            i = len(node_state)
+            node_id[k] = i
+            state, letter, marks = key.unpack(k)
+            node_state.append(state)
+            node_letter.append(letter)
+            node_marks.append(marks)
+            queue.append(state)
+        return i
+
+    def emit(m: int) -> None:
+        for keys, ps in decisions.options(m):
+            ids = [node(k) for k in keys]
+            order = np.argsort(ids, kind="stable")
+            acc: dict[int, float] = {}
+            for j in order:
+                acc[ids[j]] = acc.get(ids[j], 0.0) + ps[j]
+            for c, v in acc.items():
+                cols.append(c)
+                vals.append(v)
+            ent_start.append(len(cols))
+        rows_start.append(len(ent_start) - 1)
+
+    for n in pre:
+        emit(int(n))
+    qi = 0
+    while qi < len(queue):
+        emit(queue[qi])
+        qi += 1
+    return rows_start, ent_start, cols, vals, node_state, node_letter, node_marks
+
+
+def _node_labels(product: Product, nl: NDArray[np.int64], nm: NDArray[np.int64] | None) -> dict[str, NDArray[np.bool_]]:
+    """The propositions of every node's letter, and with marks ``nm`` the labels C0, B0, ..."""
+    labels: dict[str, NDArray[np.bool_]] = {}
+    letters = product.game.letters
+    for a in dict.fromkeys(tuple(product.game.ap) + tuple(product.dra.ap)):
+        has = np.array([a in l for l in letters] + [False], dtype=bool)  # index -1 -> False
+        labels[a] = has[nl]
+    if nm is not None:
+        for i in range(product.num_pairs):
+            for name, bit in ((f"C{i}", 2 * i), (f"B{i}", 2 * i + 1)):
+                if name in labels:
+                    raise StormBridgeError(f"proposition {name!r} clashes with the mark labels")
+                labels[name] = ((nm >> bit) & 1).astype(bool) & (nl >= 0)
+    return labels
+
+
 def induced_mdp(
     product: Product,
     strategy: ArrayLike,
@@ -144,7 +304,6 @@ def induced_mdp(
     if fixed == Owner.NATURE:
         raise ValueError("fixed must be the controller or the attacker")
     strat = validate_strategy(product, strategy, fixed)
-    decider = Owner.ATTACKER if fixed == Owner.CONTROLLER else Owner.CONTROLLER
     N = product.num_states
     if states is None:
         chk = np.ones(N, dtype=bool) if mark_labels else _default_states(product)
@@ -152,125 +311,12 @@ def induced_mdp(
         chk = np.asarray(states, dtype=bool)
     if chk.shape != (N,):
         raise ValueError(f"states must be a boolean array over the {N} product states")
-    letter = product.letter.astype(np.int64)
-    L = len(product.game.letters)
-    K = (1 << (2 * product.num_pairs)) if mark_labels else 1
-    mk = product.marks.astype(np.int64)
-    owner = product.owner
-    rs, es, succ, prob = product.row_start, product.entry_start, product.successor, product.probability
-    memo: dict[int, list[tuple[tuple[int, ...], tuple[float, ...]]]] = {}
-
-    def row_options(r: int) -> list[dict[int, float]]:
-        base: dict[int, float] = {}
-        kids: list[tuple[float, list[tuple[tuple[int, ...], tuple[float, ...]]]]] = []
-        for e in range(int(es[r]), int(es[r + 1])):
-            p = float(prob[e])
-            if p <= 0:
-                continue
-            t = int(succ[e])
-            if letter[e] == SILENT:
-                kids.append((p, options(t)))
-            else:
-                key = (t * L + int(letter[e])) * K + (int(mk[e]) if mark_labels else 0)
-                base[key] = base.get(key, 0.0) + p
-        if not kids:
-            return [base]
-        count = 1
-        for _, opts in kids:
-            count *= len(opts)
-        if count > max_options:
-            raise StormBridgeError(f"a silent fragment at product state {int(np.searchsorted(rs, r, side='right') - 1)} "
-                                   f"has more than {max_options} composite decisions")
-        out = []
-        for combo in itertools.product(*[opts for _, opts in kids]):
-            d = dict(base)
-            for (p, _), (keys, ps) in zip(kids, combo):
-                for k, q in zip(keys, ps):
-                    d[k] = d.get(k, 0.0) + p * q
-            out.append(d)
-        return out
-
-    def options(m: int) -> list[tuple[tuple[int, ...], tuple[float, ...]]]:
-        got = memo.get(m)
-        if got is not None:
-            return got
-        lo = int(rs[m])
-        if owner[m] == decider:
-            rows = range(lo, int(rs[m + 1]))
-        elif owner[m] == fixed:
-            rows = [lo + int(strat[m])]
-        else:
-            rows = [lo]
-        res: list[tuple[tuple[int, ...], tuple[float, ...]]] = []
-        seen = set()
-        for r in rows:
-            for d in row_options(r):
-                keys = tuple(sorted(d))
-                item = (keys, tuple(d[k] for k in keys))
-                if item not in seen:
-                    seen.add(item)
-                    res.append(item)
-        if len(res) > max_options:
-            raise StormBridgeError(f"product state {m} has more than {max_options} composite decisions")
-        memo[m] = res
-        return res
-
-    # Storm states: pre-states of the checked states, then post-letter nodes in BFS order
+    key = _NodeKey(len(product.game.letters), (1 << (2 * product.num_pairs)) if mark_labels else 1)
+    decisions = _Decisions(product, strat, fixed, key, mark_labels, max_options)
     pre = np.flatnonzero(chk)
-    node_id: dict[int, int] = {}
-    node_state = [int(n) for n in pre]
-    node_letter = [-1] * pre.size
-    node_marks = [0] * pre.size
-    queue_keys: list[int] = []
-    rows_start = [0]
-    ent_start = [0]
-    cols: list[int] = []
-    vals: list[float] = []
-
-    def node(key: int) -> int:
-        i = node_id.get(key)
-        if i is None:
-            i = len(node_state)
-            node_id[key] = i
-            node_state.append(key // K // L)
-            node_letter.append(key // K % L)
-            node_marks.append(key % K)
-            queue_keys.append(key)
-        return i
-
-    def emit(m: int) -> None:
-        for keys, ps in options(m):
-            ids = [node(k) for k in keys]
-            order = np.argsort(ids, kind="stable")
-            acc: dict[int, float] = {}
-            for j in order:
-                acc[ids[j]] = acc.get(ids[j], 0.0) + ps[j]
-            for c, v in acc.items():
-                cols.append(c)
-                vals.append(v)
-            ent_start.append(len(cols))
-        rows_start.append(len(ent_start) - 1)
-
-    for n in pre:
-        emit(int(n))
-    qi = 0
-    while qi < len(queue_keys):
-        emit(queue_keys[qi] // K // L)
-        qi += 1
-    ns = np.asarray(node_state, dtype=np.int64)
+    rows_start, ent_start, cols, vals, node_state, node_letter, node_marks = _explore(pre, decisions, key)
     nl = np.asarray(node_letter, dtype=np.int64)
-    labels: dict[str, NDArray[np.bool_]] = {}
-    letters = product.game.letters
-    for a in dict.fromkeys(tuple(product.game.ap) + tuple(product.dra.ap)):
-        has = np.array([a in l for l in letters] + [False], dtype=bool)  # index -1 -> False
-        labels[a] = has[nl]
-    if mark_labels:
-        nm = np.asarray(node_marks, dtype=np.int64)
-        for i in range(product.num_pairs):
-            for name, bit in ((f"C{i}", 2 * i), (f"B{i}", 2 * i + 1)):
-                if name in labels:
-                    raise StormBridgeError(f"proposition {name!r} clashes with the mark labels")
-                labels[name] = ((nm >> bit) & 1).astype(bool) & (nl >= 0)
+    labels = _node_labels(product, nl, np.asarray(node_marks, dtype=np.int64) if mark_labels else None)
     pre_state = np.full(N, -1, dtype=np.int64)
     pre_state[pre] = np.arange(pre.size, dtype=np.int64)
     return InducedMDP(
@@ -278,7 +324,7 @@ def induced_mdp(
         np.asarray(ent_start, dtype=np.int64),
         np.asarray(cols, dtype=np.int64),
         np.asarray(vals, dtype=np.float64),
-        ns,
+        np.asarray(node_state, dtype=np.int64),
         nl,
         pre_state,
         labels,
