@@ -37,7 +37,7 @@ from secplan.models.game import Owner
 from secplan.models.sparse import SparseMDP
 from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.solvers.game import solve_game
-from secplan.verify.status import Result
+from secplan.verify.solvers.results import CertifiedSolution
 
 __all__ = ["ReachabilitySolution", "ArrayGame", "solve_reachability", "solve_safety"]
 
@@ -52,31 +52,16 @@ class ArrayGame(SparseMDP):
 
 
 @dataclass(frozen=True, eq=False)
-class ReachabilitySolution(Result):
-    """Values and optimal strategies of a reachability or safety game.
+class ReachabilitySolution(CertifiedSolution):
+    """Values and optimal strategies of a reachability or safety game: the fields of
+    :class:`verify.solvers.results.CertifiedSolution` (at the absorbing states of the encoding
+    the strategies take choice 0) and
 
     Attributes
     ----------
-    status : Status: CERTIFIED, GAP or an evaluation status
-    values : float64 (N,) the game value at every state
-    controller, attacker : int64 (N,) optimal pure memoryless strategies (local choices; at the
-        absorbing states of the encoding, choice 0)
-    lower, upper : float64 (N,) the bounds L and U of the certificate
-    certified : bool (N,)
-    max_gap : float
-    iterations : int
     objective : "reach" or "safety"
-    seconds : float
     """
 
-    values: NDArray[np.float64]
-    controller: NDArray[np.int64]
-    attacker: NDArray[np.int64]
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    certified: NDArray[np.bool_]
-    max_gap: float
-    iterations: int
     objective: str
 
 

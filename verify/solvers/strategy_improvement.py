@@ -55,14 +55,16 @@ from secplan.models.sparse import best_per_state, row_matrix, row_values
 from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, certify, evaluate_attacker, evaluate_controller
 from secplan.verify.problem.strategies import validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
-from secplan.verify.status import Result, Status
+from secplan.verify.solvers.results import CertifiedSolution
+from secplan.verify.status import Status
 
 __all__ = ["GameSolution", "solve_chain_game", "improve_once", "reach_warm_start"]
 
 
 @dataclass(frozen=True, eq=False)
-class GameSolution(Result):
-    """Values and optimal strategies of the product game.
+class GameSolution(CertifiedSolution):
+    """Values and optimal strategies of the product game: the fields of
+    :class:`verify.solvers.results.CertifiedSolution` and
 
     Attributes
     ----------
@@ -70,14 +72,6 @@ class GameSolution(Result):
         CERTIFIED (L = U within ``tol`` at every product state), GAP (somewhere not; see
         ``max_gap``), NOT_CONVERGED (iteration limit), MEMORY (several pairs, see
         :func:`verify.solvers.parity.solve_rabin_game`) or an evaluation status.
-    values : float64 (N,)
-        The game value (L of the final controller strategy) at every product state.
-    controller, attacker : int64 (N,)
-        Optimal pure memoryless strategies (local choice indices, -1 at other owners' states).
-    lower, upper : float64 (N,)
-        L of ``controller`` and U of ``attacker``.
-    certified : bool (N,)
-    max_gap : float
     iterations : int
         Evaluations of controller strategies.
     escapes : int
@@ -90,14 +84,6 @@ class GameSolution(Result):
         :func:`verify.solvers.parity.solve_rabin_game`.
     """
 
-    values: NDArray[np.float64]
-    controller: NDArray[np.int64]
-    attacker: NDArray[np.int64]
-    lower: NDArray[np.float64]
-    upper: NDArray[np.float64]
-    certified: NDArray[np.bool_]
-    max_gap: float
-    iterations: int
     escapes: int
     qualitative: QualitativeSolution
     parity: Any = None
