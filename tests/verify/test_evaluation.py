@@ -249,3 +249,19 @@ def test_restricted_evaluation_with_probability_zero_exit():
     ev = evaluate_controller(P, np.full(P.num_states, -1), states=start)
     assert ev.values[P.index.encode(n0, 0)] == 1.0
     assert np.isnan(ev.values[P.index.encode(n2, 0)])
+
+
+@given(random_products(), st.data())
+def test_a_warm_started_evaluation_gives_the_same_values(P, data):
+    """evaluate_controller(warm=...) (strategy improvement's evaluation) starts the attacker's
+    policy iteration from an earlier best response; the values must not depend on it."""
+    controllers = list(itertools.islice(all_strategies(P, Owner.CONTROLLER), 8))
+    first, second = (controllers[data.draw(st.integers(0, len(controllers) - 1))] for _ in range(2))
+    earlier = evaluate_controller(P, first, method="iterative")
+    warm = evaluate_controller(P, second, method="iterative", warm=earlier)
+    fresh = evaluate_controller(P, second, method="iterative")
+    assert warm.status == fresh.status == "optimal"
+    assert np.max(np.abs(warm.values - fresh.values)) <= 1e-12
+    assert np.allclose(induced_value(P, second, warm.strategy), warm.values, atol=1e-9)
+    with pytest.raises(ValueError, match="whole product"):
+        evaluate_controller(P, second, warm=earlier, states=np.ones(P.num_states, dtype=bool))
