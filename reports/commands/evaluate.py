@@ -65,6 +65,48 @@ def game_value(product: Any) -> Any:
     return solve_game(product)
 
 
+def _game_value_at(problem: Any, n0: int) -> float | None:
+    """The game value at product state ``n0`` where the exact solver certified it, else None."""
+    sol = game_value(problem.product)
+    return float(np.asarray(sol.values)[n0]) if bool(np.asarray(sol.certified)[n0]) else None
+
+
+def _max_gap(lower: Any, upper: Any) -> float:
+    """max |U - L| over the states where both are defined (0 when none is)."""
+    d = np.abs(np.asarray(upper, dtype=float) - np.asarray(lower, dtype=float))
+    return float(np.max(d[np.isfinite(d)])) if np.isfinite(d).any() else 0.0
+
+
+def _words(problem: Any, n0: int, lower: Any, upper: Any, equilibrium: Any, status: str,
+           optimal: float | None, attacker: str, t0: float) -> dict[str, Any]:
+    """The fields ``--strategy`` and ``--policy`` share, in the README's words: ``value`` (L) is
+    exact when the evaluation's status is optimal; the optimality gap is to the game value;
+    ``equilibrium`` says U = L against ``attacker``."""
+    P = problem.product
+    low, up = float(lower[n0]), float(upper[n0])
+    gap = None if optimal is None else optimal - low
+    return {
+        "value": low,
+        "exact": status == "optimal",
+        "evaluation_status": status,
+        "game_value": optimal,
+        "optimality_gap": gap,
+        "is_optimal": None if gap is None else bool(abs(gap) <= CERTIFICATE_TOL),
+        "lower": low,
+        "upper": up,
+        "equilibrium": bool(equilibrium[n0]),
+        "equilibrium_gap": abs(up - low),
+        "max_equilibrium_gap": _max_gap(lower, upper),
+        "certified_states": int(np.sum(equilibrium)),
+        "attacker": attacker,
+        "cell_values": cell_values(problem, lower),
+        "game_states": P.game.num_states,
+        "product_states": P.num_states,
+        "automaton_states": P.dra.num_states,
+        "seconds": time.perf_counter() - t0,
+    }
+
+
 def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True) -> dict[str, Any]:
     """The JSON object of ``evaluate --json`` for a loaded problem."""
     t0 = time.perf_counter()
@@ -72,33 +114,19 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
     sf = load_strategy(strategy_dir, P)
     cert = certify(P, sf.controller, sf.attacker, tol=CERTIFICATE_TOL)
     n0 = initial_product_state(problem)
-    optimal = None
-    if with_optimal:
-        sol = game_value(P)
-        # the game value only where the solver certified it (L = U of its own strategies)
-        if bool(np.asarray(sol.certified)[n0]):
-            optimal = float(np.asarray(sol.values)[n0])
-    low, up = float(cert.lower[n0]), float(cert.upper[n0])
-    exact = str(getattr(cert.lower_eval.status, "value", cert.lower_eval.status)) == "optimal"
-    gap = None if optimal is None else optimal - low
+    optimal = _game_value_at(problem, n0) if with_optimal else None
+    words = _words(problem, n0, cert.lower, cert.upper, cert.certified, str(cert.lower_eval.status), optimal,
+                   "file" if sf.attacker is not None else "best response", t0)
     return {
         "model": problem.model.name,
         "formula": problem.objective.text,
         "strategy": str(sf.path),
-        "value": low,
-        "exact": exact,
-        "evaluation_status": str(getattr(cert.lower_eval.status, "value", cert.lower_eval.status)),
-        "game_value": optimal,
-        "optimality_gap": gap,
-        "is_optimal": None if gap is None else bool(abs(gap) <= CERTIFICATE_TOL),
-        "lower": low,
-        "upper": up,
-        "equilibrium": bool(cert.certified[n0]),
-        "equilibrium_gap": abs(up - low),
-        "max_equilibrium_gap": cert.max_gap,
+        **words,
+        "status": str(cert.status),
+        # the keys of the previous release, with their old meaning
         "optimal": optimal,
-        "certified": bool(cert.certified[n0]),
-        "gap": abs(up - low),
+        "certified": words["equilibrium"],
+        "gap": words["equilibrium_gap"],
         "max_gap": cert.max_gap,
         "deprecated": {
             "optimal": "renamed game_value; removed in the next release",
@@ -107,14 +135,6 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
             "gap": "renamed equilibrium_gap; removed in the next release",
             "max_gap": "renamed max_equilibrium_gap; removed in the next release",
         },
-        "certified_states": int(cert.certified.sum()),
-        "status": cert.status,
-        "attacker": "file" if sf.attacker is not None else "best response",
-        "cell_values": cell_values(problem, cert.lower),
-        "game_states": P.game.num_states,
-        "product_states": P.num_states,
-        "automaton_states": P.dra.num_states,
-        "seconds": time.perf_counter() - t0,
     }
 
 
@@ -172,41 +192,17 @@ def evaluate_policy_problem(problem: Any, policy: Callable[..., Any], name: str 
                             with_optimal: bool = True) -> dict[str, Any]:
     """The JSON object of ``evaluate --policy --json`` for a loaded problem and a policy."""
     t0 = time.perf_counter()
-    P = problem.product
     ev = evaluate_policy(problem, policy, tol=CERTIFICATE_TOL)
     n0 = initial_product_state(problem)
-    optimal = None
-    if with_optimal:
-        sol = game_value(P)
-        if bool(np.asarray(sol.certified)[n0]):
-            optimal = float(np.asarray(sol.values)[n0])
-    low, up = float(ev.values[n0]), float(ev.upper[n0])
-    status = str(ev.lower_eval.status)
-    gap = None if optimal is None else optimal - low
+    optimal = _game_value_at(problem, n0) if with_optimal else None
     return {
         "model": problem.model.name,
         "formula": problem.objective.text,
         "policy": name,
         "randomised": ev.randomised,
         "queries": ev.queries,
-        "value": low,
-        "exact": status == "optimal",
-        "evaluation_status": status,
-        "game_value": optimal,
-        "optimality_gap": gap,
-        "is_optimal": None if gap is None else bool(abs(gap) <= CERTIFICATE_TOL),
-        "lower": low,
-        "upper": up,
-        "equilibrium": bool(ev.certified[n0]),
-        "equilibrium_gap": abs(up - low),
-        "max_equilibrium_gap": float(np.max(np.abs(ev.upper - ev.values))) if ev.values.size else 0.0,
-        "certified_states": int(ev.certified.sum()),
-        "attacker": "best response",
-        "cell_values": cell_values(problem, ev.values),
-        "game_states": P.game.num_states,
-        "product_states": P.num_states,
-        "automaton_states": P.dra.num_states,
-        "seconds": time.perf_counter() - t0,
+        **_words(problem, n0, ev.values, ev.upper, ev.certified, str(ev.lower_eval.status), optimal,
+                 "best response", t0),
     }
 
 
