@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
+from secplan.models.sparse import best_per_state
 from secplan.verify.problem.product import Product
 
 __all__ = ["greedy_strategies", "best_pair"]
@@ -67,10 +68,7 @@ def greedy_strategies(
     qv = table[aut[cs], product.base_row]
     sign = np.where(owner == Owner.ATTACKER, -1.0, 1.0)
     key = sign[cs] * qv
-    best = np.maximum.reduceat(key, rs[:-1])
-    local = np.arange(rs[-1], dtype=np.int64) - rs[cs]
-    cand = np.where(key == best[cs], local, np.iinfo(np.int64).max)
-    first = np.minimum.reduceat(cand, rs[:-1])
+    best, first = best_per_state(key, rs)  # first on ties
     V = sign * best
     if skip is not None and forced is not None:
         gs = product.index.game_state

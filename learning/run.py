@@ -306,7 +306,7 @@ def learn(
         est = np.full(S, np.nan)
         est[controller_states] = V[q0s[controller_states]]
         if evaluate:
-            L = evaluate_controller(product, ctrl).values
+            L = evaluate_controller(product, ctrl).require().values
             cert[controller_states] = L[q0s[controller_states]]
         curve["episodes"].append(episode)
         curve["certified"].append(cert)
@@ -335,7 +335,7 @@ def learn(
     if evaluate:
         for n, c in controllers.items():
             cert = np.full(S, np.nan)
-            cert[controller_states] = evaluate_controller(product, c).values[q0s[controller_states]]
+            cert[controller_states] = evaluate_controller(product, c).require().values[q0s[controller_states]]
             certified[n] = cert
     ctrl = controllers[config.extract]
     arrays = _curve_arrays(curve, S)

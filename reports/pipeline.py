@@ -254,8 +254,9 @@ def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
     h = problem.model.hyper
     t0 = time.perf_counter()
     s = solve_surrogate(problem.product, h.gamma, h.gamma_B, h.gamma_C)
-    cert = certify(problem.product, s.controller, s.attacker)
-    return (StrategyPair("surrogate greedy", s.controller, s.attacker, cert.lower, cert.upper, s.values,
+    cert = certify(problem.product, s.controller, s.attacker).require()
+    name = "surrogate greedy" if s.status == "optimal" else f"surrogate greedy ({s.status})"
+    return (StrategyPair(name, s.controller, s.attacker, cert.lower, cert.upper, s.values,
                          cert.upper_eval.strategy),
             time.perf_counter() - t0)
 
@@ -326,7 +327,7 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
         ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
         mean_cert.append(np.nanmean(np.asarray(res.curve["certified"], dtype=float)[:, ctrl_states], axis=1))
         mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
-        cert = certify(P, res.controller, res.attacker)
+        cert = certify(P, res.controller, res.attacker).require()
         pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
                                   res.estimate, cert.upper_eval.strategy))
         cert_curve.append(cc)

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
+from secplan.models.sparse import row_values
 
 __all__ = [
     "follow_word",
@@ -108,13 +109,6 @@ def grid_values(product, layout: GridLayout, values: NDArray[np.float64], q: int
     ok = n >= 0
     out[ok] = np.asarray(values, dtype=np.float64)[n[ok]]
     return out
-
-
-def row_values(product, values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Expected successor value of every product row: sum_e p(e) values[successor(e)]."""
-    ec = np.repeat(np.arange(product.num_choices), np.diff(product.entry_start))
-    return np.bincount(ec, weights=np.asarray(product.probability) * np.asarray(values)[product.successor],
-                       minlength=product.num_choices)
 
 
 def attack_effect(product, state: int, no_attack: int, chosen: int, rv: NDArray[np.float64]) -> float:

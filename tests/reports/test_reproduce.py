@@ -114,13 +114,18 @@ def test_claims_in_manifest_name_their_strategy(quick):
     for strategy in ("exact optimal", "surrogate greedy", "learned, seed 0"):
         assert ("long-path", strategy) in keys and ("attacker-quiet", strategy) in keys
     for c in claims:
-        assert c["holds"] in (True, False, None)
+        assert c["holds"] is not None, c  # every surveillance claim has its evidence (a path, attacked cells)
+        if c["key"] == "attacker-quiet":
+            n = c["numbers"]
+            # "quiet" = the attacker acts on fewer than half of the path's first cells
+            assert 0 <= n["attacked_first"] <= min(n["first_cells"], n["attacked_total"]) <= n["moves"]
+            assert c["holds"] == (n["attacked_first"] < n["first_cells"] / 2), c
         if c["key"] == "long-path":
             cells = c["numbers"]["cells"]
             assert cells[0] == [2, 3]  # starts at b
             assert c["holds"] == (cells[-1] == [4, 3] and [3, 3] not in cells and len(cells) - 1 > 2)
-    # the learning curve's last point is the certified value of the final learned controller
-    assert man["learning"]["config"]["episodes"] > 0
+    # the quick budget's learning configuration is recorded as run
+    assert (man["learning"]["config"]["episodes"], man["learning"]["config"]["steps"]) == (2**14, 2**9)
 
 
 PRISM = """smg
