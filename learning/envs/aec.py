@@ -33,7 +33,7 @@ from secplan.learning.envs.rollout import advance
 from secplan.models.game import Owner
 from secplan.verify.problem.problem import Problem
 
-__all__ = ["AGENTS", "Renderer", "start_states", "ProductGameEnv"]
+__all__ = ["AGENTS", "Renderer", "start_states", "setup_episodes", "ProductGameEnv"]
 
 AGENTS = ("controller", "attacker")
 OWNER_OF = {"controller": Owner.CONTROLLER, "attacker": Owner.ATTACKER}
@@ -55,6 +55,32 @@ def start_states(problem: Problem, start: str) -> NDArray[np.int64]:
     if start == "initial":
         return np.array([P.index.encode(int(problem.model.game.initial[0]), q0)], dtype=np.int64)
     raise ValueError(f"start must be 'random', 'cells' or 'initial', not {start!r}")
+
+
+def setup_episodes(env: Any, problem: Problem, discounts: Discounts | None, max_steps: int | None, pair: int,
+                   start: str, render_mode: str | None, renderer: Renderer | None) -> None:
+    """What both environments set up the same way, checked: ``env.layout`` (observations),
+    ``env.sampler`` (the learner's sampler of the product), ``env.discounts`` (default: the
+    model's), ``env.max_steps`` (default: the model's T), ``env.pair``, ``env.starts``,
+    ``env.render_mode`` and ``env.renderer``."""
+    P = problem.product
+    hyper = problem.model.hyper
+    env.layout = ObservationLayout.of(problem)
+    env.sampler = ProductEnvironment.build(P.game, P.dra)
+    env.discounts = discounts if discounts is not None else Discounts(hyper.gamma, hyper.gamma_B, hyper.gamma_C)
+    env.max_steps = int(max_steps if max_steps is not None else hyper.steps)
+    if env.max_steps < 1:
+        raise ValueError(f"max_steps must be at least 1, not {env.max_steps}")
+    if not 0 <= pair < max(P.num_pairs, 1):
+        raise ValueError(f"pair {pair} does not exist: the automaton has {P.num_pairs} pair(s)")
+    env.pair = int(pair)
+    env.starts = start_states(problem, start)
+    if render_mode not in (None, "rgb_array"):
+        raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+    if render_mode is not None and renderer is None:
+        raise ValueError("render_mode='rgb_array' needs a renderer (secplan.reports.envs provides the grid one)")
+    env.render_mode = render_mode
+    env.renderer = renderer
 
 
 class ProductGameEnv(AECEnv):
@@ -101,25 +127,8 @@ class ProductGameEnv(AECEnv):
         renderer: Renderer | None = None,
     ) -> None:
         super().__init__()
-        P = problem.product
-        hyper = problem.model.hyper
         self.problem = problem
-        self.layout = ObservationLayout.of(problem)
-        self.sampler = ProductEnvironment.build(P.game, P.dra)
-        self.discounts = discounts if discounts is not None else Discounts(hyper.gamma, hyper.gamma_B, hyper.gamma_C)
-        self.max_steps = int(max_steps if max_steps is not None else hyper.steps)
-        if self.max_steps < 1:
-            raise ValueError(f"max_steps must be at least 1, not {self.max_steps}")
-        if not 0 <= pair < max(P.num_pairs, 1):
-            raise ValueError(f"pair {pair} does not exist: the automaton has {P.num_pairs} pair(s)")
-        self.pair = int(pair)
-        self.starts = start_states(problem, start)
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
-        if render_mode is not None and renderer is None:
-            raise ValueError("render_mode='rgb_array' needs a renderer (secplan.reports.envs provides the grid one)")
-        self.render_mode = render_mode
-        self.renderer = renderer
+        setup_episodes(self, problem, discounts, max_steps, pair, start, render_mode, renderer)
         self.possible_agents = list(AGENTS)
         self.observation_spaces = {
             a: spaces.Dict({

@@ -34,8 +34,7 @@ from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.learning.environment import Discounts, ProductEnvironment
-from secplan.learning.envs.aec import Renderer, start_states
-from secplan.learning.envs.observation import ObservationLayout
+from secplan.learning.envs.aec import Renderer, setup_episodes
 from secplan.learning.envs.rollout import advance
 from secplan.models.game import Owner
 from secplan.verify.problem.problem import Problem, load_problem
@@ -128,25 +127,9 @@ class ControllerEnv(gymnasium.Env):
         renderer: Renderer | None = None,
     ) -> None:
         P = problem.product
-        hyper = problem.model.hyper
         self.problem = problem
         self.attacker = validate_strategy(P, attacker, Owner.ATTACKER)
-        self.layout = ObservationLayout.of(problem)
-        self.sampler = ProductEnvironment.build(P.game, P.dra)
-        self.discounts = discounts if discounts is not None else Discounts(hyper.gamma, hyper.gamma_B, hyper.gamma_C)
-        self.max_steps = int(max_steps if max_steps is not None else hyper.steps)
-        if self.max_steps < 1:
-            raise ValueError(f"max_steps must be at least 1, not {self.max_steps}")
-        if not 0 <= pair < max(P.num_pairs, 1):
-            raise ValueError(f"pair {pair} does not exist: the automaton has {P.num_pairs} pair(s)")
-        self.pair = int(pair)
-        self.starts = start_states(problem, start)
-        if render_mode not in (None, "rgb_array"):
-            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
-        if render_mode is not None and renderer is None:
-            raise ValueError("render_mode='rgb_array' needs a renderer (secplan.reports.envs provides the grid one)")
-        self.render_mode = render_mode
-        self.renderer = renderer
+        setup_episodes(self, problem, discounts, max_steps, pair, start, render_mode, renderer)
         self.observation_space = spaces.MultiDiscrete(self.layout.nvec(Owner.CONTROLLER))
         self.action_space = spaces.Discrete(self.layout.num_actions(Owner.CONTROLLER))
         self.state_index = -1
