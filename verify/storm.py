@@ -341,7 +341,7 @@ def to_stormpy(mdp: InducedMDP) -> Any:
     b = SparseMatrixBuilder[float](
         rows=0, columns=0, entries=0, force_dimensions=False, has_custom_row_grouping=True, row_groups=M
     )
-    rows = np.repeat(np.arange(mdp.num_choices, dtype=np.int64), np.diff(mdp.entry_start))
+    rows = mdp.entry_choice
     b.add_next_values(rows.tolist(), mdp.successor.tolist(), mdp.probability.tolist(), mdp.row_start[:-1].tolist())
     lab = StateLabeling(M)
     if "init" in mdp.labels:

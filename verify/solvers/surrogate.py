@@ -122,7 +122,7 @@ class _Model:
         self.N = int(product.num_states)
         self.R = int(product.num_choices)
         self.row_start = np.asarray(product.row_start, dtype=np.int64)
-        ec = np.repeat(np.arange(self.R, dtype=np.int64), np.diff(np.asarray(product.entry_start)))
+        ec = product.entry_choice
         self.r_row = np.bincount(ec, weights=p * r, minlength=self.R)
         self.M = row_matrix(product, weights=d)
         self.owner = np.asarray(product.owner)
