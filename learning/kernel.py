@@ -67,13 +67,93 @@ def splitmix_stream(state: np.uint64, n: int) -> NDArray[np.float64]:
     return out
 
 
+# -- the blocks of an episode, shared by both kernels --------------------------------------------
+# Each helper is inlined into the kernel (inline="always"), so the split costs no call. The
+# helpers that read or write the table take ``tr``: False for values[p, q, r] (_episodes), True
+# for the transposed vt[p, r, q] (_episodes_cf); every call passes a constant, so the compiler
+# folds the branch away. Their draws and arithmetic are those of learning.minimax_q, in its order.
+
+
 @njit(cache=True, inline="always")
-def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover - compiled
+def _get(table, p, q, r, tr):  # pragma: no cover - compiled
+    # Q(p, q, r) on either layout
+    return table[p, r, q] if tr else table[p, q, r]
+
+
+@njit(cache=True, inline="always")
+def _backup(table, p, q, r, target, alpha, direct, tr):  # pragma: no cover - compiled
+    # Q(p, q, r) <- target for a direct move, else Q + alpha * (target - Q)
+    if direct:
+        new = target
+    else:
+        old = _get(table, p, q, r, tr)
+        new = old + alpha * (target - old)
+    if tr:
+        table[p, r, q] = new
+    else:
+        table[p, q, r] = new
+
+
+@njit(cache=True, inline="always")
+def _schedule(alphas, epsilons, discs, i, rewards, discount):  # pragma: no cover - compiled
+    # alpha and epsilon of the episode's schedule row i; fills the rewards and discounts per class
+    rewards[1] = 1.0 - discs[i, 1]
+    discount[0] = discs[i, 0]
+    discount[1] = discs[i, 1]
+    discount[2] = discs[i, 2]
+    return alphas[i], epsilons[i]
+
+
+@njit(cache=True, inline="always")
+def _reset(state, starts, P, Q):  # pragma: no cover - compiled
+    # the start of an episode: a game start state s, an automaton state q, a pair p (if several)
+    state, u = splitmix_next(state)
+    s = starts[int(u * starts.shape[0])]
+    state, u = splitmix_next(state)
+    q = int(u * Q)
+    p = 0
+    if P > 1:
+        state, u = splitmix_next(state)
+        p = int(u * P)
+    return state, s, q, p
+
+
+@njit(cache=True, inline="always")
+def _greedy(table, p, q, r0, nchoice, o, skipped, forced_s, tr):  # pragma: no cover - compiled
+    # the greedy choice at (s, q) (max for the controller, min for the attacker, the forced
+    # choice where the attacker's turn is skipped, the first for nature), its value V(s, q)
+    # and the number of choices tied with it
+    best = forced_s if skipped else 0
+    v = _get(table, p, q, r0 + best, tr)
+    ties = 1
+    if o == 0:
+        for c in range(1, nchoice):
+            x = _get(table, p, q, r0 + c, tr)
+            if x > v:
+                best = c
+                v = x
+                ties = 1
+            elif x == v:
+                ties += 1
+    elif o == 1 and not skipped:
+        for c in range(1, nchoice):
+            x = _get(table, p, q, r0 + c, tr)
+            if x < v:
+                best = c
+                v = x
+                ties = 1
+            elif x == v:
+                ties += 1
+    return best, v, ties
+
+
+@njit(cache=True, inline="always")
+def _best_with_ties(table, p, q, r0, nchoice, maximise, u, tr):  # pragma: no cover - compiled
     # learning.minimax_q.best_choice_with_ties
-    v = values[p, q, r0]
+    v = _get(table, p, q, r0, tr)
     ties = 1
     for c in range(1, nchoice):
-        x = values[p, q, r0 + c]
+        x = _get(table, p, q, r0 + c, tr)
         if (x > v) if maximise else (x < v):
             v = x
             ties = 1
@@ -81,7 +161,7 @@ def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover
             ties += 1
     j = int(u * ties)
     for c in range(nchoice):
-        if values[p, q, r0 + c] == v:
+        if _get(table, p, q, r0 + c, tr) == v:
             if j == 0:
                 return c
             j -= 1
@@ -89,21 +169,91 @@ def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover
 
 
 @njit(cache=True, inline="always")
-def _state_value(values, p, q, s, owner, row_start, skip, forced):  # pragma: no cover - compiled
+def _explore(state, table, p, q, r0, nchoice, o, best, ties, epsilon, random_ties, tr):  # pragma: no cover
+    # epsilon-greedy at a player's turn: a uniform choice with probability epsilon, else the
+    # greedy one (a uniform one among the tied, with random_ties)
+    c = best
+    state, u = splitmix_next(state)
+    if u < epsilon:
+        state, u = splitmix_next(state)
+        c = int(u * nchoice)
+    elif ties > 1 and random_ties:
+        state, u = splitmix_next(state)
+        c = _best_with_ties(table, p, q, r0, nchoice, o == 0, u, tr)
+    return state, c
+
+
+@njit(cache=True, inline="always")
+def _sample_entry(state, entry_start, cumulative, row):  # pragma: no cover - compiled
+    # the entry (successor and letter) of choice row, drawn from its cumulative probabilities
+    lo = entry_start[row]
+    hi = entry_start[row + 1]
+    e = lo
+    if hi - lo > 1:
+        state, u = splitmix_next(state)
+        u = u * cumulative[hi - 1]
+        while e < hi - 1 and u >= cumulative[e]:
+            e += 1
+    return state, e
+
+
+@njit(cache=True, inline="always")
+def _letter_class(classes, p, q, l, tr):  # pragma: no cover - compiled
+    # the reward class of letter l from (p, q): entry_class[p, q, l], or class_t[p, l, q] with tr
+    return classes[p, l, q] if tr else classes[p, q, l]
+
+
+@njit(cache=True, inline="always")
+def _aut_step(nexts, q, l, tr):  # pragma: no cover - compiled
+    # the automaton's successor of q on letter l: aut_next[q, l], or next_t[l, q] with tr
+    return nexts[l, q] if tr else nexts[q, l]
+
+
+@njit(cache=True, inline="always")
+def _cf_restart(cR, cD, cq):  # pragma: no cover - compiled
+    # a new pending row: the replay from every automaton state x starts at x, reward 0, discount 1
+    for x in range(cq.shape[0]):
+        cR[x] = 0.0
+        cD[x] = 1.0
+        cq[x] = x
+
+
+@njit(cache=True, inline="always")
+def _cf_letter(cR, cD, cq, classes, nexts, p, l, rewards, discount, tr):  # pragma: no cover - compiled
+    # letter l in the replay from every automaton state x: its reward and discount, its step
+    for x in range(cq.shape[0]):
+        y = cq[x]
+        cx = _letter_class(classes, p, y, l, tr)
+        cR[x] = cR[x] + cD[x] * rewards[cx]
+        cD[x] = cD[x] * discount[cx]
+        cq[x] = _aut_step(nexts, y, l, tr)
+
+
+@njit(cache=True, inline="always")
+def _state_value(table, p, q, s, owner, row_start, skip, forced, tr):  # pragma: no cover - compiled
     # V(s, q) as in learning.minimax_q (the forced choice where the attacker's turn is skipped)
     r0 = row_start[s]
     o = owner[s]
     if o == 1 and skip[s, q]:
-        return values[p, q, r0 + forced[s]]
-    v = values[p, q, r0]
+        return _get(table, p, q, r0 + forced[s], tr)
+    v = _get(table, p, q, r0, tr)
     for c in range(1, row_start[s + 1] - r0):
-        x = values[p, q, r0 + c]
+        x = _get(table, p, q, r0 + c, tr)
         if o == 0:
             if x > v:
                 v = x
         elif x < v:
             v = x
     return v
+
+
+@njit(cache=True, inline="always")
+def _backup_cf_seq(table, p, row, s, cR, cD, cq, alpha, direct, owner, row_start, skip, forced, tr):  # pragma: no cover
+    # the counterfactual backup of the pending row from every automaton state x, one x after
+    # the other as in the reference loop: Q(p, x, row) towards cR[x] + cD[x] * V(s, cq[x])
+    for x in range(cq.shape[0]):
+        vx = _state_value(table, p, cq[x], s, owner, row_start, skip, forced, tr)
+        _backup(table, p, x, row, cR[x] + cD[x] * vx, alpha, direct, tr)
 
 
 @njit(cache=True)
@@ -116,35 +266,19 @@ def _episodes(
     # of episode k are alphas/epsilons/discs[k - first_k] (MinimaxQConfig.schedule)
     P = values.shape[0]
     Q = values.shape[1]
-    nstarts = starts.shape[0]
     rewards = np.zeros(3)
     discount = np.zeros(3)
     cR = np.zeros(Q)  # counterfactual reward, discount and automaton state per start x
     cD = np.ones(Q)
     cq = np.zeros(Q, dtype=np.int64)
     for k in range(k0, k1, stride):
-        # -- schedules (MinimaxQConfig.schedule) --
-        i = k - first_k
-        alpha = alphas[i]
-        epsilon = epsilons[i]
-        rewards[1] = 1.0 - discs[i, 1]
-        discount[0] = discs[i, 0]
-        discount[1] = discs[i, 1]
-        discount[2] = discs[i, 2]
-        # -- reset --
-        state, u = splitmix_next(state)
-        s = starts[int(u * nstarts)]
-        state, u = splitmix_next(state)
-        q = int(u * Q)
-        p = 0
-        if P > 1:
-            state, u = splitmix_next(state)
-            p = int(u * P)
-        pending_row = -1
+        alpha, epsilon = _schedule(alphas, epsilons, discs, k - first_k, rewards, discount)
+        state, s, q, p = _reset(state, starts, P, Q)
+        pending_row = -1  # the player's choice awaiting its backup, from automaton state pending_q
         pending_q = -1
-        R = 0.0
+        R = 0.0  # the reward and discount collected since that choice
         D = 1.0
-        nature_row = -1
+        nature_row = -1  # nature's choice awaiting its backup (learn_nature)
         nature_q = -1
         nature_r = 0.0
         nature_d = 1.0
@@ -154,59 +288,23 @@ def _episodes(
             r0 = row_start[s]
             nchoice = row_start[s + 1] - r0
             skipped = o == 1 and skip[s, q]
-            best = forced[s] if skipped else 0
-            v = values[p, q, r0 + best]
-            ties = 1
-            if o == 0:
-                for c in range(1, nchoice):
-                    x = values[p, q, r0 + c]
-                    if x > v:
-                        best = c
-                        v = x
-                        ties = 1
-                    elif x == v:
-                        ties += 1
-            elif o == 1 and not skipped:
-                for c in range(1, nchoice):
-                    x = values[p, q, r0 + c]
-                    if x < v:
-                        best = c
-                        v = x
-                        ties = 1
-                    elif x == v:
-                        ties += 1
+            best, v, ties = _greedy(values, p, q, r0, nchoice, o, skipped, forced[s], False)
             if nature_row >= 0:
-                old = values[p, nature_q, nature_row]
-                values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
+                _backup(values, p, nature_q, nature_row, nature_r + nature_d * v, alpha, False, False)
                 nature_row = -1
             stop_here = t >= T and (o != 2 or learn_nature)
-            if pending_row >= 0 and (o != 2 or stop_here) and not counterfactual:
-                if direct[pending_row]:
-                    values[p, pending_q, pending_row] = R + D * v
-                else:
-                    old = values[p, pending_q, pending_row]
-                    values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
-                pending_row = -1
             if pending_row >= 0 and (o != 2 or stop_here):
-                for x in range(Q):
-                    vx = _state_value(values, p, cq[x], s, owner, row_start, skip, forced)
-                    if direct[pending_row]:
-                        values[p, x, pending_row] = cR[x] + cD[x] * vx
-                    else:
-                        old = values[p, x, pending_row]
-                        values[p, x, pending_row] = old + alpha * (cR[x] + cD[x] * vx - old)
+                if counterfactual:
+                    _backup_cf_seq(values, p, pending_row, s, cR, cD, cq, alpha, direct[pending_row],
+                                   owner, row_start, skip, forced, False)
+                else:
+                    _backup(values, p, pending_q, pending_row, R + D * v, alpha, direct[pending_row], False)
                 pending_row = -1
             if stop_here:
                 break
             c = best
             if o != 2 and not skipped:
-                state, u = splitmix_next(state)
-                if u < epsilon:
-                    state, u = splitmix_next(state)
-                    c = int(u * nchoice)
-                elif ties > 1 and random_ties:
-                    state, u = splitmix_next(state)
-                    c = _best_with_ties(values, p, q, r0, nchoice, o == 0, u)
+                state, c = _explore(state, values, p, q, r0, nchoice, o, best, ties, epsilon, random_ties, False)
             row = r0 + c
             if o != 2:
                 pending_row = row
@@ -214,62 +312,72 @@ def _episodes(
                 R = 0.0
                 D = 1.0
                 if counterfactual:
-                    for x in range(Q):
-                        cR[x] = 0.0
-                        cD[x] = 1.0
-                        cq[x] = x
-            lo = entry_start[row]
-            hi = entry_start[row + 1]
-            e = lo
-            if hi - lo > 1:
-                state, u = splitmix_next(state)
-                u = u * cumulative[hi - 1]
-                while e < hi - 1 and u >= cumulative[e]:
-                    e += 1
+                    _cf_restart(cR, cD, cq)
+            state, e = _sample_entry(state, entry_start, cumulative, row)
             seen[e] = 1
             l = letter[e]
             r_e = 0.0
             d_e = 1.0
             if l >= 0:
-                cls = entry_class[p, q, l]
+                cls = _letter_class(entry_class, p, q, l, False)
                 r_e = rewards[cls]
                 d_e = discount[cls]
                 R = R + D * r_e
                 D = D * d_e
                 t += 1
                 if counterfactual and pending_row >= 0:
-                    for x in range(Q):
-                        cx = entry_class[p, cq[x], l]
-                        cR[x] = cR[x] + cD[x] * rewards[cx]
-                        cD[x] = cD[x] * discount[cx]
-                        cq[x] = aut_next[cq[x], l]
+                    _cf_letter(cR, cD, cq, entry_class, aut_next, p, l, rewards, discount, False)
             if o == 2 and learn_nature:
                 nature_row = row
                 nature_q = q
                 nature_r = r_e
                 nature_d = d_e
             if l >= 0:
-                q = aut_next[q, l]
+                q = _aut_step(aut_next, q, l, False)
             s = successor[e]
     return state
 
 
 @njit(cache=True, inline="always")
-def _state_value_t(vt, p, q, s, owner, row_start, skip, forced):  # pragma: no cover - compiled
-    # _state_value on the transposed table vt[p, r, q]
-    r0 = row_start[s]
-    o = owner[s]
-    if o == 1 and skip[s, q]:
-        return vt[p, r0 + forced[s], q]
-    v = vt[p, r0, q]
-    for c in range(1, row_start[s + 1] - r0):
-        x = vt[p, r0 + c, q]
-        if o == 0:
-            if x > v:
-                v = x
-        elif x < v:
-            v = x
-    return v
+def _state_values_t(vt, p, s, r0, nchoice, o, skip, forced, vs):  # pragma: no cover - compiled
+    # vs[y] = V(s, y) for every automaton state y at once, on the transposed table (a loop over
+    # the choices with a vectorisable inner loop over y)
+    Q = vs.shape[0]
+    for y in range(Q):
+        vs[y] = vt[p, r0, y]
+    if o == 0:
+        for c in range(1, nchoice):
+            for y in range(Q):
+                x = vt[p, r0 + c, y]
+                vs[y] = x if x > vs[y] else vs[y]
+    else:
+        for c in range(1, nchoice):
+            for y in range(Q):
+                x = vt[p, r0 + c, y]
+                vs[y] = x if x < vs[y] else vs[y]
+        if o == 1 and forced[s] >= 0:
+            rf = r0 + forced[s]
+            for y in range(Q):
+                if skip[s, y]:
+                    vs[y] = vt[p, rf, y]
+
+
+@njit(cache=True, inline="always")
+def _backup_cf_t(vt, p, row, s, r0, nchoice, o, cR, cD, cq, vs, alpha, direct, owner, row_start, skip,
+                 forced):  # pragma: no cover - compiled
+    # the counterfactual backup of the pending row on the transposed table, one pass over it
+    if r0 <= row < r0 + nchoice:
+        # the row is one of s's own: sequential, as the reference loop
+        _backup_cf_seq(vt, p, row, s, cR, cD, cq, alpha, direct, owner, row_start, skip, forced, True)
+        return
+    _state_values_t(vt, p, s, r0, nchoice, o, skip, forced, vs)
+    if direct:
+        for x in range(cq.shape[0]):
+            vt[p, row, x] = cR[x] + cD[x] * vs[cq[x]]
+    else:
+        for x in range(cq.shape[0]):
+            old = vt[p, row, x]
+            vt[p, row, x] = old + alpha * (cR[x] + cD[x] * vs[cq[x]] - old)
 
 
 @njit(cache=True)
@@ -286,7 +394,6 @@ def _episodes_cf(
     # current state -- it falls back to the sequential replay), hence the same table.
     P = vt.shape[0]
     Q = vt.shape[2]
-    nstarts = starts.shape[0]
     rewards = np.zeros(3)
     discount = np.zeros(3)
     cR = np.zeros(Q)
@@ -294,21 +401,8 @@ def _episodes_cf(
     cq = np.zeros(Q, dtype=np.int64)
     vs = np.zeros(Q)
     for k in range(k0, k1, stride):
-        i = k - first_k
-        alpha = alphas[i]
-        epsilon = epsilons[i]
-        rewards[1] = 1.0 - discs[i, 1]
-        discount[0] = discs[i, 0]
-        discount[1] = discs[i, 1]
-        discount[2] = discs[i, 2]
-        state, u = splitmix_next(state)
-        s = starts[int(u * nstarts)]
-        state, u = splitmix_next(state)
-        q = int(u * Q)
-        p = 0
-        if P > 1:
-            state, u = splitmix_next(state)
-            p = int(u * P)
+        alpha, epsilon = _schedule(alphas, epsilons, discs, k - first_k, rewards, discount)
+        state, s, q, p = _reset(state, starts, P, Q)
         pending_row = -1
         nature_row = -1
         nature_q = -1
@@ -320,136 +414,43 @@ def _episodes_cf(
             r0 = row_start[s]
             nchoice = row_start[s + 1] - r0
             skipped = o == 1 and skip[s, q]
-            best = forced[s] if skipped else 0
-            v = vt[p, r0 + best, q]
-            ties = 1
-            if o == 0:
-                for c in range(1, nchoice):
-                    x = vt[p, r0 + c, q]
-                    if x > v:
-                        best = c
-                        v = x
-                        ties = 1
-                    elif x == v:
-                        ties += 1
-            elif o == 1 and not skipped:
-                for c in range(1, nchoice):
-                    x = vt[p, r0 + c, q]
-                    if x < v:
-                        best = c
-                        v = x
-                        ties = 1
-                    elif x == v:
-                        ties += 1
+            best, v, ties = _greedy(vt, p, q, r0, nchoice, o, skipped, forced[s], True)
             if nature_row >= 0:
-                old = vt[p, nature_row, nature_q]
-                vt[p, nature_row, nature_q] = old + alpha * (nature_r + nature_d * v - old)
+                _backup(vt, p, nature_q, nature_row, nature_r + nature_d * v, alpha, False, True)
                 nature_row = -1
             stop_here = t >= T and (o != 2 or learn_nature)
             if pending_row >= 0 and (o != 2 or stop_here):
-                dr = direct[pending_row]
-                if r0 <= pending_row < r0 + nchoice:
-                    # the row is one of s's own: sequential, as the reference loop
-                    for x in range(Q):
-                        vx = _state_value_t(vt, p, cq[x], s, owner, row_start, skip, forced)
-                        if dr:
-                            vt[p, pending_row, x] = cR[x] + cD[x] * vx
-                        else:
-                            old = vt[p, pending_row, x]
-                            vt[p, pending_row, x] = old + alpha * (cR[x] + cD[x] * vx - old)
-                else:
-                    # V(s, y) for every automaton state y at once
-                    for y in range(Q):
-                        vs[y] = vt[p, r0, y]
-                    if o == 0:
-                        for c in range(1, nchoice):
-                            for y in range(Q):
-                                x = vt[p, r0 + c, y]
-                                vs[y] = x if x > vs[y] else vs[y]
-                    else:
-                        for c in range(1, nchoice):
-                            for y in range(Q):
-                                x = vt[p, r0 + c, y]
-                                vs[y] = x if x < vs[y] else vs[y]
-                        if o == 1 and forced[s] >= 0:
-                            rf = r0 + forced[s]
-                            for y in range(Q):
-                                if skip[s, y]:
-                                    vs[y] = vt[p, rf, y]
-                    if dr:
-                        for x in range(Q):
-                            vt[p, pending_row, x] = cR[x] + cD[x] * vs[cq[x]]
-                    else:
-                        for x in range(Q):
-                            old = vt[p, pending_row, x]
-                            vt[p, pending_row, x] = old + alpha * (cR[x] + cD[x] * vs[cq[x]] - old)
+                _backup_cf_t(vt, p, pending_row, s, r0, nchoice, o, cR, cD, cq, vs, alpha, direct[pending_row],
+                             owner, row_start, skip, forced)
                 pending_row = -1
             if stop_here:
                 break
             c = best
             if o != 2 and not skipped:
-                state, u = splitmix_next(state)
-                if u < epsilon:
-                    state, u = splitmix_next(state)
-                    c = int(u * nchoice)
-                elif ties > 1 and random_ties:
-                    state, u = splitmix_next(state)
-                    # _best_with_ties on the transposed table
-                    bv = vt[p, r0, q]
-                    nt = 1
-                    for cc in range(1, nchoice):
-                        x = vt[p, r0 + cc, q]
-                        if (x > bv) if o == 0 else (x < bv):
-                            bv = x
-                            nt = 1
-                        elif x == bv:
-                            nt += 1
-                    j = int(u * nt)
-                    c = 0
-                    for cc in range(nchoice):
-                        if vt[p, r0 + cc, q] == bv:
-                            if j == 0:
-                                c = cc
-                                break
-                            j -= 1
+                state, c = _explore(state, vt, p, q, r0, nchoice, o, best, ties, epsilon, random_ties, True)
             row = r0 + c
             if o != 2:
                 pending_row = row
-                for x in range(Q):
-                    cR[x] = 0.0
-                    cD[x] = 1.0
-                    cq[x] = x
-            lo = entry_start[row]
-            hi = entry_start[row + 1]
-            e = lo
-            if hi - lo > 1:
-                state, u = splitmix_next(state)
-                u = u * cumulative[hi - 1]
-                while e < hi - 1 and u >= cumulative[e]:
-                    e += 1
+                _cf_restart(cR, cD, cq)
+            state, e = _sample_entry(state, entry_start, cumulative, row)
             seen[e] = 1
             l = letter[e]
             r_e = 0.0
             d_e = 1.0
             if l >= 0:
-                cls = class_t[p, l, q]
+                cls = _letter_class(class_t, p, q, l, True)
                 r_e = rewards[cls]
                 d_e = discount[cls]
                 t += 1
                 if pending_row >= 0:
-                    for x in range(Q):
-                        y = cq[x]
-                        cx = class_t[p, l, y]
-                        cR[x] = cR[x] + cD[x] * rewards[cx]
-                        cD[x] = cD[x] * discount[cx]
-                        cq[x] = next_t[l, y]
+                    _cf_letter(cR, cD, cq, class_t, next_t, p, l, rewards, discount, True)
             if o == 2 and learn_nature:
                 nature_row = row
                 nature_q = q
                 nature_r = r_e
                 nature_d = d_e
             if l >= 0:
-                q = next_t[l, q]
+                q = _aut_step(next_t, q, l, True)
             s = successor[e]
     return state
 
