@@ -67,17 +67,14 @@ def splitmix_stream(state: np.uint64, n: int) -> NDArray[np.float64]:
     return out
 
 
-# -- the blocks of an episode, shared by both kernels --------------------------------------------
-# Each helper is inlined into the kernel (inline="always"), so the split costs no call. The
-# helpers that read or write the table take ``tr``: False for values[p, q, r] (_episodes), True
-# for the transposed vt[p, r, q] (_episodes_cf); every call passes a constant, so the compiler
-# folds the branch away. Their draws and arithmetic are those of learning.minimax_q, in its order.
-
-
-@njit(cache=True, inline="always")
-def _get(table, p, q, r, tr):  # pragma: no cover - compiled
-    # Q(p, q, r) on either layout
-    return table[p, r, q] if tr else table[p, q, r]
+# -- blocks of an episode, shared by both kernels -----------------------------------------------
+# Inlined into the kernels (inline="always"). The helpers that read or write the table take
+# ``tr``: False for values[p, q, r] (_episodes), True for the transposed vt[p, r, q]
+# (_episodes_cf); every call passes a constant, so the compiler folds the branch away. Their
+# draws and arithmetic are those of learning.minimax_q, in its order. The blocks run at every
+# step (the greedy choice, the plain backups, exploration, sampling an entry, the vectorised
+# V(s, y)) stay written out in the kernels: as inlined helpers with array arguments they cost
+# 5-20 % of the throughput (benchmarks/learner.py), which issue 11 item 5 rules out.
 
 
 @njit(cache=True, inline="always")
@@ -86,7 +83,7 @@ def _backup(table, p, q, r, target, alpha, direct, tr):  # pragma: no cover - co
     if direct:
         new = target
     else:
-        old = _get(table, p, q, r, tr)
+        old = table[p, r, q] if tr else table[p, q, r]
         new = old + alpha * (target - old)
     if tr:
         table[p, r, q] = new
@@ -119,41 +116,12 @@ def _reset(state, starts, P, Q):  # pragma: no cover - compiled
 
 
 @njit(cache=True, inline="always")
-def _greedy(table, p, q, r0, nchoice, o, skipped, forced_s, tr):  # pragma: no cover - compiled
-    # the greedy choice at (s, q) (max for the controller, min for the attacker, the forced
-    # choice where the attacker's turn is skipped, the first for nature), its value V(s, q)
-    # and the number of choices tied with it
-    best = forced_s if skipped else 0
-    v = _get(table, p, q, r0 + best, tr)
-    ties = 1
-    if o == 0:
-        for c in range(1, nchoice):
-            x = _get(table, p, q, r0 + c, tr)
-            if x > v:
-                best = c
-                v = x
-                ties = 1
-            elif x == v:
-                ties += 1
-    elif o == 1 and not skipped:
-        for c in range(1, nchoice):
-            x = _get(table, p, q, r0 + c, tr)
-            if x < v:
-                best = c
-                v = x
-                ties = 1
-            elif x == v:
-                ties += 1
-    return best, v, ties
-
-
-@njit(cache=True, inline="always")
 def _best_with_ties(table, p, q, r0, nchoice, maximise, u, tr):  # pragma: no cover - compiled
     # learning.minimax_q.best_choice_with_ties
-    v = _get(table, p, q, r0, tr)
+    v = table[p, r0, q] if tr else table[p, q, r0]
     ties = 1
     for c in range(1, nchoice):
-        x = _get(table, p, q, r0 + c, tr)
+        x = table[p, r0 + c, q] if tr else table[p, q, r0 + c]
         if (x > v) if maximise else (x < v):
             v = x
             ties = 1
@@ -161,40 +129,11 @@ def _best_with_ties(table, p, q, r0, nchoice, maximise, u, tr):  # pragma: no co
             ties += 1
     j = int(u * ties)
     for c in range(nchoice):
-        if _get(table, p, q, r0 + c, tr) == v:
+        if (table[p, r0 + c, q] if tr else table[p, q, r0 + c]) == v:
             if j == 0:
                 return c
             j -= 1
     return 0
-
-
-@njit(cache=True, inline="always")
-def _explore(state, table, p, q, r0, nchoice, o, best, ties, epsilon, random_ties, tr):  # pragma: no cover
-    # epsilon-greedy at a player's turn: a uniform choice with probability epsilon, else the
-    # greedy one (a uniform one among the tied, with random_ties)
-    c = best
-    state, u = splitmix_next(state)
-    if u < epsilon:
-        state, u = splitmix_next(state)
-        c = int(u * nchoice)
-    elif ties > 1 and random_ties:
-        state, u = splitmix_next(state)
-        c = _best_with_ties(table, p, q, r0, nchoice, o == 0, u, tr)
-    return state, c
-
-
-@njit(cache=True, inline="always")
-def _sample_entry(state, entry_start, cumulative, row):  # pragma: no cover - compiled
-    # the entry (successor and letter) of choice row, drawn from its cumulative probabilities
-    lo = entry_start[row]
-    hi = entry_start[row + 1]
-    e = lo
-    if hi - lo > 1:
-        state, u = splitmix_next(state)
-        u = u * cumulative[hi - 1]
-        while e < hi - 1 and u >= cumulative[e]:
-            e += 1
-    return state, e
 
 
 @njit(cache=True, inline="always")
@@ -235,10 +174,10 @@ def _state_value(table, p, q, s, owner, row_start, skip, forced, tr):  # pragma:
     r0 = row_start[s]
     o = owner[s]
     if o == 1 and skip[s, q]:
-        return _get(table, p, q, r0 + forced[s], tr)
-    v = _get(table, p, q, r0, tr)
+        return table[p, r0 + forced[s], q] if tr else table[p, q, r0 + forced[s]]
+    v = table[p, r0, q] if tr else table[p, q, r0]
     for c in range(1, row_start[s + 1] - r0):
-        x = _get(table, p, q, r0 + c, tr)
+        x = table[p, r0 + c, q] if tr else table[p, q, r0 + c]
         if o == 0:
             if x > v:
                 v = x
@@ -288,23 +227,53 @@ def _episodes(
             r0 = row_start[s]
             nchoice = row_start[s + 1] - r0
             skipped = o == 1 and skip[s, q]
-            best, v, ties = _greedy(values, p, q, r0, nchoice, o, skipped, forced[s], False)
+            best = forced[s] if skipped else 0
+            v = values[p, q, r0 + best]
+            ties = 1
+            if o == 0:
+                for c in range(1, nchoice):
+                    x = values[p, q, r0 + c]
+                    if x > v:
+                        best = c
+                        v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
+            elif o == 1 and not skipped:
+                for c in range(1, nchoice):
+                    x = values[p, q, r0 + c]
+                    if x < v:
+                        best = c
+                        v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
             if nature_row >= 0:
-                _backup(values, p, nature_q, nature_row, nature_r + nature_d * v, alpha, False, False)
+                old = values[p, nature_q, nature_row]
+                values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
                 nature_row = -1
             stop_here = t >= T and (o != 2 or learn_nature)
             if pending_row >= 0 and (o != 2 or stop_here):
                 if counterfactual:
                     _backup_cf_seq(values, p, pending_row, s, cR, cD, cq, alpha, direct[pending_row],
                                    owner, row_start, skip, forced, False)
+                elif direct[pending_row]:
+                    values[p, pending_q, pending_row] = R + D * v
                 else:
-                    _backup(values, p, pending_q, pending_row, R + D * v, alpha, direct[pending_row], False)
+                    old = values[p, pending_q, pending_row]
+                    values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
                 pending_row = -1
             if stop_here:
                 break
             c = best
             if o != 2 and not skipped:
-                state, c = _explore(state, values, p, q, r0, nchoice, o, best, ties, epsilon, random_ties, False)
+                state, u = splitmix_next(state)
+                if u < epsilon:
+                    state, u = splitmix_next(state)
+                    c = int(u * nchoice)
+                elif ties > 1 and random_ties:
+                    state, u = splitmix_next(state)
+                    c = _best_with_ties(values, p, q, r0, nchoice, o == 0, u, False)
             row = r0 + c
             if o != 2:
                 pending_row = row
@@ -313,13 +282,20 @@ def _episodes(
                 D = 1.0
                 if counterfactual:
                     _cf_restart(cR, cD, cq)
-            state, e = _sample_entry(state, entry_start, cumulative, row)
+            lo = entry_start[row]
+            hi = entry_start[row + 1]
+            e = lo
+            if hi - lo > 1:
+                state, u = splitmix_next(state)
+                u = u * cumulative[hi - 1]
+                while e < hi - 1 and u >= cumulative[e]:
+                    e += 1
             seen[e] = 1
             l = letter[e]
             r_e = 0.0
             d_e = 1.0
             if l >= 0:
-                cls = _letter_class(entry_class, p, q, l, False)
+                cls = entry_class[p, q, l]
                 r_e = rewards[cls]
                 d_e = discount[cls]
                 R = R + D * r_e
@@ -333,51 +309,9 @@ def _episodes(
                 nature_r = r_e
                 nature_d = d_e
             if l >= 0:
-                q = _aut_step(aut_next, q, l, False)
+                q = aut_next[q, l]
             s = successor[e]
     return state
-
-
-@njit(cache=True, inline="always")
-def _state_values_t(vt, p, s, r0, nchoice, o, skip, forced, vs):  # pragma: no cover - compiled
-    # vs[y] = V(s, y) for every automaton state y at once, on the transposed table (a loop over
-    # the choices with a vectorisable inner loop over y)
-    Q = vs.shape[0]
-    for y in range(Q):
-        vs[y] = vt[p, r0, y]
-    if o == 0:
-        for c in range(1, nchoice):
-            for y in range(Q):
-                x = vt[p, r0 + c, y]
-                vs[y] = x if x > vs[y] else vs[y]
-    else:
-        for c in range(1, nchoice):
-            for y in range(Q):
-                x = vt[p, r0 + c, y]
-                vs[y] = x if x < vs[y] else vs[y]
-        if o == 1 and forced[s] >= 0:
-            rf = r0 + forced[s]
-            for y in range(Q):
-                if skip[s, y]:
-                    vs[y] = vt[p, rf, y]
-
-
-@njit(cache=True, inline="always")
-def _backup_cf_t(vt, p, row, s, r0, nchoice, o, cR, cD, cq, vs, alpha, direct, owner, row_start, skip,
-                 forced):  # pragma: no cover - compiled
-    # the counterfactual backup of the pending row on the transposed table, one pass over it
-    if r0 <= row < r0 + nchoice:
-        # the row is one of s's own: sequential, as the reference loop
-        _backup_cf_seq(vt, p, row, s, cR, cD, cq, alpha, direct, owner, row_start, skip, forced, True)
-        return
-    _state_values_t(vt, p, s, r0, nchoice, o, skip, forced, vs)
-    if direct:
-        for x in range(cq.shape[0]):
-            vt[p, row, x] = cR[x] + cD[x] * vs[cq[x]]
-    else:
-        for x in range(cq.shape[0]):
-            old = vt[p, row, x]
-            vt[p, row, x] = old + alpha * (cR[x] + cD[x] * vs[cq[x]] - old)
 
 
 @njit(cache=True)
@@ -414,31 +348,93 @@ def _episodes_cf(
             r0 = row_start[s]
             nchoice = row_start[s + 1] - r0
             skipped = o == 1 and skip[s, q]
-            best, v, ties = _greedy(vt, p, q, r0, nchoice, o, skipped, forced[s], True)
+            best = forced[s] if skipped else 0
+            v = vt[p, r0 + best, q]
+            ties = 1
+            if o == 0:
+                for c in range(1, nchoice):
+                    x = vt[p, r0 + c, q]
+                    if x > v:
+                        best = c
+                        v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
+            elif o == 1 and not skipped:
+                for c in range(1, nchoice):
+                    x = vt[p, r0 + c, q]
+                    if x < v:
+                        best = c
+                        v = x
+                        ties = 1
+                    elif x == v:
+                        ties += 1
             if nature_row >= 0:
-                _backup(vt, p, nature_q, nature_row, nature_r + nature_d * v, alpha, False, True)
+                old = vt[p, nature_row, nature_q]
+                vt[p, nature_row, nature_q] = old + alpha * (nature_r + nature_d * v - old)
                 nature_row = -1
             stop_here = t >= T and (o != 2 or learn_nature)
             if pending_row >= 0 and (o != 2 or stop_here):
-                _backup_cf_t(vt, p, pending_row, s, r0, nchoice, o, cR, cD, cq, vs, alpha, direct[pending_row],
-                             owner, row_start, skip, forced)
+                dr = direct[pending_row]
+                if r0 <= pending_row < r0 + nchoice:
+                    # the row is one of s's own: sequential, as the reference loop
+                    _backup_cf_seq(vt, p, pending_row, s, cR, cD, cq, alpha, dr, owner, row_start, skip, forced, True)
+                else:
+                    # V(s, y) for every automaton state y at once
+                    for y in range(Q):
+                        vs[y] = vt[p, r0, y]
+                    if o == 0:
+                        for c in range(1, nchoice):
+                            for y in range(Q):
+                                x = vt[p, r0 + c, y]
+                                vs[y] = x if x > vs[y] else vs[y]
+                    else:
+                        for c in range(1, nchoice):
+                            for y in range(Q):
+                                x = vt[p, r0 + c, y]
+                                vs[y] = x if x < vs[y] else vs[y]
+                        if o == 1 and forced[s] >= 0:
+                            rf = r0 + forced[s]
+                            for y in range(Q):
+                                if skip[s, y]:
+                                    vs[y] = vt[p, rf, y]
+                    if dr:
+                        for x in range(Q):
+                            vt[p, pending_row, x] = cR[x] + cD[x] * vs[cq[x]]
+                    else:
+                        for x in range(Q):
+                            old = vt[p, pending_row, x]
+                            vt[p, pending_row, x] = old + alpha * (cR[x] + cD[x] * vs[cq[x]] - old)
                 pending_row = -1
             if stop_here:
                 break
             c = best
             if o != 2 and not skipped:
-                state, c = _explore(state, vt, p, q, r0, nchoice, o, best, ties, epsilon, random_ties, True)
+                state, u = splitmix_next(state)
+                if u < epsilon:
+                    state, u = splitmix_next(state)
+                    c = int(u * nchoice)
+                elif ties > 1 and random_ties:
+                    state, u = splitmix_next(state)
+                    c = _best_with_ties(vt, p, q, r0, nchoice, o == 0, u, True)
             row = r0 + c
             if o != 2:
                 pending_row = row
                 _cf_restart(cR, cD, cq)
-            state, e = _sample_entry(state, entry_start, cumulative, row)
+            lo = entry_start[row]
+            hi = entry_start[row + 1]
+            e = lo
+            if hi - lo > 1:
+                state, u = splitmix_next(state)
+                u = u * cumulative[hi - 1]
+                while e < hi - 1 and u >= cumulative[e]:
+                    e += 1
             seen[e] = 1
             l = letter[e]
             r_e = 0.0
             d_e = 1.0
             if l >= 0:
-                cls = _letter_class(class_t, p, q, l, True)
+                cls = class_t[p, l, q]
                 r_e = rewards[cls]
                 d_e = discount[cls]
                 t += 1
@@ -450,7 +446,7 @@ def _episodes_cf(
                 nature_r = r_e
                 nature_d = d_e
             if l >= 0:
-                q = _aut_step(next_t, q, l, True)
+                q = next_t[l, q]
             s = successor[e]
     return state
 
