@@ -67,13 +67,61 @@ def splitmix_stream(state: np.uint64, n: int) -> NDArray[np.float64]:
     return out
 
 
+# -- blocks of an episode, shared by both kernels -----------------------------------------------
+# Inlined into the kernels (inline="always"). The helpers that read or write the table take
+# ``tr``: False for values[p, q, r] (_episodes), True for the transposed vt[p, r, q]
+# (_episodes_cf); every call passes a constant, so the compiler folds the branch away. Their
+# draws and arithmetic are those of learning.minimax_q, in its order. The blocks run at every
+# step (the greedy choice, the plain backups, exploration, sampling an entry, the vectorised
+# V(s, y)) stay written out in the kernels: as inlined helpers with array arguments they cost
+# 5-20 % of the throughput (benchmarks/learner.py), which issue 11 item 5 rules out.
+
+
 @njit(cache=True, inline="always")
-def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover - compiled
+def _backup(table, p, q, r, target, alpha, direct, tr):  # pragma: no cover - compiled
+    # Q(p, q, r) <- target for a direct move, else Q + alpha * (target - Q)
+    if direct:
+        new = target
+    else:
+        old = table[p, r, q] if tr else table[p, q, r]
+        new = old + alpha * (target - old)
+    if tr:
+        table[p, r, q] = new
+    else:
+        table[p, q, r] = new
+
+
+@njit(cache=True, inline="always")
+def _schedule(alphas, epsilons, discs, i, rewards, discount):  # pragma: no cover - compiled
+    # alpha and epsilon of the episode's schedule row i; fills the rewards and discounts per class
+    rewards[1] = 1.0 - discs[i, 1]
+    discount[0] = discs[i, 0]
+    discount[1] = discs[i, 1]
+    discount[2] = discs[i, 2]
+    return alphas[i], epsilons[i]
+
+
+@njit(cache=True, inline="always")
+def _reset(state, starts, P, Q):  # pragma: no cover - compiled
+    # the start of an episode: a game start state s, an automaton state q, a pair p (if several)
+    state, u = splitmix_next(state)
+    s = starts[int(u * starts.shape[0])]
+    state, u = splitmix_next(state)
+    q = int(u * Q)
+    p = 0
+    if P > 1:
+        state, u = splitmix_next(state)
+        p = int(u * P)
+    return state, s, q, p
+
+
+@njit(cache=True, inline="always")
+def _best_with_ties(table, p, q, r0, nchoice, maximise, u, tr):  # pragma: no cover - compiled
     # learning.minimax_q.best_choice_with_ties
-    v = values[p, q, r0]
+    v = table[p, r0, q] if tr else table[p, q, r0]
     ties = 1
     for c in range(1, nchoice):
-        x = values[p, q, r0 + c]
+        x = table[p, r0 + c, q] if tr else table[p, q, r0 + c]
         if (x > v) if maximise else (x < v):
             v = x
             ties = 1
@@ -81,7 +129,7 @@ def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover
             ties += 1
     j = int(u * ties)
     for c in range(nchoice):
-        if values[p, q, r0 + c] == v:
+        if (table[p, r0 + c, q] if tr else table[p, q, r0 + c]) == v:
             if j == 0:
                 return c
             j -= 1
@@ -89,21 +137,62 @@ def _best_with_ties(values, p, q, r0, nchoice, maximise, u):  # pragma: no cover
 
 
 @njit(cache=True, inline="always")
-def _state_value(values, p, q, s, owner, row_start, skip, forced):  # pragma: no cover - compiled
+def _letter_class(classes, p, q, l, tr):  # pragma: no cover - compiled
+    # the reward class of letter l from (p, q): entry_class[p, q, l], or class_t[p, l, q] with tr
+    return classes[p, l, q] if tr else classes[p, q, l]
+
+
+@njit(cache=True, inline="always")
+def _aut_step(nexts, q, l, tr):  # pragma: no cover - compiled
+    # the automaton's successor of q on letter l: aut_next[q, l], or next_t[l, q] with tr
+    return nexts[l, q] if tr else nexts[q, l]
+
+
+@njit(cache=True, inline="always")
+def _cf_restart(cR, cD, cq):  # pragma: no cover - compiled
+    # a new pending row: the replay from every automaton state x starts at x, reward 0, discount 1
+    for x in range(cq.shape[0]):
+        cR[x] = 0.0
+        cD[x] = 1.0
+        cq[x] = x
+
+
+@njit(cache=True, inline="always")
+def _cf_letter(cR, cD, cq, classes, nexts, p, l, rewards, discount, tr):  # pragma: no cover - compiled
+    # letter l in the replay from every automaton state x: its reward and discount, its step
+    for x in range(cq.shape[0]):
+        y = cq[x]
+        cx = _letter_class(classes, p, y, l, tr)
+        cR[x] = cR[x] + cD[x] * rewards[cx]
+        cD[x] = cD[x] * discount[cx]
+        cq[x] = _aut_step(nexts, y, l, tr)
+
+
+@njit(cache=True, inline="always")
+def _state_value(table, p, q, s, owner, row_start, skip, forced, tr):  # pragma: no cover - compiled
     # V(s, q) as in learning.minimax_q (the forced choice where the attacker's turn is skipped)
     r0 = row_start[s]
     o = owner[s]
     if o == 1 and skip[s, q]:
-        return values[p, q, r0 + forced[s]]
-    v = values[p, q, r0]
+        return table[p, r0 + forced[s], q] if tr else table[p, q, r0 + forced[s]]
+    v = table[p, r0, q] if tr else table[p, q, r0]
     for c in range(1, row_start[s + 1] - r0):
-        x = values[p, q, r0 + c]
+        x = table[p, r0 + c, q] if tr else table[p, q, r0 + c]
         if o == 0:
             if x > v:
                 v = x
         elif x < v:
             v = x
     return v
+
+
+@njit(cache=True, inline="always")
+def _backup_cf_seq(table, p, row, s, cR, cD, cq, alpha, direct, owner, row_start, skip, forced, tr):  # pragma: no cover
+    # the counterfactual backup of the pending row from every automaton state x, one x after
+    # the other as in the reference loop: Q(p, x, row) towards cR[x] + cD[x] * V(s, cq[x])
+    for x in range(cq.shape[0]):
+        vx = _state_value(table, p, cq[x], s, owner, row_start, skip, forced, tr)
+        _backup(table, p, x, row, cR[x] + cD[x] * vx, alpha, direct, tr)
 
 
 @njit(cache=True)
@@ -116,35 +205,19 @@ def _episodes(
     # of episode k are alphas/epsilons/discs[k - first_k] (MinimaxQConfig.schedule)
     P = values.shape[0]
     Q = values.shape[1]
-    nstarts = starts.shape[0]
     rewards = np.zeros(3)
     discount = np.zeros(3)
     cR = np.zeros(Q)  # counterfactual reward, discount and automaton state per start x
     cD = np.ones(Q)
     cq = np.zeros(Q, dtype=np.int64)
     for k in range(k0, k1, stride):
-        # -- schedules (MinimaxQConfig.schedule) --
-        i = k - first_k
-        alpha = alphas[i]
-        epsilon = epsilons[i]
-        rewards[1] = 1.0 - discs[i, 1]
-        discount[0] = discs[i, 0]
-        discount[1] = discs[i, 1]
-        discount[2] = discs[i, 2]
-        # -- reset --
-        state, u = splitmix_next(state)
-        s = starts[int(u * nstarts)]
-        state, u = splitmix_next(state)
-        q = int(u * Q)
-        p = 0
-        if P > 1:
-            state, u = splitmix_next(state)
-            p = int(u * P)
-        pending_row = -1
+        alpha, epsilon = _schedule(alphas, epsilons, discs, k - first_k, rewards, discount)
+        state, s, q, p = _reset(state, starts, P, Q)
+        pending_row = -1  # the player's choice awaiting its backup, from automaton state pending_q
         pending_q = -1
-        R = 0.0
+        R = 0.0  # the reward and discount collected since that choice
         D = 1.0
-        nature_row = -1
+        nature_row = -1  # nature's choice awaiting its backup (learn_nature)
         nature_q = -1
         nature_r = 0.0
         nature_d = 1.0
@@ -180,21 +253,15 @@ def _episodes(
                 values[p, nature_q, nature_row] = old + alpha * (nature_r + nature_d * v - old)
                 nature_row = -1
             stop_here = t >= T and (o != 2 or learn_nature)
-            if pending_row >= 0 and (o != 2 or stop_here) and not counterfactual:
-                if direct[pending_row]:
+            if pending_row >= 0 and (o != 2 or stop_here):
+                if counterfactual:
+                    _backup_cf_seq(values, p, pending_row, s, cR, cD, cq, alpha, direct[pending_row],
+                                   owner, row_start, skip, forced, False)
+                elif direct[pending_row]:
                     values[p, pending_q, pending_row] = R + D * v
                 else:
                     old = values[p, pending_q, pending_row]
                     values[p, pending_q, pending_row] = old + alpha * (R + D * v - old)
-                pending_row = -1
-            if pending_row >= 0 and (o != 2 or stop_here):
-                for x in range(Q):
-                    vx = _state_value(values, p, cq[x], s, owner, row_start, skip, forced)
-                    if direct[pending_row]:
-                        values[p, x, pending_row] = cR[x] + cD[x] * vx
-                    else:
-                        old = values[p, x, pending_row]
-                        values[p, x, pending_row] = old + alpha * (cR[x] + cD[x] * vx - old)
                 pending_row = -1
             if stop_here:
                 break
@@ -206,7 +273,7 @@ def _episodes(
                     c = int(u * nchoice)
                 elif ties > 1 and random_ties:
                     state, u = splitmix_next(state)
-                    c = _best_with_ties(values, p, q, r0, nchoice, o == 0, u)
+                    c = _best_with_ties(values, p, q, r0, nchoice, o == 0, u, False)
             row = r0 + c
             if o != 2:
                 pending_row = row
@@ -214,10 +281,7 @@ def _episodes(
                 R = 0.0
                 D = 1.0
                 if counterfactual:
-                    for x in range(Q):
-                        cR[x] = 0.0
-                        cD[x] = 1.0
-                        cq[x] = x
+                    _cf_restart(cR, cD, cq)
             lo = entry_start[row]
             hi = entry_start[row + 1]
             e = lo
@@ -238,11 +302,7 @@ def _episodes(
                 D = D * d_e
                 t += 1
                 if counterfactual and pending_row >= 0:
-                    for x in range(Q):
-                        cx = entry_class[p, cq[x], l]
-                        cR[x] = cR[x] + cD[x] * rewards[cx]
-                        cD[x] = cD[x] * discount[cx]
-                        cq[x] = aut_next[cq[x], l]
+                    _cf_letter(cR, cD, cq, entry_class, aut_next, p, l, rewards, discount, False)
             if o == 2 and learn_nature:
                 nature_row = row
                 nature_q = q
@@ -252,24 +312,6 @@ def _episodes(
                 q = aut_next[q, l]
             s = successor[e]
     return state
-
-
-@njit(cache=True, inline="always")
-def _state_value_t(vt, p, q, s, owner, row_start, skip, forced):  # pragma: no cover - compiled
-    # _state_value on the transposed table vt[p, r, q]
-    r0 = row_start[s]
-    o = owner[s]
-    if o == 1 and skip[s, q]:
-        return vt[p, r0 + forced[s], q]
-    v = vt[p, r0, q]
-    for c in range(1, row_start[s + 1] - r0):
-        x = vt[p, r0 + c, q]
-        if o == 0:
-            if x > v:
-                v = x
-        elif x < v:
-            v = x
-    return v
 
 
 @njit(cache=True)
@@ -286,7 +328,6 @@ def _episodes_cf(
     # current state -- it falls back to the sequential replay), hence the same table.
     P = vt.shape[0]
     Q = vt.shape[2]
-    nstarts = starts.shape[0]
     rewards = np.zeros(3)
     discount = np.zeros(3)
     cR = np.zeros(Q)
@@ -294,21 +335,8 @@ def _episodes_cf(
     cq = np.zeros(Q, dtype=np.int64)
     vs = np.zeros(Q)
     for k in range(k0, k1, stride):
-        i = k - first_k
-        alpha = alphas[i]
-        epsilon = epsilons[i]
-        rewards[1] = 1.0 - discs[i, 1]
-        discount[0] = discs[i, 0]
-        discount[1] = discs[i, 1]
-        discount[2] = discs[i, 2]
-        state, u = splitmix_next(state)
-        s = starts[int(u * nstarts)]
-        state, u = splitmix_next(state)
-        q = int(u * Q)
-        p = 0
-        if P > 1:
-            state, u = splitmix_next(state)
-            p = int(u * P)
+        alpha, epsilon = _schedule(alphas, epsilons, discs, k - first_k, rewards, discount)
+        state, s, q, p = _reset(state, starts, P, Q)
         pending_row = -1
         nature_row = -1
         nature_q = -1
@@ -350,13 +378,7 @@ def _episodes_cf(
                 dr = direct[pending_row]
                 if r0 <= pending_row < r0 + nchoice:
                     # the row is one of s's own: sequential, as the reference loop
-                    for x in range(Q):
-                        vx = _state_value_t(vt, p, cq[x], s, owner, row_start, skip, forced)
-                        if dr:
-                            vt[p, pending_row, x] = cR[x] + cD[x] * vx
-                        else:
-                            old = vt[p, pending_row, x]
-                            vt[p, pending_row, x] = old + alpha * (cR[x] + cD[x] * vx - old)
+                    _backup_cf_seq(vt, p, pending_row, s, cR, cD, cq, alpha, dr, owner, row_start, skip, forced, True)
                 else:
                     # V(s, y) for every automaton state y at once
                     for y in range(Q):
@@ -394,31 +416,11 @@ def _episodes_cf(
                     c = int(u * nchoice)
                 elif ties > 1 and random_ties:
                     state, u = splitmix_next(state)
-                    # _best_with_ties on the transposed table
-                    bv = vt[p, r0, q]
-                    nt = 1
-                    for cc in range(1, nchoice):
-                        x = vt[p, r0 + cc, q]
-                        if (x > bv) if o == 0 else (x < bv):
-                            bv = x
-                            nt = 1
-                        elif x == bv:
-                            nt += 1
-                    j = int(u * nt)
-                    c = 0
-                    for cc in range(nchoice):
-                        if vt[p, r0 + cc, q] == bv:
-                            if j == 0:
-                                c = cc
-                                break
-                            j -= 1
+                    c = _best_with_ties(vt, p, q, r0, nchoice, o == 0, u, True)
             row = r0 + c
             if o != 2:
                 pending_row = row
-                for x in range(Q):
-                    cR[x] = 0.0
-                    cD[x] = 1.0
-                    cq[x] = x
+                _cf_restart(cR, cD, cq)
             lo = entry_start[row]
             hi = entry_start[row + 1]
             e = lo
@@ -437,12 +439,7 @@ def _episodes_cf(
                 d_e = discount[cls]
                 t += 1
                 if pending_row >= 0:
-                    for x in range(Q):
-                        y = cq[x]
-                        cx = class_t[p, l, y]
-                        cR[x] = cR[x] + cD[x] * rewards[cx]
-                        cD[x] = cD[x] * discount[cx]
-                        cq[x] = next_t[l, y]
+                    _cf_letter(cR, cD, cq, class_t, next_t, p, l, rewards, discount, True)
             if o == 2 and learn_nature:
                 nature_row = row
                 nature_q = q
