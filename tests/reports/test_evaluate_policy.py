@@ -5,26 +5,13 @@ import json
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
-import numpy as np
 import pytest
 
 from secplan.reports.cli import build_parser
 
-SPEC = """\
-name = "small"
-[grid]
-shape = [3, 3]
-slip = 0.2
-initial = [2, 0]
-absorbing = [[1, 1]]
-[labels]
-g = [[0, 2]]
-h = [[1, 1]]
-[formulas]
-task = "F g"
-ids = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"
-"""
+SPEC = (Path(__file__).resolve().parents[1] / "models" / "data" / "small_3x3.toml").read_text()
 
 
 def _cli(*args, cwd=None):

@@ -2,6 +2,8 @@
 on random tiny products, against Storm on the induced MDP of a case study, and Dirac
 distributions against the pure evaluation."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -97,20 +99,7 @@ def test_distribution_validation_names_the_state():
         validate_distribution(P, pi)
 
 
-SPEC = """\
-name = "small"
-[grid]
-shape = [3, 3]
-slip = 0.2
-initial = [2, 0]
-absorbing = [[1, 1]]
-[labels]
-g = [[0, 2]]
-h = [[1, 1]]
-[formulas]
-task = "F g"
-ids = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"
-"""
+SPEC = (Path(__file__).resolve().parents[1] / "models" / "data" / "small_3x3.toml").read_text()
 
 
 @requires_stormpy
