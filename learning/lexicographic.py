@@ -22,6 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
+from secplan.models.sparse import best_per_state
 from secplan.verify.problem.product import Product
 
 __all__ = ["lexicographic_controller"]
@@ -64,11 +65,8 @@ def lexicographic_controller(
             raise ValueError(f"{name} of shape {np.asarray(t).shape} does not fit this product")
     qv = np.asarray(values)[pair][aut[cs], product.base_row]
     tb = np.asarray(tiebreak)[pair][aut[cs], product.base_row]
-    best = np.maximum.reduceat(qv, rs[:-1])
+    best, _ = best_per_state(qv, rs)
     near = qv >= best[cs] - tau
-    key = np.where(near, tb, -np.inf)
-    top = np.maximum.reduceat(key, rs[:-1])
-    local = np.arange(rs[-1], dtype=np.int64) - rs[cs]
-    cand = np.where(near & (key == top[cs]), local, np.iinfo(np.int64).max)
-    first = np.minimum.reduceat(cand, rs[:-1])
+    # among the near-best choices, the tie-breaker's best, first on ties
+    _, first = best_per_state(np.where(near, tb, -np.inf), rs)
     return np.where(owner == Owner.CONTROLLER, first, -1).astype(np.int64)
