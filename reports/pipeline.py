@@ -338,7 +338,7 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve), np.array(mean_cert), np.array(mean_est))
     kept = runs_dir is not None
     presets = (
-        PresetResult("paper", cfg.resolved(), "greedy", np.array([p.lower[P.index.encode(g0, P.dra.initial)] for p in pairs]),
+        PresetResult("paper", cfg.resolved(), "greedy", np.array([p.lower[initial_state(problem)] for p in pairs]),
                      marks, curve.certified, tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
         PresetResult("certified", ccfg.resolved(), ccfg.extract,
                      np.array([float(r.certified[ccfg.extract][g0]) for r in cresults]),

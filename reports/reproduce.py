@@ -31,8 +31,8 @@ from typing import Any
 
 import numpy as np
 
-from secplan.models.io import package_versions
 from secplan.learning.sweep import ModelRef
+from secplan.models.io import package_versions
 from secplan.reports import claims as C
 from secplan.reports.cases import PanelMode, judge_claims, panel_modes
 from secplan.reports.figures import draw_figures, draw_presets_figure
@@ -123,8 +123,9 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
             "Learning presets side by side",
             (f"Each preset learned {outcome.presets[0].certified.size} seeds; every number is the exact worst-case "
              f"value (L of the extracted controller against every attacker) at the initial state, next to the game "
-             f"value {float(outcome.exact.lower[i0]):.6f} ({word}). paper: the paper's recipe (greedy "
-             "extraction); certified: counterfactual updates, geometric discount annealing, a falling learning rate, "
+             f"value {float(outcome.exact.lower[i0]):.6f} ({word}). paper: the paper's recipe "
+             "(its discounts, greedy extraction; below the paper's budget alpha and epsilon reach their floor halfway "
+             "through the run, so it is the paper preset with rescaled decays); certified: counterfactual updates, geometric discount annealing, a falling learning rate, "
              "an averaged table and the loop-safe progress extraction (the default of secplan learn).",),
             (presets_table(outcome),), (draw_presets_figure(outcome, out / "figures"),)))
     head = headline(outcome)
@@ -191,8 +192,8 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
                            max_states=max_states)
     t_load = time.perf_counter() - t0
     say(f"product: {problem.product.num_states} states; solving it exactly")
-    is_file = Path(str(model)).suffix in (".toml", ".prism", ".smg", ".nm")
-    ref = ModelRef(str(Path(model).resolve()) if is_file else str(model), ids=ids, formula=formula,
+    # a worker of the Dask executor loads the model again: a file by its absolute path
+    ref = ModelRef(str(Path(model).resolve()) if Path(model).exists() else str(model), ids=ids, formula=formula,
                    controller=controller, label=str(model), backend=backend)
     outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs",
                       seconds={"model, translation and product": t_load}, backend=backend, model_ref=ref)

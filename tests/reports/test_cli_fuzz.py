@@ -26,17 +26,7 @@ from hypothesis import strategies as st
 
 from secplan.reports.cli import main
 
-TINY = """name = "tiny"
-[grid]
-shape = [3, 4]
-slip = 0.2
-initial = [2, 0]
-[labels]
-g = [[0, 3]]
-x = [[1, 1]]
-[formulas]
-task = "GF g & G !x"
-"""
+TINY = (Path(__file__).resolve().parents[1] / "models" / "data" / "tiny_3x4.toml").read_text()
 
 HUGE = [str(2**63), str(10**40), "-" + str(10**30), "99999999999999999999999999999999999999"]
 INT_BAD = ["-1", "-7", "abc", "", "1.5", "0x10", "1e3", *HUGE]

@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -174,17 +175,7 @@ def test_unknown_model_is_bad_input(tmp_path):
     assert r.returncode == 2 and "error" in r.stderr
 
 
-TINY = """name = "tiny"
-[grid]
-shape = [3, 4]
-slip = 0.2
-initial = [2, 0]
-[labels]
-g = [[0, 3]]
-x = [[1, 1]]
-[formulas]
-task = "GF g & G !x"
-"""
+TINY = (Path(__file__).resolve().parents[1] / "models" / "data" / "tiny_3x4.toml").read_text()
 
 
 def test_toml_grid_without_ids_gets_grid_figures_and_value_zero(tmp_path):
