@@ -42,6 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from secplan.models.game import Owner
 from secplan.models.sparse import restrict
 from secplan.verify.mdp import max_reachability, rabin_targets, reachable_from, streett_targets
+from secplan.verify.mdp.topological import LevelModel, level_model, scc_levels
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategies import allowed_choices, validate_strategy
 from secplan.verify.status import Result, Status
@@ -128,15 +129,26 @@ def _opponent(product: Product, rows_local: NDArray[np.int64], player: Owner) ->
     return out
 
 
+@dataclass(frozen=True)
+class _Solved:
+    """What the evaluations read from a reachability solve, summed over levels."""
+
+    status: Status
+    iterations: int
+    memoryless_optimal: bool
+
+
 def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, method: str,
            initial: NDArray[np.int64] | None = None):
     """Target ECs + max reachability on the part of the product that ``allowed`` reaches from
     ``states`` (everything when ``states`` is None); returns full-size values (NaN outside),
-    local rows, the reachability result and the region. ``initial`` warm-starts the policy
-    iteration (whole product only)."""
+    local rows and a :class:`_Solved`. ``initial`` warm-starts the policy iteration (whole
+    product only). The whole product is solved level by level (:mod:`verify.mdp.topological`)."""
     N = product.num_states
     if initial is not None and states is not None:
         raise ValueError("a warm start needs the whole product (states=None)")
+    if states is None and initial is None and not isinstance(product, LevelModel):
+        return _solve_levels(product, allowed, streett, method)
     if states is None:
         model, marks, keep, rows_of = product, product.marks, None, None
         sub_allowed = allowed
@@ -155,8 +167,9 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         region = rabin_targets(model, marks, product.num_pairs, sub_allowed)
     reach = max_reachability(model, region.states, sub_allowed, method=method, initial=initial)
     local = np.where(region.states, region.strategy, reach.strategy)
+    solved = _Solved(reach.status, reach.iterations, region.memoryless_optimal)
     if keep is None:
-        return reach.values.copy(), local, reach, region
+        return reach.values.copy(), local, solved
     values = np.full(N, np.nan)
     values[keep] = reach.values
     g = np.full(N, -1, dtype=np.int64)
@@ -164,7 +177,30 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
     ok = local >= 0
     grow = rows_of[model.row_start[:-1][ok] + local[ok]]
     g[ks[ok]] = grow - product.row_start[ks[ok]]
-    return values, g, reach, region
+    return values, g, solved
+
+
+def _solve_levels(product: Product, allowed: NDArray[np.bool_], streett: bool, method: str):
+    """:func:`_solve` on the whole product, one SCC level at a time: every level's exits read
+    the probability of phi_win (the objective of the sinks' marks) already found below."""
+    N = product.num_states
+    phi = np.zeros(N)
+    local = np.full(N, -1, dtype=np.int64)
+    levels = scc_levels(product)
+    status, iterations, memoryless = Status.OPTIMAL, 0, True
+    for lvl in range(levels.count):
+        sub = level_model(product, levels, lvl, phi, product.owner, product.marks, product.num_pairs, Owner.NATURE)
+        sub_allowed = np.concatenate([allowed[sub.rows], [True, True]])
+        p, rows, solved = _solve(sub, sub_allowed, None, streett, method)
+        n = sub.size
+        phi[sub.states] = 1.0 - p[:n] if streett else p[:n]
+        local[sub.states] = rows[:n]
+        if status is Status.OPTIMAL and solved.status is not Status.OPTIMAL:
+            status = solved.status
+        iterations += solved.iterations
+        memoryless &= solved.memoryless_optimal
+    values = 1.0 - phi if streett else phi
+    return values, local, _Solved(status, iterations, memoryless)
 
 
 def evaluate_controller(
@@ -207,7 +243,7 @@ def evaluate_controller(
             raise ValueError("warm must be an evaluation of a controller strategy on the same product")
         initial = warm.strategy
     # the attacker maximises the complement (Streett) of the Rabin condition
-    p, rows, reach, region = _solve(product, allowed, states, True, method, initial)
+    p, rows, reach = _solve(product, allowed, states, True, method, initial)
     values = 1.0 - p
     values.setflags(write=False)
     return Evaluation(
@@ -215,7 +251,7 @@ def evaluate_controller(
         values=values,
         strategy=_opponent(product, rows, Owner.ATTACKER),
         fixed="controller",
-        strategy_optimal=region.memoryless_optimal,
+        strategy_optimal=reach.memoryless_optimal,
         seconds=time.perf_counter() - t0,
         iterations=reach.iterations,
     )
@@ -234,7 +270,7 @@ def evaluate_attacker(
     """
     t0 = time.perf_counter()
     allowed = allowed_choices(product, attacker, Owner.ATTACKER)
-    values, rows, reach, region = _solve(product, allowed, states, False, method)
+    values, rows, reach = _solve(product, allowed, states, False, method)
     values.setflags(write=False)
     return Evaluation(
         status=reach.status,

@@ -204,7 +204,7 @@ def test_a_suboptimal_attacker_start_is_improved_by_the_dual_iteration():
     msgs = []
     bad = np.array([-1, 0, -1, -1, -1])
     sol = solve_game(P, attacker=bad, progress=msgs.append)
-    assert any(m.startswith("certificate gap 0.5") for m in msgs)
+    assert any("certificate gap 0.5" in m for m in msgs)
     assert sol.status == "certified"
     assert np.allclose(sol.values, [0.5, 0.5, 0.5, 1.0, 0.0])
     assert sol.attacker.tolist() == [-1, 1, -1, -1, -1] and sol.controller.tolist() == [0, -1, -1, -1, -1]

@@ -52,7 +52,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
 from secplan.models.sparse import best_per_state, row_matrix, row_values
-from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, certify, evaluate_attacker, evaluate_controller
+from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, evaluate_attacker, evaluate_controller
+from secplan.verify.mdp.topological import LevelModel, level_model, scc_levels
 from secplan.verify.problem.strategies import validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution, rabin_priorities, solve_qualitative
 from secplan.verify.solvers.results import CertifiedSolution
@@ -82,11 +83,14 @@ class GameSolution(CertifiedSolution):
     parity : tuple or None
         For several Rabin pairs: (parity automaton, parity product, its solution); see
         :func:`verify.solvers.parity.solve_rabin_game`.
+    levels : int
+        SCC levels the product was solved by (:mod:`verify.mdp.topological`).
     """
 
     escapes: int
     qualitative: QualitativeSolution
     parity: Any = None
+    levels: int = 1
 
 
 def improve_once(
@@ -194,49 +198,201 @@ def solve_chain_game(
 ) -> GameSolution:
     """:func:`secplan.verify.solvers.game.solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
     output of :func:`verify.solvers.parity.to_parity`): a parity game on the entries, where pure
-    memoryless strategies are optimal for both players."""
+    memoryless strategies are optimal for both players.
+
+    The product is solved level by level in the topological order of its SCCs
+    (:mod:`verify.mdp.topological`): bottom levels first, each level with its exits' values
+    (L for the controller's side, U for the attacker's) already known. A level with no internal
+    entry is one Bellman backup; every other level is solved by strategy improvement and
+    certified on its own. L and U assembled from the levels are exactly the evaluations of the
+    assembled strategies on the whole product (an MDP's value decomposes along its SCC DAG).
+    """
     t0 = time.perf_counter()
-    priority = rabin_priorities(product.marks, product.num_pairs)
-    qual = solve_qualitative(product, priority)
-    if controller is None:
-        sigma = reach_warm_start(product, qual)
-    else:
-        sigma = validate_strategy(product, controller, Owner.CONTROLLER)
+    N = product.num_states
+    sigma_in = None if controller is None else validate_strategy(product, controller, Owner.CONTROLLER)
+    tau_in = None if attacker is None else validate_strategy(product, attacker, Owner.ATTACKER)
     say = progress or (lambda msg: None)
-    status, sigma, ev, it_c, esc_c = _improve(product, Owner.CONTROLLER, sigma, priority, tol, max_iterations, method,
+    levels = scc_levels(product)
+    acc = _Assembly(N)
+    for lvl in range(levels.count):
+        sub = level_model(product, levels, lvl, acc.lower, product.owner, product.marks, product.num_pairs,
+                          Owner.NATURE)
+        tag = f"level {lvl + 1}/{levels.count} ({sub.size} states)"
+        if sub.trivial:
+            part = _backup_level(sub, acc, sigma_in, tau_in, tol)
+        else:
+            part = _solve_level(sub, acc, sigma_in, tau_in, tol, max_iterations, method,
+                                lambda m, tag=tag: say(f"{tag}: {m}"))
+        acc.add(sub, part)
+    certified = np.abs(acc.upper - acc.lower) <= tol
+    status = acc.status
+    if status is Status.OPTIMAL:
+        status = Status.CERTIFIED if bool(certified.all()) else Status.GAP
+    gap = np.abs(acc.upper - acc.lower)
+    arrays = (acc.lower, acc.upper, certified, acc.sigma, acc.tau)
+    for a in arrays:
+        a.setflags(write=False)
+    qual = QualitativeSolution(status=Status.SOLVED, controller_region=acc.c_region, attacker_region=acc.a_region,
+                               controller=acc.c_strategy, attacker=acc.a_strategy, seconds=acc.qual_seconds)
+    return GameSolution(
+        status=status,
+        values=acc.lower,
+        controller=acc.sigma,
+        attacker=acc.tau,
+        lower=acc.lower,
+        upper=acc.upper,
+        certified=certified,
+        max_gap=float(gap.max()) if N else 0.0,
+        iterations=acc.iterations,
+        escapes=acc.escapes,
+        qualitative=qual,
+        seconds=time.perf_counter() - t0,
+        levels=levels.count,
+    )
+
+
+@dataclass
+class _Part:
+    """The solution of one level (local arrays over its states, sinks excluded)."""
+
+    status: Status
+    lower: NDArray[np.float64]
+    upper: NDArray[np.float64]
+    sigma: NDArray[np.int64]
+    tau: NDArray[np.int64]
+    c_region: NDArray[np.bool_]
+    a_region: NDArray[np.bool_]
+    c_strategy: NDArray[np.int64]
+    a_strategy: NDArray[np.int64]
+    iterations: int = 0
+    escapes: int = 0
+    qual_seconds: float = 0.0
+
+
+class _Assembly:
+    """The whole product's arrays, filled level by level."""
+
+    def __init__(self, n: int) -> None:
+        self.lower = np.zeros(n)
+        self.upper = np.zeros(n)
+        self.sigma = np.full(n, -1, dtype=np.int64)
+        self.tau = np.full(n, -1, dtype=np.int64)
+        self.c_region = np.zeros(n, dtype=bool)
+        self.a_region = np.zeros(n, dtype=bool)
+        self.c_strategy = np.full(n, -1, dtype=np.int64)
+        self.a_strategy = np.full(n, -1, dtype=np.int64)
+        self.status = Status.OPTIMAL
+        self.iterations = self.escapes = 0
+        self.qual_seconds = 0.0
+
+    def add(self, sub: LevelModel, part: _Part) -> None:
+        s = sub.states
+        for name in ("lower", "upper", "sigma", "tau", "c_region", "a_region", "c_strategy", "a_strategy"):
+            getattr(self, name)[s] = getattr(part, name)
+        if self.status is Status.OPTIMAL and part.status is not Status.OPTIMAL:
+            self.status = part.status
+        self.iterations += part.iterations
+        self.escapes += part.escapes
+        self.qual_seconds += part.qual_seconds
+
+
+def _level_start(sub: LevelModel, strategy: NDArray[np.int64] | None) -> NDArray[np.int64] | None:
+    if strategy is None:
+        return None
+    return np.concatenate([strategy[sub.states], [-1, -1]]).astype(np.int64)
+
+
+def _backup_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float) -> _Part:
+    """A level without internal entries: one Bellman backup of the exits' values (L and U),
+    the controller keeping its warm start where that is within ``tol`` of the best."""
+    n = sub.size
+    rs = sub.row_start[:n + 1]
+    R = int(rs[-1])
+    own = sub.owner[:n]
+    ctrl, att = own == Owner.CONTROLLER, own == Owner.ATTACKER
+    qL = sub.exit_values(acc.lower)[0][:R]  # the LOSE mass adds nothing
+    qU = sub.exit_values(acc.upper)[0][:R]
+    local = np.arange(R, dtype=np.int64) - np.repeat(rs[:-1], np.diff(rs))
+
+    def keep(start, q, best, maximise):
+        if start is None:
+            return None
+        st = start[sub.states]
+        ok = st >= 0
+        v = np.where(ok, q[rs[:-1] + np.maximum(st, 0)], np.nan)
+        good = ok & ((v >= best - tol) if maximise else (v <= best + tol))
+        return st, good
+
+    bestL_hi, firstL_hi = best_per_state(qL, rs, maximise=True)
+    bestL_lo, firstL_lo = best_per_state(qL, rs, maximise=False)
+    sigma = firstL_hi
+    k = keep(sigma_in, qL, bestL_hi, True)
+    if k is not None:
+        sigma = np.where(k[1], k[0], sigma)
+    tau = firstL_lo
+    bestU_lo, firstU_lo = best_per_state(qU, rs, maximise=False)
+    k = keep(tau_in, qU, bestU_lo, False)
+    if k is not None:
+        tau = np.where(k[1], k[0], firstU_lo)
+    sigma = np.where(ctrl, sigma, -1)
+    tau = np.where(att, tau, -1)
+    lower = np.where(ctrl, qL[rs[:-1] + np.maximum(sigma, 0)], bestL_lo)
+    lower = np.where(own == Owner.NATURE, qL[rs[:-1]], lower)
+    bestU_hi, _ = best_per_state(qU, rs, maximise=True)
+    upper = np.where(att, qU[rs[:-1] + np.maximum(tau, 0)], bestU_hi)
+    upper = np.where(own == Owner.NATURE, qU[rs[:-1]], upper)
+    # almost-sure regions: the rows whose positive exits all stay in a player's region
+    ex_pos = sub._exit_prob > 0
+    row_all = []
+    for region in (acc.c_region, acc.a_region):
+        bad = np.bincount(sub._exit_row[ex_pos & ~region[sub._exit_succ]], minlength=R) > 0
+        row_all.append(~bad)
+    regions, strategies = [], []
+    for player, rows_in in ((Owner.CONTROLLER, row_all[0]), (Owner.ATTACKER, row_all[1])):
+        mine = own == player
+        some = np.logical_or.reduceat(rows_in, rs[:-1]) if R else np.zeros(n, bool)
+        every = np.logical_and.reduceat(rows_in, rs[:-1]) if R else np.zeros(n, bool)
+        regions.append(np.where(mine, some, every))
+        first = np.full(n, -1, dtype=np.int64)
+        idx = np.flatnonzero(rows_in)[::-1]
+        first[np.repeat(np.arange(n), np.diff(rs))[idx]] = local[idx]
+        strategies.append(np.where(mine & regions[-1], first, -1))
+    return _Part(Status.OPTIMAL, lower, upper, sigma.astype(np.int64), tau.astype(np.int64), regions[0], regions[1],
+                 strategies[0], strategies[1])
+
+
+def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, max_iterations: int, method: str,
+                 say: Callable[[str], None]) -> _Part:
+    """Strategy improvement and the certificate on one level (exits valued by L for the
+    controller's iteration, by U for the attacker's evaluation)."""
+    n = sub.size
+    priority = rabin_priorities(sub.marks, sub.num_pairs)
+    tq = time.perf_counter()
+    qual = solve_qualitative(sub, priority)
+    tq = time.perf_counter() - tq
+    sigma = _level_start(sub, sigma_in)
+    if sigma is None:
+        sigma = reach_warm_start(sub, qual)
+    status, sigma, ev, it_c, esc_c = _improve(sub, Owner.CONTROLLER, sigma, priority, tol, max_iterations, method,
                                               lambda m: say("controller " + m))
     # The attacker's best response to an optimal sigma need not be an optimal attacker strategy
     # (against another controller strategy it may lose more). Start from it, with the
     # qualitative strategy on the attacker's almost-sure region, and certify; on a gap, improve
     # the attacker the same way (the dual iteration) and certify again.
-    att = product.owner == Owner.ATTACKER
-    if attacker is None:
+    att = sub.owner == Owner.ATTACKER
+    tau = _level_start(sub, tau_in)
+    if tau is None:
         tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
-    else:
-        tau = validate_strategy(product, attacker, Owner.ATTACKER)
-    cert = certify(product, sigma, tau, tol=tol, method=method, lower=ev)
+    sub_u = sub.with_exits(acc.upper)
+    up = evaluate_attacker(sub_u, tau, method=method)
     it_a = esc_a = 0
-    if status is Status.OPTIMAL and cert.status is Status.GAP:
-        say(f"certificate gap {cert.max_gap:.3g}: improving the attacker")
-        st_a, tau, _, it_a, esc_a = _improve(product, Owner.ATTACKER, tau, priority, tol, max_iterations, method,
+    if status is Status.OPTIMAL and up.status is Status.OPTIMAL and np.any(np.abs(up.values - ev.values)[:n] > tol):
+        say(f"certificate gap {float(np.max(np.abs(up.values - ev.values)[:n])):.3g}: improving the attacker")
+        st_a, tau, up, it_a, esc_a = _improve(sub_u, Owner.ATTACKER, tau, priority, tol, max_iterations, method,
                                               lambda m: say("attacker " + m))
-        cert = certify(product, sigma, tau, tol=tol, method=method, lower=ev)
         if st_a is not Status.OPTIMAL:
             status = st_a
-    if status is Status.OPTIMAL:
-        status = cert.status
-    iterations, escapes = it_c + it_a, esc_c + esc_a
-    return GameSolution(
-        status=status,
-        values=cert.lower,
-        controller=cert.controller,
-        attacker=cert.attacker,
-        lower=cert.lower,
-        upper=cert.upper,
-        certified=cert.certified,
-        max_gap=cert.max_gap,
-        iterations=iterations,
-        escapes=escapes,
-        qualitative=qual,
-        seconds=time.perf_counter() - t0,
-    )
+    if status is Status.OPTIMAL and up.status is not Status.OPTIMAL:
+        status = up.status
+    return _Part(status, ev.values[:n], up.values[:n], sigma[:n], tau[:n], qual.controller_region[:n],
+                 qual.attacker_region[:n], qual.controller[:n], qual.attacker[:n], it_c + it_a, esc_c + esc_a, tq)

@@ -1,0 +1,255 @@
+"""Topological decomposition of a sparse model: SCC levels and the sub-model of one level.
+
+The strongly connected components (SCCs) of a model's graph (positive-probability entries of
+all rows) form a DAG. The **level** of an SCC is the length of the longest path from it to a
+bottom SCC in that DAG: bottom SCCs have level 0, and every entry that leaves an SCC goes to a
+strictly lower level. So the states of one level never reach each other across SCCs, and once
+the values of all lower levels are known, the states of a level can be solved on their own:
+every exit entry ``s -> t`` (t on a lower level, with known value ``v(t)``) is replaced by a
+move to one of two sinks, WIN with probability ``p * v(t)`` and LOSE with ``p * (1 - v(t))``.
+WIN loops with the acceptance mark B_0 (accepting), LOSE with C_0 (rejecting), so the
+probability of the objective from any state of the level is unchanged: a play leaves a level
+at most once, and the marks of the exit entry itself are irrelevant to an infinite-run
+condition. This holds for reachability, Rabin and Streett conditions of MDPs and for games
+alike, so the exact solvers run level by level on models a few times to a few hundred times
+smaller than the whole product (Storm's topological solvers use the same decomposition).
+
+References
+----------
+Tarjan, "Depth-first search and linear graph algorithms", SIAM J. Comput. 1972 (SCCs);
+Dai, Mausam, Weld, Goldsmith, "Topological value iteration algorithms", JAIR 2011;
+Azeem, Evangelidis, Kretinsky, Slivinskiy, Weininger, "Optimistic and topological value
+iteration for simple stochastic games", ATVA 2022.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from secplan.models.sparse import SparseLayout, gather_ranges
+
+__all__ = ["Levels", "scc_levels", "LevelModel", "level_model", "WIN_MARK", "LOSE_MARK"]
+
+#: the marks of the sinks' self-loops: B_0 (accepting for pair 0) and C_0 (rejecting)
+WIN_MARK = 2
+LOSE_MARK = 1
+
+
+@dataclass(frozen=True, eq=False)
+class Levels:
+    """SCC levels of a model (see the module docstring).
+
+    Attributes
+    ----------
+    level : int32 (N,)
+        The level of every state (0: bottom SCCs).
+    order : int64 (N,)
+        The states sorted by level (increasing state number within a level).
+    bounds : int64 (count + 1,)
+        ``order[bounds[l]:bounds[l + 1]]`` are the states of level ``l``.
+    num_sccs : int
+    """
+
+    level: NDArray[np.int32]
+    order: NDArray[np.int64]
+    bounds: NDArray[np.int64]
+    num_sccs: int
+
+    @property
+    def count(self) -> int:
+        return int(self.bounds.shape[0] - 1)
+
+    def states(self, level: int) -> NDArray[np.int64]:
+        """The states of ``level``, sorted."""
+        return self.order[self.bounds[level]:self.bounds[level + 1]]
+
+
+def _edges(model) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Source and target state of every positive-probability entry."""
+    es = np.asarray(model.entry_start, dtype=np.int64)
+    rs = np.asarray(model.row_start, dtype=np.int64)
+    N = rs.shape[0] - 1
+    row_state = np.repeat(np.arange(N, dtype=np.int64), np.diff(rs))
+    src = np.repeat(row_state, np.diff(es))
+    pos = np.asarray(model.probability) > 0
+    return src[pos], np.asarray(model.successor, dtype=np.int64)[pos]
+
+
+def scc_levels(model) -> Levels:
+    """The SCC levels of ``model``'s graph (positive-probability entries of all rows).
+
+    Examples
+    --------
+    A chain 0 -> 1 <-> 2 -> 3 with a self-loop at 3: {1, 2} is one SCC above the bottom {3}.
+
+    >>> from secplan.models.sparse import SparseMDP
+    >>> m = SparseMDP.from_rows([[{1: 1.0}], [{2: 1.0}], [{1: 0.5, 3: 0.5}], [{3: 1.0}]])
+    >>> lv = scc_levels(m)
+    >>> lv.level.tolist(), lv.count, lv.states(1).tolist()
+    ([2, 1, 1, 0], 3, [1, 2])
+    """
+    N = int(np.asarray(model.row_start).shape[0] - 1)
+    src, dst = _edges(model)
+    if N == 0:
+        return Levels(np.zeros(0, np.int32), np.zeros(0, np.int64), np.zeros(1, np.int64), 0)
+    g = csr_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(N, N))
+    k, lab = connected_components(g, directed=True, connection="strong")
+    a, b = lab[src], lab[dst]
+    cross = a != b
+    a, b = a[cross], b[cross]
+    # condensation, both directions, duplicates merged
+    down = csr_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(k, k))
+    down.sum_duplicates()
+    up = down.T.tocsr()
+    remaining = np.diff(down.indptr).astype(np.int64)  # successors not yet levelled
+    level_scc = np.full(k, -1, dtype=np.int32)
+    frontier = np.flatnonzero(remaining == 0)
+    lvl = 0
+    while frontier.size:  # Kahn's algorithm, one round per level
+        level_scc[frontier] = lvl
+        preds = gather_ranges(up.indptr.astype(np.int64), frontier)
+        hit = np.bincount(up.indices[preds], minlength=k)
+        remaining -= hit
+        frontier = np.flatnonzero((remaining == 0) & (hit > 0))
+        lvl += 1
+    if np.any(level_scc < 0):  # pragma: no cover - the condensation of a graph is acyclic
+        raise AssertionError("SCC condensation has a cycle")
+    level = level_scc[lab].astype(np.int32)
+    order = np.argsort(level, kind="stable").astype(np.int64)
+    bounds = np.concatenate([[0], np.cumsum(np.bincount(level, minlength=lvl))]).astype(np.int64)
+    for arr in (level, order, bounds):
+        arr.setflags(write=False)
+    return Levels(level, order, bounds, int(k))
+
+
+@dataclass(frozen=True, eq=False)
+class LevelModel(SparseLayout):
+    """The states of one level with exits to the two sinks, in Storm's sparse layout.
+
+    Local state ``i < n`` is global state ``states[i]`` with the same rows in the same order
+    (so local choice indices are global ones); ``n`` is WIN and ``n + 1`` LOSE (owner nature,
+    one self-loop each). The entries of a row are its internal entries in order, then (if the
+    row has an exit) one entry to WIN and one to LOSE.
+
+    Attributes
+    ----------
+    states : int64 (n,)
+    owner : int8 (n + 2,)
+    row_start, entry_start, successor, probability, marks : the layout
+    num_pairs : int
+    rows : int64 (R - 2,)
+        The global row of every local row but the sinks'.
+    trivial : bool
+        No internal entry has positive probability: every play leaves in one step.
+    """
+
+    states: NDArray[np.int64]
+    owner: NDArray[np.int8]
+    row_start: NDArray[np.int64]
+    entry_start: NDArray[np.int64]
+    successor: NDArray[np.int64]
+    probability: NDArray[np.float64]
+    marks: NDArray[np.int64]
+    num_pairs: int
+    rows: NDArray[np.int64]
+    trivial: bool
+    _exit_row: NDArray[np.int64]
+    _exit_prob: NDArray[np.float64]
+    _exit_succ: NDArray[np.int64]
+    _win_entry: NDArray[np.int64]
+    _exit_rows: NDArray[np.int64]
+
+    @property
+    def size(self) -> int:
+        """Level states (without the sinks)."""
+        return int(self.states.shape[0])
+
+    def exit_values(self, values: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Per local row: the probability mass of leaving to WIN and to LOSE under the values
+        ``values`` (global, read at the exits' targets)."""
+        R = int(self.row_start[-1])
+        v = np.asarray(values, dtype=np.float64)[self._exit_succ]
+        win = np.bincount(self._exit_row, weights=self._exit_prob * v, minlength=R)
+        lose = np.bincount(self._exit_row, weights=self._exit_prob * (1.0 - v), minlength=R)
+        return win, lose
+
+    def with_exits(self, values: NDArray[np.float64]) -> LevelModel:
+        """The same level with the exits' values read from ``values`` (global)."""
+        win, lose = self.exit_values(values)
+        prob = self.probability.copy()
+        prob[self._win_entry] = win[self._exit_rows]
+        prob[self._win_entry + 1] = lose[self._exit_rows]
+        return LevelModel(self.states, self.owner, self.row_start, self.entry_start, self.successor, prob, self.marks,
+                          self.num_pairs, self.rows, self.trivial, self._exit_row, self._exit_prob, self._exit_succ,
+                          self._win_entry, self._exit_rows)
+
+
+def level_model(
+    model, levels: Levels, level: int, values: NDArray[np.float64], owner: NDArray[np.int8], marks: NDArray[np.int64],
+    num_pairs: int, nature: int,
+) -> LevelModel:
+    """The sub-model of ``level`` whose exits read their values from ``values`` (global; only
+    lower levels are read). ``owner``, ``marks`` and ``num_pairs`` are the model's; ``nature``
+    is the owner code given to the sinks.
+
+    Examples
+    --------
+    >>> from secplan.models.sparse import SparseMDP
+    >>> m = SparseMDP.from_rows([[{0: 0.5, 1: 0.5}], [{1: 1.0}]])
+    >>> lv = scc_levels(m)
+    >>> sub = level_model(m, lv, 1, np.array([0.0, 0.25]), np.zeros(2, np.int8), m.marks, 1, 2)
+    >>> sub.successor.tolist(), sub.probability.tolist(), sub.marks.tolist()
+    ([0, 1, 2, 1, 2], [0.5, 0.125, 0.375, 1.0, 1.0], [0, 0, 0, 2, 1])
+    """
+    rs = np.asarray(model.row_start, dtype=np.int64)
+    es = np.asarray(model.entry_start, dtype=np.int64)
+    states = levels.states(level)
+    n = states.shape[0]
+    rows = gather_ranges(rs, states)
+    R = rows.shape[0]
+    nrows = rs[states + 1] - rs[states]
+    ent = gather_ranges(es, rows)
+    erow = np.repeat(np.arange(R, dtype=np.int64), es[rows + 1] - es[rows])
+    succ = np.asarray(model.successor, dtype=np.int64)[ent]
+    prob = np.asarray(model.probability, dtype=np.float64)[ent]
+    inside = levels.level[succ] == level
+    local = np.searchsorted(states, succ[inside])
+    ins_row = erow[inside]
+    ci = np.bincount(ins_row, minlength=R)
+    exit_row = erow[~inside]
+    has_exit = np.bincount(exit_row, minlength=R) > 0
+    cnt = ci + 2 * has_exit
+    # the sinks' rows come last
+    cnt = np.concatenate([cnt, [1, 1]])
+    entry_start = np.concatenate([[0], np.cumsum(cnt)]).astype(np.int64)
+    E = int(entry_start[-1])
+    successor = np.empty(E, dtype=np.int64)
+    probability = np.empty(E, dtype=np.float64)
+    out_marks = np.zeros(E, dtype=np.int64)
+    off = np.cumsum(ci) - ci
+    pos = entry_start[ins_row] + (np.arange(ins_row.shape[0]) - off[ins_row])
+    successor[pos] = local
+    probability[pos] = prob[inside]
+    out_marks[pos] = np.asarray(marks)[ent[inside]]
+    exit_rows = np.flatnonzero(has_exit)
+    win_entry = entry_start[exit_rows] + ci[exit_rows]
+    successor[win_entry] = n
+    successor[win_entry + 1] = n + 1
+    # sinks: WIN and LOSE loop
+    successor[E - 2], successor[E - 1] = n, n + 1
+    probability[E - 2:] = 1.0
+    out_marks[E - 2], out_marks[E - 1] = WIN_MARK, LOSE_MARK
+    row_start = np.concatenate([[0], np.cumsum(nrows), [R + 1, R + 2]]).astype(np.int64)
+    own = np.concatenate([np.asarray(owner)[states], [nature, nature]]).astype(np.int8)
+    trivial = not bool(np.any(prob[inside] > 0))
+    sub = LevelModel(states, own, row_start, entry_start, successor, probability, out_marks, max(1, int(num_pairs)),
+                     rows, trivial, exit_row, prob[~inside], succ[~inside], win_entry, exit_rows)
+    win, lose = sub.exit_values(values)
+    probability[win_entry] = win[exit_rows]
+    probability[win_entry + 1] = lose[exit_rows]
+    return sub
