@@ -14,8 +14,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order
+from numba import njit
 
 from secplan.models.sparse import LayoutSizes
 
@@ -78,37 +77,78 @@ def backward_reach(a: Arrays, goal: NDArray[np.bool_], choices: NDArray[np.bool_
     ``sources`` when given), and a BFS predecessor toward the goal for every reached non-goal state.
 
     Returns ``(reached (N,) bool, toward (N,) int64)``: ``toward[s]`` is a successor of ``s`` one
-    BFS layer closer to the goal (-1 for goal and unreached states).
+    BFS layer closer to the goal (-1 for goal and unreached states). The search starts from the
+    goal states in increasing order and scans the predecessors of each state in increasing
+    order (breadth-first search, compiled with numba).
     """
-    N = a.num_states
     e = a.positive & choices[a.entry_choice]
     if sources is not None:
         e &= sources[a.entry_state]
-    src, dst = a.entry_state[e], a.successor[e]
-    gs = np.flatnonzero(goal)
-    # reverse graph (dst -> src), node 0 is a virtual root joined to every goal state
-    rows = np.concatenate([dst + 1, np.zeros(gs.size, dtype=np.int64)])
-    cols = np.concatenate([src + 1, gs + 1])
-    g = csr_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(N + 1, N + 1))
-    order, pred = breadth_first_order(g, 0, directed=True, return_predecessors=True)
-    reached = np.zeros(N, dtype=bool)
-    reached[order[1:] - 1] = True
-    toward = pred[1:].astype(np.int64) - 1  # pred of root-children is 0 -> -1; unreached -9999
-    toward[~reached | goal] = -1
-    return reached, toward
+    return _bfs_backward(a.entry_state, a.successor, e, np.asarray(goal, dtype=np.bool_))
 
 
 def forward_reach(a: Arrays, start: NDArray[np.bool_], choices: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """(N,) states reachable from ``start`` along positive entries of ``choices``."""
-    N = a.num_states
     e = a.positive & choices[a.entry_choice]
-    ss = np.flatnonzero(start)
-    rows = np.concatenate([a.entry_state[e] + 1, np.zeros(ss.size, dtype=np.int64)])
-    cols = np.concatenate([a.successor[e] + 1, ss + 1])
-    g = csr_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(N + 1, N + 1))
-    order = breadth_first_order(g, 0, directed=True, return_predecessors=False)
-    reached = np.zeros(N, dtype=bool)
-    reached[order[1:] - 1] = True
+    return _bfs_forward(a.row_start, a.entry_start, a.successor, e, np.asarray(start, dtype=np.bool_))
+
+
+@njit(cache=True)
+def _bfs_backward(src, dst, edge, goal):
+    N = goal.shape[0]
+    ptr = np.zeros(N + 1, dtype=np.int64)
+    for e in range(src.shape[0]):
+        if edge[e]:
+            ptr[dst[e] + 1] += 1
+    for i in range(N):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    pred = np.empty(ptr[N], dtype=np.int64)
+    for e in range(src.shape[0]):  # entries are in source order, so each bucket is sorted
+        if edge[e]:
+            pred[fill[dst[e]]] = src[e]
+            fill[dst[e]] += 1
+    reached = np.zeros(N, dtype=np.bool_)
+    toward = np.full(N, -1, dtype=np.int64)
+    queue = np.empty(N, dtype=np.int64)
+    head = tail = 0
+    for s in range(N):
+        if goal[s]:
+            reached[s] = True
+            queue[tail] = s
+            tail += 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        for k in range(ptr[u], ptr[u + 1]):
+            v = pred[k]
+            if not reached[v]:
+                reached[v] = True
+                toward[v] = u
+                queue[tail] = v
+                tail += 1
+    return reached, toward
+
+
+@njit(cache=True)
+def _bfs_forward(rs, es, succ, edge, start):
+    N = start.shape[0]
+    reached = np.zeros(N, dtype=np.bool_)
+    queue = np.empty(N, dtype=np.int64)
+    head = tail = 0
+    for s in range(N):
+        if start[s]:
+            reached[s] = True
+            queue[tail] = s
+            tail += 1
+    while head < tail:
+        u = queue[head]
+        head += 1
+        for e in range(es[rs[u]], es[rs[u + 1]]):
+            if edge[e] and not reached[succ[e]]:
+                reached[succ[e]] = True
+                queue[tail] = succ[e]
+                tail += 1
     return reached
 
 

@@ -4,8 +4,8 @@ An end component (EC) is a set of states T with a non-empty set of choices A(s) 
 s in T such that every positive-probability successor of a choice in A(s) lies in T, and the
 graph of T under these choices is strongly connected. The maximal ones (MECs) partition the
 states that lie in some EC. Computed by iterating strongly connected components
-(``scipy.sparse.csgraph.connected_components``), removing choices that leave their SCC and
-states left without choices, until stable.
+(Tarjan's algorithm, compiled with numba), removing choices that leave their SCC and states
+left without choices, until stable.
 
 References
 ----------
@@ -23,10 +23,8 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from numba import njit
 
-from secplan.models.sparse import gather_ranges
 from secplan.verify.mdp._sparse import arrays
 from secplan.verify.status import Result, Status
 
@@ -110,60 +108,183 @@ def maximal_end_components(
     t0 = time.perf_counter()
     a = arrays(model, allowed)
     N = a.num_states
-    pos = a.positive
     alive_s = np.ones(N, dtype=bool) if states is None else np.asarray(states, dtype=bool).copy()
     if alive_s.shape != (N,):
         raise ValueError(f"states must be a boolean array over the {N} states, got shape {alive_s.shape}")
     alive_c = a.allowed & alive_s[a.choice_state]
-    src, dst = a.entry_state, a.successor
-    cs = a.choice_state
-    # reverse index of the positive entries by successor, for local propagation of removals
-    e_pos = np.flatnonzero(pos)
-    e_pos = e_pos[np.argsort(dst[e_pos], kind="stable")]
-    ptr = np.searchsorted(dst[e_pos], np.arange(N + 1))
-    remaining = np.bincount(cs[alive_c], minlength=N).astype(np.int64)
+    labels, count, it = _mec_kernel(a.row_start, a.entry_start, a.successor, a.positive, a.choice_state,
+                                    a.entry_choice, alive_c, alive_s)
+    labels.setflags(write=False)
+    alive_c.setflags(write=False)
+    return EndComponents(Status.OK, labels=labels, choices=alive_c, count=int(count), iterations=int(it),
+                         seconds=time.perf_counter() - t0)
 
-    def drop_choices(ch: NDArray[np.int64]) -> NDArray[np.int64]:
-        """Remove live choices ``ch``; return the states left without choices (now dead)."""
-        ch = ch[alive_c[ch]]
-        alive_c[ch] = False
-        st, cnt = np.unique(cs[ch], return_counts=True)
-        remaining[st] -= cnt
-        dead = st[(remaining[st] == 0) & alive_s[st]]
-        alive_s[dead] = False
-        return dead
 
-    def propagate(dead: NDArray[np.int64]) -> None:
-        """Choices entering a dead state die; states without choices die; until stable."""
-        while dead.size:
-            ents = e_pos[gather_ranges(ptr, dead)]
-            dead = drop_choices(np.unique(a.entry_choice[ents]))
+@njit(cache=True)
+def _scc(N, alive_s, alive_c, rs, es, succ, pos, lab):
+    """Tarjan's SCCs (iterative) of the graph of the live states under the live choices'
+    positive entries; writes component ids into ``lab`` (-1 for dead states)."""
+    index = np.full(N, -1, dtype=np.int64)
+    low = np.zeros(N, dtype=np.int64)
+    on_stack = np.zeros(N, dtype=np.bool_)
+    stack = np.empty(N, dtype=np.int64)
+    sp = 0
+    # call stack: state, next choice, next entry
+    cst = np.empty(N, dtype=np.int64)
+    cch = np.empty(N, dtype=np.int64)
+    cen = np.empty(N, dtype=np.int64)
+    counter = 0
+    comp = 0
+    for root in range(N):
+        lab[root] = -1
+    for root in range(N):
+        if not alive_s[root] or index[root] >= 0:
+            continue
+        top = 0
+        cst[0] = root
+        cch[0] = rs[root]
+        cen[0] = -1
+        index[root] = counter
+        low[root] = counter
+        counter += 1
+        stack[sp] = root
+        sp += 1
+        on_stack[root] = True
+        while top >= 0:
+            v = cst[top]
+            pushed = False
+            while cch[top] < rs[v + 1]:
+                c = cch[top]
+                if not alive_c[c]:
+                    cch[top] += 1
+                    cen[top] = -1
+                    continue
+                if cen[top] < 0:
+                    cen[top] = es[c]
+                while cen[top] < es[c + 1]:
+                    e = cen[top]
+                    cen[top] += 1
+                    if not pos[e]:
+                        continue
+                    w = succ[e]
+                    if index[w] < 0:
+                        index[w] = counter
+                        low[w] = counter
+                        counter += 1
+                        stack[sp] = w
+                        sp += 1
+                        on_stack[w] = True
+                        top += 1
+                        cst[top] = w
+                        cch[top] = rs[w]
+                        cen[top] = -1
+                        pushed = True
+                        break
+                    elif on_stack[w]:
+                        if index[w] < low[v]:
+                            low[v] = index[w]
+                if pushed:
+                    break
+                cch[top] += 1
+                cen[top] = -1
+            if pushed:
+                continue
+            # v is finished
+            if low[v] == index[v]:
+                while True:
+                    sp -= 1
+                    w = stack[sp]
+                    on_stack[w] = False
+                    lab[w] = comp
+                    if w == v:
+                        break
+                comp += 1
+            top -= 1
+            if top >= 0:
+                u = cst[top]
+                if low[v] < low[u]:
+                    low[u] = low[v]
+    return comp
 
-    first_dead = alive_s & (remaining == 0)
-    alive_s &= ~first_dead
-    propagate(np.flatnonzero(~alive_s))
+
+@njit(cache=True)
+def _mec_kernel(rs, es, succ, pos, cs, ec, alive_c, alive_s):
+    """The iterated-SCC MEC decomposition (module docstring) on live choices ``alive_c`` and
+    states ``alive_s`` (both updated in place). Returns labels renumbered in order of first
+    state, their count and the SCC rounds."""
+    N = rs.shape[0] - 1
+    E = succ.shape[0]
+    remaining = np.zeros(N, dtype=np.int64)
+    for c in range(cs.shape[0]):
+        if alive_c[c]:
+            remaining[cs[c]] += 1
+    # reverse index of the positive entries by successor
+    ptr = np.zeros(N + 1, dtype=np.int64)
+    for e in range(E):
+        if pos[e]:
+            ptr[succ[e] + 1] += 1
+    for i in range(N):
+        ptr[i + 1] += ptr[i]
+    fill = ptr[:-1].copy()
+    rev = np.empty(ptr[N], dtype=np.int64)
+    for e in range(E):
+        if pos[e]:
+            rev[fill[succ[e]]] = e
+            fill[succ[e]] += 1
+    work = np.empty(N, dtype=np.int64)
+    nw = 0
+    for s in range(N):
+        if alive_s[s] and remaining[s] == 0:
+            alive_s[s] = False
+        if not alive_s[s]:
+            work[nw] = s
+            nw += 1
+    lab = np.full(N, -1, dtype=np.int64)
     it = 0
     while True:
+        # propagate: choices entering a dead state die; states without choices die
+        while nw > 0:
+            nw -= 1
+            t = work[nw]
+            for k in range(ptr[t], ptr[t + 1]):
+                c = ec[rev[k]]
+                if alive_c[c]:
+                    alive_c[c] = False
+                    s = cs[c]
+                    remaining[s] -= 1
+                    if remaining[s] == 0 and alive_s[s]:
+                        alive_s[s] = False
+                        work[nw] = s
+                        nw += 1
         it += 1
-        e = pos & alive_c[a.entry_choice]
-        g = csr_matrix((np.ones(int(e.sum()), dtype=np.int8), (src[e], dst[e])), shape=(N, N))
-        _, lab = connected_components(g, directed=True, connection="strong")
-        lab = np.where(alive_s, lab, -1)
+        _scc(N, alive_s, alive_c, rs, es, succ, pos, lab)
         # a choice must keep every positive successor inside its state's SCC
-        leave = np.unique(a.entry_choice[e & (lab[dst] != lab[src])])
-        if leave.size == 0:
-            labels = lab
+        left = 0
+        for c in range(cs.shape[0]):
+            if not alive_c[c]:
+                continue
+            s = cs[c]
+            for e in range(es[c], es[c + 1]):
+                if pos[e] and lab[succ[e]] != lab[s]:
+                    alive_c[c] = False
+                    left += 1
+                    remaining[s] -= 1
+                    if remaining[s] == 0 and alive_s[s]:
+                        alive_s[s] = False
+                        work[nw] = s
+                        nw += 1
+                    break
+        if left == 0:
             break
-        propagate(drop_choices(leave))
     # renumber 0..count-1 in order of first state
-    live = labels >= 0
-    uniq, first = np.unique(labels[live], return_index=True)
-    order = np.argsort(first)
-    remap = np.full(int(uniq.max()) + 1 if uniq.size else 0, -1, dtype=np.int64)
-    remap[uniq[order]] = np.arange(uniq.size, dtype=np.int64)
+    remap = np.full(N + 1, -1, dtype=np.int64)
     out = np.full(N, -1, dtype=np.int64)
-    out[live] = remap[labels[live]]
-    out.setflags(write=False)
-    alive_c.setflags(write=False)
-    return EndComponents(Status.OK, labels=out, choices=alive_c, count=int(uniq.size), iterations=it,
-                         seconds=time.perf_counter() - t0)
+    count = 0
+    for s in range(N):
+        if alive_s[s]:
+            k = lab[s]
+            if remap[k] < 0:
+                remap[k] = count
+                count += 1
+            out[s] = remap[k]
+    return out, count, it

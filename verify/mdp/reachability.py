@@ -38,18 +38,17 @@ import contextlib
 import os
 import sys as _sysmod
 import time
-import warnings
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.sparse import csr_matrix, identity
-from scipy.sparse.linalg import MatrixRankWarning, spsolve
 
 from secplan.models.sparse import best_per_state, gather_ranges
 from secplan.verify.mdp._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
 from secplan.verify.mdp.end_components import maximal_end_components
+from secplan.verify.mdp.linsolve import SingularSystem, solve_blocks
 from secplan.verify.mdp.precomputation import prob0_min_with_strategy, prob1_max_with_strategy, target_mask
 from secplan.verify.status import Result, Status
 
@@ -443,18 +442,16 @@ def _extract(a: Arrays, sys: _System, v: NDArray[np.float64], maximize: bool, ye
 
 
 def _evaluate(sys: _System, policy_rows: NDArray[np.int64]) -> NDArray[np.float64]:
-    """Exact value of a proper policy on the maybe states: (I - P_mm) v = b."""
+    """Exact value of a proper policy on the maybe states: (I - P_mm) v = b, solved block by
+    block along the system's SCCs (:func:`verify.mdp.linsolve.solve_blocks`)."""
     pos = np.searchsorted(sys.rows, policy_rows)  # index into sys.rows
+    if sys.m == 0:
+        return np.zeros(0)
     M = identity(sys.m, format="csr") - sys.Pm[pos]
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", MatrixRankWarning)
-        try:
-            v = np.atleast_1d(np.asarray(spsolve(M.tocsc(), sys.b[pos]), dtype=float))
-        except MatrixRankWarning:
-            raise _Singular() from None
-    if not np.all(np.isfinite(v)):
-        raise _Singular()
-    return v
+    try:
+        return solve_blocks(M, sys.b[pos])
+    except SingularSystem:
+        raise _Singular() from None
 
 
 class _Singular(ArithmeticError):

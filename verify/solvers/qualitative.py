@@ -54,6 +54,7 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
@@ -110,6 +111,47 @@ class QualitativeSolution(Result):
     attacker_region: NDArray[np.bool_]
     controller: NDArray[np.int64]
     attacker: NDArray[np.int64]
+
+
+@njit(cache=True)
+def _positive_attractor(player, target, alive, owner, esrc, edst, pred_ptr, pred_edge):
+    """:meth:`Arena.positive_attractor` layer by layer (compiled with numba): a node of the
+    player or nature joins with the first edge (in frontier order, then predecessor order)
+    into the previous layer, an opponent node when its last live edge leads into the set."""
+    V = owner.shape[0]
+    inset = target & alive
+    strat = np.full(V, -1, dtype=np.int64)
+    cnt = np.zeros(V, dtype=np.int64)
+    for e in range(esrc.shape[0]):
+        if alive[edst[e]]:
+            cnt[esrc[e]] += 1
+    touched = np.zeros(V, dtype=np.bool_)
+    frontier = np.flatnonzero(inset)
+    new = np.empty(V, dtype=np.int64)
+    while frontier.shape[0] > 0:
+        nn = 0
+        for f in frontier:
+            for k in range(pred_ptr[f], pred_ptr[f + 1]):
+                e = pred_edge[k]
+                u = esrc[e]
+                if not alive[u] or inset[u]:
+                    continue
+                if owner[u] == player or owner[u] == _RANDOM:
+                    if not touched[u]:
+                        touched[u] = True
+                        strat[u] = e
+                        new[nn] = u
+                        nn += 1
+                else:
+                    cnt[u] -= 1
+                    if cnt[u] <= 0 and not touched[u]:
+                        touched[u] = True
+                        new[nn] = u
+                        nn += 1
+        frontier = np.sort(new[:nn])
+        for u in frontier:
+            inset[u] = True
+    return inset, strat
 
 
 class Arena:
@@ -201,27 +243,9 @@ class Arena:
         """Nodes of ``alive`` from which ``player`` reaches ``target`` with positive probability
         inside ``alive``; nature counts as ``player``. Returns the set and, per player node that
         joined, the edge it uses to a node that joined earlier (-1 elsewhere)."""
-        inset = target & alive
-        strat = np.full(self.V, -1, dtype=np.int64)
-        cnt = np.bincount(self.esrc, weights=alive[self.edst], minlength=self.V).astype(np.int64)
-        frontier = np.flatnonzero(inset)
-        while frontier.size:
-            e = self._gather_pred(frontier)
-            u = self.esrc[e]
-            ok = alive[u] & ~inset[u]
-            e, u = e[ok], u[ok]
-            if u.size == 0:
-                break
-            own = self.owner[u]
-            anyj = (own == player) | (own == _RANDOM)
-            ua, ia = np.unique(u[anyj], return_index=True)
-            strat[ua] = e[anyj][ia]
-            uo, co = np.unique(u[~anyj], return_counts=True)
-            cnt[uo] -= co
-            newo = uo[cnt[uo] <= 0]
-            new = np.union1d(ua, newo)
-            inset[new] = True
-            frontier = new
+        inset, strat = _positive_attractor(int(player), np.asarray(target, dtype=np.bool_),
+                                           np.asarray(alive, dtype=np.bool_), self.owner, self.esrc, self.edst,
+                                           self.pred_ptr, self.pred_edge)
         strat[~inset | (self.owner != player)] = -1
         return inset, strat
 

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
@@ -112,26 +113,50 @@ def reach_warm_start(product, qual: QualitativeSolution, sweeps: int = 1000, tol
     region, elsewhere greedy for the value of reaching that region, approximated from below by
     at most ``sweeps`` rounds of value iteration (only a heuristic start: its values are never
     reported, strategy improvement and the certificate decide)."""
-    rs = product.row_start
-    N = product.num_states
+    rs = np.asarray(product.row_start, dtype=np.int64)
     M = row_matrix(product)
     win, lose = qual.controller_region, qual.attacker_region
     att = product.owner == Owner.ATTACKER
-    v = win.astype(np.float64)
-    for _ in range(sweeps):
-        q = M @ v
-        hi = np.maximum.reduceat(q, rs[:-1])
-        lo = np.minimum.reduceat(q, rs[:-1])
-        vn = np.where(att, lo, hi)
-        vn = np.where(win, 1.0, np.where(lose, 0.0, vn))
-        done = float(np.max(np.abs(vn - v))) <= tol if N else True
-        v = vn
-        if done:
-            break
+    v = _reach_sweeps(rs, np.asarray(product.entry_start, dtype=np.int64), np.asarray(product.successor, dtype=np.int64),
+                      np.asarray(product.probability, dtype=np.float64), att, win, lose, int(sweeps), float(tol))
     _, first = best_per_state(M @ v, rs, tol=1e-12)
     ctrl = product.owner == Owner.CONTROLLER
     sigma = np.where(win & (qual.controller >= 0), qual.controller, first)
     return np.where(ctrl, sigma, -1).astype(np.int64)
+
+
+@njit(cache=True)
+def _reach_sweeps(rs, es, succ, prob, att, win, lose, sweeps, tol):
+    """At most ``sweeps`` Jacobi sweeps of value iteration for reaching ``win`` (the best row
+    at controller and nature states, the worst at attacker states; 1 on ``win`` and 0 on
+    ``lose`` fixed), from the indicator of ``win``; stops after the first sweep in which no
+    value moves by more than ``tol`` (compiled with numba)."""
+    N = rs.shape[0] - 1
+    v = np.zeros(N)
+    for s in range(N):
+        if win[s]:
+            v[s] = 1.0
+    vn = v.copy()
+    for _ in range(sweeps):
+        delta = 0.0
+        for s in range(N):
+            if win[s] or lose[s]:
+                continue
+            best = 0.0
+            for r in range(rs[s], rs[s + 1]):
+                q = 0.0
+                for e in range(es[r], es[r + 1]):
+                    q += prob[e] * v[succ[e]]
+                if r == rs[s] or (q < best if att[s] else q > best):
+                    best = q
+            d = abs(best - v[s])
+            if d > delta:
+                delta = d
+            vn[s] = best
+        v, vn = vn, v  # the fixed states are equal in both
+        if delta <= tol:
+            break
+    return v
 
 
 def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
@@ -364,7 +389,15 @@ def _backup_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float)
 def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, max_iterations: int, method: str,
                  say: Callable[[str], None]) -> _Part:
     """Strategy improvement and the certificate on one level (exits valued by L for the
-    controller's iteration, by U for the attacker's evaluation)."""
+    controller's iteration, by U for the attacker's evaluation).
+
+    When the local step finds no improving switch, the certificate is tried first: U of the
+    attacker (the best response to sigma, with the qualitative strategy on the attacker's
+    almost-sure region) equal to L proves both strategies optimal, and the escape step (a
+    qualitative solve) is only needed where it does not close. If the escape step finds
+    nothing either, sigma is optimal and the gap is the attacker's: it is improved by the same
+    iteration with the roles swapped (a best response to an optimal sigma need not be an
+    optimal attacker strategy), and the certificate is computed again."""
     n = sub.size
     priority = rabin_priorities(sub.marks, sub.num_pairs)
     tq = time.perf_counter()
@@ -373,26 +406,73 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
     sigma = _level_start(sub, sigma_in)
     if sigma is None:
         sigma = reach_warm_start(sub, qual)
-    status, sigma, ev, it_c, esc_c = _improve(sub, Owner.CONTROLLER, sigma, priority, tol, max_iterations, method,
-                                              lambda m: say("controller " + m))
-    # The attacker's best response to an optimal sigma need not be an optimal attacker strategy
-    # (against another controller strategy it may lose more). Start from it, with the
-    # qualitative strategy on the attacker's almost-sure region, and certify; on a gap, improve
-    # the attacker the same way (the dual iteration) and certify again.
+    tau_start = _level_start(sub, tau_in)
     att = sub.owner == Owner.ATTACKER
-    tau = _level_start(sub, tau_in)
-    if tau is None:
-        tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker, ev.strategy).astype(np.int64)
+    ctrl = sub.owner == Owner.CONTROLLER
     sub_u = sub.with_exits(acc.upper)
-    up = evaluate_attacker(sub_u, tau, method=method)
-    it_a = esc_a = 0
-    if status is Status.OPTIMAL and up.status is Status.OPTIMAL and np.any(np.abs(up.values - ev.values)[:n] > tol):
-        say(f"certificate gap {float(np.max(np.abs(up.values - ev.values)[:n])):.3g}: improving the attacker")
-        st_a, tau, up, it_a, esc_a = _improve(sub_u, Owner.ATTACKER, tau, priority, tol, max_iterations, method,
-                                              lambda m: say("attacker " + m))
-        if st_a is not Status.OPTIMAL:
-            status = st_a
+    iterations = escapes = 0
+    ev: Evaluation | None = None
+    status = Status.OPTIMAL
+    threshold = tol  # improvement threshold; lowered when switches below tol add up to a gap
+    while True:
+        iterations += 1
+        ev = evaluate_controller(sub, sigma, method=method, warm=ev)
+        if ev.status is not Status.OPTIMAL:
+            status = ev.status
+            break
+        v = ev.values
+        new, switched = improve_once(sub, sigma, v, threshold, Owner.CONTROLLER)
+        how = "improved"
+        if switched == 0:
+            tau = tau_start
+            if tau is None:
+                tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker,
+                               ev.strategy).astype(np.int64)
+            up = evaluate_attacker(sub_u, tau, method=method)
+            gap = float(np.max(np.abs(up.values - v)[:n])) if n else 0.0
+            if up.status is Status.OPTIMAL and gap <= tol:
+                say(f"controller iteration {iterations}: stable, certified")
+                break
+            # escape step on the value-preserving rows (Hahn et al. 2017; Chatterjee-Henzinger 2006)
+            q = solve_qualitative(sub, priority, allowed=_neutral_rows(sub, v, tol))
+            if np.any(q.controller_region & ctrl & (v < 1.0 - tol)):
+                take = q.controller_region & ctrl & (q.controller >= 0)
+                new = np.where(take, q.controller, sigma).astype(np.int64)
+                switched = int(np.sum(new != sigma))
+                escapes += 1
+                how = "escaped"
+            while switched == 0 and threshold > tol * 1e-4:
+                # many switches that each gain less than the threshold can leave L below the
+                # value by more than tol: take them too
+                threshold /= 100.0
+                new, switched = improve_once(sub, sigma, v, threshold, Owner.CONTROLLER)
+                how = f"improved (threshold {threshold:.0e})"
+            if switched == 0:
+                say(f"controller iteration {iterations}: stable, certificate gap {gap:.3g}: improving the attacker")
+                for thr in (tol, tol * 1e-4):  # the same lowering of the threshold as above
+                    st_a, tau, up, it_a, esc_a = _improve(sub_u, Owner.ATTACKER, tau, priority, thr, max_iterations,
+                                                          method, lambda m: say("attacker " + m))
+                    iterations += it_a
+                    escapes += esc_a
+                    if st_a is not Status.OPTIMAL:
+                        status = st_a
+                        break
+                    if up.status is Status.OPTIMAL and float(np.max(np.abs(up.values - v)[:n])) <= tol:
+                        break
+                break
+        say(f"controller iteration {iterations}: {how}, {switched} switches, "
+            f"mean value {float(v[:n].mean()) if n else 0.0:.6f}")
+        if iterations >= max_iterations:
+            status = Status.NOT_CONVERGED
+            tau = ev.strategy
+            up = evaluate_attacker(sub_u, tau, method=method)
+            break
+        sigma = new
     if status is Status.OPTIMAL and up.status is not Status.OPTIMAL:
         status = up.status
-    return _Part(status, ev.values[:n], up.values[:n], sigma[:n], tau[:n], qual.controller_region[:n],
-                 qual.attacker_region[:n], qual.controller[:n], qual.attacker[:n], it_c + it_a, esc_c + esc_a, tq)
+    if ev.status is not Status.OPTIMAL:
+        nan = np.full(n, np.nan)
+        return _Part(status, nan, nan, sigma[:n], np.full(n, -1, dtype=np.int64), qual.controller_region[:n],
+                     qual.attacker_region[:n], qual.controller[:n], qual.attacker[:n], iterations, escapes, tq)
+    return _Part(status, ev.values[:n], up.values[:n], sigma[:n], np.asarray(tau)[:n], qual.controller_region[:n],
+                 qual.attacker_region[:n], qual.controller[:n], qual.attacker[:n], iterations, escapes, tq)
