@@ -55,9 +55,10 @@ def round_stats(problem, lr: C.LongRun) -> dict[str, Any]:
     es = np.asarray(P.entry_start)
     rows = np.asarray(P.row_start)[nat]
     anom = np.zeros(nat.size)
+    letter = P.letter  # derived from base_row on every access: once
     for i, r in enumerate(rows):
         for e in range(es[r], es[r + 1]):
-            l = int(P.letter[e])
+            l = int(letter[e])
             if l >= 0 and ANOMALY in letters[l]:
                 anom[i] += float(P.probability[e])
     grid_occ = np.zeros(world.shape)
