@@ -142,7 +142,7 @@ def mix_controller(product: Product, distribution: ArrayLike) -> Product:
         probability=(product.probability * weight)[keep].astype(np.float64),
         marks=product.marks[keep].astype(np.int64),
         base_row=product.base_row[kept_rows].astype(np.int64),
-        base_entry=product.base_entry[keep].astype(np.int64),
+        explicit_base_entry=product.base_entry[keep].astype(np.int64),
     )
     for a in arrays.values():
         a.setflags(write=False)

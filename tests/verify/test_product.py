@@ -1,4 +1,8 @@
-"""The product of a game and a DRA against a dictionary-based breadth-first construction."""
+"""The product of a game and a DRA against a dictionary-based breadth-first construction, and
+against the former all-int64 construction (tests/verify/product_reference.py): same numbering,
+values and marks, small dtypes, digests of the former products, bounded transient memory."""
+
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -9,6 +13,8 @@ from secplan.models.game import SILENT, GameBuilder, Owner
 from secplan.models.grid import GridWorld, compile_grid
 from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
 from secplan.verify.problem.product import build_product
+
+from .product_reference import reference_arrays
 
 AP = ("x", "y")
 LETTERS = [frozenset(), frozenset({"x"}), frozenset({"y"}), frozenset({"x", "y"})]
@@ -101,6 +107,15 @@ def test_matches_reference(gds):
     assert [P.index.decode(int(i)) for i in P.initial] == [(int(s), dra.initial) for s in starts]
     # unreachable pairs are -1 in the table
     assert int((P.index.table >= 0).sum()) == P.num_states
+    assert_equals_reference(P, reference_arrays(game, dra, starts))
+
+
+def assert_equals_reference(P, ref):
+    """Every array of the product equal (values, shape; any dtype) to the former int64 build's."""
+    for name, want in ref.items():
+        got = getattr(P.index, name) if name in ("game_state", "aut_state", "table") else getattr(P, name)
+        assert got.shape == want.shape, name
+        assert np.array_equal(got, want), name
 
 
 def test_silent_entries_keep_automaton_state_and_carry_no_marks():
@@ -159,3 +174,124 @@ def test_case_study_sizes():
         assert P.game.num_states == 1323
         # every cell's controller state with the automaton initial is a state of the product
         assert np.all(P.index.table[: 63, dra.initial] >= 0)
+
+
+def _scaled_world(world, shape):
+    """The case study's labels scaled to ``shape`` (as benchmarks/solver.py does)."""
+    R, C = shape
+    r0, c0 = world.shape
+    labels = {}
+    for (r, c), ls in world.labels.items():
+        for rr in range(r * R // r0, (r + 1) * R // r0):
+            for cc in range(c * C // c0, (c + 1) * C // c0):
+                labels[(rr, cc)] = ls
+    ir, ic = world.initial
+    return GridWorld(shape, labels=labels, slip=world.slip, initial=(ir * R // r0, ic * C // c0))
+
+
+# Product.digest() of the former all-int64 products (commit a17b2dd): strategy files written then
+# record these, so they must not change with the dtypes
+OLD_DIGESTS = [
+    ("surveillance", "paper", None, "2490ad9a98e88b05684b86700cfa896a99a1dfc98b7ad8aaec0e50958ac9fdd2"),
+    ("surveillance", "paper", "all", "cc7db05538842416b824ff5cea3a336445984c0e05d7c3679ce6058ac7eb86a6"),
+    ("sequence", "paper", None, "da0d01b0b95ad0d32549557d3c62569c23f72e3ef833387843e11ba5da4ec966"),
+    ("sequence", "paper", "all", "40b069f3f695bd53603feb54e6135c4b43a379d3998933dc7eb92603a5d7dd7e"),
+]
+
+
+@pytest.mark.parametrize("name,ids,starts,digest", OLD_DIGESTS)
+def test_case_studies_equal_the_former_int64_build(name, ids, starts, digest):
+    from secplan.models.model import load_model
+    from secplan.verify.automata.translate import translate
+
+    m = load_model(name, ids=ids)
+    dra = translate(m.formula, backend="own")
+    init = None if starts is None else np.arange(m.game.num_states)
+    P = build_product(m.game, dra, initial=init)
+    assert_equals_reference(P, reference_arrays(m.game, dra, init))
+    assert P.digest() == digest
+
+
+@pytest.mark.parametrize("model,kw,digest", [
+    ("examples/robot_intruder.smg", {"formula": 'F "goal"'}, "d23bd38c559d1f63d01fa6358c25f98a4a0d92f2f43f9448e53bdc463d01df15"),
+    ("examples/warehouse.toml", {}, "02ec748db16b75845fc4adcae1509c92eca5fe53a3363bdf0abf25966242ad52"),
+    ("surveillance", {"ids": "reference"}, "77741f9ce737ec21a74418c34169f94257c88d389351d379ea6e506545fef952"),
+])
+def test_loaded_problems_equal_the_former_int64_build(model, kw, digest):
+    from secplan.verify.problem.problem import load_problem
+
+    P = load_problem(model, **kw).product
+    assert_equals_reference(P, reference_arrays(P.game, P.dra, np.arange(P.game.num_states)))
+    assert P.digest() == digest
+
+
+def test_small_dtypes_and_derived_base_entry():
+    from secplan.models.model import load_model
+    from secplan.verify.automata.translate import translate
+
+    m = load_model("sequence")
+    P = build_product(m.game, translate(m.formula, backend="own"), initial=np.arange(m.game.num_states))
+    for name in ("row_start", "entry_start", "successor", "base_row"):
+        assert getattr(P, name).dtype == np.int32, name
+    assert P.index.game_state.dtype == np.int32 and P.index.table.dtype == np.int32
+    assert P.index.aut_state.dtype == np.int16
+    assert P.marks.dtype == np.uint8 and P.owner.dtype == np.int8 and P.probability.dtype == np.float64
+    assert P.explicit_base_entry is None and P.base_entry.dtype == np.int32
+    # base_entry is derived, not stored: the game entry of every product entry
+    gfirst = np.asarray(P.game.entry_start)[np.asarray(P.base_row)]
+    want = np.concatenate([np.arange(a, a + k) for a, k in zip(gfirst, np.diff(P.entry_start))])
+    assert np.array_equal(P.base_entry, want)
+
+
+def test_marks_dtype_follows_the_number_of_pairs():
+    from secplan.verify.problem.product import marks_dtype
+
+    b = GameBuilder(ap=["p"])
+    s = b.add_state(Owner.NATURE)
+    b.add_choice(s, "go", {s: 1.0}, letter={"p"})
+    g = b.build(initial=s)
+    for k, dt in ((1, np.uint8), (4, np.uint8), (5, np.uint16), (9, np.uint32), (17, np.int64)):
+        top = inf_bit(k - 1)
+        dra = DRA.from_function(("p",), 1, 0, k, lambda q, l, top=top: (0, top if "p" in l else 0))
+        P = build_product(g, dra)
+        assert marks_dtype(k) == dt and P.marks.dtype == dt and int(P.marks[0]) == top
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 1 << 18])
+def test_chunk_size_does_not_change_the_product(monkeypatch, chunk):
+    """The breadth-first numbering does not depend on how the queue is cut into chunks."""
+    from secplan.models.model import load_model
+    from secplan.verify.automata.translate import translate
+    from secplan.verify.problem import product as product_module
+
+    monkeypatch.setattr(product_module, "CHUNK_ENTRIES", chunk)
+    m = load_model("surveillance")
+    game = compile_grid(_scaled_world(m.grid.world, (4, 5))).game
+    dra = translate(m.formula, backend="own")
+    for init in (None, np.arange(game.num_states)):
+        assert_equals_reference(build_product(game, dra, initial=init), reference_arrays(game, dra, init))
+
+
+def test_build_transient_memory_is_bounded():
+    """30 x 30 sequence-style product (582,981 states): the peak traced allocation during the
+    build is at most 1.5 x the product's own arrays (measured 1.30 x: 41.4 MB held, 53.7 MB peak;
+    the former int64 build held 95.8 MB and peaked at 274.8 MB, 6.6 x the lean product)."""
+    from secplan.models.casestudies import case_study
+    from secplan.verify.automata.translate import translate
+
+    cs = case_study("sequence")
+    dra = translate(f"({cs.phi_ids['paper']}) | ({cs.phi_task})", backend="own")
+    game = compile_grid(_scaled_world(cs.world, (30, 30))).game
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        P = build_product(game, dra, initial=np.arange(game.num_states))
+        peak = tracemalloc.get_traced_memory()[1] - before
+    finally:
+        tracemalloc.stop()
+    arrays = [P.owner, P.row_start, P.entry_start, P.successor, P.probability, P.marks, P.base_row, P.initial,
+              P.index.game_state, P.index.aut_state, P.index.table]
+    nbytes = sum(a.nbytes for a in arrays)
+    assert P.num_states == 582981
+    assert nbytes / P.num_states < 75  # int32 indices, uint8 marks, no stored base_entry (was 164)
+    assert peak <= 1.5 * nbytes, (peak, nbytes)
