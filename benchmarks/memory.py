@@ -13,6 +13,12 @@ With ``--python OTHER/.venv/bin/python`` the children run under another interpre
 checkout's installed secplan (the "before" numbers of a change: ``git archive`` the old commit,
 make a venv there, ``pip install -e .``); ``--compare OTHER_PYTHON`` prints both side by side.
 
+Measured (2-core shared machine, ``--compare`` against commit a17b2dd, all int64, the complete
+(entry, automaton state) edge list in memory): 100 x 100 sequence-style, 6,402,459 states: product
+164.4 -> 71.1 B/state, build 7.3 -> 3.2 s, peak RSS 539 -> 88 B/state; 30 x 30 (582,981 states):
+164.3 -> 71.1 B/state, peak RSS 574 -> 113 B/state. At 7 x 9 the peak is mostly the interpreter's
+own growth (translation, grid compilation), not the product.
+
 Usage::
 
     python benchmarks/memory.py                          # all sizes, both tasks
