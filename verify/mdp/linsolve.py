@@ -5,10 +5,12 @@ strategy. Its graph (an edge i -> j for every off-diagonal non-zero) is mostly a
 product games most strongly connected components have one state, the largest a few hundred. In
 the order in which Tarjan's algorithm completes the SCCs every SCC comes after all the SCCs it
 reaches, so the system is block triangular in that order and is solved by substitution: a
-singleton by one division, a larger block by a dense LU solve (LAPACK) of its own rows. That is
-exact Gaussian elimination with a block-triangular ordering (no fill outside the blocks), and
-10-50 times faster than a general sparse LU (SuperLU) on these systems, whose cost is mostly
-its analysis. Systems with a block above ``DENSE_LIMIT`` go to SuperLU.
+singleton by one division, a larger block by Gaussian elimination of its own rows (stored
+densely, zeros skipped, no pivoting: ``I - P`` of a proper policy is a non-singular M-matrix,
+whose pivots stay positive). That is exact Gaussian elimination with a block-triangular
+ordering (no fill outside the blocks), about ten times faster than a general sparse LU
+(SuperLU) on these systems, whose cost is mostly its analysis. Systems with a block above
+``DENSE_LIMIT`` go to SuperLU.
 
 References
 ----------
@@ -22,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
+from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import splu
 
 __all__ = ["DENSE_LIMIT", "SingularSystem", "solve_blocks"]
@@ -35,55 +37,43 @@ class SingularSystem(ArithmeticError):
     """The system is singular (a zero pivot or a non-finite solution)."""
 
 
-def solve_blocks(M: csr_matrix, b: NDArray[np.float64], refine: int = 1) -> NDArray[np.float64]:
-    """``x`` with ``M x = b`` for a square sparse ``M`` (CSR), block by block along the SCCs of
-    its graph. A system handed to SuperLU (a block above ``DENSE_LIMIT``) gets ``refine`` steps
-    of iterative refinement (the residual solved with the same factors), which brings the
-    error of large systems down to about the rounding of the values. Raises
-    :class:`SingularSystem` when ``M`` is singular.
+def solve_blocks(P: csr_matrix, b: NDArray[np.float64], refine: int = 1) -> NDArray[np.float64]:
+    """``x`` with ``(I - P) x = b`` for a square sparse ``P`` (CSR; the transition
+    probabilities among the unknowns), block by block along the SCCs of the graph of ``P``. A
+    system handed to SuperLU (a block above ``DENSE_LIMIT``) gets ``refine`` steps of
+    iterative refinement (the residual solved with the same factors). Raises
+    :class:`SingularSystem` when ``I - P`` is singular.
 
     Examples
     --------
-    >>> M = csr_matrix(np.array([[1.0, -0.5, 0.0], [0.0, 1.0, -0.5], [0.0, -0.5, 1.0]]))
-    >>> x = solve_blocks(M, np.array([0.0, 0.25, 0.25]))
-    >>> bool(np.allclose(M @ x, [0.0, 0.25, 0.25]))
+    >>> P = csr_matrix(np.array([[0.0, 0.5, 0.0], [0.0, 0.0, 0.5], [0.0, 0.5, 0.0]]))
+    >>> x = solve_blocks(P, np.array([0.0, 0.25, 0.25]))
+    >>> bool(np.allclose(x - P @ x, [0.0, 0.25, 0.25]))
     True
     """
-    M = csr_matrix(M)
-    n = M.shape[0]
+    n = P.shape[0]
     b = np.asarray(b, dtype=np.float64)
     if n == 0:
         return np.zeros(0)
-    indptr = M.indptr.astype(np.int64)
-    indices = M.indices.astype(np.int64)
-    data = M.data.astype(np.float64)
+    indptr = P.indptr.astype(np.int64, copy=False)
+    indices = P.indices.astype(np.int64, copy=False)
+    data = P.data.astype(np.float64, copy=False)
     order, bounds, largest = _tarjan(n, indptr, indices)
     if largest > DENSE_LIMIT:
+        M = (identity(n, format="csc") - P).tocsc()
         try:
-            lu = splu(M.tocsc())
+            lu = splu(M)
         except RuntimeError:  # "Factor is exactly singular"
             raise SingularSystem("singular system") from None
-
-        def solve(r):
-            return lu.solve(r)
+        x = lu.solve(b)
+        for _ in range(refine):
+            x = x + lu.solve(b - M @ x)
     else:
-        refine = 0  # small dense blocks and exact substitution: nothing to refine
         pos = np.empty(n, dtype=np.int64)
         pos[order] = np.arange(n, dtype=np.int64)
-
-        def solve(r):
-            try:
-                x, ok = _substitute(indptr, indices, data, r, order, bounds, pos)
-            except np.linalg.LinAlgError:
-                raise SingularSystem("singular system") from None
-            if not ok:
-                raise SingularSystem("singular system")
-            return x
-    x = solve(b)
-    if not np.all(np.isfinite(x)):
-        raise SingularSystem("singular system")
-    for _ in range(refine):
-        x = x + solve(b - M @ x)
+        x, ok = _substitute(indptr, indices, data, b, order, bounds, pos)
+        if not ok:
+            raise SingularSystem("singular system")
     if not np.all(np.isfinite(x)):
         raise SingularSystem("singular system")
     return x
@@ -175,30 +165,61 @@ def _substitute(indptr, indices, data, b, order, bounds, pos):
         size = hi - lo
         if size == 1:
             i = order[lo]
-            diag = 0.0
+            diag = 1.0
             r = b[i]
             for p in range(indptr[i], indptr[i + 1]):
                 j = indices[p]
                 if j == i:
-                    diag += data[p]
+                    diag -= data[p]
                 else:
-                    r -= data[p] * x[j]
+                    r += data[p] * x[j]
             if diag == 0.0:
                 return x, False
             x[i] = r / diag
             continue
+        # Gaussian elimination without pivoting, skipping zeros: M = I - P of a proper policy is
+        # a non-singular M-matrix, whose pivots stay positive (no pivoting needed, stable)
         A = np.zeros((size, size))
         r = np.empty(size)
+        first = np.full(size, size, dtype=np.int64)  # first and last non-zero column of each row
+        last = np.zeros(size, dtype=np.int64)
         for a in range(size):
             i = order[lo + a]
             r[a] = b[i]
+            A[a, a] = 1.0
             for p in range(indptr[i], indptr[i + 1]):
                 j = indices[p]
                 if lo <= pos[j] < hi:
-                    A[a, pos[j] - lo] += data[p]
+                    c = pos[j] - lo
+                    A[a, c] -= data[p]
+                    if c < first[a]:
+                        first[a] = c
+                    if c > last[a]:
+                        last[a] = c
                 else:
-                    r[a] -= data[p] * x[j]
-        y = np.linalg.solve(A, r)
+                    r[a] += data[p] * x[j]
         for a in range(size):
-            x[order[lo + a]] = y[a]
+            if first[a] > a:
+                first[a] = a
+            if last[a] < a:
+                last[a] = a
+            for j in range(first[a], a):
+                f = A[a, j]
+                if f == 0.0:
+                    continue
+                f /= A[j, j]
+                for c in range(j + 1, last[j] + 1):
+                    A[a, c] -= f * A[j, c]
+                if last[j] > last[a]:
+                    last[a] = last[j]
+                r[a] -= f * r[j]
+            if A[a, a] == 0.0:
+                return x, False
+        for a in range(size - 1, -1, -1):
+            t = r[a]
+            for c in range(a + 1, last[a] + 1):
+                t -= A[a, c] * r[c]
+            r[a] = t / A[a, a]
+        for a in range(size):
+            x[order[lo + a]] = r[a]
     return x, True

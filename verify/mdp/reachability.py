@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix, identity
+from scipy.sparse import csr_matrix
 
 from secplan.models.sparse import best_per_state, gather_ranges
 from secplan.verify.mdp._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
@@ -447,9 +447,8 @@ def _evaluate(sys: _System, policy_rows: NDArray[np.int64]) -> NDArray[np.float6
     pos = np.searchsorted(sys.rows, policy_rows)  # index into sys.rows
     if sys.m == 0:
         return np.zeros(0)
-    M = identity(sys.m, format="csr") - sys.Pm[pos]
     try:
-        return solve_blocks(M, sys.b[pos])
+        return solve_blocks(sys.Pm[pos], sys.b[pos])
     except SingularSystem:
         raise _Singular() from None
 

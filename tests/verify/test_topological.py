@@ -1,0 +1,120 @@
+"""SCC levels, level sub-models, level-by-level evaluation and block-triangular linear solves
+(verify.mdp.topological, verify.mdp.linsolve), against direct computations."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from secplan.models.game import Owner
+from secplan.models.sparse import SparseMDP
+from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
+from secplan.verify.mdp import linsolve
+from secplan.verify.mdp.linsolve import SingularSystem, solve_blocks
+from secplan.verify.mdp.topological import scc_levels
+from secplan.verify.problem.problem import load_problem
+from tests.verify.test_qualitative import random_product
+
+
+def _longest_path_levels(m):
+    """Reference levels: longest path to a bottom SCC in the condensation, by brute relaxation."""
+    N = m.num_states
+    cs = np.repeat(np.arange(N), np.diff(m.row_start))
+    src = np.repeat(cs, np.diff(m.entry_start))
+    pos = m.probability > 0
+    g = csr_matrix((np.ones(int(pos.sum())), (src[pos], m.successor[pos])), shape=(N, N))
+    k, lab = connected_components(g, directed=True, connection="strong")
+    edges = {(int(lab[a]), int(lab[b])) for a, b in zip(src[pos], m.successor[pos]) if lab[a] != lab[b]}
+    level = np.zeros(k, dtype=int)
+    for _ in range(k):
+        for a, b in edges:
+            level[a] = max(level[a], level[b] + 1)
+    return level[lab]
+
+
+def _random_mdp(rng, n):
+    rows = []
+    for _ in range(n):
+        ch = []
+        for _ in range(int(rng.integers(1, 3))):
+            succ = rng.integers(0, n, size=int(rng.integers(1, 3)))
+            p = rng.random(succ.size)
+            if rng.random() < 0.2:
+                p[0] = 0.0
+            p = p / p.sum() if p.sum() > 0 else np.full(succ.size, 1.0 / succ.size)
+            ch.append([(int(a), float(b)) for a, b in zip(succ, p)])
+        rows.append(ch)
+    return SparseMDP.from_rows(rows)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.integers(1, 14))
+def test_levels_are_the_longest_paths_of_the_condensation(seed, n):
+    m = _random_mdp(np.random.default_rng(seed), n)
+    lv = scc_levels(m)
+    assert lv.level.tolist() == _longest_path_levels(m).tolist()
+    # every positive entry stays in its level or goes down
+    cs = np.repeat(np.arange(n), np.diff(m.row_start))
+    src = np.repeat(cs, np.diff(m.entry_start))
+    pos = m.probability > 0
+    assert np.all(lv.level[m.successor[pos]] <= lv.level[src[pos]])
+    assert sorted(itertools.chain.from_iterable(lv.states(k).tolist() for k in range(lv.count))) == list(range(n))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_level_by_level_evaluation_equals_the_direct_one(seed):
+    """evaluate_* on the whole product (level by level) against the same evaluation through the
+    reachable-part path (``states`` = all, one solve of the whole model), for random strategies
+    of random games with one and two Rabin pairs."""
+    rng = np.random.default_rng(seed)
+    P = random_product(rng, int(rng.integers(3, 9)), num_pairs=1 + seed % 2)
+    allst = np.ones(P.num_states, dtype=bool)
+    k = np.diff(P.row_start)
+    for _ in range(3):
+        sigma = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 1 << 20, P.num_states) % k, -1)
+        tau = np.where(P.owner == Owner.ATTACKER, rng.integers(0, 1 << 20, P.num_states) % k, -1)
+        for ev, direct in ((evaluate_controller(P, sigma), evaluate_controller(P, sigma, states=allst)),
+                           (evaluate_attacker(P, tau), evaluate_attacker(P, tau, states=allst))):
+            assert ev.status == direct.status == "optimal"
+            assert np.allclose(ev.values, direct.values, atol=1e-12, rtol=0)
+
+
+@pytest.mark.parametrize("case", ["surveillance", "sequence"])
+def test_level_by_level_evaluation_on_the_case_studies(case):
+    P = load_problem(case, ids="paper").product
+    rng = np.random.default_rng(3)
+    sigma = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 1 << 20, P.num_states) % np.diff(P.row_start), -1)
+    ev = evaluate_controller(P, sigma)
+    direct = evaluate_controller(P, sigma, states=np.ones(P.num_states, dtype=bool))
+    assert np.max(np.abs(ev.values - direct.values)) <= 1e-10
+
+
+def _substochastic(rng, n, density=0.15):
+    A = rng.random((n, n)) * (rng.random((n, n)) < density)
+    A = A / np.maximum(A.sum(1, keepdims=True), 1.0) * rng.uniform(0.3, 0.99, (n, 1))
+    return A
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_block_solve_equals_a_dense_solve(seed, monkeypatch):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 80))
+    A = _substochastic(rng, n, density=float(rng.uniform(0.02, 0.3)))
+    b = rng.random(n)
+    ref = np.linalg.solve(np.eye(n) - A, b)
+    assert np.max(np.abs(solve_blocks(csr_matrix(A), b) - ref)) <= 1e-12
+    monkeypatch.setattr(linsolve, "DENSE_LIMIT", 0)  # every system through SuperLU
+    assert np.max(np.abs(solve_blocks(csr_matrix(A), b) - ref)) <= 1e-12
+
+
+def test_a_closed_class_is_singular():
+    # states 0 and 1 move to each other forever: I - P is singular
+    P = csr_matrix(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.0, 0.0]]))
+    with pytest.raises(SingularSystem):
+        solve_blocks(P, np.array([0.0, 0.0, 0.5]))
