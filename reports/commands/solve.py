@@ -49,6 +49,8 @@ def solve_problem(problem: Any, progress=None) -> tuple[dict[str, Any], Any]:
         "certified": bool(sol.certified[n0]),
         "status": sol.status,
         "max_gap": float(sol.max_gap),
+        "certificate_method": sol.certificate_method,
+        "levels": int(sol.levels),
         "certified_states": int(sol.certified.sum()),
         "controller_almost_sure_states": int(sol.qualitative.controller_region.sum()),
         "attacker_almost_sure_states": int(sol.qualitative.attacker_region.sum()),

@@ -28,8 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
+from numba import njit
 
 from secplan.models.sparse import SparseLayout, gather_ranges
 
@@ -48,7 +47,7 @@ class Levels:
     ----------
     level : int32 (N,)
         The level of every state (0: bottom SCCs).
-    order : int64 (N,)
+    order : int32 (N,) (int64 above 2**31 states)
         The states sorted by level (increasing state number within a level).
     bounds : int64 (count + 1,)
         ``order[bounds[l]:bounds[l + 1]]`` are the states of level ``l``.
@@ -66,22 +65,14 @@ class Levels:
 
     def states(self, level: int) -> NDArray[np.int64]:
         """The states of ``level``, sorted."""
-        return self.order[self.bounds[level]:self.bounds[level + 1]]
-
-
-def _edges(model) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-    """Source and target state of every positive-probability entry."""
-    es = np.asarray(model.entry_start, dtype=np.int64)
-    rs = np.asarray(model.row_start, dtype=np.int64)
-    N = rs.shape[0] - 1
-    row_state = np.repeat(np.arange(N, dtype=np.int64), np.diff(rs))
-    src = np.repeat(row_state, np.diff(es))
-    pos = np.asarray(model.probability) > 0
-    return src[pos], np.asarray(model.successor, dtype=np.int64)[pos]
+        return self.order[self.bounds[level]:self.bounds[level + 1]].astype(np.int64)
 
 
 def scc_levels(model) -> Levels:
-    """The SCC levels of ``model``'s graph (positive-probability entries of all rows).
+    """The SCC levels of ``model``'s graph (positive-probability entries of all rows), by
+    Tarjan's algorithm: it completes every SCC after all SCCs it reaches, so the level of each
+    SCC is known from its successors' when it completes (one pass, compiled with numba, about
+    20 bytes per state of work space).
 
     Examples
     --------
@@ -93,38 +84,100 @@ def scc_levels(model) -> Levels:
     >>> lv.level.tolist(), lv.count, lv.states(1).tolist()
     ([2, 1, 1, 0], 3, [1, 2])
     """
-    N = int(np.asarray(model.row_start).shape[0] - 1)
-    src, dst = _edges(model)
+    rs = np.asarray(model.row_start)
+    es = np.asarray(model.entry_start)
+    N = int(rs.shape[0] - 1)
     if N == 0:
         return Levels(np.zeros(0, np.int32), np.zeros(0, np.int64), np.zeros(1, np.int64), 0)
-    g = csr_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(N, N))
-    k, lab = connected_components(g, directed=True, connection="strong")
-    a, b = lab[src], lab[dst]
-    cross = a != b
-    a, b = a[cross], b[cross]
-    # condensation, both directions, duplicates merged
-    down = csr_matrix((np.ones(a.size, dtype=np.int8), (a, b)), shape=(k, k))
-    down.sum_duplicates()
-    up = down.T.tocsr()
-    remaining = np.diff(down.indptr).astype(np.int64)  # successors not yet levelled
-    level_scc = np.full(k, -1, dtype=np.int32)
-    frontier = np.flatnonzero(remaining == 0)
-    lvl = 0
-    while frontier.size:  # Kahn's algorithm, one round per level
-        level_scc[frontier] = lvl
-        preds = gather_ranges(up.indptr.astype(np.int64), frontier)
-        hit = np.bincount(up.indices[preds], minlength=k)
-        remaining -= hit
-        frontier = np.flatnonzero((remaining == 0) & (hit > 0))
-        lvl += 1
-    if np.any(level_scc < 0):  # pragma: no cover - the condensation of a graph is acyclic
-        raise AssertionError("SCC condensation has a cycle")
-    level = level_scc[lab].astype(np.int32)
-    order = np.argsort(level, kind="stable").astype(np.int64)
-    bounds = np.concatenate([[0], np.cumsum(np.bincount(level, minlength=lvl))]).astype(np.int64)
+    # the entries of state s are es[rs[s]]:es[rs[s + 1]] (rows are contiguous)
+    ptr = es[rs]
+    level, num_sccs, count = _levels(ptr, np.asarray(model.successor), np.asarray(model.probability))
+    order = np.argsort(level, kind="stable").astype(np.int32 if N < 2**31 else np.int64)
+    bounds = np.concatenate([[0], np.cumsum(np.bincount(level, minlength=count))]).astype(np.int64)
     for arr in (level, order, bounds):
         arr.setflags(write=False)
-    return Levels(level, order, bounds, int(k))
+    return Levels(level, order, bounds, int(num_sccs))
+
+
+@njit(cache=True)
+def _levels(ptr, succ, prob):
+    """Tarjan's SCCs of the graph (state s -> succ[e] for the entries e in ptr[s]:ptr[s+1]
+    with prob[e] > 0), iteratively; every completed SCC gets level 1 + the largest level of
+    the SCCs its entries leave to (0 if none). Returns the level of every state (int32), the
+    number of SCCs and the number of levels."""
+    n = ptr.shape[0] - 1
+    index = np.full(n, -1, dtype=np.int32)
+    low = np.zeros(n, dtype=np.int32)
+    stack = np.empty(n, dtype=np.int32)
+    cst = np.empty(n, dtype=np.int32)
+    cpos = np.empty(n, dtype=np.int64)
+    level = np.full(n, -1, dtype=np.int32)  # -1 while on the stack or unvisited
+    sp = 0
+    counter = 0
+    nscc = 0
+    top_level = -1
+    for root in range(n):
+        if index[root] >= 0:
+            continue
+        top = 0
+        cst[0] = root
+        cpos[0] = ptr[root]
+        index[root] = counter
+        low[root] = counter
+        counter += 1
+        stack[sp] = root
+        sp += 1
+        while top >= 0:
+            v = cst[top]
+            pushed = False
+            while cpos[top] < ptr[v + 1]:
+                e = cpos[top]
+                cpos[top] += 1
+                if not prob[e] > 0:
+                    continue
+                w = succ[e]
+                if index[w] < 0:
+                    index[w] = counter
+                    low[w] = counter
+                    counter += 1
+                    stack[sp] = w
+                    sp += 1
+                    top += 1
+                    cst[top] = w
+                    cpos[top] = ptr[w]
+                    pushed = True
+                    break
+                elif level[w] < 0 and index[w] < low[v]:  # on the stack
+                    low[v] = index[w]
+            if pushed:
+                continue
+            if low[v] == index[v]:
+                # pop the SCC; its exits lead to completed SCCs (level >= 0)
+                start = sp
+                while True:
+                    start -= 1
+                    if stack[start] == v:
+                        break
+                lvl = 0
+                for k in range(start, sp):
+                    u = stack[k]
+                    for e in range(ptr[u], ptr[u + 1]):
+                        if prob[e] > 0:
+                            lw = level[succ[e]]
+                            if lw >= lvl:
+                                lvl = lw + 1
+                for k in range(start, sp):
+                    level[stack[k]] = lvl
+                sp = start
+                nscc += 1
+                if lvl > top_level:
+                    top_level = lvl
+            top -= 1
+            if top >= 0:
+                u = cst[top]
+                if low[v] < low[u]:
+                    low[u] = low[v]
+    return level, nscc, top_level + 1
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,17 +259,19 @@ def level_model(
     >>> sub.successor.tolist(), sub.probability.tolist(), sub.marks.tolist()
     ([0, 1, 2, 1, 2], [0.5, 0.125, 0.375, 1.0, 1.0], [0, 0, 0, 2, 1])
     """
-    rs = np.asarray(model.row_start, dtype=np.int64)
-    es = np.asarray(model.entry_start, dtype=np.int64)
+    # only the level's part of the model's arrays is read (and widened): nothing of the size of
+    # the whole model is allocated
+    rs = np.asarray(model.row_start)
+    es = np.asarray(model.entry_start)
     states = levels.states(level)
     n = states.shape[0]
     rows = gather_ranges(rs, states)
     R = rows.shape[0]
-    nrows = rs[states + 1] - rs[states]
+    nrows = (rs[states + 1] - rs[states]).astype(np.int64)
     ent = gather_ranges(es, rows)
-    erow = np.repeat(np.arange(R, dtype=np.int64), es[rows + 1] - es[rows])
-    succ = np.asarray(model.successor, dtype=np.int64)[ent]
-    prob = np.asarray(model.probability, dtype=np.float64)[ent]
+    erow = np.repeat(np.arange(R, dtype=np.int64), (es[rows + 1] - es[rows]).astype(np.int64))
+    succ = np.asarray(model.successor)[ent].astype(np.int64)
+    prob = np.asarray(model.probability)[ent].astype(np.float64)
     inside = levels.level[succ] == level
     local = np.searchsorted(states, succ[inside])
     ins_row = erow[inside]
@@ -230,7 +285,7 @@ def level_model(
     E = int(entry_start[-1])
     successor = np.empty(E, dtype=np.int64)
     probability = np.empty(E, dtype=np.float64)
-    out_marks = np.zeros(E, dtype=np.int64)
+    out_marks = np.zeros(E, dtype=np.result_type(np.asarray(marks).dtype, np.uint8))
     off = np.cumsum(ci) - ci
     pos = entry_start[ins_row] + (np.arange(ins_row.shape[0]) - off[ins_row])
     successor[pos] = local

@@ -234,4 +234,6 @@ def solve_rabin_game(
         qualitative=qual,
         seconds=time.perf_counter() - t0,
         parity=(par, P2, sol2),
+        levels=sol2.levels,
+        certificate_method=f"on the parity product: {sol2.certificate_method}",
     )

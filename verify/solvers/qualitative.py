@@ -148,7 +148,8 @@ def _positive_attractor(player, target, alive, owner, esrc, edst, pred_ptr, pred
                         touched[u] = True
                         new[nn] = u
                         nn += 1
-        frontier = np.sort(new[:nn])
+        layer = new[:nn]
+        frontier = layer[np.argsort(layer, kind="mergesort")]  # numba's quicksort degrades on runs
         for u in frontier:
             inset[u] = True
     return inset, strat
@@ -214,14 +215,17 @@ class Arena:
         src.append(row_node[erow[m]]); dst.append(ent_target[m]); lab.append(np.full(int(m.sum()), -1, dtype=np.int64))
         # entry node -> successor state
         src.append(ent_node[need_ent]); dst.append(succ[ent[need_ent]]); lab.append(np.full(int(need_ent.sum()), -1, dtype=np.int64))
-        src_a = np.concatenate(src).astype(np.int64)
-        dst_a = np.concatenate(dst).astype(np.int64)
-        lab_a = np.concatenate(lab).astype(np.int64)
+        # node and edge indices in int32 where they fit (half the memory of the arena)
+        idx = np.int32 if max(V, sum(a.size for a in src)) < 2**31 - 1 else np.int64
+        src_a = np.concatenate(src).astype(idx)
+        dst_a = np.concatenate(dst).astype(idx)
+        lab_a = np.concatenate(lab).astype(idx)
+        del src, dst, lab
         order = np.argsort(src_a, kind="stable")
         self.esrc, self.edst, self.edge_row = src_a[order], dst_a[order], lab_a[order]
+        del src_a, dst_a, lab_a, order
         self.succ_ptr = np.concatenate([[0], np.cumsum(np.bincount(self.esrc, minlength=V))]).astype(np.int64)
-        porder = np.argsort(self.edst, kind="stable")
-        self.pred_edge = porder.astype(np.int64)
+        self.pred_edge = np.argsort(self.edst, kind="stable").astype(idx)
         self.pred_ptr = np.concatenate([[0], np.cumsum(np.bincount(self.edst, minlength=V))]).astype(np.int64)
         owner = np.full(V, _RANDOM, dtype=np.int8)
         own = np.asarray(product.owner, dtype=np.int8)

@@ -86,12 +86,18 @@ class GameSolution(CertifiedSolution):
         :func:`verify.solvers.parity.solve_rabin_game`.
     levels : int
         SCC levels the product was solved by (:mod:`verify.mdp.topological`).
+    certificate_method : str
+        How L and U were computed and how many levels closed in which way: directly when
+        strategy improvement stopped, after the escape step, after improving the attacker, or
+        with an improvement threshold below the tolerance (switches that each gain less than
+        ``tol`` but add up to more). ``status`` says whether every state closed.
     """
 
     escapes: int
     qualitative: QualitativeSolution
     parity: Any = None
     levels: int = 1
+    certificate_method: str = ""
 
 
 def improve_once(
@@ -159,11 +165,16 @@ def _reach_sweeps(rs, es, succ, prob, att, win, lose, sweeps, tol):
     return v
 
 
+#: rows within this of a state's value always count as value-preserving (rounding noise; the
+#: value of a strategy's own row is the state's value only up to it)
+NOISE = 1e-12
+
+
 def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
     q = row_values(product, lower)
     cs = product.choice_state
     own = product.owner[cs]
-    return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= tol)
+    return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= max(tol, NOISE))
 
 
 def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArray[np.int64], tol: float,
@@ -238,7 +249,7 @@ def solve_chain_game(
     tau_in = None if attacker is None else validate_strategy(product, attacker, Owner.ATTACKER)
     say = progress or (lambda msg: None)
     levels = scc_levels(product)
-    acc = _Assembly(N)
+    acc = _Assembly(N, int(np.diff(product.row_start).max()) if N else 1)
     for lvl in range(levels.count):
         sub = level_model(product, levels, lvl, acc.lower, product.owner, product.marks, product.num_pairs,
                           Owner.NATURE)
@@ -249,30 +260,33 @@ def solve_chain_game(
             part = _solve_level(sub, acc, sigma_in, tau_in, tol, max_iterations, method,
                                 lambda m, tag=tag: say(f"{tag}: {m}"))
         acc.add(sub, part)
-    certified = np.abs(acc.upper - acc.lower) <= tol
+    gap = np.abs(acc.upper - acc.lower)
+    max_gap = float(gap.max()) if N else 0.0
+    certified = gap <= tol
+    del gap
     status = acc.status
     if status is Status.OPTIMAL:
         status = Status.CERTIFIED if bool(certified.all()) else Status.GAP
-    gap = np.abs(acc.upper - acc.lower)
-    arrays = (acc.lower, acc.upper, certified, acc.sigma, acc.tau)
-    for a in arrays:
+    wide = [a.astype(np.int64) for a in (acc.sigma, acc.tau, acc.c_strategy, acc.a_strategy)]
+    for a in [acc.lower, acc.upper, certified, acc.c_region, acc.a_region, *wide]:
         a.setflags(write=False)
     qual = QualitativeSolution(status=Status.SOLVED, controller_region=acc.c_region, attacker_region=acc.a_region,
-                               controller=acc.c_strategy, attacker=acc.a_strategy, seconds=acc.qual_seconds)
+                               controller=wide[2], attacker=wide[3], seconds=acc.qual_seconds)
     return GameSolution(
         status=status,
         values=acc.lower,
-        controller=acc.sigma,
-        attacker=acc.tau,
+        controller=wide[0],
+        attacker=wide[1],
         lower=acc.lower,
         upper=acc.upper,
         certified=certified,
-        max_gap=float(gap.max()) if N else 0.0,
+        max_gap=max_gap,
         iterations=acc.iterations,
         escapes=acc.escapes,
         qualitative=qual,
         seconds=time.perf_counter() - t0,
         levels=levels.count,
+        certificate_method=acc.method(tol),
     )
 
 
@@ -292,23 +306,28 @@ class _Part:
     iterations: int = 0
     escapes: int = 0
     qual_seconds: float = 0.0
+    closed_by: str = "backup"
 
 
 class _Assembly:
     """The whole product's arrays, filled level by level."""
 
-    def __init__(self, n: int) -> None:
+    def __init__(self, n: int, max_choices: int) -> None:
+        # strategies in the smallest signed type that holds every local choice index (the
+        # results are int64, converted at the end; 1 byte per state instead of 8 while solving)
+        small = np.min_scalar_type(-max(int(max_choices), 1))
         self.lower = np.zeros(n)
         self.upper = np.zeros(n)
-        self.sigma = np.full(n, -1, dtype=np.int64)
-        self.tau = np.full(n, -1, dtype=np.int64)
+        self.sigma = np.full(n, -1, dtype=small)
+        self.tau = np.full(n, -1, dtype=small)
         self.c_region = np.zeros(n, dtype=bool)
         self.a_region = np.zeros(n, dtype=bool)
-        self.c_strategy = np.full(n, -1, dtype=np.int64)
-        self.a_strategy = np.full(n, -1, dtype=np.int64)
+        self.c_strategy = np.full(n, -1, dtype=small)
+        self.a_strategy = np.full(n, -1, dtype=small)
         self.status = Status.OPTIMAL
         self.iterations = self.escapes = 0
         self.qual_seconds = 0.0
+        self.closed_by: dict[str, int] = {}
 
     def add(self, sub: LevelModel, part: _Part) -> None:
         s = sub.states
@@ -319,6 +338,23 @@ class _Assembly:
         self.iterations += part.iterations
         self.escapes += part.escapes
         self.qual_seconds += part.qual_seconds
+        self.closed_by[part.closed_by] = self.closed_by.get(part.closed_by, 0) + 1
+
+    def method(self, tol: float) -> str:
+        """How the certificate was obtained, level by level (see :attr:`GameSolution.certificate_method`)."""
+        parts = ", ".join(f"{self.closed_by[k]} {_CLOSED[k]}" for k in _CLOSED if self.closed_by.get(k))
+        return (f"float64 evaluations by block-triangular elimination, one SCC level at a time; |U - L| <= {tol:g} "
+                f"sought per level: {parts}")
+
+
+#: how a level's certificate closed (a level that did not close is reported as a gap)
+_CLOSED = {
+    "backup": "levels without internal entries (one Bellman backup)",
+    "direct": "levels certified when strategy improvement stopped",
+    "escape": "levels that needed the escape step",
+    "attacker": "levels that needed the attacker's improvement",
+    "threshold": "levels that needed an improvement threshold below the tolerance",
+}
 
 
 def _level_start(sub: LevelModel, strategy: NDArray[np.int64] | None) -> NDArray[np.int64] | None:
@@ -414,6 +450,7 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
     ev: Evaluation | None = None
     status = Status.OPTIMAL
     threshold = tol  # improvement threshold; lowered when switches below tol add up to a gap
+    closed = "direct"
     while True:
         iterations += 1
         ev = evaluate_controller(sub, sigma, method=method, warm=ev)
@@ -441,15 +478,20 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
                 switched = int(np.sum(new != sigma))
                 escapes += 1
                 how = "escaped"
+                closed = "escape" if closed == "direct" else closed
             while switched == 0 and threshold > tol * 1e-4:
                 # many switches that each gain less than the threshold can leave L below the
                 # value by more than tol: take them too
                 threshold /= 100.0
                 new, switched = improve_once(sub, sigma, v, threshold, Owner.CONTROLLER)
                 how = f"improved (threshold {threshold:.0e})"
+                closed = "threshold"
             if switched == 0:
                 say(f"controller iteration {iterations}: stable, certificate gap {gap:.3g}: improving the attacker")
+                closed = "attacker" if closed in ("direct", "escape") else closed
                 for thr in (tol, tol * 1e-4):  # the same lowering of the threshold as above
+                    if thr < tol:
+                        closed = "threshold"
                     st_a, tau, up, it_a, esc_a = _improve(sub_u, Owner.ATTACKER, tau, priority, thr, max_iterations,
                                                           method, lambda m: say("attacker " + m))
                     iterations += it_a
@@ -475,4 +517,4 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
         return _Part(status, nan, nan, sigma[:n], np.full(n, -1, dtype=np.int64), qual.controller_region[:n],
                      qual.attacker_region[:n], qual.controller[:n], qual.attacker[:n], iterations, escapes, tq)
     return _Part(status, ev.values[:n], up.values[:n], sigma[:n], np.asarray(tau)[:n], qual.controller_region[:n],
-                 qual.attacker_region[:n], qual.controller[:n], qual.attacker[:n], iterations, escapes, tq)
+                 qual.attacker_region[:n], qual.controller[:n], qual.attacker[:n], iterations, escapes, tq, closed)
