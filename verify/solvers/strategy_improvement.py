@@ -260,6 +260,9 @@ def solve_chain_game(
             part = _solve_level(sub, acc, sigma_in, tau_in, tol, max_iterations, method,
                                 lambda m, tag=tag: say(f"{tag}: {m}"))
         acc.add(sub, part)
+        del sub, part  # before the next level is built
+    num_levels = levels.count
+    del levels  # the levels' work space is not needed for the results
     gap = np.abs(acc.upper - acc.lower)
     max_gap = float(gap.max()) if N else 0.0
     certified = gap <= tol
@@ -267,7 +270,10 @@ def solve_chain_game(
     status = acc.status
     if status is Status.OPTIMAL:
         status = Status.CERTIFIED if bool(certified.all()) else Status.GAP
-    wide = [a.astype(np.int64) for a in (acc.sigma, acc.tau, acc.c_strategy, acc.a_strategy)]
+    wide = []
+    for name in ("sigma", "tau", "c_strategy", "a_strategy"):  # widened one at a time
+        wide.append(getattr(acc, name).astype(np.int64))
+        setattr(acc, name, None)
     for a in [acc.lower, acc.upper, certified, acc.c_region, acc.a_region, *wide]:
         a.setflags(write=False)
     qual = QualitativeSolution(status=Status.SOLVED, controller_region=acc.c_region, attacker_region=acc.a_region,
@@ -285,7 +291,7 @@ def solve_chain_game(
         escapes=acc.escapes,
         qualitative=qual,
         seconds=time.perf_counter() - t0,
-        levels=levels.count,
+        levels=num_levels,
         certificate_method=acc.method(tol),
     )
 
