@@ -33,7 +33,7 @@ def _add_model(p: argparse.ArgumentParser, ids: bool = True) -> None:
 def _add_max_states(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-states", type=int, metavar="N", default=None,
                    help="refuse before building a product that may have more than N states "
-                        "(game states x automaton states; default 2,000,000, about 2.6 GB)")
+                        "(game states x automaton states; default 10,000,000, about 7 GB)")
 
 
 def build_parser() -> argparse.ArgumentParser:

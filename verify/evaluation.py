@@ -139,17 +139,19 @@ class _Solved:
 
 
 def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, method: str,
-           initial: NDArray[np.int64] | None = None):
+           initial: NDArray[np.int64] | None = None, levels: bool = True):
     """Target ECs + max reachability on the part of the product that ``allowed`` reaches from
     ``states`` (everything when ``states`` is None); returns full-size values (NaN outside),
     local rows and a :class:`_Solved`. ``initial`` warm-starts the policy iteration (whole
-    product only). The whole product is solved level by level (:mod:`verify.mdp.topological`)."""
+    product only). A product (not a level of one) is solved level by level
+    (:mod:`verify.mdp.topological`)."""
     N = product.num_states
     if initial is not None and states is not None:
         raise ValueError("a warm start needs the whole product (states=None)")
-    if states is None and initial is None and not isinstance(product, LevelModel):
-        return _solve_levels(product, allowed, streett, method)
+    by_levels = levels and initial is None and not isinstance(product, LevelModel)
     if states is None:
+        if by_levels:
+            return _solve_levels(product, product.owner, product.marks, product.num_pairs, allowed, streett, method)
         model, marks, keep, rows_of = product, product.marks, None, None
         sub_allowed = allowed
     else:
@@ -161,17 +163,22 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         model = restrict(product, keep, rows_of, product.marks)
         marks = model.marks
         sub_allowed = None
-    if streett:
-        region = streett_targets(model, marks, product.num_pairs, sub_allowed)
+    if by_levels:  # the reachable part, level by level
+        vals, local, solved = _solve_levels(model, np.asarray(product.owner)[keep], marks, product.num_pairs,
+                                            np.ones(model.num_choices, dtype=bool), streett, method)
     else:
-        region = rabin_targets(model, marks, product.num_pairs, sub_allowed)
-    reach = max_reachability(model, region.states, sub_allowed, method=method, initial=initial)
-    local = np.where(region.states, region.strategy, reach.strategy)
-    solved = _Solved(reach.status, reach.iterations, region.memoryless_optimal)
+        if streett:
+            region = streett_targets(model, marks, product.num_pairs, sub_allowed)
+        else:
+            region = rabin_targets(model, marks, product.num_pairs, sub_allowed)
+        reach = max_reachability(model, region.states, sub_allowed, method=method, initial=initial)
+        vals = reach.values
+        local = np.where(region.states, region.strategy, reach.strategy)
+        solved = _Solved(reach.status, reach.iterations, region.memoryless_optimal)
     if keep is None:
-        return reach.values.copy(), local, solved
+        return vals.copy(), local, solved
     values = np.full(N, np.nan)
-    values[keep] = reach.values
+    values[keep] = vals
     g = np.full(N, -1, dtype=np.int64)
     ks = np.flatnonzero(keep)
     ok = local >= 0
@@ -180,16 +187,17 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
     return values, g, solved
 
 
-def _solve_levels(product: Product, allowed: NDArray[np.bool_], streett: bool, method: str):
-    """:func:`_solve` on the whole product, one SCC level at a time: every level's exits read
-    the probability of phi_win (the objective of the sinks' marks) already found below."""
-    N = product.num_states
+def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_pairs: int,
+                  allowed: NDArray[np.bool_], streett: bool, method: str):
+    """:func:`_solve` on a whole model, one SCC level at a time: every level's exits read the
+    probability of phi_win (the objective of the sinks' marks) already found below."""
+    N = model.num_states
     phi = np.zeros(N)
     local = np.full(N, -1, dtype=np.int64)
-    levels = scc_levels(product)
+    levels = scc_levels(model)
     status, iterations, memoryless = Status.OPTIMAL, 0, True
     for lvl in range(levels.count):
-        sub = level_model(product, levels, lvl, phi, product.owner, product.marks, product.num_pairs, Owner.NATURE)
+        sub = level_model(model, levels, lvl, phi, owner, marks, num_pairs, Owner.NATURE)
         sub_allowed = np.concatenate([allowed[sub.rows], [True, True]])
         p, rows, solved = _solve(sub, sub_allowed, None, streett, method)
         n = sub.size
@@ -199,6 +207,7 @@ def _solve_levels(product: Product, allowed: NDArray[np.bool_], streett: bool, m
             status = solved.status
         iterations += solved.iterations
         memoryless &= solved.memoryless_optimal
+        del sub, sub_allowed
     values = 1.0 - phi if streett else phi
     return values, local, _Solved(status, iterations, memoryless)
 
@@ -209,6 +218,7 @@ def evaluate_controller(
     method: str = "auto",
     states: NDArray[np.bool_] | None = None,
     warm: Evaluation | None = None,
+    levels: bool = True,
 ) -> Evaluation:
     """Exact minimum satisfaction probability (L) of a fixed controller strategy at every product
     state, and the attacker's best response.
@@ -230,6 +240,9 @@ def evaluate_controller(
         is not; see :func:`verify.mdp.max_reachability`). Same values, fewer rounds when the
         controller changed little (strategy improvement). Used by policy iteration only
         (``method="iterative"``, or "auto" above the LP limit).
+    levels : bool
+        Solve level by level in the topological order of the product's SCCs (the default; the
+        same values, much smaller linear systems) or the whole part at once (a cross-check).
 
     Examples
     --------
@@ -243,7 +256,7 @@ def evaluate_controller(
             raise ValueError("warm must be an evaluation of a controller strategy on the same product")
         initial = warm.strategy
     # the attacker maximises the complement (Streett) of the Rabin condition
-    p, rows, reach = _solve(product, allowed, states, True, method, initial)
+    p, rows, reach = _solve(product, allowed, states, True, method, initial, levels)
     values = 1.0 - p
     values.setflags(write=False)
     return Evaluation(
@@ -258,7 +271,8 @@ def evaluate_controller(
 
 
 def evaluate_attacker(
-    product: Product, attacker: ArrayLike, method: str = "auto", states: NDArray[np.bool_] | None = None
+    product: Product, attacker: ArrayLike, method: str = "auto", states: NDArray[np.bool_] | None = None,
+    levels: bool = True,
 ) -> Evaluation:
     """Exact maximum satisfaction probability (U) against a fixed attacker strategy at every
     product state, and the controller's best response (pure memoryless, optimal). Parameters
@@ -270,7 +284,7 @@ def evaluate_attacker(
     """
     t0 = time.perf_counter()
     allowed = allowed_choices(product, attacker, Owner.ATTACKER)
-    values, rows, reach = _solve(product, allowed, states, False, method)
+    values, rows, reach = _solve(product, allowed, states, False, method, None, levels)
     values.setflags(write=False)
     return Evaluation(
         status=reach.status,

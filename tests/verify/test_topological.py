@@ -69,9 +69,9 @@ def test_levels_are_the_longest_paths_of_the_condensation(seed, n):
 
 @pytest.mark.parametrize("seed", range(40))
 def test_level_by_level_evaluation_equals_the_direct_one(seed):
-    """evaluate_* on the whole product (level by level) against the same evaluation through the
-    reachable-part path (``states`` = all, one solve of the whole model), for random strategies
-    of random games with one and two Rabin pairs."""
+    """evaluate_* level by level (the default, on the whole product and on the part reachable
+    from some states) against one solve of the whole model (``levels=False``), for random
+    strategies of random games with one and two Rabin pairs."""
     rng = np.random.default_rng(seed)
     P = random_product(rng, int(rng.integers(3, 9)), num_pairs=1 + seed % 2)
     allst = np.ones(P.num_states, dtype=bool)
@@ -79,10 +79,14 @@ def test_level_by_level_evaluation_equals_the_direct_one(seed):
     for _ in range(3):
         sigma = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 1 << 20, P.num_states) % k, -1)
         tau = np.where(P.owner == Owner.ATTACKER, rng.integers(0, 1 << 20, P.num_states) % k, -1)
-        for ev, direct in ((evaluate_controller(P, sigma), evaluate_controller(P, sigma, states=allst)),
-                           (evaluate_attacker(P, tau), evaluate_attacker(P, tau, states=allst))):
+        some = rng.random(P.num_states) < 0.5
+        for ev, direct in ((evaluate_controller(P, sigma), evaluate_controller(P, sigma, levels=False)),
+                           (evaluate_attacker(P, tau), evaluate_attacker(P, tau, levels=False)),
+                           (evaluate_controller(P, sigma, states=some),
+                            evaluate_controller(P, sigma, states=some, levels=False)),
+                           (evaluate_attacker(P, tau, states=allst), evaluate_attacker(P, tau, levels=False))):
             assert ev.status == direct.status == "optimal"
-            assert np.allclose(ev.values, direct.values, atol=1e-12, rtol=0)
+            assert np.allclose(ev.values, direct.values, atol=1e-12, rtol=0, equal_nan=True)
 
 
 @pytest.mark.parametrize("case", ["surveillance", "sequence"])
@@ -91,7 +95,7 @@ def test_level_by_level_evaluation_on_the_case_studies(case):
     rng = np.random.default_rng(3)
     sigma = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 1 << 20, P.num_states) % np.diff(P.row_start), -1)
     ev = evaluate_controller(P, sigma)
-    direct = evaluate_controller(P, sigma, states=np.ones(P.num_states, dtype=bool))
+    direct = evaluate_controller(P, sigma, levels=False)
     assert np.max(np.abs(ev.values - direct.values)) <= 1e-10
 
 

@@ -30,13 +30,15 @@ from secplan.verify.problem.product import Product, build_product
 __all__ = ["Problem", "load_problem", "initial_product_state", "cell_values", "ProductTooLarge",
            "DEFAULT_MAX_STATES", "BYTES_PER_PRODUCT_STATE", "check_product_size"]
 
-DEFAULT_MAX_STATES = 2_000_000
+DEFAULT_MAX_STATES = 10_000_000
 """Largest product (upper bound: game states x automaton states) built unless a caller raises it
 (``--max-states``)."""
 
-BYTES_PER_PRODUCT_STATE = 1300
-"""Memory to build and solve the product, per product state (measured on ``sequence``: 41013
-states, 1.3 KB each for the product arrays and the exact solver)."""
+BYTES_PER_PRODUCT_STATE = 700
+"""Memory to build and solve the product, per product state: peak RSS over product states,
+measured at 100 x 100 with ``python benchmarks/solver.py --scale`` (195 B on the sequence-style
+grid, 6.4M states; 650 B on the surveillance-style grid, whose largest SCC level holds half of
+its 2.3M states and dominates the solver's work space)."""
 
 
 class ProductTooLarge(ValueError):
@@ -56,10 +58,10 @@ def check_product_size(game_states: int, automaton_states: int, max_states: int 
     --------
     >>> check_product_size(1323, 31)
     41013
-    >>> check_product_size(840_000, 11)
+    >>> check_product_size(1_000_000, 11)
     Traceback (most recent call last):
     ...
-    secplan.verify.problem.problem.ProductTooLarge: --max-states: the product of 840,000 game states and 11 automaton states may have up to 9,240,000 states (about 12.0 GB to build and solve), more than the limit of 2,000,000 states; raise it with --max-states 9240000 if the machine has the memory
+    secplan.verify.problem.problem.ProductTooLarge: --max-states: the product of 1,000,000 game states and 11 automaton states may have up to 11,000,000 states (about 7.7 GB to build and solve), more than the limit of 10,000,000 states; raise it with --max-states 11000000 if the machine has the memory
     """
     limit = DEFAULT_MAX_STATES if max_states is None else int(max_states)
     n = int(game_states) * int(automaton_states)
