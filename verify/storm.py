@@ -268,6 +268,229 @@ def _explore(pre: NDArray[np.int64], decisions: _Decisions, key: _NodeKey):
     return rows_start, ent_start, cols, vals, node_state, node_letter, node_marks
 
 
+class _NotSimple(Exception):
+    """The vectorised exploration does not apply here (:func:`_explore_vectorised`)."""
+
+
+def _ranges(starts: NDArray[np.int64], counts: NDArray[np.int64]) -> NDArray[np.int64]:
+    """The concatenated index ranges ``starts[i] : starts[i] + counts[i]``."""
+    counts = np.asarray(counts, dtype=np.int64)
+    total = int(counts.sum())
+    if total == 0:
+        return np.zeros(0, dtype=np.int64)
+    ends = np.cumsum(counts)
+    return np.arange(total, dtype=np.int64) + np.repeat(np.asarray(starts, dtype=np.int64) - (ends - counts), counts)
+
+
+_H1, _H2, _H3 = np.uint64(0x9E3779B97F4A7C15), np.uint64(0xC2B2AE3D27D4EB4F), np.uint64(0x165667B19E3779F9)
+
+
+def _explore_vectorised(product: Product, strat: NDArray[np.int64], fixed: Owner, pre: NDArray[np.int64],
+                        key: _NodeKey, mark_labels: bool, max_options: int):
+    """:func:`_explore` with numpy, for games where every row of the explored part has at most
+    one silent entry leading to a state with several decisions (e.g. the grid games:
+    controller silent -> attacker silent -> nature lettered). Same arrays as the loop, bit for
+    bit: every distribution is summed in the loop's order (``np.bincount`` adds in input order),
+    decisions are deduplicated exactly, node ids follow the loop's BFS order level by level.
+    Raises :class:`_NotSimple` where it does not apply (the caller falls back to the loop)."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    decider = Owner.ATTACKER if fixed == Owner.CONTROLLER else Owner.CONTROLLER
+    N = product.num_states
+    rs = np.asarray(product.row_start, dtype=np.int64)
+    es = np.asarray(product.entry_start, dtype=np.int64)
+    succ = np.asarray(product.successor, dtype=np.int64)
+    prob = np.asarray(product.probability, dtype=np.float64)
+    letter = np.asarray(product.letter, dtype=np.int64)
+    owner = np.asarray(product.owner)
+    is_dec = owner == decider
+    rel_first = rs[:-1] + np.where(owner == fixed, strat, 0)
+    rel_cnt = np.where(is_dec, np.diff(rs), 1)
+
+    def entries_of(rows):  # entries (p > 0) of rows, and the position of their row
+        cnt = es[rows + 1] - es[rows]
+        e = _ranges(es[rows], cnt)
+        pos = np.repeat(np.arange(rows.size, dtype=np.int64), cnt)
+        keep = prob[e] > 0
+        return e[keep], pos[keep]
+
+    # the states the loop visits: reachable from the pre-states through the rows that count
+    rows_all = _ranges(rel_first, rel_cnt)
+    e_all, pos_all = entries_of(rows_all)
+    src = np.repeat(np.arange(N, dtype=np.int64), rel_cnt)[pos_all]
+    src = np.concatenate([src, np.full(pre.size, N, dtype=np.int64)])
+    dst = np.concatenate([succ[e_all], pre])
+    g = csr_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(N + 1, N + 1))
+    need = np.zeros(N + 1, dtype=bool)
+    need[breadth_first_order(g, N, directed=True, return_predecessors=False)] = True
+    need = need[:N]
+    del g, src, dst
+    # silent height of every needed state (the game has no silent cycle)
+    sil = letter[e_all] == SILENT
+    s_from = np.repeat(np.arange(N, dtype=np.int64), rel_cnt)[pos_all[sil]]
+    s_to = succ[e_all[sil]]
+    del rows_all, e_all, pos_all, sil
+    height = np.zeros(N, dtype=np.int64)
+    for _ in range(N + 1):
+        h2 = np.zeros(N, dtype=np.int64)
+        np.maximum.at(h2, s_from, height[s_to] + 1)
+        if np.array_equal(h2, height):
+            break
+        height = h2
+    else:  # pragma: no cover - a silent cycle
+        raise _NotSimple("silent cycle")
+    del s_from, s_to, h2
+
+    mk = np.asarray(product.marks, dtype=np.int64) if mark_labels else None
+    opt_first = np.full(N, -1, dtype=np.int64)
+    nopt = np.zeros(N, dtype=np.int64)
+    O_start = [np.zeros(1, dtype=np.int64)]
+    O_key: list[NDArray[np.int64]] = []
+    O_val: list[NDArray[np.float64]] = []
+    n_opts = 0
+    n_ents = 0
+    o_start = O_start[0]
+    o_key = np.zeros(0, dtype=np.int64)
+    o_val = np.zeros(0, dtype=np.float64)
+    for h in range(int(height[need].max(initial=0)) + 1):
+        L = np.flatnonzero(need & (height == h))
+        if L.size == 0:
+            continue
+        rows = _ranges(rel_first[L], rel_cnt[L])
+        row_state = np.repeat(L, rel_cnt[L])
+        e, pos = entries_of(rows)
+        sil = letter[e] == SILENT
+        le, lpos = e[~sil], pos[~sil]
+        se, spos = e[sil], pos[sil]
+        kid = succ[se]
+        multi = nopt[kid] > 1
+        per_row_multi = np.bincount(spos[multi], minlength=rows.size)
+        if per_row_multi.max(initial=0) > 1:
+            raise _NotSimple("a row reaches two decisions")
+        combos = np.ones(rows.size, dtype=np.int64)
+        combos[spos[multi]] = nopt[kid[multi]]
+        C = int(combos.sum())
+        cand_row = np.repeat(np.arange(rows.size, dtype=np.int64), combos)
+        cand_first = np.cumsum(combos) - combos  # first candidate of every row
+        cand_j = np.arange(C, dtype=np.int64) - cand_first[cand_row]
+        # lettered terms: every candidate of a row gets the row's lettered entries
+        lcnt = np.bincount(lpos, minlength=rows.size)
+        lstart = np.cumsum(lcnt) - lcnt
+        t_cand_l = np.repeat(np.arange(C, dtype=np.int64), lcnt[cand_row])
+        li = _ranges(lstart[cand_row], lcnt[cand_row])
+        le_c = le[li]
+        key_l = (succ[le_c] * key.letters + letter[le_c]) * key.marks + (mk[le_c] if mk is not None else 0)
+        val_l = prob[le_c]
+        # silent terms: for every candidate and silent entry of its row, the kid's decision
+        scnt = np.bincount(spos, minlength=rows.size)
+        sstart = np.cumsum(scnt) - scnt
+        sc_cand = np.repeat(np.arange(C, dtype=np.int64), scnt[cand_row])
+        si = _ranges(sstart[cand_row], scnt[cand_row])
+        opt = opt_first[kid[si]] + np.where(multi[si], cand_j[sc_cand], 0)
+        olen = o_start[opt + 1] - o_start[opt]
+        oi = _ranges(o_start[opt], olen)
+        t_cand_s = np.repeat(sc_cand, olen)
+        key_s = o_key[oi]
+        val_s = np.repeat(prob[se[si]], olen) * o_val[oi]
+        # in the loop's order: a candidate's lettered terms (entry order), then its silent kids
+        # (entry order), each kid's decision in its (sorted) key order -- already so per block
+        t_cand = np.concatenate([t_cand_l, t_cand_s])
+        phase = np.concatenate([np.zeros(t_cand_l.size, dtype=np.int8), np.ones(t_cand_s.size, dtype=np.int8)])
+        order = np.lexsort((phase, t_cand))  # stable: keeps the in-block order
+        t_cand, t_key = t_cand[order], np.concatenate([key_l, key_s])[order]
+        t_val = np.concatenate([val_l, val_s])[order]
+        del key_l, val_l, key_s, val_s, phase, order, li, si, oi
+        g_order = np.lexsort((t_key, t_cand))
+        gc, gk = t_cand[g_order], t_key[g_order]
+        new_group = np.ones(gc.size, dtype=bool)
+        new_group[1:] = (gc[1:] != gc[:-1]) | (gk[1:] != gk[:-1])
+        gid = np.cumsum(new_group) - 1
+        inverse = np.empty_like(gid)
+        inverse[g_order] = gid
+        G = int(gid[-1]) + 1 if gid.size else 0
+        c_val = np.bincount(inverse, weights=t_val, minlength=G)  # sequential, in term order
+        c_key = gk[new_group]
+        c_cand = gc[new_group]
+        c_len = np.bincount(c_cand, minlength=C)
+        c_start = np.concatenate([[0], np.cumsum(c_len)])
+        # exact deduplication of the candidates of every state (first occurrence kept)
+        c_state = row_state[cand_row]
+        mix = (c_key.astype(np.uint64) * _H1) ^ (c_val.view(np.uint64) * _H2)
+        with np.errstate(over="ignore"):
+            mix = mix * (np.arange(G, dtype=np.uint64) - np.repeat(c_start[:-1], c_len).astype(np.uint64) + _H3)
+        cs = np.concatenate([np.zeros(1, dtype=np.uint64), np.cumsum(mix, dtype=np.uint64)])
+        c_hash = cs[c_start[1:]] - cs[c_start[:-1]]
+        so = np.lexsort((np.arange(C), c_hash, c_len, c_state))
+        same = np.zeros(C, dtype=bool)
+        same[1:] = (c_state[so][1:] == c_state[so][:-1]) & (c_len[so][1:] == c_len[so][:-1]) & (c_hash[so][1:] == c_hash[so][:-1])
+        run_first = so[np.maximum.accumulate(np.where(~same, np.arange(C), 0))]
+        dup = np.zeros(C, dtype=bool)
+        dup[so[same]] = True
+        d_idx = np.flatnonzero(dup)
+        if d_idx.size:
+            a = _ranges(c_start[d_idx], c_len[d_idx])
+            inv_so = np.empty(C, dtype=np.int64)
+            inv_so[so] = np.arange(C)
+            f = run_first[inv_so[d_idx]]
+            b = _ranges(c_start[f], c_len[f])
+            if not (np.array_equal(c_key[a], c_key[b]) and np.array_equal(c_val[a], c_val[b])):
+                raise _NotSimple("hash clash")
+        keep = np.flatnonzero(~dup)
+        k_state = c_state[keep]
+        cnt = np.bincount(k_state, minlength=N)[L]
+        if cnt.max(initial=0) > max_options:
+            raise _NotSimple("too many decisions")  # the loop raises its own error
+        nopt[L] = cnt
+        opt_first[L] = n_opts + np.cumsum(cnt) - cnt
+        ki = _ranges(c_start[keep], c_len[keep])
+        O_key.append(c_key[ki])
+        O_val.append(c_val[ki])
+        O_start.append(n_ents + np.cumsum(c_len[keep]))
+        n_opts += keep.size
+        n_ents += ki.size
+        o_start = np.concatenate(O_start)
+        o_key = np.concatenate(O_key)
+        o_val = np.concatenate(O_val)
+        O_start, O_key, O_val = [o_start], [o_key], [o_val]
+
+    # BFS over post-letter nodes, level by level (= the loop's FIFO order)
+    o_len = np.diff(o_start)
+    ukeys, o_c = np.unique(o_key, return_inverse=True)
+    node_of = np.full(ukeys.size, -1, dtype=np.int64)
+    per_state = key.letters * key.marks
+    levels = []
+    frontier = pre
+    next_id = pre.size
+    while frontier.size:
+        oi = _ranges(opt_first[frontier], nopt[frontier])
+        c = o_c[_ranges(o_start[oi], o_len[oi])]
+        c = c[node_of[c] < 0]
+        if c.size == 0:
+            break
+        u, first = np.unique(c, return_index=True)
+        new = u[np.argsort(first, kind="stable")]
+        node_of[new] = np.arange(next_id, next_id + new.size)
+        next_id += new.size
+        levels.append(new)
+        frontier = ukeys[new] // per_state
+    nodes = ukeys[np.concatenate(levels)] if levels else np.zeros(0, dtype=np.int64)
+    rest, node_marks = np.divmod(nodes, key.marks)
+    n_state, n_letter = np.divmod(rest, key.letters)
+    node_state = np.concatenate([pre, n_state])
+    node_letter = np.concatenate([np.full(pre.size, -1, dtype=np.int64), n_letter])
+    node_marks = np.concatenate([np.zeros(pre.size, dtype=np.int64), node_marks])
+    k = nopt[node_state]
+    rows_start = np.concatenate([[0], np.cumsum(k)])
+    oi = _ranges(opt_first[node_state], k)
+    ent_start = np.concatenate([[0], np.cumsum(o_len[oi])])
+    ei = _ranges(o_start[oi], o_len[oi])
+    cols = node_of[o_c[ei]]
+    choice = np.repeat(np.arange(oi.size, dtype=np.int64), o_len[oi])
+    srt = np.lexsort((cols, choice))
+    return rows_start, ent_start, cols[srt], o_val[ei][srt], node_state, node_letter, node_marks
+
+
 def _node_labels(product: Product, nl: NDArray[np.int64], nm: NDArray[np.int64] | None) -> dict[str, NDArray[np.bool_]]:
     """The propositions of every node's letter, and with marks ``nm`` the labels C0, B0, ..."""
     labels: dict[str, NDArray[np.bool_]] = {}
@@ -291,6 +514,7 @@ def induced_mdp(
     states: NDArray[np.bool_] | None = None,
     max_options: int = 256,
     mark_labels: bool = False,
+    method: str = "auto",
 ) -> InducedMDP:
     """The post-letter MDP of ``product`` with ``fixed``'s strategy applied; the other player
     decides. ``states`` (N,) bool: the product states to check (default: those with the
@@ -299,7 +523,12 @@ def induced_mdp(
     With ``mark_labels`` the nodes are also keyed by the acceptance marks of the entering
     product entry and labelled ``C0, B0, C1, ...``, so that the product's own Rabin condition can
     be checked by Storm as the LTL formula :func:`rabin_formula` (used for several pairs, where
-    no original formula is at hand)."""
+    no original formula is at hand).
+
+    ``method``: "loop" (the general exploration in Python), "vector" (numpy, for games where
+    every explored row leads to at most one silent state with several decisions, as in the grid
+    games; raises :class:`StormBridgeError` elsewhere) or "auto" (vector where it applies, else
+    the loop). Both give the same arrays."""
     fixed = Owner(int(fixed))
     if fixed == Owner.NATURE:
         raise ValueError("fixed must be the controller or the attacker")
@@ -312,9 +541,20 @@ def induced_mdp(
     if chk.shape != (N,):
         raise ValueError(f"states must be a boolean array over the {N} product states")
     key = _NodeKey(len(product.game.letters), (1 << (2 * product.num_pairs)) if mark_labels else 1)
-    decisions = _Decisions(product, strat, fixed, key, mark_labels, max_options)
-    pre = np.flatnonzero(chk)
-    rows_start, ent_start, cols, vals, node_state, node_letter, node_marks = _explore(pre, decisions, key)
+    if method not in ("auto", "loop", "vector"):
+        raise ValueError(f"method must be 'auto', 'loop' or 'vector', not {method!r}")
+    pre = np.flatnonzero(chk).astype(np.int64)
+    out = None
+    if method != "loop":
+        try:
+            out = _explore_vectorised(product, strat, fixed, pre, key, mark_labels, max_options)
+        except _NotSimple as exc:
+            if method == "vector":
+                raise StormBridgeError(f"the vectorised exploration does not apply: {exc}") from None
+    if out is None:
+        decisions = _Decisions(product, strat, fixed, key, mark_labels, max_options)
+        out = _explore(pre, decisions, key)
+    rows_start, ent_start, cols, vals, node_state, node_letter, node_marks = out
     nl = np.asarray(node_letter, dtype=np.int64)
     labels = _node_labels(product, nl, np.asarray(node_marks, dtype=np.int64) if mark_labels else None)
     pre_state = np.full(N, -1, dtype=np.int64)

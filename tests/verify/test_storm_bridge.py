@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
 from secplan.models.game import GameBuilder, Owner
 from tests.conftest import requires_stormpy
@@ -214,3 +215,121 @@ def test_two_pairs_tiny_against_storm(P):
     _agree(evaluate_controller(P, sigma, method="iterative").values, check_controller(P, sigma, None))
     tau = np.where(P.owner == Owner.ATTACKER, 1, -1)
     _agree(evaluate_attacker(P, tau, method="iterative").values, check_attacker(P, tau, None))
+
+
+# -- the vectorised exploration of induced_mdp: the same arrays as the loop ----------------------
+
+_MDP_FIELDS = ("row_start", "entry_start", "successor", "probability", "node_state", "node_letter", "pre_state")
+
+
+def _same_mdp(a, b):
+    for f in _MDP_FIELDS:
+        x, y = getattr(a, f), getattr(b, f)
+        assert x.dtype == y.dtype and np.array_equal(x, y), f  # bit for bit, probabilities included
+    assert a.labels.keys() == b.labels.keys()
+    for k in a.labels:
+        assert np.array_equal(a.labels[k], b.labels[k]), k
+
+
+def _both_paths(P, strategy, fixed, **kw):
+    from secplan.verify.storm import induced_mdp
+
+    loop = induced_mdp(P, strategy, fixed, method="loop", **kw)
+    vec = induced_mdp(P, strategy, fixed, method="vector", **kw)
+    _same_mdp(loop, vec)
+    _same_mdp(loop, induced_mdp(P, strategy, fixed, **kw))  # "auto" takes the vector path
+    return loop
+
+
+def _random_strategy(P, player, rng):
+    k = np.diff(P.row_start)
+    return np.where(P.owner == player, rng.integers(0, 1 << 30, P.num_states) % k, -1)
+
+
+@pytest.mark.parametrize("name,ids", [("surveillance", "paper"), ("surveillance", "reference"), ("sequence", "paper")])
+def test_vectorised_induced_mdp_case_studies(name, ids):
+    _, P = _case(name, ids)
+    rng = np.random.default_rng(7)
+    north = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    for fixed, sigma in ((Owner.CONTROLLER, north), (Owner.CONTROLLER, _random_strategy(P, Owner.CONTROLLER, rng)),
+                         (Owner.ATTACKER, _random_strategy(P, Owner.ATTACKER, rng))):
+        mdp = _both_paths(P, sigma, fixed)
+        assert mdp.num_states > 1000
+        _both_paths(P, sigma, fixed, mark_labels=True)
+        some = rng.random(P.num_states) < 0.05
+        _both_paths(P, sigma, fixed, states=some)
+
+
+@pytest.mark.parametrize("seed", [11, 12, 13])
+def test_vectorised_induced_mdp_random_grid_like_games(seed):
+    from secplan.verify.automata.translate import translate
+
+    rng = np.random.default_rng(seed)
+    game = _random_game(rng, 40)
+    P = build_product(game, translate("(GF x -> GF y) & F(z & X x)", backend="own"), initial=np.arange(game.num_states))
+    for fixed in (Owner.CONTROLLER, Owner.ATTACKER):
+        _both_paths(P, _random_strategy(P, fixed, rng), fixed)
+        _both_paths(P, _random_strategy(P, fixed, rng), fixed, mark_labels=True)
+
+
+def test_vectorised_induced_mdp_refuses_two_decisions_and_auto_falls_back():
+    from secplan.verify.automata.translate import translate
+    from secplan.verify.storm import StormBridgeError, induced_mdp
+
+    game = _fragment_game()  # nature's coin leads to two attacker decisions (x1, x2)
+    P = build_product(game, translate("GF p", backend="own"), initial=np.arange(game.num_states))
+    go = np.where(P.owner == Owner.CONTROLLER, 0, -1)
+    with pytest.raises(StormBridgeError, match="vectorised"):
+        induced_mdp(P, go, Owner.CONTROLLER, method="vector")
+    _same_mdp(induced_mdp(P, go, Owner.CONTROLLER, method="loop"), induced_mdp(P, go, Owner.CONTROLLER))
+    # too many decisions: both paths end in the loop's error
+    with pytest.raises(StormBridgeError, match="more than 2"):
+        induced_mdp(P, go, Owner.CONTROLLER, max_options=2)
+
+
+@st.composite
+def _silent_games(draw):
+    """Small random games with silent entries (only towards higher state numbers: no silent
+    cycle), shared successors, zero-probability entries and all three owners."""
+    n = draw(st.integers(3, 10))
+    b = GameBuilder(ap=["x", "y"])
+    owners = [draw(st.sampled_from([Owner.CONTROLLER, Owner.ATTACKER, Owner.NATURE])) for _ in range(n)]
+    for o in owners:
+        b.add_state(o)
+    letters = [None, None, None, (), ("x",), ("y",), ("x", "y")]  # None: silent
+    for s, o in enumerate(owners):
+        for c in range(1 if o == Owner.NATURE else draw(st.integers(1, 3))):
+            succ = draw(st.lists(st.integers(0, n - 1), min_size=1, max_size=3))
+            w = draw(st.lists(st.integers(0, 3), min_size=len(succ), max_size=len(succ)))
+            if sum(w) == 0:
+                w[0] = 1
+            ent = []
+            for t, wi in zip(succ, w):
+                lt = letters[draw(st.integers(0, len(letters) - 1))]
+                if lt is None and t <= s:
+                    lt = ()
+                ent.append((t, wi / sum(w), lt))
+            b.add_choice(s, f"a{c}", ent)
+    return b.build(initial=0)
+
+
+@given(_silent_games(), st.sampled_from([Owner.CONTROLLER, Owner.ATTACKER]), st.integers(0, 2**32 - 1),
+       st.booleans())
+def test_vectorised_induced_mdp_random_silent_games(game, fixed, seed, marks):
+    from secplan.verify.automata.translate import translate
+    from secplan.verify.storm import StormBridgeError, induced_mdp
+
+    P = build_product(game, translate("GF x & F(y & X !x)", backend="own"), initial=np.arange(game.num_states))
+    rng = np.random.default_rng(seed)
+    sigma = _random_strategy(P, fixed, rng)
+    try:
+        loop = induced_mdp(P, sigma, fixed, method="loop", mark_labels=marks)
+    except StormBridgeError:
+        return
+    try:
+        vec = induced_mdp(P, sigma, fixed, method="vector", mark_labels=marks)
+    except StormBridgeError as exc:
+        assert "vectorised" in str(exc)
+    else:
+        _same_mdp(loop, vec)
+    _same_mdp(loop, induced_mdp(P, sigma, fixed, mark_labels=marks))
