@@ -59,6 +59,7 @@ __all__ = [
     "rabin_formula",
     "storm_formula",
     "storm_check",
+    "check_induced",
     "check_controller",
     "check_attacker",
 ]
@@ -655,7 +656,7 @@ def storm_check(
     ``formula=None`` checks the product's own Rabin condition through mark labels
     (:func:`rabin_formula`); then every product state can be checked, whatever its automaton
     state."""
-    import stormpy
+    import stormpy  # noqa: F401  (fail before building the MDP when stormpy is missing)
 
     t0 = time.perf_counter()
     fixed = Owner(int(fixed))
@@ -663,6 +664,30 @@ def storm_check(
         mark_labels = True
         formula = rabin_formula(product.num_pairs)
     mdp = induced_mdp(product, strategy, fixed, states, mark_labels=mark_labels)
+    t_mdp = time.perf_counter() - t0
+    vec, text, t_build, t_check = check_induced(mdp, formula, fixed, precision, minmax)
+    values = np.full(product.num_states, np.nan)
+    chk = mdp.pre_state >= 0
+    values[chk] = vec[mdp.pre_state[chk]]
+    values.setflags(write=False)
+    return StormCheck(Status.OK, values, chk, text, mdp.num_states, mdp.num_choices, mdp.num_entries,
+                      t_mdp + t_build, t_check, seconds=t_mdp + t_build + t_check)
+
+
+def check_induced(
+    mdp: InducedMDP,
+    formula: str,
+    fixed: Owner | int = Owner.CONTROLLER,
+    precision: float = 1e-10,
+    minmax: str = "interval",
+) -> tuple[NDArray[np.float64], str, float, float]:
+    """Storm's check of an :class:`InducedMDP` already built (the second half of
+    :func:`storm_check`): ``(values at every Storm state, property text, seconds building the
+    stormpy model, seconds of Storm's model checking call)``."""
+    import stormpy
+
+    fixed = Owner(int(fixed))
+    t0 = time.perf_counter()
     model = to_stormpy(mdp)
     opt = "Pmin" if fixed == Owner.CONTROLLER else "Pmax"
     text = f"{opt}=? [X ({storm_formula(formula)})]"
@@ -673,13 +698,7 @@ def storm_check(
     t2 = time.perf_counter()
     if res is None:
         raise StormBridgeError(f"Storm returned no result for {text}")
-    vec = np.asarray(res.get_value_vector(), dtype=np.float64)
-    values = np.full(product.num_states, np.nan)
-    chk = mdp.pre_state >= 0
-    values[chk] = vec[mdp.pre_state[chk]]
-    values.setflags(write=False)
-    return StormCheck(Status.OK, values, chk, text, mdp.num_states, mdp.num_choices, mdp.num_entries, t1 - t0, t2 - t1,
-                      seconds=t2 - t0)
+    return np.asarray(res.get_value_vector(), dtype=np.float64), text, t1 - t0, t2 - t1
 
 
 def check_controller(product: Product, controller: ArrayLike, formula: str | None, **kw: Any) -> StormCheck:
