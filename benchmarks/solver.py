@@ -16,13 +16,35 @@ Figures (limits from the issue):
 Run:  python benchmarks/solver.py [--skip-large] [--skip-anneal] [--cases surveillance sequence]
                                  [--ids paper reference] [--backend own|spot] [--storm]
 Times are single wall-clock runs (``time.perf_counter``) on a shared machine.
+
+Scale mode (issue 15, item 5): ``python benchmarks/solver.py --scale [--sizes 7x9 30x30 60x60 100x100]
+[--grids sequence surveillance] [--no-storm] [--timeout S] [--memory GB] [--repeat K] [--json PATH]``.
+For each grid (the case study's letters, slip and formula ``(phi_ids['paper']) | (phi_task)``, the
+world scaled with :func:`scaled_world`, every game state a start, as in figure 4) and size, a fresh
+subprocess builds the product, solves it (``solve_game``), evaluates the optimal controller
+(``evaluate_controller``: on the whole product, and on the part Storm checks: the states with the
+automaton initial) and builds the MDP that controller induces (``verify.storm.induced_mdp``);
+its peak RSS (``ru_maxrss``) is read after the evaluations, before the induced MDP. A second
+fresh subprocess loads that MDP from a .npz, builds the stormpy model and checks ``Pmin`` of the
+formula (sound interval iteration, absolute 1e-10): Storm's build time, check time and peak RSS are
+its own. Printed: product states, build/solve times, certificate status (and method where the
+solution names one), peak RSS and bytes per product state, the evaluation times, Storm's times
+and memory, Storm check / secplan evaluation, and max |Storm - L| over the checked states
+(at most 1e-8). Also the peak RSS of bare processes with the same imports (subtract it).
+``--timeout`` applies to each subprocess; a size that times out or runs out of memory (``--memory``:
+address-space limit per subprocess) is reported in the table. Medians over ``--repeat`` runs.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import resource
+import statistics
+import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -79,7 +101,29 @@ def main(argv=None) -> int:
     ap.add_argument("--ids", nargs="*", default=["paper", "reference"])
     ap.add_argument("--storm", action="store_true",
                     help="cross-check L and U of the optimal strategies with Storm (original LTL formula, induced MDPs)")
+    sc = ap.add_argument_group("scale mode (--scale)")
+    sc.add_argument("--scale", action="store_true", help="the scaling table instead of the figures (see above)")
+    sc.add_argument("--sizes", nargs="+", default=list(SCALE_SIZES), metavar="RxC")
+    sc.add_argument("--grids", nargs="+", default=list(SCALE_GRIDS), choices=list(SCALE_GRIDS))
+    sc.add_argument("--no-storm", action="store_true", help="skip Storm's check")
+    sc.add_argument("--timeout", type=float, default=1800.0, help="seconds per subprocess (default 1800)")
+    sc.add_argument("--memory", type=float, default=16.0, help="address-space limit per subprocess in GB (default 16)")
+    sc.add_argument("--repeat", type=int, default=1, help="runs per size; medians are printed")
+    sc.add_argument("--json", metavar="PATH", help="write the table as JSON (atomically)")
+    ap.add_argument("--one", nargs=3, help=argparse.SUPPRESS)  # GRID RxC DIR: one size, in this process
+    ap.add_argument("--storm-one", nargs=2, help=argparse.SUPPRESS)  # NPZ OUT: Storm's check, in this process
+    ap.add_argument("--baseline", choices=["secplan", "storm"], help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.one:
+        _limit_memory(args.memory)
+        return scale_one(*args.one)
+    if args.storm_one:
+        _limit_memory(args.memory)
+        return storm_one(*args.storm_one)
+    if args.baseline:
+        return baseline_one(args.baseline)
+    if args.scale:
+        return scale_main(args)
 
     from secplan.verify.evaluation import evaluate_controller
     from secplan.verify.solvers import PAPER_DISCOUNTS, anneal, default_schedule, solve_game, solve_surrogate
@@ -181,6 +225,319 @@ def main(argv=None) -> int:
         print(f"  value from the cells (automaton initial): min {v.min():.4f}, mean {v.mean():.4f}, max {v.max():.4f}; "
               f"initial cell {gg.world.initial}: {vals[gg.world.initial[0]][gg.world.initial[1]]:.4f}")
     print("\nALL PASS" if ok else "\nSOME FAIL")
+    return 0 if ok else 1
+
+
+# ---------------------------------------------------------------------------------------------
+# scale mode (issue 15, item 5)
+
+SCALE_SIZES = ("7x9", "30x30", "60x60", "100x100")
+SCALE_GRIDS = ("sequence", "surveillance")
+STORM_PRECISION = 1e-10
+AGREE = 1e-8  # max |Storm - L| allowed
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB -> MiB on Linux
+
+
+def _write_json(path: str, data) -> None:
+    """Write ``data`` as JSON atomically (a temporary file in the same folder, then os.replace)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".json")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f, indent=1, allow_nan=True)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _shape(text: str) -> tuple[int, int]:
+    r, c = text.lower().split("x")
+    return int(r), int(c)
+
+
+def scale_one(grid: str, size: str, out: str) -> int:
+    """One (grid, size) in this process: writes ``out/secplan.json`` after every phase (so that
+    a timeout still reports what was reached) and ``out/induced.npz`` for Storm."""
+    from secplan.models.casestudies import case_study
+    from secplan.models.game import Owner
+    from secplan.models.grid import compile_grid
+    from secplan.verify.automata.translate import translate
+    from secplan.verify.evaluation import evaluate_controller
+    from secplan.verify.problem.product import build_product
+    from secplan.verify.solvers import solve_game
+    from secplan.verify.storm import induced_mdp
+
+    res: dict = {"grid": grid, "size": size, "phase": "build"}
+    path = os.path.join(out, "secplan.json")
+    _write_json(path, res)
+    cs = case_study(grid)
+    formula = f"({cs.phi_ids['paper']}) | ({cs.phi_task})"
+    t0 = time.perf_counter()
+    dra = translate(formula, backend="own")
+    gg = compile_grid(scaled_world(cs.world, _shape(size)))
+    P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))
+    res.update(build_s=time.perf_counter() - t0, product_states=int(P.num_states), product_entries=int(P.num_entries),
+               game_states=int(gg.game.num_states), automaton_states=int(dra.num_states), formula=formula,
+               phase="solve", rss_after_build_mb=_rss_mb())
+    _write_json(path, res)
+    t0 = time.perf_counter()
+    sol = solve_game(P, tol=TOL)
+    res.update(solve_s=time.perf_counter() - t0, status=str(sol.status),
+               certificate_method=getattr(sol, "certificate_method", None),
+               certified_states=int(np.sum(sol.certified)), max_gap=float(sol.max_gap),
+               iterations=int(sol.iterations), phase="evaluate")
+    n0 = int(P.index.encode(int(gg.game.initial[0]), int(dra.initial)))
+    res["value_initial"] = float(sol.values[n0])
+    _write_json(path, res)
+    t0 = time.perf_counter()
+    ev = evaluate_controller(P, sol.controller)
+    res["eval_s"] = time.perf_counter() - t0
+    q0 = P.index.aut_state == dra.initial
+    t0 = time.perf_counter()
+    evaluate_controller(P, sol.controller, states=q0)
+    res["eval_q0_s"] = time.perf_counter() - t0
+    res["eval_max_diff_L"] = float(np.max(np.abs(ev.values - sol.lower)))
+    res["peak_rss_mb"] = _rss_mb()
+    res["bytes_per_state"] = res["peak_rss_mb"] * 2**20 / P.num_states
+    res["phase"] = "induce"
+    _write_json(path, res)
+    t0 = time.perf_counter()
+    mdp = induced_mdp(P, sol.controller, Owner.CONTROLLER)
+    res.update(induce_s=time.perf_counter() - t0, storm_states=int(mdp.num_states), storm_choices=int(mdp.num_choices),
+               storm_transitions=int(mdp.num_entries), checked_states=int(np.sum(mdp.pre_state >= 0)))
+    pre = np.flatnonzero(mdp.pre_state >= 0)
+    arrays = {f: getattr(mdp, f) for f in ("row_start", "entry_start", "successor", "probability", "node_state",
+                                           "node_letter", "pre_state")}
+    arrays.update({f"label:{k}": v for k, v in mdp.labels.items()})
+    np.savez(os.path.join(out, "induced.npz"), lower=sol.lower[pre], pre=pre, formula=np.array(formula), **arrays)
+    res["rss_at_end_mb"] = _rss_mb()
+    res["phase"] = "done"
+    _write_json(path, res)
+    return 0
+
+
+def storm_one(npz: str, out: str) -> int:
+    """Storm's check of the induced MDP saved in ``npz``, in this process; writes ``out``."""
+    import stormpy  # imported here: its import belongs to the baseline, not to the build time
+    from secplan.models.game import Owner
+    from secplan.verify.storm import InducedMDP, check_induced
+
+    res: dict = {"phase": "load", "stormpy": stormpy.__version__}
+    _write_json(out, res)
+    t0 = time.perf_counter()
+    with np.load(npz) as z:
+        data = {k: z[k] for k in z.files}
+    labels = {k[len("label:"):]: v for k, v in data.items() if k.startswith("label:")}
+    mdp = InducedMDP(data["row_start"], data["entry_start"], data["successor"], data["probability"],
+                     data["node_state"], data["node_letter"], data["pre_state"], labels)
+    res.update(load_s=time.perf_counter() - t0, phase="check")
+    _write_json(out, res)
+    vec, text, t_build, t_check = check_induced(mdp, str(data["formula"]), Owner.CONTROLLER, STORM_PRECISION)
+    pre = data["pre"]
+    diff = np.abs(vec[mdp.pre_state[pre]] - data["lower"])
+    res.update(property=text, build_s=t_build, check_s=t_check, peak_rss_mb=_rss_mb(),
+               max_diff_L=float(np.max(diff)) if diff.size else 0.0, phase="done")
+    _write_json(out, res)
+    return 0
+
+
+def baseline_one(kind: str) -> int:
+    """The peak RSS of a bare process with the imports of a scale subprocess."""
+    import importlib
+
+    names = ["scipy.sparse", "secplan.verify.evaluation", "secplan.verify.solvers", "secplan.verify.storm"]
+    for name in names + (["stormpy"] if kind == "storm" else []):
+        importlib.import_module(name)
+    print(json.dumps({"kind": kind, "peak_rss_mb": _rss_mb()}))
+    return 0
+
+
+def _limit_memory(gb: float) -> None:
+    """An address-space limit on this process (a subprocess of scale mode), so that a size that
+    needs too much memory fails with MemoryError instead of crowding the machine."""
+    if gb > 0:
+        lim = int(gb * 2**30)
+        resource.setrlimit(resource.RLIMIT_AS, (lim, lim))
+
+
+def _run_child(args: list[str], timeout: float, memory: float) -> tuple[str, float, str]:
+    """Run this script with ``args`` in a fresh process: (outcome, seconds, stderr tail);
+    outcome "ok", "timeout", "out of memory" or "failed (...)"."""
+    cmd = [sys.executable, os.path.abspath(__file__), *args, "--memory", str(memory)]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        _, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, 9)
+        proc.communicate()
+        return "timeout", time.perf_counter() - t0, ""
+    dt = time.perf_counter() - t0
+    if proc.returncode == 0:
+        return "ok", dt, ""
+    tail = err.strip().splitlines()[-1] if err.strip() else ""
+    oom = proc.returncode == -9 or "MemoryError" in err or "bad_alloc" in err or "Cannot allocate" in err
+    return ("out of memory" if oom else f"failed (rc {proc.returncode})"), dt, tail
+
+
+def _read(path: str) -> dict:
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return {}
+
+
+def scale_size(grid: str, size: str, args) -> dict:
+    """One run of one (grid, size): the secplan subprocess, then (unless --no-storm) Storm's."""
+    with tempfile.TemporaryDirectory(prefix="secplan-scale-") as tmp:
+        outcome, dt, tail = _run_child(["--one", grid, size, tmp], args.timeout, args.memory)
+        row = _read(os.path.join(tmp, "secplan.json"))
+        row.update(grid=grid, size=size, outcome=outcome, wall_s=dt)
+        if outcome != "ok":
+            row["error"] = tail
+            row["failed_phase"] = row.get("phase")
+            return row
+        if args.no_storm:
+            return row
+        sout = os.path.join(tmp, "storm.json")
+        s_outcome, s_dt, s_tail = _run_child(["--storm-one", os.path.join(tmp, "induced.npz"), sout],
+                                             args.timeout, args.memory)
+        st = _read(sout)
+        row["storm"] = {**st, "outcome": s_outcome, "wall_s": s_dt, **({"error": s_tail} if s_tail else {})}
+        return row
+
+
+_NUMERIC = ("build_s", "solve_s", "eval_s", "eval_q0_s", "induce_s", "peak_rss_mb", "bytes_per_state", "wall_s")
+_STORM_NUMERIC = ("load_s", "build_s", "check_s", "peak_rss_mb", "wall_s")
+
+
+def _median_rows(rows: list[dict]) -> dict:
+    """The first run's row with the medians of the timed fields over the runs that finished."""
+    out = dict(rows[0])
+    ok = [r for r in rows if r.get("outcome") == "ok"]
+    out["runs"] = len(rows)
+    out["runs_ok"] = len(ok)
+    if ok and len(rows) > 1:
+        out["outcome"] = "ok" if len(ok) == len(rows) else f"ok in {len(ok)} of {len(rows)}"
+        for k in _NUMERIC:
+            vals = [r[k] for r in ok if r.get(k) is not None]
+            if vals:
+                out[k] = statistics.median(vals)
+        st_ok = [r["storm"] for r in ok if r.get("storm", {}).get("outcome") == "ok"]
+        if st_ok:
+            out["storm"] = dict(st_ok[0])
+            for k in _STORM_NUMERIC:
+                vals = [s[k] for s in st_ok if s.get(k) is not None]
+                if vals:
+                    out["storm"][k] = statistics.median(vals)
+            out["storm"]["max_diff_L"] = max(s.get("max_diff_L", 0.0) for s in st_ok)
+    st = out.get("storm")
+    if st and st.get("outcome") == "ok" and out.get("eval_q0_s"):
+        st["check_over_eval"] = st["check_s"] / out["eval_q0_s"]
+        st["build_check_over_eval"] = (st["build_s"] + st["check_s"]) / out["eval_q0_s"]
+    return out
+
+
+def _fmt(v, spec: str = ".3g") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return format(v, spec)
+    return str(v)
+
+
+def _print_table(header: list[str], rows: list[list[str]]) -> None:
+    w = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+    print("  ".join(h.rjust(w[i]) for i, h in enumerate(header)))
+    for r in rows:
+        print("  ".join(c.rjust(w[i]) for i, c in enumerate(r)))
+
+
+def _baselines(args) -> dict:
+    out = {}
+    for kind in ("secplan",) + (() if args.no_storm else ("storm",)):
+        try:
+            p = subprocess.run([sys.executable, os.path.abspath(__file__), "--baseline", kind],
+                               capture_output=True, text=True, timeout=300, check=False)
+            out[kind] = json.loads(p.stdout.strip().splitlines()[-1])["peak_rss_mb"]
+        except Exception as exc:  # noqa: BLE001 - a baseline that fails is reported, not fatal
+            out[kind] = None
+            print(f"  baseline {kind} failed: {exc}")
+    return out
+
+
+def scale_main(args) -> int:
+    import platform
+
+    sizes = list(dict.fromkeys(args.sizes))
+    for s in sizes:
+        _shape(s)  # fail early on a malformed size
+    meta = {
+        "command": "python benchmarks/solver.py " + " ".join(sys.argv[1:]),
+        "python": sys.version.split()[0], "numpy": np.__version__, "platform": platform.platform(),
+        "cpus": os.cpu_count(), "timeout_s": args.timeout, "memory_gb": args.memory, "repeat": args.repeat,
+        "storm_precision": STORM_PRECISION, "agree": AGREE,
+    }
+    print(f"== scale: grids {', '.join(args.grids)}; sizes {', '.join(sizes)}; {args.repeat} run(s) each, "
+          f"timeout {args.timeout:g} s and address space {args.memory:g} GB per subprocess ==")
+    base = _baselines(args)
+    meta["baseline_rss_mb"] = base
+    print("baseline peak RSS of a bare process with the same imports: "
+          + ", ".join(f"{k} {_fmt(v, '.0f')} MB" for k, v in base.items()) + " (subtract it)")
+    table: list[dict] = []
+    for grid in args.grids:
+        for size in sizes:
+            runs = [scale_size(grid, size, args) for _ in range(max(1, args.repeat))]
+            row = _median_rows(runs)
+            table.append(row)
+            st = row.get("storm") or {}
+            print(f"  {grid} {size}: {row['outcome']}"
+                  + (f" ({row.get('failed_phase')}: {row.get('error') or ''})" if row["outcome"] != "ok" else "")
+                  + f", {_fmt(row.get('product_states'))} product states, solve {_fmt(row.get('solve_s'))} s"
+                  + (f"; Storm {st.get('outcome')}, check {_fmt(st.get('check_s'))} s" if st else ""), flush=True)
+            if args.json:
+                _write_json(args.json, {"meta": meta, "rows": table})
+    ok = True
+    print("\nsecplan (one fresh process per size; times in s, medians of runs; RSS = ru_maxrss after solve and "
+          "evaluations)")
+    rows = []
+    for r in table:
+        status = r.get("status", "-") if r["outcome"] == "ok" else f"{r['outcome']} in {r.get('failed_phase')}"
+        ok &= r["outcome"] == "ok" and r.get("status") == "certified"
+        rows.append([r["grid"], r["size"], _fmt(r.get("product_states")), _fmt(r.get("build_s")), _fmt(r.get("solve_s")),
+                     status, _fmt(r.get("certificate_method")), _fmt(r.get("max_gap"), ".1e"),
+                     _fmt(r.get("peak_rss_mb"), ".0f"), _fmt(r.get("bytes_per_state"), ".0f"),
+                     _fmt(r.get("eval_s")), _fmt(r.get("eval_q0_s")), _fmt(r.get("induce_s"))])
+    _print_table(["grid", "size", "product states", "build", "solve", "status", "cert. method", "max gap",
+                  "peak RSS MB", "B/state", "eval", "eval q0", "induce"], rows)
+    if not args.no_storm:
+        print("\nStorm on the MDP the optimal controller induces (own process; Pmin, interval iteration abs "
+              f"{STORM_PRECISION:g}); ratios against 'eval q0' (secplan's evaluate_controller on the same part)")
+        rows = []
+        for r in table:
+            st = r.get("storm") or {}
+            if not st:
+                rows.append([r["grid"], r["size"]] + ["-"] * 9)
+                continue
+            good = st.get("outcome") == "ok" and st.get("max_diff_L", 1.0) <= AGREE
+            ok &= good
+            rows.append([r["grid"], r["size"], _fmt(r.get("storm_states")), _fmt(r.get("storm_transitions")),
+                         st["outcome"] if st.get("outcome") != "ok" else "ok",
+                         _fmt(st.get("build_s")), _fmt(st.get("check_s")), _fmt(st.get("peak_rss_mb"), ".0f"),
+                         _fmt(st.get("check_over_eval"), ".2f"), _fmt(st.get("build_check_over_eval"), ".2f"),
+                         _fmt(st.get("max_diff_L"), ".1e") + ("" if good or st.get("outcome") != "ok" else " FAIL")])
+        _print_table(["grid", "size", "Storm states", "transitions", "outcome", "build", "check", "peak RSS MB",
+                      "check/eval", "(build+check)/eval", "max|Storm-L|"], rows)
+    if args.json:
+        _write_json(args.json, {"meta": meta, "rows": table})
+        print(f"\nJSON: {args.json}")
+    print("\nALL SIZES CERTIFIED" + ("" if args.no_storm else ", STORM AGREES") if ok else "\nSOME SIZES FAILED OR DIFFER")
     return 0 if ok else 1
 
 

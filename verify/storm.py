@@ -656,8 +656,6 @@ def storm_check(
     ``formula=None`` checks the product's own Rabin condition through mark labels
     (:func:`rabin_formula`); then every product state can be checked, whatever its automaton
     state."""
-    import stormpy  # noqa: F401  (fail before building the MDP when stormpy is missing)
-
     t0 = time.perf_counter()
     fixed = Owner(int(fixed))
     if formula is None:
