@@ -18,7 +18,8 @@ Run:  python benchmarks/solver.py [--skip-large] [--skip-anneal] [--cases survei
 Times are single wall-clock runs (``time.perf_counter``) on a shared machine.
 
 Scale mode (issue 15, item 5): ``python benchmarks/solver.py --scale [--sizes 7x9 30x30 60x60 100x100]
-[--grids sequence surveillance] [--no-storm] [--timeout S] [--memory GB] [--repeat K] [--json PATH]``.
+[--grids sequence surveillance] [--no-storm] [--storm-method auto|interval|lp] [--interval-timeout S]
+[--timeout S] [--storm-timeout S] [--memory GB] [--repeat K] [--json PATH]``.
 For each grid (the case study's letters, slip and formula ``(phi_ids['paper']) | (phi_task)``, the
 world scaled with :func:`scaled_world`, every game state a start, as in figure 4) and size, a fresh
 subprocess builds the product, solves it (``solve_game``), evaluates the optimal controller
@@ -26,8 +27,10 @@ subprocess builds the product, solves it (``solve_game``), evaluates the optimal
 automaton initial) and builds the MDP that controller induces (``verify.storm.induced_mdp``);
 its peak RSS (``ru_maxrss``) is read after the evaluations, before the induced MDP. A second
 fresh subprocess loads that MDP from a .npz, builds the stormpy model and checks ``Pmin`` of the
-formula (sound interval iteration, absolute 1e-10): Storm's build time, check time and peak RSS are
-its own. Printed: product states, build/solve times, certificate status (and method where the
+formula (sound interval iteration, absolute 1e-10; with ``--storm-method auto``, the default, a
+check that takes longer than ``--interval-timeout`` is redone with Storm's LP in a fresh process,
+as notes/storm.md advises for the sequence controllers): Storm's build time, check time and peak
+RSS are its own. Printed: product states, build/solve times, certificate status (and method where the
 solution names one), peak RSS and bytes per product state, the evaluation times, Storm's times
 and memory, Storm check / secplan evaluation, and max |Storm - L| over the checked states
 (at most 1e-8). Also the peak RSS of bare processes with the same imports (subtract it).
@@ -106,12 +109,17 @@ def main(argv=None) -> int:
     sc.add_argument("--sizes", nargs="+", default=list(SCALE_SIZES), metavar="RxC")
     sc.add_argument("--grids", nargs="+", default=list(SCALE_GRIDS), choices=list(SCALE_GRIDS))
     sc.add_argument("--no-storm", action="store_true", help="skip Storm's check")
+    sc.add_argument("--storm-method", choices=["auto", "interval", "lp"], default="auto",
+                    help="Storm's min-max method: sound interval iteration (absolute 1e-10), Storm's linear "
+                         "program, or auto (default): interval for --interval-timeout s, then LP in a fresh process")
+    sc.add_argument("--interval-timeout", type=float, default=60.0, help="auto: seconds for interval iteration (60)")
+    sc.add_argument("--storm-timeout", type=float, help="seconds per Storm subprocess (default: --timeout)")
     sc.add_argument("--timeout", type=float, default=1800.0, help="seconds per subprocess (default 1800)")
     sc.add_argument("--memory", type=float, default=16.0, help="address-space limit per subprocess in GB (default 16)")
     sc.add_argument("--repeat", type=int, default=1, help="runs per size; medians are printed")
     sc.add_argument("--json", metavar="PATH", help="write the table as JSON (atomically)")
     ap.add_argument("--one", nargs=3, help=argparse.SUPPRESS)  # GRID RxC DIR: one size, in this process
-    ap.add_argument("--storm-one", nargs=2, help=argparse.SUPPRESS)  # NPZ OUT: Storm's check, in this process
+    ap.add_argument("--storm-one", nargs=3, help=argparse.SUPPRESS)  # NPZ OUT METHOD: Storm's check, in this process
     ap.add_argument("--baseline", choices=["secplan", "storm"], help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.one:
@@ -321,13 +329,13 @@ def scale_one(grid: str, size: str, out: str) -> int:
     return 0
 
 
-def storm_one(npz: str, out: str) -> int:
+def storm_one(npz: str, out: str, method: str = "interval") -> int:
     """Storm's check of the induced MDP saved in ``npz``, in this process; writes ``out``."""
     import stormpy  # imported here: its import belongs to the baseline, not to the build time
     from secplan.models.game import Owner
     from secplan.verify.storm import InducedMDP, check_induced
 
-    res: dict = {"phase": "load", "stormpy": stormpy.__version__}
+    res: dict = {"phase": "load", "stormpy": stormpy.__version__, "method": method}
     _write_json(out, res)
     t0 = time.perf_counter()
     with np.load(npz) as z:
@@ -337,7 +345,7 @@ def storm_one(npz: str, out: str) -> int:
                      data["node_state"], data["node_letter"], data["pre_state"], labels)
     res.update(load_s=time.perf_counter() - t0, phase="check")
     _write_json(out, res)
-    vec, text, t_build, t_check = check_induced(mdp, str(data["formula"]), Owner.CONTROLLER, STORM_PRECISION)
+    vec, text, t_build, t_check = check_induced(mdp, str(data["formula"]), Owner.CONTROLLER, STORM_PRECISION, method)
     pre = data["pre"]
     diff = np.abs(vec[mdp.pre_state[pre]] - data["lower"])
     res.update(property=text, build_s=t_build, check_s=t_check, peak_rss_mb=_rss_mb(),
@@ -405,11 +413,21 @@ def scale_size(grid: str, size: str, args) -> dict:
             return row
         if args.no_storm:
             return row
-        sout = os.path.join(tmp, "storm.json")
-        s_outcome, s_dt, s_tail = _run_child(["--storm-one", os.path.join(tmp, "induced.npz"), sout],
-                                             args.timeout, args.memory)
-        st = _read(sout)
-        row["storm"] = {**st, "outcome": s_outcome, "wall_s": s_dt, **({"error": s_tail} if s_tail else {})}
+        budget = args.storm_timeout if args.storm_timeout is not None else args.timeout
+        tries = {"auto": ["interval", "lp"], "interval": ["interval"], "lp": ["lp"]}[args.storm_method]
+        attempts = []
+        for i, method in enumerate(tries):
+            sout = os.path.join(tmp, f"storm-{method}.json")
+            limit = min(args.interval_timeout, budget) if i + 1 < len(tries) else budget
+            s_outcome, s_dt, s_tail = _run_child(["--storm-one", os.path.join(tmp, "induced.npz"), sout, method],
+                                                 limit, args.memory)
+            st = {**_read(sout), "method": method, "outcome": s_outcome, "wall_s": s_dt, "limit_s": limit,
+                  **({"error": s_tail} if s_tail else {})}
+            attempts.append(st)
+            if s_outcome == "ok":
+                break
+        row["storm"] = {**attempts[-1], "attempts": [f"{a['method']}: {a['outcome']} ({a['wall_s']:.0f} s)"
+                                                     for a in attempts]}
         return row
 
 
@@ -517,8 +535,9 @@ def scale_main(args) -> int:
     _print_table(["grid", "size", "product states", "build", "solve", "status", "cert. method", "max gap",
                   "peak RSS MB", "B/state", "eval", "eval q0", "induce"], rows)
     if not args.no_storm:
-        print("\nStorm on the MDP the optimal controller induces (own process; Pmin, interval iteration abs "
-              f"{STORM_PRECISION:g}); ratios against 'eval q0' (secplan's evaluate_controller on the same part)")
+        print("\nStorm on the MDP the optimal controller induces (own process; Pmin; interval: sound interval "
+              f"iteration abs {STORM_PRECISION:g}, lp: Storm's LP, no error bound); ratios against 'eval q0' "
+              "(secplan's evaluate_controller on the same part)")
         rows = []
         for r in table:
             st = r.get("storm") or {}
@@ -527,12 +546,14 @@ def scale_main(args) -> int:
                 continue
             good = st.get("outcome") == "ok" and st.get("max_diff_L", 1.0) <= AGREE
             ok &= good
+            tried = "; ".join(a for a in st.get("attempts", []) if ": ok" not in a)
             rows.append([r["grid"], r["size"], _fmt(r.get("storm_states")), _fmt(r.get("storm_transitions")),
-                         st["outcome"] if st.get("outcome") != "ok" else "ok",
+                         st.get("method", "-") + ("" if st.get("outcome") == "ok" else f" {st.get('outcome')}")
+                         + (f" (after {tried})" if tried and st.get("outcome") == "ok" else ""),
                          _fmt(st.get("build_s")), _fmt(st.get("check_s")), _fmt(st.get("peak_rss_mb"), ".0f"),
                          _fmt(st.get("check_over_eval"), ".2f"), _fmt(st.get("build_check_over_eval"), ".2f"),
                          _fmt(st.get("max_diff_L"), ".1e") + ("" if good or st.get("outcome") != "ok" else " FAIL")])
-        _print_table(["grid", "size", "Storm states", "transitions", "outcome", "build", "check", "peak RSS MB",
+        _print_table(["grid", "size", "Storm states", "transitions", "method, outcome", "build", "check", "peak RSS MB",
                       "check/eval", "(build+check)/eval", "max|Storm-L|"], rows)
     if args.json:
         _write_json(args.json, {"meta": meta, "rows": table})
