@@ -538,7 +538,7 @@ def scale_main(args) -> int:
         print("\nStorm on the MDP the optimal controller induces (own process; Pmin; interval: sound interval "
               f"iteration abs {STORM_PRECISION:g}, lp: Storm's LP, no error bound); ratios against 'eval q0' "
               "(secplan's evaluate_controller on the same part)")
-        rows = []
+        rows, errors = [], []
         for r in table:
             st = r.get("storm") or {}
             if not st:
@@ -547,14 +547,18 @@ def scale_main(args) -> int:
             good = st.get("outcome") == "ok" and st.get("max_diff_L", 1.0) <= AGREE
             ok &= good
             tried = "; ".join(a for a in st.get("attempts", []) if ": ok" not in a)
+            if st.get("error"):
+                errors.append(f"  {r['grid']} {r['size']}, Storm {st.get('method')}: {st['error']}")
             rows.append([r["grid"], r["size"], _fmt(r.get("storm_states")), _fmt(r.get("storm_transitions")),
-                         st.get("method", "-") + ("" if st.get("outcome") == "ok" else f" {st.get('outcome')}")
-                         + (f" (after {tried})" if tried and st.get("outcome") == "ok" else ""),
+                         (st.get("method", "-") + (f" (after {tried})" if tried else "")) if st.get("outcome") == "ok"
+                         else tried,
                          _fmt(st.get("build_s")), _fmt(st.get("check_s")), _fmt(st.get("peak_rss_mb"), ".0f"),
                          _fmt(st.get("check_over_eval"), ".2f"), _fmt(st.get("build_check_over_eval"), ".2f"),
                          _fmt(st.get("max_diff_L"), ".1e") + ("" if good or st.get("outcome") != "ok" else " FAIL")])
         _print_table(["grid", "size", "Storm states", "transitions", "method, outcome", "build", "check", "peak RSS MB",
                       "check/eval", "(build+check)/eval", "max|Storm-L|"], rows)
+        for e in errors:
+            print(e)
     if args.json:
         _write_json(args.json, {"meta": meta, "rows": table})
         print(f"\nJSON: {args.json}")
