@@ -253,6 +253,9 @@ def _write_json(path: str, data) -> None:
     """Write ``data`` as JSON atomically (a temporary file in the same folder, then os.replace)."""
     folder = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".json")
+    umask = os.umask(0)
+    os.umask(umask)
+    os.fchmod(fd, 0o666 & ~umask)  # mkstemp makes it 0600; the table is for readers
     try:
         with os.fdopen(fd, "w") as f:
             json.dump(data, f, indent=1, allow_nan=True)
