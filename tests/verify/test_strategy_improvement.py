@@ -208,3 +208,33 @@ def test_a_suboptimal_attacker_start_is_improved_by_the_dual_iteration():
     assert sol.status == "certified"
     assert np.allclose(sol.values, [0.5, 0.5, 0.5, 1.0, 0.0])
     assert sol.attacker.tolist() == [-1, 1, -1, -1, -1] and sol.controller.tolist() == [0, -1, -1, -1, -1]
+
+
+def test_sub_threshold_switches_that_add_up_to_a_gap_are_taken(monkeypatch):
+    """With a poor warm start (100 sweeps instead of 1000) strategy improvement on the sequence
+    case stops with both strategies stable at the 1e-9 threshold and |U - L| = 1.2e-9 at the top
+    level (measured); the solver lowers the threshold and certifies every state, with the
+    independently checked value 0.298917 (tests/verify/test_sequence_value.py)."""
+    from secplan.verify.problem.problem import initial_product_state, load_problem
+    from secplan.verify.solvers import strategy_improvement as si
+
+    problem = load_problem("sequence", ids="paper")
+    start = si.reach_warm_start
+    monkeypatch.setattr(si, "reach_warm_start", lambda p, q: start(p, q, sweeps=100))
+    sol = solve_game(problem.product)
+    assert sol.status == "certified" and sol.certified.all() and sol.max_gap <= 1e-9
+    assert "below the tolerance" in sol.certificate_method
+    assert round(float(sol.values[initial_product_state(problem)]), 6) == 0.298917
+    counts = [int(w) for w in sol.certificate_method.split(": ", 1)[1].replace(",", "").split() if w.isdigit()]
+    assert sum(counts) == sol.levels == 25
+
+
+@pytest.mark.parametrize("case", ["surveillance", "sequence"])
+def test_every_level_of_the_case_studies_closes(case):
+    from secplan.verify.problem.problem import load_problem
+
+    sol = solve_game(load_problem(case, ids="paper").product)
+    assert sol.status == "certified" and sol.max_gap <= 1e-9
+    assert sol.certificate_method.startswith("float64 evaluations by block-triangular elimination")
+    counts = [int(w) for w in sol.certificate_method.split(": ", 1)[1].replace(",", "").split() if w.isdigit()]
+    assert sum(counts) == sol.levels
