@@ -283,8 +283,20 @@ def scale_one(grid: str, size: str, out: str) -> int:
     from secplan.verify.solvers import solve_game
     from secplan.verify.storm import induced_mdp
 
-    res: dict = {"grid": grid, "size": size, "phase": "build"}
+    res: dict = {"grid": grid, "size": size, "phase": "load"}
     path = os.path.join(out, "secplan.json")
+    _write_json(path, res)
+    # load the compiled (numba) kernels once, as any process that solves does: a fixed cost per
+    # process, reported as load_s and kept out of the solve and evaluation times
+    from secplan.verify.problem.problem import load_problem
+
+    t0 = time.perf_counter()
+    small = load_problem("surveillance").product
+    warm = solve_game(small, tol=TOL)
+    evaluate_controller(small, warm.controller)
+    evaluate_controller(small, warm.controller, states=small.index.aut_state == small.dra.initial)
+    del small, warm
+    res.update(load_s=time.perf_counter() - t0, rss_after_load_mb=_rss_mb(), phase="build")
     _write_json(path, res)
     cs = case_study(grid)
     formula = f"({cs.phi_ids['paper']}) | ({cs.phi_task})"
@@ -298,7 +310,8 @@ def scale_one(grid: str, size: str, out: str) -> int:
     _write_json(path, res)
     t0 = time.perf_counter()
     sol = solve_game(P, tol=TOL)
-    res.update(solve_s=time.perf_counter() - t0, status=str(sol.status),
+    res.update(solve_s=time.perf_counter() - t0, status=str(sol.status), rss_after_solve_mb=_rss_mb(),
+               bytes_per_state_solve=_rss_mb() * 2**20 / P.num_states,
                certificate_method=getattr(sol, "certificate_method", None),
                certified_states=int(np.sum(sol.certified)), max_gap=float(sol.max_gap),
                iterations=int(sol.iterations), phase="evaluate")
@@ -434,7 +447,24 @@ def scale_size(grid: str, size: str, args) -> dict:
         return row
 
 
-_NUMERIC = ("build_s", "solve_s", "eval_s", "eval_q0_s", "induce_s", "peak_rss_mb", "bytes_per_state", "wall_s")
+_NUMERIC = ("load_s", "build_s", "solve_s", "eval_s", "eval_q0_s", "induce_s", "rss_after_solve_mb",
+            "bytes_per_state_solve", "peak_rss_mb", "bytes_per_state", "wall_s")
+
+_CLOSED_SHORT = {"levels without internal entries (one Bellman backup)": "backup",
+                 "levels certified when strategy improvement stopped": "direct",
+                 "levels that needed the escape step": "escape",
+                 "levels that needed the attacker's improvement": "attacker",
+                 "levels that needed an improvement threshold below the tolerance": "threshold"}
+
+
+def _short_method(text: str | None) -> str | None:
+    """The per-level counts of ``GameSolution.certificate_method``, abbreviated for the table."""
+    if not text or "per level: " not in text:
+        return text
+    out = text.split("per level: ", 1)[1]
+    for long, short in _CLOSED_SHORT.items():
+        out = out.replace(long, short)
+    return out
 _STORM_NUMERIC = ("load_s", "build_s", "check_s", "peak_rss_mb", "wall_s")
 
 
@@ -525,18 +555,24 @@ def scale_main(args) -> int:
             if args.json:
                 _write_json(args.json, {"meta": meta, "rows": table})
     ok = True
-    print("\nsecplan (one fresh process per size; times in s, medians of runs; RSS = ru_maxrss after solve and "
-          "evaluations)")
+    print("\nsecplan (one fresh process per size; times in s, medians of runs; load = loading the compiled kernels "
+          "once per process, kept out of the other times; RSS = ru_maxrss after the solve, and after the two "
+          "evaluations too; B/state = that RSS over the product states)")
+    methods = {r.get("certificate_method", "").split(" per level: ")[0] for r in table if r.get("certificate_method")}
+    for m in sorted(methods):
+        print(f"  certificate: {m} per level (counts in 'levels closed')")
     rows = []
     for r in table:
         status = r.get("status", "-") if r["outcome"] == "ok" else f"{r['outcome']} in {r.get('failed_phase')}"
         ok &= r["outcome"] == "ok" and r.get("status") == "certified"
-        rows.append([r["grid"], r["size"], _fmt(r.get("product_states")), _fmt(r.get("build_s")), _fmt(r.get("solve_s")),
-                     status, _fmt(r.get("certificate_method")), _fmt(r.get("max_gap"), ".1e"),
-                     _fmt(r.get("peak_rss_mb"), ".0f"), _fmt(r.get("bytes_per_state"), ".0f"),
-                     _fmt(r.get("eval_s")), _fmt(r.get("eval_q0_s")), _fmt(r.get("induce_s"))])
-    _print_table(["grid", "size", "product states", "build", "solve", "status", "cert. method", "max gap",
-                  "peak RSS MB", "B/state", "eval", "eval q0", "induce"], rows)
+        rows.append([r["grid"], r["size"], _fmt(r.get("product_states")), _fmt(r.get("load_s")), _fmt(r.get("build_s")),
+                     _fmt(r.get("solve_s")), status, _fmt(_short_method(r.get("certificate_method"))),
+                     _fmt(r.get("max_gap"), ".1e"), _fmt(r.get("rss_after_solve_mb"), ".0f"),
+                     _fmt(r.get("bytes_per_state_solve"), ".0f"), _fmt(r.get("peak_rss_mb"), ".0f"),
+                     _fmt(r.get("bytes_per_state"), ".0f"), _fmt(r.get("eval_s")), _fmt(r.get("eval_q0_s")),
+                     _fmt(r.get("induce_s"))])
+    _print_table(["grid", "size", "product states", "load", "build", "solve", "status", "levels closed", "max gap",
+                  "RSS solve MB", "B/state solve", "RSS +evals MB", "B/state +evals", "eval", "eval q0", "induce"], rows)
     if not args.no_storm:
         print("\nStorm on the MDP the optimal controller induces (own process; Pmin; interval: sound interval "
               f"iteration abs {STORM_PRECISION:g}, lp: Storm's LP, no error bound); ratios against 'eval q0' "

@@ -84,10 +84,11 @@ def allowed_choices(product: Product, strategy: NDArray[np.int64], player: Owner
     the player's states, every row elsewhere."""
     player = Owner(int(player))
     arr = validate_strategy(product, strategy, player)
-    cs = product.choice_state
-    local = np.arange(product.num_choices, dtype=np.int64) - product.row_start[cs]
-    mine = product.owner[cs] == player
-    return ~mine | (local == arr[cs])
+    rs = np.asarray(product.row_start)
+    mine = np.asarray(product.owner) == player
+    allowed = ~np.repeat(mine, np.diff(rs))  # every row of the other owners' states
+    allowed[rs[:-1][mine] + arr[mine]] = True  # the chosen row at the player's states
+    return allowed
 
 
 def lift_game_strategy(product: Product, strategy: ArrayLike, player: Owner | int) -> NDArray[np.int64]:
