@@ -118,6 +118,14 @@ def main(argv=None) -> int:
     sc.add_argument("--memory", type=float, default=16.0, help="address-space limit per subprocess in GB (default 16)")
     sc.add_argument("--repeat", type=int, default=1, help="runs per size; medians are printed")
     sc.add_argument("--json", metavar="PATH", help="write the table as JSON (atomically)")
+    tm = ap.add_argument_group("solve times of the case studies (--solve-times)")
+    tm.add_argument("--solve-times", action="store_true",
+                    help="median solve times of both case studies after loading the kernels, optionally side by "
+                         "side with another checkout (--compare-python/--compare-path), runs interleaved")
+    tm.add_argument("--rounds", type=int, default=3, help="--solve-times: processes per interpreter (3)")
+    tm.add_argument("--compare-python", metavar="PYTHON", help="--solve-times: the other checkout's interpreter")
+    tm.add_argument("--compare-path", metavar="DIR", help="--solve-times: PYTHONPATH for the other interpreter")
+    ap.add_argument("--times-one", action="store_true", help=argparse.SUPPRESS)  # solve times, in this process
     ap.add_argument("--one", nargs=3, help=argparse.SUPPRESS)  # GRID RxC DIR: one size, in this process
     ap.add_argument("--storm-one", nargs=3, help=argparse.SUPPRESS)  # NPZ OUT METHOD: Storm's check, in this process
     ap.add_argument("--baseline", choices=["secplan", "storm"], help=argparse.SUPPRESS)
@@ -132,6 +140,10 @@ def main(argv=None) -> int:
         return baseline_one(args.baseline)
     if args.scale:
         return scale_main(args)
+    if args.times_one:
+        return times_one()
+    if args.solve_times:
+        return solve_times(args)
 
     from secplan.verify.evaluation import evaluate_controller
     from secplan.verify.solvers import PAPER_DISCOUNTS, anneal, default_schedule, solve_game, solve_surrogate
@@ -269,6 +281,60 @@ def _write_json(path: str, data) -> None:
 def _shape(text: str) -> tuple[int, int]:
     r, c = text.lower().split("x")
     return int(r), int(c)
+
+
+def times_one(repeats: int = 3) -> int:
+    """In this process: load the kernels (a solve of the small case), then time ``repeats`` solves
+    of each case study (wall and CPU seconds); prints one JSON line."""
+    from secplan.verify.problem.problem import load_problem
+    from secplan.verify.solvers import solve_game
+
+    out = {}
+    solve_game(load_problem("surveillance").product, tol=TOL)
+    for case in ("surveillance", "sequence"):
+        P = load_problem(case).product
+        runs = []
+        for _ in range(repeats):
+            w, c = time.perf_counter(), time.process_time()
+            sol = solve_game(P, tol=TOL)
+            runs.append((time.perf_counter() - w, time.process_time() - c))
+        out[case] = {"wall": [r[0] for r in runs], "cpu": [r[1] for r in runs], "status": str(sol.status),
+                     "evaluations": int(sol.iterations), "uncertified": int(np.sum(~sol.certified))}
+    print(json.dumps(out))
+    return 0
+
+
+def solve_times(args) -> int:
+    """Median solve times of both case studies in fresh processes of this checkout and, with
+    ``--compare-python``, of another one, the processes interleaved (this, other, this, ...)."""
+    me = [sys.executable, os.path.abspath(__file__), "--times-one"]
+    who = {"this checkout": (me, None)}
+    if args.compare_python:
+        env = dict(os.environ, PYTHONPATH=args.compare_path) if args.compare_path else None
+        who["other checkout"] = ([args.compare_python, os.path.abspath(__file__), "--times-one"], env)
+    got: dict = {k: {} for k in who}
+    for _ in range(args.rounds):
+        for name, (cmd, env) in who.items():
+            p = subprocess.run(cmd, capture_output=True, text=True, env=env, check=True)
+            for case, r in json.loads(p.stdout.strip().splitlines()[-1]).items():
+                d = got[name].setdefault(case, {"wall": [], "cpu": [], "status": set(), "evaluations": set(),
+                                                "uncertified": set()})
+                d["wall"] += r["wall"]
+                d["cpu"] += r["cpu"]
+                for k in ("status", "evaluations", "uncertified"):
+                    d[k].add(r[k])
+    print(f"solve_game on the case studies (IDS paper), after loading the kernels; medians of {args.rounds} processes "
+          "x 3 solves")
+    for case in ("surveillance", "sequence"):
+        for name in who:
+            d = got[name][case]
+            print(f"  {case:<13} {name:<15} wall {statistics.median(d['wall']):7.3f} s  cpu "
+                  f"{statistics.median(d['cpu']):7.3f} s  status {sorted(d['status'])}, evaluations "
+                  f"{sorted(d['evaluations'])}, states not certified {sorted(d['uncertified'])}")
+        if len(who) == 2:
+            a, b = (statistics.median(got[n][case]["cpu"]) for n in who)
+            print(f"  {case:<13} other / this (cpu): {b / a:.2f}")
+    return 0
 
 
 def scale_one(grid: str, size: str, out: str) -> int:

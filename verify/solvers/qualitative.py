@@ -101,9 +101,10 @@ class QualitativeSolution(Result):
     status : Status.SOLVED
     controller_region, attacker_region : bool (N,)
         Product states from which the controller (attacker) wins with probability 1.
-    controller, attacker : int64 (N,)
+    controller, attacker : int (N,)
         Local choices winning almost surely from the player's region at its own states in the
-        region; -1 elsewhere (outside the region, and at states of other owners).
+        region; -1 elsewhere (outside the region, and at states of other owners). int64, or a
+        smaller signed type in the solution of :func:`verify.solvers.game.solve_game`.
     seconds : float
     """
 

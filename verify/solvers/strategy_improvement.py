@@ -79,7 +79,8 @@ class GameSolution(CertifiedSolution):
     escapes : int
         Improvements that came from the qualitative escape step.
     qualitative : QualitativeSolution
-        Almost-sure regions of the full game.
+        Almost-sure regions of the full game (assembled from the levels; its strategies in the
+        smallest signed integer type that holds the local choice indices, int8 on grid games).
     seconds : float
     parity : tuple or None
         For several Rabin pairs: (parity automaton, parity product, its solution); see
@@ -271,13 +272,14 @@ def solve_chain_game(
     if status is Status.OPTIMAL:
         status = Status.CERTIFIED if bool(certified.all()) else Status.GAP
     wide = []
-    for name in ("sigma", "tau", "c_strategy", "a_strategy"):  # widened one at a time
+    for name in ("sigma", "tau"):  # the optimal strategies are int64, widened one at a time
         wide.append(getattr(acc, name).astype(np.int64))
         setattr(acc, name, None)
-    for a in [acc.lower, acc.upper, certified, acc.c_region, acc.a_region, *wide]:
+    for a in [acc.lower, acc.upper, certified, acc.c_region, acc.a_region, acc.c_strategy, acc.a_strategy, *wide]:
         a.setflags(write=False)
+    # the almost-sure strategies stay in the small integer type (1 byte per state)
     qual = QualitativeSolution(status=Status.SOLVED, controller_region=acc.c_region, attacker_region=acc.a_region,
-                               controller=wide[2], attacker=wide[3], seconds=acc.qual_seconds)
+                               controller=acc.c_strategy, attacker=acc.a_strategy, seconds=acc.qual_seconds)
     return GameSolution(
         status=status,
         values=acc.lower,
