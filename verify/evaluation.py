@@ -124,7 +124,10 @@ class Certificate(Result):
 
 
 def _opponent(product: Product, rows_local: NDArray[np.int64], player: Owner) -> NDArray[np.int64]:
-    out = np.where(product.owner == player, rows_local, -1).astype(np.int64)
+    out = np.asarray(rows_local, dtype=np.int64)  # the caller's fresh array: changed in place
+    if not out.flags.writeable:
+        out = out.copy()
+    out[np.asarray(product.owner) != player] = -1
     out.setflags(write=False)
     return out
 
@@ -208,7 +211,7 @@ def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_
         iterations += solved.iterations
         memoryless &= solved.memoryless_optimal
         del sub, sub_allowed
-    values = 1.0 - phi if streett else phi
+    values = np.subtract(1.0, phi, out=phi) if streett else phi  # in place
     return values, local, _Solved(status, iterations, memoryless)
 
 
@@ -257,7 +260,7 @@ def evaluate_controller(
         initial = warm.strategy
     # the attacker maximises the complement (Streett) of the Rabin condition
     p, rows, reach = _solve(product, allowed, states, True, method, initial, levels)
-    values = 1.0 - p
+    values = np.subtract(1.0, p, out=p) if p.flags.writeable else 1.0 - p  # in place where p is ours
     values.setflags(write=False)
     return Evaluation(
         status=reach.status,
