@@ -168,14 +168,17 @@ class Arena:
         row_start = np.asarray(product.row_start, dtype=np.int64)
         entry_start = np.asarray(product.entry_start, dtype=np.int64)
         R = int(row_start[-1])
-        succ = np.asarray(product.successor, dtype=np.int64)
+        E = int(entry_start[-1])
+        # node and edge indices in int32 where they fit (half the memory of the arena and of its construction)
+        idx = np.int32 if N + R + 2 * E < 2**31 - 1 else np.int64
+        succ = np.asarray(product.successor).astype(idx, copy=False)
         prob = np.asarray(product.probability, dtype=np.float64)
-        priority = np.asarray(priority, dtype=np.int64)
+        priority = np.asarray(priority)
         if priority.shape != succ.shape:
             raise ValueError(f"qualitative: {priority.shape[0]} priorities for {succ.shape[0]} product entries")
         if np.any(priority < 0):
             raise ValueError("qualitative: priorities must be non-negative")
-        row_state = np.repeat(np.arange(N, dtype=np.int64), np.diff(row_start))
+        row_state = np.repeat(np.arange(N, dtype=idx), np.diff(row_start))
         if allowed is None:
             allowed = np.ones(R, dtype=bool)
         allowed = np.asarray(allowed, dtype=bool)
@@ -185,18 +188,19 @@ class Arena:
         if not np.all(has):
             n = int(np.flatnonzero(~has)[0])
             raise ValueError(f"qualitative: product state {n} has no allowed choice")
-        entry_row = np.repeat(np.arange(R, dtype=np.int64), np.diff(entry_start))
+        entry_row = np.repeat(np.arange(R, dtype=idx), np.diff(entry_start))
         live = (prob > 0) & allowed[entry_row]
         pmin = int(priority[live].min()) if np.any(live) else 0
-        ent = np.flatnonzero(live)
+        ent = np.flatnonzero(live).astype(idx)
+        del live
         erow = entry_row[ent]
         npos = np.bincount(erow, minlength=R)
         need_row = allowed & (npos > 1)
-        row_node = np.full(R, -1, dtype=np.int64)
+        row_node = np.full(R, -1, dtype=idx)
         row_node[need_row] = N + np.arange(int(need_row.sum()))
         base = N + int(need_row.sum())
         need_ent = priority[ent] > pmin
-        ent_node = np.full(ent.size, -1, dtype=np.int64)
+        ent_node = np.full(ent.size, -1, dtype=idx)
         ent_node[need_ent] = base + np.arange(int(need_ent.sum()))
         V = base + int(need_ent.sum())
         # the target of an entry as seen from its row: its entry node, or the successor state
@@ -204,8 +208,8 @@ class Arena:
         src, dst, lab = [], [], []
         # state -> row node (several entries) or directly to the single entry's target
         single = allowed & (npos == 1)
-        first_ent_of_row = np.full(R, -1, dtype=np.int64)
-        first_ent_of_row[erow[::-1]] = np.arange(ent.size)[::-1]
+        first_ent_of_row = np.full(R, -1, dtype=idx)
+        first_ent_of_row[erow[::-1]] = np.arange(ent.size, dtype=idx)[::-1]
         r_multi = np.flatnonzero(need_row)
         r_single = np.flatnonzero(single)
         src += [row_state[r_multi], row_state[r_single]]
@@ -213,11 +217,9 @@ class Arena:
         lab += [r_multi, r_single]
         # row node -> entry targets
         m = need_row[erow]
-        src.append(row_node[erow[m]]); dst.append(ent_target[m]); lab.append(np.full(int(m.sum()), -1, dtype=np.int64))
+        src.append(row_node[erow[m]]); dst.append(ent_target[m]); lab.append(np.full(int(m.sum()), -1, dtype=idx))
         # entry node -> successor state
-        src.append(ent_node[need_ent]); dst.append(succ[ent[need_ent]]); lab.append(np.full(int(need_ent.sum()), -1, dtype=np.int64))
-        # node and edge indices in int32 where they fit (half the memory of the arena)
-        idx = np.int32 if max(V, sum(a.size for a in src)) < 2**31 - 1 else np.int64
+        src.append(ent_node[need_ent]); dst.append(succ[ent[need_ent]]); lab.append(np.full(int(need_ent.sum()), -1, dtype=idx))
         src_a = np.concatenate(src).astype(idx)
         dst_a = np.concatenate(dst).astype(idx)
         lab_a = np.concatenate(lab).astype(idx)
@@ -232,7 +234,7 @@ class Arena:
         own = np.asarray(product.owner, dtype=np.int8)
         owner[:N] = np.where(own == Owner.NATURE, _RANDOM, own)
         self.owner = owner
-        pri = np.full(V, pmin, dtype=np.int64)
+        pri = np.full(V, pmin, dtype=np.int32)
         pri[ent_node[need_ent]] = priority[ent[need_ent]]
         self.priority = pri
         self.N, self.V = N, V
