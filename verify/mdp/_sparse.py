@@ -176,3 +176,87 @@ def first_choice(a: Arrays, choices: NDArray[np.bool_]) -> NDArray[np.int64]:
 def to_local(a: Arrays, rows: NDArray[np.int64]) -> NDArray[np.int64]:
     """Global rows (-1 kept) -> local choice indices."""
     return np.where(rows >= 0, rows - a.row_start[:-1], -1).astype(np.int64)
+
+
+@njit(cache=True)
+def tarjan(ptr, succ, edge, alive):
+    """Strongly connected components by Tarjan's algorithm (iterative, compiled with numba) of
+    the graph on the nodes ``v`` with ``alive[v]`` whose edges are ``v -> succ[e]`` for the
+    ``e`` in ``ptr[v]:ptr[v + 1]`` with ``edge[e]`` (edges into dead nodes are ignored).
+
+    Returns ``comp`` (int32, -1 at dead nodes) numbering the SCCs in the order Tarjan completes
+    them -- every SCC after all the SCCs it reaches --, their count, and ``order``, ``bounds``:
+    ``order[bounds[k]:bounds[k + 1]]`` are the nodes of SCC ``k`` as they left the stack. The
+    analyses that need that order (levels, block-triangular solves) and those that need only the
+    partition (end components) all use this one kernel."""
+    n = ptr.shape[0] - 1
+    index = np.full(n, -1, dtype=np.int32)
+    low = np.zeros(n, dtype=np.int32)
+    stack = np.empty(n, dtype=np.int32)
+    on_stack = np.zeros(n, dtype=np.bool_)
+    cst = np.empty(n, dtype=np.int32)
+    cpos = np.empty(n, dtype=np.int64)
+    comp = np.full(n, -1, dtype=np.int32)
+    order = np.empty(n, dtype=np.int32)
+    bounds = np.zeros(n + 1, dtype=np.int64)
+    nout = 0
+    sp = 0
+    counter = 0
+    count = 0
+    for root in range(n):
+        if not alive[root] or index[root] >= 0:
+            continue
+        top = 0
+        cst[0] = root
+        cpos[0] = ptr[root]
+        index[root] = counter
+        low[root] = counter
+        counter += 1
+        stack[sp] = root
+        sp += 1
+        on_stack[root] = True
+        while top >= 0:
+            v = cst[top]
+            pushed = False
+            while cpos[top] < ptr[v + 1]:
+                e = cpos[top]
+                cpos[top] += 1
+                if not edge[e]:
+                    continue
+                w = succ[e]
+                if not alive[w]:
+                    continue
+                if index[w] < 0:
+                    index[w] = counter
+                    low[w] = counter
+                    counter += 1
+                    stack[sp] = w
+                    sp += 1
+                    on_stack[w] = True
+                    top += 1
+                    cst[top] = w
+                    cpos[top] = ptr[w]
+                    pushed = True
+                    break
+                elif on_stack[w] and index[w] < low[v]:
+                    low[v] = index[w]
+            if pushed:
+                continue
+            if low[v] == index[v]:
+                while True:
+                    sp -= 1
+                    w = stack[sp]
+                    on_stack[w] = False
+                    comp[w] = count
+                    order[nout] = w
+                    nout += 1
+                    if w == v:
+                        break
+                count += 1
+                bounds[count] = nout
+            top -= 1
+            if top >= 0:
+                u = cst[top]
+                if low[v] < low[u]:
+                    low[u] = low[v]
+    return comp, count, order[:nout], bounds[: count + 1]

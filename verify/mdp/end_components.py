@@ -4,7 +4,7 @@ An end component (EC) is a set of states T with a non-empty set of choices A(s) 
 s in T such that every positive-probability successor of a choice in A(s) lies in T, and the
 graph of T under these choices is strongly connected. The maximal ones (MECs) partition the
 states that lie in some EC. Computed by iterating strongly connected components
-(Tarjan's algorithm, compiled with numba), removing choices that leave their SCC and states
+(:func:`verify.mdp._sparse.tarjan`, compiled with numba), removing choices that leave their SCC and states
 left without choices, until stable.
 
 References
@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from numba import njit
 
-from secplan.verify.mdp._sparse import arrays
+from secplan.verify.mdp._sparse import arrays, tarjan
 from secplan.verify.status import Result, Status
 
 
@@ -121,93 +121,6 @@ def maximal_end_components(
 
 
 @njit(cache=True)
-def _scc(N, alive_s, alive_c, rs, es, succ, pos, lab):
-    """Tarjan's SCCs (iterative) of the graph of the live states under the live choices'
-    positive entries; writes component ids into ``lab`` (-1 for dead states)."""
-    index = np.full(N, -1, dtype=np.int64)
-    low = np.zeros(N, dtype=np.int64)
-    on_stack = np.zeros(N, dtype=np.bool_)
-    stack = np.empty(N, dtype=np.int64)
-    sp = 0
-    # call stack: state, next choice, next entry
-    cst = np.empty(N, dtype=np.int64)
-    cch = np.empty(N, dtype=np.int64)
-    cen = np.empty(N, dtype=np.int64)
-    counter = 0
-    comp = 0
-    for root in range(N):
-        lab[root] = -1
-    for root in range(N):
-        if not alive_s[root] or index[root] >= 0:
-            continue
-        top = 0
-        cst[0] = root
-        cch[0] = rs[root]
-        cen[0] = -1
-        index[root] = counter
-        low[root] = counter
-        counter += 1
-        stack[sp] = root
-        sp += 1
-        on_stack[root] = True
-        while top >= 0:
-            v = cst[top]
-            pushed = False
-            while cch[top] < rs[v + 1]:
-                c = cch[top]
-                if not alive_c[c]:
-                    cch[top] += 1
-                    cen[top] = -1
-                    continue
-                if cen[top] < 0:
-                    cen[top] = es[c]
-                while cen[top] < es[c + 1]:
-                    e = cen[top]
-                    cen[top] += 1
-                    if not pos[e]:
-                        continue
-                    w = succ[e]
-                    if index[w] < 0:
-                        index[w] = counter
-                        low[w] = counter
-                        counter += 1
-                        stack[sp] = w
-                        sp += 1
-                        on_stack[w] = True
-                        top += 1
-                        cst[top] = w
-                        cch[top] = rs[w]
-                        cen[top] = -1
-                        pushed = True
-                        break
-                    elif on_stack[w]:
-                        if index[w] < low[v]:
-                            low[v] = index[w]
-                if pushed:
-                    break
-                cch[top] += 1
-                cen[top] = -1
-            if pushed:
-                continue
-            # v is finished
-            if low[v] == index[v]:
-                while True:
-                    sp -= 1
-                    w = stack[sp]
-                    on_stack[w] = False
-                    lab[w] = comp
-                    if w == v:
-                        break
-                comp += 1
-            top -= 1
-            if top >= 0:
-                u = cst[top]
-                if low[v] < low[u]:
-                    low[u] = low[v]
-    return comp
-
-
-@njit(cache=True)
 def _mec_kernel(rs, es, succ, pos, cs, ec, alive_c, alive_s):
     """The iterated-SCC MEC decomposition (module docstring) on live choices ``alive_c`` and
     states ``alive_s`` (both updated in place). Returns labels renumbered in order of first
@@ -239,7 +152,11 @@ def _mec_kernel(rs, es, succ, pos, cs, ec, alive_c, alive_s):
         if not alive_s[s]:
             work[nw] = s
             nw += 1
-    lab = np.full(N, -1, dtype=np.int64)
+    state_ptr = np.empty(N + 1, dtype=np.int64)  # the entries of state s are contiguous
+    for s in range(N + 1):
+        state_ptr[s] = es[rs[s]]
+    edge = np.zeros(E, dtype=np.bool_)
+    lab = np.full(N, -1, dtype=np.int32)
     it = 0
     while True:
         # propagate: choices entering a dead state die; states without choices die
@@ -257,7 +174,10 @@ def _mec_kernel(rs, es, succ, pos, cs, ec, alive_c, alive_s):
                         work[nw] = s
                         nw += 1
         it += 1
-        _scc(N, alive_s, alive_c, rs, es, succ, pos, lab)
+        for c in range(cs.shape[0]):  # the live choices' positive entries
+            for e in range(es[c], es[c + 1]):
+                edge[e] = pos[e] and alive_c[c]
+        lab = tarjan(state_ptr, succ, edge, alive_s)[0]
         # a choice must keep every positive successor inside its state's SCC
         left = 0
         for c in range(cs.shape[0]):

@@ -27,6 +27,8 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_matrix, identity
 from scipy.sparse.linalg import splu
 
+from secplan.verify.mdp._sparse import tarjan
+
 __all__ = ["DENSE_LIMIT", "SingularSystem", "solve_blocks"]
 
 #: the largest SCC solved densely; a system with a larger one is handed to SuperLU
@@ -58,7 +60,10 @@ def solve_blocks(P: csr_matrix, b: NDArray[np.float64], refine: int = 1) -> NDAr
     indptr = P.indptr.astype(np.int64, copy=False)
     indices = P.indices.astype(np.int64, copy=False)
     data = P.data.astype(np.float64, copy=False)
-    order, bounds, largest = _tarjan(n, indptr, indices)
+    every_edge, every_node = np.ones(indices.shape[0], dtype=np.bool_), np.ones(n, dtype=np.bool_)
+    _, _, order, bounds = tarjan(indptr, indices, every_edge, every_node)
+    order = order.astype(np.int64)
+    largest = int(np.max(np.diff(bounds)))
     if largest > DENSE_LIMIT:
         M = (identity(n, format="csc") - P).tocsc()
         try:
@@ -77,82 +82,6 @@ def solve_blocks(P: csr_matrix, b: NDArray[np.float64], refine: int = 1) -> NDAr
     if not np.all(np.isfinite(x)):
         raise SingularSystem("singular system")
     return x
-
-
-@njit(cache=True)
-def _tarjan(n, indptr, indices):
-    """SCCs of the graph of a CSR matrix (edge i -> j for each stored j != i), in completion
-    order: ``order[bounds[k]:bounds[k + 1]]`` is the k-th SCC completed. Returns the order,
-    the bounds and the size of the largest SCC."""
-    index = np.full(n, -1, dtype=np.int64)
-    low = np.zeros(n, dtype=np.int64)
-    on_stack = np.zeros(n, dtype=np.bool_)
-    stack = np.empty(n, dtype=np.int64)
-    cst = np.empty(n, dtype=np.int64)
-    cpos = np.empty(n, dtype=np.int64)
-    order = np.empty(n, dtype=np.int64)
-    bounds = np.zeros(n + 1, dtype=np.int64)
-    sp = 0
-    nout = 0
-    ncomp = 0
-    counter = 0
-    largest = 0
-    for root in range(n):
-        if index[root] >= 0:
-            continue
-        top = 0
-        cst[0] = root
-        cpos[0] = indptr[root]
-        index[root] = counter
-        low[root] = counter
-        counter += 1
-        stack[sp] = root
-        sp += 1
-        on_stack[root] = True
-        while top >= 0:
-            v = cst[top]
-            pushed = False
-            while cpos[top] < indptr[v + 1]:
-                w = indices[cpos[top]]
-                cpos[top] += 1
-                if w == v:
-                    continue
-                if index[w] < 0:
-                    index[w] = counter
-                    low[w] = counter
-                    counter += 1
-                    stack[sp] = w
-                    sp += 1
-                    on_stack[w] = True
-                    top += 1
-                    cst[top] = w
-                    cpos[top] = indptr[w]
-                    pushed = True
-                    break
-                elif on_stack[w] and index[w] < low[v]:
-                    low[v] = index[w]
-            if pushed:
-                continue
-            if low[v] == index[v]:
-                start = nout
-                while True:
-                    sp -= 1
-                    w = stack[sp]
-                    on_stack[w] = False
-                    order[nout] = w
-                    nout += 1
-                    if w == v:
-                        break
-                ncomp += 1
-                bounds[ncomp] = nout
-                if nout - start > largest:
-                    largest = nout - start
-            top -= 1
-            if top >= 0:
-                u = cst[top]
-                if low[v] < low[u]:
-                    low[u] = low[v]
-    return order, bounds[: ncomp + 1].copy(), largest
 
 
 @njit(cache=True)

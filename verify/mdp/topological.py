@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 from numba import njit
 
 from secplan.models.sparse import SparseLayout, gather_ranges
+from secplan.verify.mdp._sparse import tarjan
 
 __all__ = ["Levels", "scc_levels", "LevelModel", "level_model", "WIN_MARK", "LOSE_MARK"]
 
@@ -70,9 +71,9 @@ class Levels:
 
 def scc_levels(model) -> Levels:
     """The SCC levels of ``model``'s graph (positive-probability entries of all rows), by
-    Tarjan's algorithm: it completes every SCC after all SCCs it reaches, so the level of each
-    SCC is known from its successors' when it completes (one pass, compiled with numba, about
-    20 bytes per state of work space).
+    Tarjan's algorithm (:func:`verify.mdp._sparse.tarjan`): it completes every SCC after all
+    SCCs it reaches, so one pass over the SCCs in that order gives every level from its
+    successors' (compiled with numba).
 
     Examples
     --------
@@ -91,7 +92,12 @@ def scc_levels(model) -> Levels:
         return Levels(np.zeros(0, np.int32), np.zeros(0, np.int64), np.zeros(1, np.int64), 0)
     # the entries of state s are es[rs[s]]:es[rs[s + 1]] (rows are contiguous)
     ptr = es[rs]
-    level, num_sccs, count = _levels(ptr, np.asarray(model.successor), np.asarray(model.probability))
+    succ = np.asarray(model.successor)
+    edge = np.asarray(model.probability) > 0
+    comp, num_sccs, members, cbounds = tarjan(ptr, succ, edge, np.ones(N, dtype=np.bool_))
+    level = _component_levels(ptr, succ, edge, comp, members, cbounds)[comp]
+    del members, cbounds, edge
+    count = int(level.max()) + 1
     order = np.argsort(level, kind="stable").astype(np.int32 if N < 2**31 else np.int64)
     bounds = np.concatenate([[0], np.cumsum(np.bincount(level, minlength=count))]).astype(np.int64)
     for arr in (level, order, bounds):
@@ -100,84 +106,22 @@ def scc_levels(model) -> Levels:
 
 
 @njit(cache=True)
-def _levels(ptr, succ, prob):
-    """Tarjan's SCCs of the graph (state s -> succ[e] for the entries e in ptr[s]:ptr[s+1]
-    with prob[e] > 0), iteratively; every completed SCC gets level 1 + the largest level of
-    the SCCs its entries leave to (0 if none). Returns the level of every state (int32), the
-    number of SCCs and the number of levels."""
-    n = ptr.shape[0] - 1
-    index = np.full(n, -1, dtype=np.int32)
-    low = np.zeros(n, dtype=np.int32)
-    stack = np.empty(n, dtype=np.int32)
-    cst = np.empty(n, dtype=np.int32)
-    cpos = np.empty(n, dtype=np.int64)
-    level = np.full(n, -1, dtype=np.int32)  # -1 while on the stack or unvisited
-    sp = 0
-    counter = 0
-    nscc = 0
-    top_level = -1
-    for root in range(n):
-        if index[root] >= 0:
-            continue
-        top = 0
-        cst[0] = root
-        cpos[0] = ptr[root]
-        index[root] = counter
-        low[root] = counter
-        counter += 1
-        stack[sp] = root
-        sp += 1
-        while top >= 0:
-            v = cst[top]
-            pushed = False
-            while cpos[top] < ptr[v + 1]:
-                e = cpos[top]
-                cpos[top] += 1
-                if not prob[e] > 0:
-                    continue
-                w = succ[e]
-                if index[w] < 0:
-                    index[w] = counter
-                    low[w] = counter
-                    counter += 1
-                    stack[sp] = w
-                    sp += 1
-                    top += 1
-                    cst[top] = w
-                    cpos[top] = ptr[w]
-                    pushed = True
-                    break
-                elif level[w] < 0 and index[w] < low[v]:  # on the stack
-                    low[v] = index[w]
-            if pushed:
-                continue
-            if low[v] == index[v]:
-                # pop the SCC; its exits lead to completed SCCs (level >= 0)
-                start = sp
-                while True:
-                    start -= 1
-                    if stack[start] == v:
-                        break
-                lvl = 0
-                for k in range(start, sp):
-                    u = stack[k]
-                    for e in range(ptr[u], ptr[u + 1]):
-                        if prob[e] > 0:
-                            lw = level[succ[e]]
-                            if lw >= lvl:
-                                lvl = lw + 1
-                for k in range(start, sp):
-                    level[stack[k]] = lvl
-                sp = start
-                nscc += 1
-                if lvl > top_level:
-                    top_level = lvl
-            top -= 1
-            if top >= 0:
-                u = cst[top]
-                if low[v] < low[u]:
-                    low[u] = low[v]
-    return level, nscc, top_level + 1
+def _component_levels(ptr, succ, edge, comp, order, bounds):
+    """The level of every SCC, in Tarjan's completion order (every SCC after those it reaches):
+    1 + the largest level its edges leave to, 0 if none."""
+    count = bounds.shape[0] - 1
+    level = np.zeros(count, dtype=np.int32)
+    for k in range(count):
+        lvl = 0
+        for i in range(bounds[k], bounds[k + 1]):
+            v = order[i]
+            for e in range(ptr[v], ptr[v + 1]):
+                if edge[e]:
+                    c = comp[succ[e]]
+                    if c != k and level[c] >= lvl:
+                        lvl = level[c] + 1
+        level[k] = lvl
+    return level
 
 
 @dataclass(frozen=True, eq=False)
