@@ -8,7 +8,8 @@ Rules (the README's architecture section shows the same tree):
    it in ``VERIFY_ROOMS`` (and itself, and ``models``):
 
    ``status`` -> nothing; ``ltl`` -> status; ``automata`` -> ltl; ``mdp`` -> models;
-   ``problem`` -> ltl, automata; ``evaluation`` -> problem, mdp; ``randomised`` -> evaluation; ``solvers`` -> evaluation,
+   ``problem`` -> ltl, automata; ``evaluation`` -> problem, mdp; ``randomised`` -> evaluation; ``exact`` -> problem,
+   mdp; ``solvers`` -> evaluation,
    problem, mdp, automata; ``storm`` -> problem, ltl, evaluation.
    ``learning`` may use all of verify except ``storm``; nothing imports ``reports.commands``
    but the CLI.
@@ -44,6 +45,7 @@ VERIFY_ROOMS: dict[str, set[str]] = {
     "problem": {"status", "ltl", "automata"},
     "evaluation": {"status", "problem", "mdp"},
     "randomised": {"status", "problem", "mdp", "evaluation"},
+    "exact": {"status", "problem", "mdp"},
     "solvers": {"status", "evaluation", "problem", "mdp", "automata", "ltl"},
     "storm": {"status", "problem", "ltl", "evaluation", "automata"},
 }

@@ -1,0 +1,47 @@
+"""The exact (rational) check of a certificate (verify.exact) against the float solver and
+brute force on small random games."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from secplan.models.game import Owner
+from secplan.verify.evaluation import evaluate_controller
+from secplan.verify.exact import certify_exact
+from secplan.verify.problem.problem import load_problem
+from secplan.verify.solvers.game import solve_game
+from tests.verify.test_qualitative import random_product
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_the_solvers_strategies_are_certified_exactly(seed):
+    rng = np.random.default_rng(1000 + seed)
+    P = random_product(rng, int(rng.integers(3, 9)), num_pairs=1 + seed % 2)
+    sol = solve_game(P)
+    if sol.parity is not None and sol.status != "certified":
+        pytest.skip("several pairs: the memoryless projection is not optimal everywhere")
+    ex = certify_exact(P, sol.controller, sol.attacker)
+    assert ex.status == "certified", ex.failures
+    assert np.max(np.abs(np.array([float(v) for v in ex.values]) - sol.values)) <= 1e-9
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_a_suboptimal_controller_is_refused(seed):
+    rng = np.random.default_rng(2000 + seed)
+    P = random_product(rng, int(rng.integers(3, 9)))
+    sol = solve_game(P)
+    k = np.diff(P.row_start)
+    sigma = np.where(P.owner == Owner.CONTROLLER, rng.integers(0, 1 << 20, P.num_states) % k, -1)
+    ev = evaluate_controller(P, sigma)
+    ex = certify_exact(P, sigma, ev.strategy)
+    if np.all(ev.values >= sol.values - 1e-9):  # this sigma happens to be optimal: certified as well
+        assert ex.status == "certified"
+    else:
+        assert ex.status == "gap" and ex.failures
+
+
+def test_large_products_are_refused_with_the_limit_named():
+    P = load_problem("surveillance").product
+    with pytest.raises(ValueError, match="max_states"):
+        certify_exact(P, np.full(P.num_states, -1), np.full(P.num_states, -1))
