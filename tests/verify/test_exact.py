@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from secplan.models.game import Owner
+from secplan.models.sparse import row_values
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.exact import certify_exact
 from secplan.verify.problem.problem import load_problem
@@ -26,8 +27,37 @@ def test_the_solvers_strategies_are_certified_exactly(seed):
     assert np.max(np.abs(np.array([float(v) for v in ex.values]) - sol.values)) <= 1e-9
 
 
+def test_a_worse_choice_at_one_state_is_refused():
+    """Switching the optimal controller at one state to a choice whose value (under the game
+    value) is lower by more than 1e-6 makes it strictly suboptimal there; the exact check must
+    refuse the pair (with the new controller's best-responding attacker). Random games are
+    scanned until 20 have such a choice (most random games have none: values 0 and 1 tie)."""
+    found = 0
+    for seed in range(3000, 4000):
+        rng = np.random.default_rng(seed)
+        P = random_product(rng, int(rng.integers(3, 9)), max_choices=3)
+        sol = solve_game(P)
+        q = row_values(P, sol.values)
+        rows = [r for s in np.flatnonzero(P.owner == Owner.CONTROLLER)
+                for r in range(P.row_start[s], P.row_start[s + 1]) if q[r] < sol.values[s] - 1e-6]
+        if not rows:
+            continue
+        r = rows[int(rng.integers(len(rows)))]
+        s = int(np.searchsorted(P.row_start, r, side="right") - 1)
+        sigma = sol.controller.copy()
+        sigma[s] = r - P.row_start[s]
+        ev = evaluate_controller(P, sigma)
+        assert ev.values[s] < sol.values[s] - 1e-7
+        ex = certify_exact(P, sigma, ev.strategy)
+        assert ex.status == "gap" and ex.failures, seed
+        found += 1
+        if found == 20:
+            break
+    assert found == 20
+
+
 @pytest.mark.parametrize("seed", range(30))
-def test_a_suboptimal_controller_is_refused(seed):
+def test_a_random_controller_passes_exactly_when_it_is_optimal(seed):
     rng = np.random.default_rng(2000 + seed)
     P = random_product(rng, int(rng.integers(3, 9)))
     sol = solve_game(P)
