@@ -34,20 +34,6 @@ def median_time(fn, runs: int) -> tuple[float, object]:
     return statistics.median(times), out
 
 
-def scaled_world(world, shape):
-    from secplan.models.grid import GridWorld
-
-    R, C = shape
-    r0, c0 = world.shape
-    labels = {}
-    for (r, c), ls in world.labels.items():
-        for rr in range(r * R // r0, (r + 1) * R // r0):
-            for cc in range(c * C // c0, (c + 1) * C // c0):
-                labels[(rr, cc)] = ls
-    ir, ic = world.initial
-    return GridWorld(shape, labels=labels, slip=world.slip, initial=(ir * R // r0, ic * C // c0))
-
-
 def line(name: str, value: float, unit: str, limit: float | None = None) -> bool:
     ok = limit is None or value <= limit
     lim = "" if limit is None else f"  (limit {limit:g} {unit}: {'PASS' if ok else 'FAIL'})"
@@ -117,7 +103,7 @@ def main(argv=None) -> int:
     if not args.skip_large:
         seq = load_model("sequence")
         t0 = time.perf_counter()
-        gg = compile_grid(scaled_world(seq.grid.world, (30, 30)))
+        gg = compile_grid(seq.grid.world.scaled((30, 30)))
         d = translate(seq.formula, backend="own")
         t1 = time.perf_counter()
         big = build_product(gg.game, d, initial=np.arange(gg.game.num_states))

@@ -39,20 +39,6 @@ import time
 SIZES = {"7": (7, 9), "30": (30, 30), "60": (60, 60), "100": (100, 100)}
 
 
-def _scaled_world(world, shape):
-    from secplan.models.grid import GridWorld
-
-    R, C = shape
-    r0, c0 = world.shape
-    labels = {}
-    for (r, c), ls in world.labels.items():
-        for rr in range(r * R // r0, (r + 1) * R // r0):
-            for cc in range(c * C // c0, (c + 1) * C // c0):
-                labels[(rr, cc)] = ls
-    ir, ic = world.initial
-    return GridWorld(shape, labels=labels, slip=world.slip, initial=(ir * R // r0, ic * C // c0))
-
-
 def _maxrss() -> int:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024  # KiB on Linux
 
@@ -83,7 +69,7 @@ def child(case: str, size: str) -> dict:
     cs = case_study(case)
     dra = translate(f"({cs.phi_ids['paper']}) | ({cs.phi_task})", backend="own")
     shape = SIZES[size]
-    gg = compile_grid(cs.world if shape == cs.world.shape else _scaled_world(cs.world, shape))
+    gg = compile_grid(cs.world if shape == cs.world.shape else cs.world.scaled(shape))
     game_rss = _maxrss()
     t = time.perf_counter()
     P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))

@@ -21,7 +21,7 @@ Scale mode (issue 15, item 5): ``python benchmarks/solver.py --scale [--sizes 7x
 [--grids sequence surveillance] [--no-storm] [--storm-method auto|interval|lp] [--interval-timeout S]
 [--timeout S] [--storm-timeout S] [--memory GB] [--repeat K] [--json PATH]``.
 For each grid (the case study's letters, slip and formula ``(phi_ids['paper']) | (phi_task)``, the
-world scaled with :func:`scaled_world`, every game state a start, as in figure 4) and size, a fresh
+world scaled with ``GridWorld.scaled``, every game state a start, as in figure 4) and size, a fresh
 subprocess builds the product, solves it (``solve_game``), evaluates the optimal controller
 (``evaluate_controller``: on the whole product, and on the part Storm checks: the states with the
 automaton initial) and builds the MDP that controller induces (``verify.storm.induced_mdp``);
@@ -78,20 +78,6 @@ def cell_grid(prob, values):
     from secplan.verify.problem.problem import cell_values
 
     return cell_values(prob, values)
-
-
-def scaled_world(world, shape):
-    from secplan.models.grid import GridWorld
-
-    R, C = shape
-    r0, c0 = world.shape
-    labels = {}
-    for (r, c), ls in world.labels.items():
-        for rr in range(r * R // r0, (r + 1) * R // r0):
-            for cc in range(c * C // c0, (c + 1) * C // c0):
-                labels[(rr, cc)] = ls
-    ir, ic = world.initial
-    return GridWorld(shape, labels=labels, slip=world.slip, initial=(ir * R // r0, ic * C // c0))
 
 
 def main(argv=None) -> int:
@@ -225,7 +211,7 @@ def main(argv=None) -> int:
         cs = case_study("sequence")
         t0 = time.perf_counter()
         dra = translate(f"({cs.phi_ids['paper']}) | ({cs.phi_task})", backend="own")
-        gg = compile_grid(scaled_world(cs.world, (30, 30)))
+        gg = compile_grid(cs.world.scaled((30, 30)))
         P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))
         tb = time.perf_counter() - t0
         print(f"  product: {P.num_states} states ({gg.game.num_states} game x {dra.num_states} automaton), "
@@ -368,7 +354,7 @@ def scale_one(grid: str, size: str, out: str) -> int:
     formula = f"({cs.phi_ids['paper']}) | ({cs.phi_task})"
     t0 = time.perf_counter()
     dra = translate(formula, backend="own")
-    gg = compile_grid(scaled_world(cs.world, _shape(size)))
+    gg = compile_grid(cs.world.scaled(_shape(size)))
     P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))
     res.update(build_s=time.perf_counter() - t0, product_states=int(P.num_states), product_entries=int(P.num_entries),
                game_states=int(gg.game.num_states), automaton_states=int(dra.num_states), formula=formula,

@@ -115,6 +115,33 @@ class GridWorld:
                 if l in (ATTACK, ANOMALY):
                     raise GameValidationError(f"cell {c}: label {l!r} is reserved for the round letter")
 
+    def scaled(self, shape: tuple[int, int]) -> GridWorld:
+        """The same world on a ``shape`` grid: cell (r, c) becomes the block of cells it covers
+        when the grid is stretched to ``shape`` (its labels, obstacle or absorbing kind on every
+        cell of the block; when shrinking, later cells overwrite earlier ones), the initial cell
+        the first cell of its block. How the benchmarks grow the case studies to 30 x 30 and
+        beyond.
+
+        Examples
+        --------
+        >>> w = GridWorld((2, 2), labels={(0, 1): {"g"}}, initial=(1, 0)).scaled((4, 4))
+        >>> sorted(w.labels), w.initial
+        ([(0, 2), (0, 3), (1, 2), (1, 3)], (2, 0))
+        """
+        R, C = (int(v) for v in shape)
+        r0, c0 = self.shape
+
+        def block(cell: Cell) -> list[Cell]:
+            r, c = cell
+            return [(rr, cc) for rr in range(r * R // r0, (r + 1) * R // r0)
+                    for cc in range(c * C // c0, (c + 1) * C // c0)]
+
+        labels = {b: ls for cell, ls in self.labels.items() for b in block(cell)}
+        ir, ic = self.initial
+        return GridWorld((R, C), labels=labels, obstacles=frozenset(b for c in self.obstacles for b in block(c)),
+                         absorbing=frozenset(b for c in self.absorbing for b in block(c)), slip=self.slip,
+                         initial=(ir * R // r0, ic * C // c0))
+
     def _key(self) -> tuple:
         labels = tuple(sorted((c, tuple(sorted(v))) for c, v in self.labels.items() if v))
         return (self.shape, labels, tuple(sorted(self.obstacles)), tuple(sorted(self.absorbing)), self.slip, self.initial)

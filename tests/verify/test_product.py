@@ -176,19 +176,6 @@ def test_case_study_sizes():
         assert np.all(P.index.table[: 63, dra.initial] >= 0)
 
 
-def _scaled_world(world, shape):
-    """The case study's labels scaled to ``shape`` (as benchmarks/solver.py does)."""
-    R, C = shape
-    r0, c0 = world.shape
-    labels = {}
-    for (r, c), ls in world.labels.items():
-        for rr in range(r * R // r0, (r + 1) * R // r0):
-            for cc in range(c * C // c0, (c + 1) * C // c0):
-                labels[(rr, cc)] = ls
-    ir, ic = world.initial
-    return GridWorld(shape, labels=labels, slip=world.slip, initial=(ir * R // r0, ic * C // c0))
-
-
 # Product.digest() of the former all-int64 products (commit a17b2dd): strategy files written then
 # record these, so they must not change with the dtypes
 OLD_DIGESTS = [
@@ -266,7 +253,7 @@ def test_chunk_size_does_not_change_the_product(monkeypatch, chunk):
 
     monkeypatch.setattr(product_module, "CHUNK_ENTRIES", chunk)
     m = load_model("surveillance")
-    game = compile_grid(_scaled_world(m.grid.world, (4, 5))).game
+    game = compile_grid(m.grid.world.scaled((4, 5))).game
     dra = translate(m.formula, backend="own")
     for init in (None, np.arange(game.num_states)):
         assert_equals_reference(build_product(game, dra, initial=init), reference_arrays(game, dra, init))
@@ -281,7 +268,7 @@ def test_build_transient_memory_is_bounded():
 
     cs = case_study("sequence")
     dra = translate(f"({cs.phi_ids['paper']}) | ({cs.phi_task})", backend="own")
-    game = compile_grid(_scaled_world(cs.world, (30, 30))).game
+    game = compile_grid(cs.world.scaled((30, 30))).game
     tracemalloc.start()
     try:
         before = tracemalloc.get_traced_memory()[0]
@@ -295,3 +282,19 @@ def test_build_transient_memory_is_bounded():
     assert P.num_states == 582981
     assert nbytes / P.num_states < 75  # int32 indices, uint8 marks, no stored base_entry (was 164)
     assert peak <= 1.5 * nbytes, (peak, nbytes)
+
+
+def test_scaled_case_studies_keep_the_sizes_of_the_benchmarks():
+    """GridWorld.scaled replaced four copies of the benchmarks' scaling; the 30 x 30 products keep
+    the sizes every benchmark table quotes (582,981 and 207,522 product states)."""
+    from secplan.models.casestudies import case_study
+    from secplan.verify.automata.translate import translate
+
+    for name, states in (("sequence", 582_981), ("surveillance", 207_522)):
+        cs = case_study(name)
+        world = cs.world.scaled((30, 30))
+        assert world.initial == tuple(x * 30 // s for x, s in zip(cs.world.initial, cs.world.shape))
+        assert set().union(*world.labels.values()) == set().union(*cs.world.labels.values())
+        game = compile_grid(world).game
+        dra = translate(f"({cs.phi_ids['paper']}) | ({cs.phi_task})", backend="own")
+        assert build_product(game, dra, initial=np.arange(game.num_states)).num_states == states
