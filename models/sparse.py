@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 from scipy.sparse import csr_matrix
 
@@ -155,25 +156,42 @@ def gather_ranges(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[n
 
 
 def row_values(model: SparseModel, values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``Q(r) = sum_e p(e) values(succ(e))`` for every row (R,).
+    """``Q(r) = sum_e p(e) values(succ(e))`` for every row (R,), each sum in entry order
+    (compiled with numba: no entry-sized temporaries).
 
     >>> m = SparseMDP.from_rows([[{0: 0.5, 1: 0.5}, {1: 1.0}], [{1: 1.0}]])
     >>> row_values(m, np.array([0.0, 1.0])).tolist()
     [0.5, 1.0, 1.0]
     """
-    R = int(model.row_start[-1])
-    ec = np.repeat(np.arange(R), np.diff(model.entry_start))
-    return np.bincount(ec, weights=model.probability * values[model.successor], minlength=R)
+    return _row_values(np.asarray(model.entry_start), np.asarray(model.successor),
+                       np.asarray(model.probability, dtype=np.float64), np.asarray(values, dtype=np.float64))
+
+
+@njit(cache=True)
+def _row_values(es, succ, prob, v):
+    R = es.shape[0] - 1
+    q = np.zeros(R)
+    for r in range(R):
+        acc = 0.0
+        for e in range(es[r], es[r + 1]):
+            acc += prob[e] * v[succ[e]]
+        q[r] = acc
+    return q
 
 
 def row_matrix(model: SparseModel, weights: NDArray[np.float64] | None = None) -> csr_matrix:
     """The (rows x states) matrix of entry probabilities (times ``weights`` (E,) when given),
-    so that ``row_matrix(m) @ v`` is :func:`row_values` for many ``v``."""
+    so that ``row_matrix(m) @ v`` is :func:`row_values` for many ``v`` (canonical: duplicate
+    successors of a row summed, columns sorted; built from the layout without a COO copy)."""
     R = int(model.row_start[-1])
     N = int(model.row_start.shape[0] - 1)
-    ec = np.repeat(np.arange(R), np.diff(model.entry_start))
-    p = model.probability if weights is None else model.probability * weights
-    return csr_matrix((p, (ec, model.successor)), shape=(R, N))
+    es = np.asarray(model.entry_start)
+    succ = np.asarray(model.successor)
+    idx = np.int32 if max(N, int(es[-1])) < 2**31 - 1 else np.int64
+    p = np.array(model.probability, dtype=np.float64) if weights is None else model.probability * weights
+    M = csr_matrix((p, succ.astype(idx), es.astype(idx)), shape=(R, N))  # its own copies: sorted in place
+    M.sum_duplicates()
+    return M
 
 
 def best_per_state(
@@ -189,16 +207,35 @@ def best_per_state(
     >>> best_per_state(np.array([0.2, 0.7, 0.7, 0.1]), np.array([0, 3, 4]), maximise=False)[1].tolist()
     [0, 0]
     """
-    rs = np.asarray(row_start)
-    nrows = np.diff(rs)
-    key = q if maximise else -q
-    best = np.maximum.reduceat(key, rs[:-1])
-    hit = key >= np.repeat(best, nrows) - tol
-    local = np.arange(key.shape[0]) - np.repeat(rs[:-1], nrows)
-    first = np.full(nrows.shape[0], -1, dtype=np.int64)
-    idx = np.flatnonzero(hit)[::-1]
-    first[np.repeat(np.arange(nrows.shape[0]), nrows)[idx]] = local[idx]
-    return (best if maximise else -best), first
+    q = np.asarray(q, dtype=np.float64)
+    best, first = _best_per_state(q, np.asarray(row_start), bool(maximise), float(tol))
+    return best, first
+
+
+@njit(cache=True)
+def _best_per_state(q, rs, maximise, tol):
+    """:func:`best_per_state` compiled: NaN propagates to the best as in ``np.maximum``, and a
+    state whose best is NaN has no first choice (-1)."""
+    S = rs.shape[0] - 1
+    best = np.empty(S)
+    first = np.full(S, -1, dtype=np.int64)
+    for s in range(S):
+        lo, hi = rs[s], rs[s + 1]
+        b = q[lo] if maximise else -q[lo]
+        for r in range(lo + 1, hi):
+            k = q[r] if maximise else -q[r]
+            if np.isnan(b):
+                break
+            if np.isnan(k) or k > b:
+                b = k
+        bound = b - tol
+        for r in range(lo, hi):
+            k = q[r] if maximise else -q[r]
+            if k >= bound:
+                first[s] = r - lo
+                break
+        best[s] = b if maximise else -b
+    return best, first
 
 
 def restrict(

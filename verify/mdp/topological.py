@@ -203,52 +203,126 @@ def level_model(
     >>> sub.successor.tolist(), sub.probability.tolist(), sub.marks.tolist()
     ([0, 1, 2, 1, 2], [0.5, 0.125, 0.375, 1.0, 1.0], [0, 0, 0, 2, 1])
     """
-    # only the level's part of the model's arrays is read (and widened): nothing of the size of
-    # the whole model is allocated
+    # one compiled pass counts the level's rows, entries and exits, a second writes them: only
+    # the level's part of the model is read, nothing of the model's size is allocated
     rs = np.asarray(model.row_start)
     es = np.asarray(model.entry_start)
+    succ = np.asarray(model.successor)
     states = levels.states(level)
     n = states.shape[0]
-    rows = gather_ranges(rs, states)
-    R = rows.shape[0]
-    nrows = (rs[states + 1] - rs[states]).astype(np.int64)
-    ent = gather_ranges(es, rows)
-    erow = np.repeat(np.arange(R, dtype=np.int64), (es[rows + 1] - es[rows]).astype(np.int64))
-    succ = np.asarray(model.successor)[ent].astype(np.int64)
-    prob = np.asarray(model.probability)[ent].astype(np.float64)
-    inside = levels.level[succ] == level
-    local = np.searchsorted(states, succ[inside])
-    ins_row = erow[inside]
-    ci = np.bincount(ins_row, minlength=R)
-    exit_row = erow[~inside]
-    has_exit = np.bincount(exit_row, minlength=R) > 0
-    cnt = ci + 2 * has_exit
-    # the sinks' rows come last
-    cnt = np.concatenate([cnt, [1, 1]])
-    entry_start = np.concatenate([[0], np.cumsum(cnt)]).astype(np.int64)
-    E = int(entry_start[-1])
-    successor = np.empty(E, dtype=np.int64)
+    R, E, X, trivial = _level_sizes(rs, es, succ, np.asarray(model.probability), levels.level, states, level)
+    # indices in int32 where the level and the model's state numbers fit (half the memory)
+    idx = np.int32 if max(E, R + 2, int(rs.shape[0])) < 2**31 - 1 else np.int64
+    row_start = np.empty(n + 3, dtype=idx)
+    entry_start = np.empty(R + 3, dtype=idx)
+    successor = np.empty(E, dtype=idx)
     probability = np.empty(E, dtype=np.float64)
     out_marks = np.zeros(E, dtype=np.result_type(np.asarray(marks).dtype, np.uint8))
-    off = np.cumsum(ci) - ci
-    pos = entry_start[ins_row] + (np.arange(ins_row.shape[0]) - off[ins_row])
-    successor[pos] = local
-    probability[pos] = prob[inside]
-    out_marks[pos] = np.asarray(marks)[ent[inside]]
-    exit_rows = np.flatnonzero(has_exit)
-    win_entry = entry_start[exit_rows] + ci[exit_rows]
-    successor[win_entry] = n
-    successor[win_entry + 1] = n + 1
-    # sinks: WIN and LOSE loop
+    rows = np.empty(R, dtype=idx)
+    exit_row = np.empty(X, dtype=idx)
+    exit_prob = np.empty(X, dtype=np.float64)
+    exit_succ = np.empty(X, dtype=idx)
+    num_exit_rows = _fill_level(rs, es, succ, np.asarray(model.probability), np.asarray(marks), levels.level, states,
+                                level, row_start, entry_start, successor, probability, out_marks, rows, exit_row,
+                                exit_prob, exit_succ)
+    exit_rows = _rows_with_exits(exit_row, R, num_exit_rows).astype(idx)
+    win_entry = (entry_start[exit_rows + 1] - 2).astype(idx)  # the WIN entry is a row's last but one
     successor[E - 2], successor[E - 1] = n, n + 1
     probability[E - 2:] = 1.0
     out_marks[E - 2], out_marks[E - 1] = WIN_MARK, LOSE_MARK
-    row_start = np.concatenate([[0], np.cumsum(nrows), [R + 1, R + 2]]).astype(np.int64)
-    own = np.concatenate([np.asarray(owner)[states], [nature, nature]]).astype(np.int8)
-    trivial = not bool(np.any(prob[inside] > 0))
+    own = np.empty(n + 2, dtype=np.int8)
+    own[:n] = np.asarray(owner)[states]
+    own[n:] = nature
     sub = LevelModel(states, own, row_start, entry_start, successor, probability, out_marks, max(1, int(num_pairs)),
-                     rows, trivial, exit_row, prob[~inside], succ[~inside], win_entry, exit_rows)
+                     rows, bool(trivial), exit_row, exit_prob, exit_succ, win_entry, exit_rows)
     win, lose = sub.exit_values(values)
     probability[win_entry] = win[exit_rows]
     probability[win_entry + 1] = lose[exit_rows]
     return sub
+
+
+@njit(cache=True)
+def _level_sizes(rs, es, succ, prob, level_of, states, level):
+    """Rows, entries (with the two sinks' loops), exit entries of a level, and whether no
+    internal entry has positive probability."""
+    R = 0
+    E = 2
+    X = 0
+    trivial = True
+    for i in range(states.shape[0]):
+        s = states[i]
+        for r in range(rs[s], rs[s + 1]):
+            R += 1
+            ex = 0
+            for e in range(es[r], es[r + 1]):
+                if level_of[succ[e]] == level:
+                    E += 1
+                    if prob[e] > 0:
+                        trivial = False
+                else:
+                    ex += 1
+            X += ex
+            if ex > 0:
+                E += 2
+    return R, E, X, trivial
+
+
+@njit(cache=True)
+def _fill_level(rs, es, succ, prob, marks, level_of, states, level, row_start, entry_start, successor, probability,
+                out_marks, rows, exit_row, exit_prob, exit_succ):
+    """Write the level's layout (see :class:`LevelModel`; the WIN and LOSE entries get their
+    probabilities later); returns the number of rows with an exit."""
+    n = states.shape[0]
+    R = 0
+    E = 0
+    X = 0
+    with_exit = 0
+    row_start[0] = 0
+    for i in range(n):
+        s = states[i]
+        for r in range(rs[s], rs[s + 1]):
+            rows[R] = r
+            entry_start[R] = E
+            ex = 0
+            for e in range(es[r], es[r + 1]):
+                t = succ[e]
+                if level_of[t] == level:
+                    successor[E] = np.searchsorted(states, t)
+                    probability[E] = prob[e]
+                    out_marks[E] = marks[e]
+                    E += 1
+                else:
+                    exit_row[X] = R
+                    exit_prob[X] = prob[e]
+                    exit_succ[X] = t
+                    X += 1
+                    ex += 1
+            if ex > 0:
+                successor[E] = n
+                successor[E + 1] = n + 1
+                E += 2
+                with_exit += 1
+            R += 1
+        row_start[i + 1] = R
+    # the sinks' rows: one self-loop each
+    row_start[n + 1] = R + 1
+    row_start[n + 2] = R + 2
+    entry_start[R] = E
+    entry_start[R + 1] = E + 1
+    entry_start[R + 2] = E + 2
+    return with_exit
+
+
+@njit(cache=True)
+def _rows_with_exits(exit_row, R, count):
+    """The distinct rows of ``exit_row`` (non-decreasing), in order."""
+    out = np.empty(count, dtype=np.int64)
+    k = 0
+    last = -1
+    for x in range(exit_row.shape[0]):
+        r = exit_row[x]
+        if r != last:
+            out[k] = r
+            k += 1
+            last = r
+    return out

@@ -120,13 +120,13 @@ def reach_warm_start(product, qual: QualitativeSolution, sweeps: int = 1000, tol
     region, elsewhere greedy for the value of reaching that region, approximated from below by
     at most ``sweeps`` rounds of value iteration (only a heuristic start: its values are never
     reported, strategy improvement and the certificate decide)."""
-    rs = np.asarray(product.row_start, dtype=np.int64)
-    M = row_matrix(product)
+    rs = np.asarray(product.row_start)
     win, lose = qual.controller_region, qual.attacker_region
     att = product.owner == Owner.ATTACKER
-    v = _reach_sweeps(rs, np.asarray(product.entry_start, dtype=np.int64), np.asarray(product.successor, dtype=np.int64),
+    # the layout's own index types (int32 on products and levels): no widened copies
+    v = _reach_sweeps(rs, np.asarray(product.entry_start), np.asarray(product.successor),
                       np.asarray(product.probability, dtype=np.float64), att, win, lose, int(sweeps), float(tol))
-    _, first = best_per_state(M @ v, rs, tol=1e-12)
+    _, first = best_per_state(row_matrix(product) @ v, rs, tol=1e-12)
     ctrl = product.owner == Owner.CONTROLLER
     sigma = np.where(win & (qual.controller >= 0), qual.controller, first)
     return np.where(ctrl, sigma, -1).astype(np.int64)
