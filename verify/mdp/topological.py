@@ -175,15 +175,14 @@ class LevelModel(SparseLayout):
         lose = np.bincount(self._exit_row, weights=self._exit_prob * (1.0 - v), minlength=R)
         return win, lose
 
-    def with_exits(self, values: NDArray[np.float64]) -> LevelModel:
-        """The same level with the exits' values read from ``values`` (global)."""
+    def set_exits(self, values: NDArray[np.float64]) -> LevelModel:
+        """Read the exits' values from ``values`` (global) in place: the WIN and LOSE entries'
+        probabilities are rewritten, nothing else changes (one level model serves both the
+        controller's side, exits valued by L, and the attacker's, by U). Returns the model."""
         win, lose = self.exit_values(values)
-        prob = self.probability.copy()
-        prob[self._win_entry] = win[self._exit_rows]
-        prob[self._win_entry + 1] = lose[self._exit_rows]
-        return LevelModel(self.states, self.owner, self.row_start, self.entry_start, self.successor, prob, self.marks,
-                          self.num_pairs, self.rows, self.trivial, self._exit_row, self._exit_prob, self._exit_succ,
-                          self._win_entry, self._exit_rows)
+        self.probability[self._win_entry] = win[self._exit_rows]
+        self.probability[self._win_entry + 1] = lose[self._exit_rows]
+        return self
 
 
 def level_model(
@@ -235,10 +234,7 @@ def level_model(
     own[n:] = nature
     sub = LevelModel(states, own, row_start, entry_start, successor, probability, out_marks, max(1, int(num_pairs)),
                      rows, bool(trivial), exit_row, exit_prob, exit_succ, win_entry, exit_rows)
-    win, lose = sub.exit_values(values)
-    probability[win_entry] = win[exit_rows]
-    probability[win_entry + 1] = lose[exit_rows]
-    return sub
+    return sub.set_exits(values)
 
 
 @njit(cache=True)

@@ -433,7 +433,8 @@ def _backup_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float)
 def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, max_iterations: int, method: str,
                  say: Callable[[str], None]) -> _Part:
     """Strategy improvement and the certificate on one level (exits valued by L for the
-    controller's iteration, by U for the attacker's evaluation).
+    controller's iteration, by U for the attacker's evaluation: one level model whose exit
+    entries are rewritten in place, :meth:`LevelModel.set_exits`, before each side reads it).
 
     When the local step finds no improving switch, the certificate is tried first: U of the
     attacker (the best response to sigma, with the qualitative strategy on the attacker's
@@ -453,7 +454,6 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
     tau_start = _level_start(sub, tau_in)
     att = sub.owner == Owner.ATTACKER
     ctrl = sub.owner == Owner.CONTROLLER
-    sub_u = sub.with_exits(acc.upper)
     iterations = escapes = 0
     ev: Evaluation | None = None
     status = Status.OPTIMAL
@@ -461,7 +461,7 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
     closed = "direct"
     while True:
         iterations += 1
-        ev = evaluate_controller(sub, sigma, method=method, warm=ev)
+        ev = evaluate_controller(sub.set_exits(acc.lower), sigma, method=method, warm=ev)
         if ev.status is not Status.OPTIMAL:
             status = ev.status
             break
@@ -473,12 +473,13 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
             if tau is None:
                 tau = np.where(att & qual.attacker_region & (qual.attacker >= 0), qual.attacker,
                                ev.strategy).astype(np.int64)
-            up = evaluate_attacker(sub_u, tau, method=method)
+            up = evaluate_attacker(sub.set_exits(acc.upper), tau, method=method)
             gap = float(np.max(np.abs(up.values - v)[:n])) if n else 0.0
             if up.status is Status.OPTIMAL and gap <= tol:
                 say(f"controller iteration {iterations}: stable, certified")
                 break
             # escape step on the value-preserving rows (Hahn et al. 2017; Chatterjee-Henzinger 2006)
+            sub.set_exits(acc.lower)  # the controller's side again (the attacker's evaluation read U)
             q = solve_qualitative(sub, priority, allowed=_neutral_rows(sub, v, tol))
             if np.any(q.controller_region & ctrl & (v < 1.0 - tol)):
                 take = q.controller_region & ctrl & (q.controller >= 0)
@@ -500,8 +501,8 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
                 for thr in (tol, tol * 1e-4):  # the same lowering of the threshold as above
                     if thr < tol:
                         closed = "threshold"
-                    st_a, tau, up, it_a, esc_a = _improve(sub_u, Owner.ATTACKER, tau, priority, thr, max_iterations,
-                                                          method, lambda m: say("attacker " + m))
+                    st_a, tau, up, it_a, esc_a = _improve(sub.set_exits(acc.upper), Owner.ATTACKER, tau, priority, thr,
+                                                          max_iterations, method, lambda m: say("attacker " + m))
                     iterations += it_a
                     escapes += esc_a
                     if st_a is not Status.OPTIMAL:
@@ -515,7 +516,7 @@ def _solve_level(sub: LevelModel, acc: _Assembly, sigma_in, tau_in, tol: float, 
         if iterations >= max_iterations:
             status = Status.NOT_CONVERGED
             tau = ev.strategy
-            up = evaluate_attacker(sub_u, tau, method=method)
+            up = evaluate_attacker(sub.set_exits(acc.upper), tau, method=method)
             break
         sigma = new
     if status is Status.OPTIMAL and up.status is not Status.OPTIMAL:
