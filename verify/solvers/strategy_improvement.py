@@ -264,7 +264,8 @@ def solve_chain_game(
         del sub, part  # before the next level is built
     num_levels = levels.count
     del levels  # the levels' work space is not needed for the results
-    gap = np.abs(acc.upper - acc.lower)
+    gap = np.subtract(acc.upper, acc.lower)
+    np.abs(gap, out=gap)  # one temporary of the product's size, not two
     max_gap = float(gap.max()) if N else 0.0
     certified = gap <= tol
     del gap
