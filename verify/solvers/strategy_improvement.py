@@ -172,10 +172,19 @@ NOISE = 1e-12
 
 
 def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
-    q = row_values(product, lower)
-    cs = product.choice_state
-    own = product.owner[cs]
-    return (own == Owner.NATURE) | (np.abs(q - lower[cs]) <= max(tol, NOISE))
+    """The value-preserving rows: every nature row, and the rows whose value under ``lower``
+    is within ``max(tol, NOISE)`` of their state's."""
+    return _neutral_kernel(row_values(product, lower), np.asarray(product.row_start), np.asarray(product.owner),
+                           np.asarray(lower, dtype=np.float64), max(tol, NOISE), int(Owner.NATURE))
+
+
+@njit(cache=True)
+def _neutral_kernel(q, rs, owner, lower, tol, nature):
+    out = np.empty(q.shape[0], dtype=np.bool_)
+    for s in range(rs.shape[0] - 1):
+        for r in range(rs[s], rs[s + 1]):
+            out[r] = owner[s] == nature or abs(q[r] - lower[s]) <= tol
+    return out
 
 
 def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArray[np.int64], tol: float,
