@@ -122,3 +122,51 @@ def test_a_closed_class_is_singular():
     P = csr_matrix(np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.5, 0.0, 0.0]]))
     with pytest.raises(SingularSystem):
         solve_blocks(P, np.array([0.0, 0.0, 0.5]))
+
+
+def _reference_level(m, level_of, lvl, values):
+    """The level's sub-model by plain loops: per row its internal entries in order (local
+    successors), then WIN with sum p * v and LOSE with sum p * (1 - v) over its exits."""
+    states = [s for s in range(m.num_states) if level_of[s] == lvl]
+    local = {s: i for i, s in enumerate(states)}
+    n = len(states)
+    rows = []
+    for s in states:
+        for r in range(m.row_start[s], m.row_start[s + 1]):
+            inside, win, lose, exits = [], 0.0, 0.0, False
+            for e in range(m.entry_start[r], m.entry_start[r + 1]):
+                t, p = int(m.successor[e]), float(m.probability[e])
+                if level_of[t] == lvl:
+                    inside.append((local[t], p, int(m.marks[e])))
+                else:
+                    exits = True
+                    win += p * values[t]
+                    lose += p * (1.0 - values[t])
+            rows.append(inside + ([(n, win, 0), (n + 1, lose, 0)] if exits else []))
+    return states, rows
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_level_models_equal_a_plain_construction_and_their_exits_switch_in_place(seed):
+    from secplan.verify.mdp.topological import LOSE_MARK, WIN_MARK, level_model
+
+    rng = np.random.default_rng(seed)
+    m = random_product(rng, int(rng.integers(2, 14)), num_pairs=int(rng.integers(1, 3)))
+    lv = scc_levels(m)
+    L, U = rng.random(m.num_states), rng.random(m.num_states)
+    for lvl in range(lv.count):
+        sub = level_model(m, lv, lvl, L, np.asarray(m.owner), m.marks, m.num_pairs, Owner.NATURE)
+        states, rows = _reference_level(m, lv.level, lvl, L)
+        n = len(states)
+        assert sub.states.tolist() == states and sub.size == n
+        assert sub.owner.tolist() == list(np.asarray(m.owner)[states]) + [Owner.NATURE] * 2
+        got = [[(int(sub.successor[e]), float(sub.probability[e]), int(sub.marks[e]))
+                for e in range(sub.entry_start[r], sub.entry_start[r + 1])] for r in range(sub.row_start[n])]
+        assert got == rows  # WIN / LOSE summed in entry order: equal bit for bit
+        assert sub.successor[-2:].tolist() == [n, n + 1] and sub.marks[-2:].tolist() == [WIN_MARK, LOSE_MARK]
+        assert sub.trivial == all(p == 0 for row in rows for (t, p, _) in row if t < n)
+        before = sub.probability.copy()
+        sub.set_exits(U)
+        assert [[(int(sub.successor[e]), float(sub.probability[e])) for e in range(sub.entry_start[r], sub.entry_start[r + 1])]
+                for r in range(sub.row_start[n])] == [[(t, p) for t, p, _ in row] for row in _reference_level(m, lv.level, lvl, U)[1]]
+        assert np.array_equal(sub.set_exits(L).probability, before)
