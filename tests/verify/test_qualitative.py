@@ -11,6 +11,7 @@ parity games, Chatterjee, Jurdzinski, Henzinger, SODA 2004).
 from __future__ import annotations
 
 import itertools
+from types import SimpleNamespace
 
 import numpy as np
 from hypothesis import given
@@ -21,7 +22,7 @@ from scipy.sparse.csgraph import connected_components
 from secplan.models.game import GameBuilder, Owner
 from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
 from secplan.verify.problem.product import build_product
-from secplan.verify.solvers.qualitative import rabin_priorities, solve_qualitative
+from secplan.verify.solvers.qualitative import Arena, rabin_priorities, solve_qualitative
 from tests.verify.drawing import DrawnRng
 
 # ---------------------------------------------------------------------------------------------
@@ -267,3 +268,50 @@ def test_five_priorities_match_brute_force(P, data):
 
 def test_rabin_priorities_one_pair():
     assert rabin_priorities(np.array([0, 1, 2, 3]), 1).tolist() == [1, 3, 2, 3]
+
+
+def test_rabin_priorities_of_chains_in_one_byte():
+    """The compiled priorities equal the definition (pair by pair, C over B) in int8."""
+    rng = np.random.default_rng(5)
+    for num_pairs in (1, 2, 3):
+        marks = rng.integers(0, 4**num_pairs, size=500).astype(np.uint8)
+        want = np.ones(marks.shape, dtype=np.int64)
+        m = marks.astype(np.int64)
+        for i in range(num_pairs):
+            want = np.where((m >> (2 * i + 1)) & 1, np.maximum(want, 2 * i + 2), want)
+            want = np.where((m >> (2 * i)) & 1, np.maximum(want, 2 * i + 3), want)
+        got = rabin_priorities(marks, num_pairs)
+        assert got.dtype == np.int8 and np.array_equal(got, want)
+
+
+def _random_allowed(rng, P):
+    """Random allowed rows, every state keeping at least one."""
+    allowed = rng.random(P.num_choices) < 0.5
+    allowed[P.row_start[:-1] + rng.integers(0, np.diff(P.row_start))] = True
+    return allowed
+
+
+@given(random_games(max_states=12, num_pairs=2, max_choices=3), st.integers(0, 2**32 - 1))
+def test_int32_index_arrays_give_the_same_solution(P, seed):
+    """row_start, entry_start and successor in int32 (no int64 copies inside) solve the same."""
+    allowed = _random_allowed(np.random.default_rng(seed), P)
+    Q = SimpleNamespace(num_states=P.num_states, owner=P.owner, probability=P.probability,
+                        row_start=P.row_start.astype(np.int32), entry_start=P.entry_start.astype(np.int32),
+                        successor=P.successor.astype(np.int32), marks=P.marks, num_pairs=P.num_pairs)
+    for al in (None, allowed):
+        a, b = solve_qualitative(P, allowed=al), solve_qualitative(Q, allowed=al)
+        for k in ("controller_region", "attacker_region", "controller", "attacker"):
+            assert np.array_equal(getattr(a, k), getattr(b, k)), k
+
+
+@given(random_games(max_states=12, max_choices=3), st.integers(0, 2**32 - 1))
+def test_arena_predecessors_reverse_the_successors_in_edge_order(P, seed):
+    allowed = _random_allowed(np.random.default_rng(seed), P)
+    arena = Arena(P, rabin_priorities(P.marks, P.num_pairs), allowed)
+    src = np.repeat(np.arange(arena.V), np.diff(arena.succ_ptr))
+    order = np.argsort(arena.edst, kind="stable")
+    assert np.array_equal(arena.pred_src, src[order])
+    assert np.array_equal(arena.pred_ptr, np.concatenate([[0], np.cumsum(np.bincount(arena.edst, minlength=arena.V))]))
+    # one edge per allowed row (all rows have positive entries here) leaves a state
+    per_state = np.add.reduceat(allowed, P.row_start[:-1])
+    assert np.array_equal(np.diff(arena.succ_ptr[: arena.N + 1]), per_state)

@@ -10,8 +10,9 @@ both C and B counts as C). A Rabin *chain* (pairs nested as produced by
 The game is turned into an arena whose nodes are the product states, one random node per row
 with several positive entries, and one node per entry whose priority exceeds the minimum
 (every other node gets the minimum entry priority, so a node without an entry priority never
-changes the maximum seen infinitely often). Attractors are vectorised breadth-first sweeps over
-the reversed edge arrays.
+changes the maximum seen infinitely often). The arena is built in two compiled passes straight
+into successor and predecessor CSR arrays (int32 where they fit, no sorting), and attractors are
+compiled breadth-first sweeps over the predecessor CSR.
 
 Algorithm (a McNaughton/Zielonka recursion for 2.5-player games in the spirit of Hahn, Schewe,
 Turrini and Zhang, CAV 2016). ``AS(G, x)`` is the almost-sure region of player x in a
@@ -58,7 +59,6 @@ from numba import njit
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
-from secplan.models.sparse import gather_ranges
 from secplan.verify.status import Result, Status
 
 __all__ = [
@@ -71,24 +71,49 @@ __all__ = [
 _RANDOM = 2
 
 
-def rabin_priorities(marks: NDArray[np.int64], num_pairs: int) -> NDArray[np.int64]:
+def _small_signed(limit: int):
+    """The smallest signed integer type holding values in [-1, limit]."""
+    for t in (np.int8, np.int16, np.int32):
+        if limit <= np.iinfo(t).max:
+            return t
+    return np.int64
+
+
+@njit(cache=True)
+def _rabin_fill(marks, num_pairs, out):
+    """:func:`rabin_priorities` entry by entry (no E-sized temporaries)."""
+    for e in range(marks.shape[0]):
+        x = np.int64(marks[e])
+        p = 1
+        for i in range(num_pairs):
+            if 2 * i + 1 < 64 and (x >> (2 * i + 1)) & 1:
+                p = max(p, 2 * i + 2)
+            if 2 * i < 64 and (x >> (2 * i)) & 1:
+                p = max(p, 2 * i + 3)
+        out[e] = p
+
+
+def rabin_priorities(marks: NDArray[np.integer], num_pairs: int) -> NDArray[np.integer]:
     """Max-even priorities of entries from Rabin-chain marks (bit 2i: C_i, bit 2i+1: B_i).
 
     Pair i is read as "max priority 2i + 2": an entry in C_i gets at least 2i + 3, an entry in
     B_i at least 2i + 2, everything else 1. For one pair: C -> 3, B \\ C -> 2, else 1. For
     several pairs this is exact only for a Rabin *chain* (C_0 ⊇ B_1 ∪ C_1 ⊇ ... as produced by
     :func:`verify.solvers.parity.to_parity`); use that conversion for general Rabin automata.
+    The result has the smallest signed integer type that holds 2 * num_pairs + 1 (int8 for up to
+    63 pairs), one byte per entry instead of eight.
 
     Examples
     --------
     >>> rabin_priorities(np.array([0, 1, 2, 3]), 1).tolist()
     [1, 3, 2, 3]
     """
-    marks = np.asarray(marks, dtype=np.int64)
-    pri = np.ones(marks.shape, dtype=np.int64)
-    for i in range(int(num_pairs)):
-        pri = np.where((marks >> (2 * i + 1)) & 1, np.maximum(pri, 2 * i + 2), pri)
-        pri = np.where((marks >> (2 * i)) & 1, np.maximum(pri, 2 * i + 3), pri)
+    marks = np.asarray(marks)
+    if marks.dtype.kind not in "iu":
+        marks = marks.astype(np.int64)
+    num_pairs = int(num_pairs)
+    pri = np.empty(marks.shape, dtype=_small_signed(2 * max(num_pairs, 0) + 1))
+    _rabin_fill(marks.reshape(-1), max(num_pairs, 0), pri.reshape(-1))
     return pri
 
 
@@ -115,188 +140,350 @@ class QualitativeSolution(Result):
 
 
 @njit(cache=True)
-def _positive_attractor(player, target, alive, owner, esrc, edst, pred_ptr, pred_edge):
+def _count_arena(row_start, entry_start, probability, priority, allowed):
+    """First pass of the arena construction: the first state without an allowed row (-1 if
+    none), the minimum priority of the live entries (positive, in allowed rows), the numbers
+    of row nodes, entry nodes, state edges and row-node edges, and the most rows of a state."""
+    N = row_start.shape[0] - 1
+    bad = -1
+    pmin = np.int64(0)
+    seen = False
+    most = 0
+    for n in range(N):
+        most = max(most, row_start[n + 1] - row_start[n])
+        has = False
+        for r in range(row_start[n], row_start[n + 1]):
+            if allowed[r]:
+                has = True
+                for j in range(entry_start[r], entry_start[r + 1]):
+                    if probability[j] > 0 and (not seen or priority[j] < pmin):
+                        pmin = np.int64(priority[j])
+                        seen = True
+        if not has and bad < 0:
+            bad = n
+    n_rows = n_ents = n_state_edges = n_row_edges = 0
+    for r in range(row_start[N]):
+        if not allowed[r]:
+            continue
+        npos = 0
+        for j in range(entry_start[r], entry_start[r + 1]):
+            if probability[j] > 0:
+                npos += 1
+                if priority[j] > pmin:
+                    n_ents += 1
+        if npos > 0:
+            n_state_edges += 1
+        if npos > 1:
+            n_rows += 1
+            n_row_edges += npos
+    return bad, pmin, n_rows, n_ents, n_state_edges, n_row_edges, most
+
+
+@njit(cache=True)
+def _fill_arena(row_start, entry_start, successor, probability, priority, allowed, pmin, base, n_state_edges,
+                n_row_edges, succ_ptr, edst, edge_choice, node_priority):
+    """Second pass: the successor CSR (``succ_ptr``, ``edst``) in its final order, written
+    directly. Nodes: states, then row nodes in row order (``N..base-1``), then entry nodes in
+    entry order; a state's edges are its rows with several live entries (to their row nodes),
+    then its rows with one (to that entry's target), each in row order. ``edge_choice`` is the
+    local choice index of each state edge; entry nodes get their entry's priority."""
+    N = row_start.shape[0] - 1
+    rn, en = N, base                      # next row node, next entry node
+    cs, cr, ce = 0, n_state_edges, n_state_edges + n_row_edges  # edge cursors of the three kinds
+    succ_ptr[0] = 0
+    for n in range(N):
+        multi = 0
+        for r in range(row_start[n], row_start[n + 1]):
+            if allowed[r]:
+                npos = 0
+                for j in range(entry_start[r], entry_start[r + 1]):
+                    if probability[j] > 0:
+                        npos += 1
+                if npos > 1:
+                    multi += 1
+        cm, c1 = cs, cs + multi           # this state's edges to row nodes, then to single targets
+        for r in range(row_start[n], row_start[n + 1]):
+            if not allowed[r]:
+                continue
+            npos = 0
+            for j in range(entry_start[r], entry_start[r + 1]):
+                if probability[j] > 0:
+                    npos += 1
+            if npos == 0:
+                continue
+            if npos > 1:
+                edst[cm] = rn
+                edge_choice[cm] = r - row_start[n]
+                cm += 1
+            for j in range(entry_start[r], entry_start[r + 1]):
+                if probability[j] <= 0:
+                    continue
+                if priority[j] > pmin:     # the entry's own node, then its successor
+                    target = en
+                    edst[ce] = successor[j]
+                    node_priority[en] = priority[j]
+                    ce += 1
+                    en += 1
+                    succ_ptr[en] = ce
+                else:
+                    target = successor[j]
+                if npos > 1:
+                    edst[cr] = target
+                    cr += 1
+                else:
+                    edst[c1] = target
+                    edge_choice[c1] = r - row_start[n]
+                    c1 += 1
+            if npos > 1:
+                rn += 1
+                succ_ptr[rn] = cr
+        cs = c1
+        succ_ptr[n + 1] = cs
+
+
+@njit(cache=True)
+def _fill_pred(succ_ptr, edst, pred_ptr, pred_src):
+    """The reversed CSR by a stable counting sort: the predecessors of a node, one per edge into
+    it, in edge order. Returns the largest out-degree."""
+    V = succ_ptr.shape[0] - 1
+    most = 0
+    for e in range(edst.shape[0]):
+        pred_ptr[edst[e] + 1] += 1
+    for v in range(V):
+        pred_ptr[v + 1] += pred_ptr[v]
+    for u in range(V):
+        most = max(most, succ_ptr[u + 1] - succ_ptr[u])
+        for e in range(succ_ptr[u], succ_ptr[u + 1]):
+            d = edst[e]
+            pred_src[pred_ptr[d]] = u
+            pred_ptr[d] += 1
+    for v in range(V, 0, -1):             # pred_ptr[v] now holds the end of v: shift back
+        pred_ptr[v] = pred_ptr[v - 1]
+    pred_ptr[0] = 0
+    return most
+
+
+@njit(cache=True)
+def _positive_attractor(player, target, alive, owner, succ_ptr, edst, pred_ptr, pred_src, cnt, queue, strat):
     """:meth:`Arena.positive_attractor` layer by layer (compiled with numba): a node of the
     player or nature joins with the first edge (in frontier order, then predecessor order)
-    into the previous layer, an opponent node when its last live edge leads into the set."""
+    into the previous layer, an opponent node when its last live edge leads into the set.
+    Layers are consecutive segments of ``queue``, each sorted by node; ``cnt`` and ``queue``
+    are scratch (V entries each). ``strat`` (-1 on entry; empty: no strategy) gets that edge at
+    the player's nodes that join. Returns the set as uint8 (1 in the set)."""
     V = owner.shape[0]
-    inset = target & alive
-    strat = np.full(V, -1, dtype=np.int64)
-    cnt = np.zeros(V, dtype=np.int64)
-    for e in range(esrc.shape[0]):
-        if alive[edst[e]]:
-            cnt[esrc[e]] += 1
-    touched = np.zeros(V, dtype=np.bool_)
-    frontier = np.flatnonzero(inset)
-    new = np.empty(V, dtype=np.int64)
-    while frontier.shape[0] > 0:
-        nn = 0
-        for f in frontier:
+    want = strat.shape[0] > 0
+    inset = np.zeros(V, dtype=np.uint8)   # 2: joined in the layer being built
+    tail = 0
+    for u in range(V):
+        if alive[u]:
+            c = 0
+            for e in range(succ_ptr[u], succ_ptr[u + 1]):
+                if alive[edst[e]]:
+                    c += 1
+            cnt[u] = c
+            if target[u]:
+                inset[u] = 1
+                queue[tail] = u
+                tail += 1
+    head = 0
+    while head < tail:
+        start = tail
+        lo, hi = V, -1
+        for i in range(head, start):
+            f = queue[i]
             for k in range(pred_ptr[f], pred_ptr[f + 1]):
-                e = pred_edge[k]
-                u = esrc[e]
-                if not alive[u] or inset[u]:
+                u = pred_src[k]
+                if not alive[u] or inset[u] != 0:
                     continue
                 if owner[u] == player or owner[u] == _RANDOM:
-                    if not touched[u]:
-                        touched[u] = True
+                    if want and owner[u] == player:  # the first edge of u into f
+                        e = succ_ptr[u]
+                        while edst[e] != f:
+                            e += 1
                         strat[u] = e
-                        new[nn] = u
-                        nn += 1
-                else:
+                elif cnt[u] > 1:
                     cnt[u] -= 1
-                    if cnt[u] <= 0 and not touched[u]:
-                        touched[u] = True
-                        new[nn] = u
-                        nn += 1
-        layer = new[:nn]
-        frontier = layer[np.argsort(layer, kind="mergesort")]  # numba's quicksort degrades on runs
-        for u in frontier:
-            inset[u] = True
-    return inset, strat
+                    continue
+                inset[u] = 2
+                queue[tail] = u
+                tail += 1
+                lo, hi = min(lo, u), max(hi, u)
+        nn = tail - start
+        if nn > 0 and hi - lo < 32 * nn:  # dense layer: read it off in node order
+            m = start
+            for u in range(lo, hi + 1):
+                if inset[u] == 2:
+                    queue[m] = u
+                    m += 1
+        elif nn > 1:
+            layer = queue[start:tail]
+            layer[:] = layer[np.argsort(layer, kind="mergesort")]  # numba's quicksort degrades on runs
+        for i in range(start, tail):
+            inset[queue[i]] = 1
+        head = start
+    return inset
+
+
+@njit(cache=True)
+def _first_edge_into(nodes, region, succ_ptr, edst, out):
+    """Per node of ``nodes`` (state nodes): its first edge into ``region``."""
+    for u in range(out.shape[0]):
+        if nodes[u]:
+            for e in range(succ_ptr[u], succ_ptr[u + 1]):
+                if region[edst[e]]:
+                    out[u] = e
+                    break
+
+
+@njit(cache=True)
+def _masked_max(values, mask):
+    """max(values[mask]) without the gathered copy (mask must not be empty)."""
+    best = np.int64(-1)
+    for i in range(values.shape[0]):
+        if mask[i] and values[i] > best:
+            best = np.int64(values[i])
+    return best
 
 
 class Arena:
     """The node/edge arena of a product game with entry priorities (see the module docstring).
 
-    Nodes ``0..N-1`` are the product states; then row nodes, then entry nodes. ``edge_row[e]``
-    is the product row an edge leaving a state node belongs to (-1 for other edges).
+    Nodes ``0..N-1`` are the product states; then row nodes, then entry nodes (all nature's).
+    Edges are stored once, as a successor CSR (``succ_ptr``, ``edst``; edge ids are positions in
+    it) and a predecessor CSR of source nodes (``pred_ptr``, ``pred_src``); indices are int32
+    where they fit. The edges of state nodes come first: ``edge_choice[e]`` is the local choice
+    index of state edge e. Only state nodes belong to a player, so strategies are arrays over
+    the N state nodes (an edge id, -1 where none).
     """
 
-    def __init__(self, product, priority: NDArray[np.int64], allowed: NDArray[np.bool_] | None = None) -> None:
+    def __init__(self, product, priority: NDArray[np.integer], allowed: NDArray[np.bool_] | None = None) -> None:
         N = int(product.num_states)
-        row_start = np.asarray(product.row_start, dtype=np.int64)
-        entry_start = np.asarray(product.entry_start, dtype=np.int64)
+        # the product's arrays as they are (int32 or int64: no E-sized int64 copies)
+        row_start = np.asarray(product.row_start)
+        entry_start = np.asarray(product.entry_start)
+        succ = np.asarray(product.successor)
+        prob = np.asarray(product.probability)
         R = int(row_start[-1])
         E = int(entry_start[-1])
-        # node and edge indices in int32 where they fit (half the memory of the arena and of its construction)
         idx = np.int32 if N + R + 2 * E < 2**31 - 1 else np.int64
-        succ = np.asarray(product.successor).astype(idx, copy=False)
-        prob = np.asarray(product.probability, dtype=np.float64)
         priority = np.asarray(priority)
         if priority.shape != succ.shape:
             raise ValueError(f"qualitative: {priority.shape[0]} priorities for {succ.shape[0]} product entries")
-        if np.any(priority < 0):
+        if priority.size and priority.min() < 0:
             raise ValueError("qualitative: priorities must be non-negative")
-        row_state = np.repeat(np.arange(N, dtype=idx), np.diff(row_start))
         if allowed is None:
             allowed = np.ones(R, dtype=bool)
         allowed = np.asarray(allowed, dtype=bool)
         if allowed.shape != (R,):
             raise ValueError(f"qualitative: allowed has shape {allowed.shape}, expected ({R},)")
-        has = np.bincount(row_state[allowed], minlength=N) > 0
-        if not np.all(has):
-            n = int(np.flatnonzero(~has)[0])
-            raise ValueError(f"qualitative: product state {n} has no allowed choice")
-        entry_row = np.repeat(np.arange(R, dtype=idx), np.diff(entry_start))
-        live = (prob > 0) & allowed[entry_row]
-        pmin = int(priority[live].min()) if np.any(live) else 0
-        ent = np.flatnonzero(live).astype(idx)
-        del live
-        erow = entry_row[ent]
-        npos = np.bincount(erow, minlength=R)
-        need_row = allowed & (npos > 1)
-        row_node = np.full(R, -1, dtype=idx)
-        row_node[need_row] = N + np.arange(int(need_row.sum()))
-        base = N + int(need_row.sum())
-        need_ent = priority[ent] > pmin
-        ent_node = np.full(ent.size, -1, dtype=idx)
-        ent_node[need_ent] = base + np.arange(int(need_ent.sum()))
-        V = base + int(need_ent.sum())
-        # the target of an entry as seen from its row: its entry node, or the successor state
-        ent_target = np.where(need_ent, ent_node, succ[ent])
-        src, dst, lab = [], [], []
-        # state -> row node (several entries) or directly to the single entry's target
-        single = allowed & (npos == 1)
-        first_ent_of_row = np.full(R, -1, dtype=idx)
-        first_ent_of_row[erow[::-1]] = np.arange(ent.size, dtype=idx)[::-1]
-        r_multi = np.flatnonzero(need_row)
-        r_single = np.flatnonzero(single)
-        src += [row_state[r_multi], row_state[r_single]]
-        dst += [row_node[r_multi], ent_target[first_ent_of_row[r_single]]]
-        lab += [r_multi, r_single]
-        # row node -> entry targets
-        m = need_row[erow]
-        src.append(row_node[erow[m]]); dst.append(ent_target[m]); lab.append(np.full(int(m.sum()), -1, dtype=idx))
-        # entry node -> successor state
-        src.append(ent_node[need_ent]); dst.append(succ[ent[need_ent]]); lab.append(np.full(int(need_ent.sum()), -1, dtype=idx))
-        src_a = np.concatenate(src).astype(idx)
-        dst_a = np.concatenate(dst).astype(idx)
-        lab_a = np.concatenate(lab).astype(idx)
-        del src, dst, lab
-        order = np.argsort(src_a, kind="stable")
-        self.esrc, self.edst, self.edge_row = src_a[order], dst_a[order], lab_a[order]
-        del src_a, dst_a, lab_a, order
-        self.succ_ptr = np.concatenate([[0], np.cumsum(np.bincount(self.esrc, minlength=V))]).astype(np.int64)
-        self.pred_edge = np.argsort(self.edst, kind="stable").astype(idx)
-        self.pred_ptr = np.concatenate([[0], np.cumsum(np.bincount(self.edst, minlength=V))]).astype(np.int64)
+        bad, pmin, n_rows, n_ents, n_state_edges, n_row_edges, most = _count_arena(row_start, entry_start, prob,
+                                                                            priority, allowed)
+        if bad >= 0:
+            raise ValueError(f"qualitative: product state {bad} has no allowed choice")
+        base = N + n_rows
+        V = base + n_ents
+        M = n_state_edges + n_row_edges + n_ents
+        self.succ_ptr = np.empty(V + 1, dtype=idx)
+        self.edst = np.empty(M, dtype=idx)
+        self.edge_choice = np.empty(n_state_edges, dtype=_small_signed(int(most)))
+        pmax = int(priority.max(initial=0))
+        pri = np.full(V, pmin, dtype=_small_signed(pmax))
+        _fill_arena(row_start, entry_start, succ, prob, priority, allowed, pmin, base, n_state_edges, n_row_edges,
+                    self.succ_ptr, self.edst, self.edge_choice, pri)
+        self.pred_ptr = np.zeros(V + 1, dtype=idx)
+        self.pred_src = np.empty(M, dtype=idx)
+        most = _fill_pred(self.succ_ptr, self.edst, self.pred_ptr, self.pred_src)
         owner = np.full(V, _RANDOM, dtype=np.int8)
         own = np.asarray(product.owner, dtype=np.int8)
         owner[:N] = np.where(own == Owner.NATURE, _RANDOM, own)
         self.owner = owner
-        pri = np.full(V, pmin, dtype=np.int32)
-        pri[ent_node[need_ent]] = priority[ent[need_ent]]
         self.priority = pri
         self.N, self.V = N, V
-        self.row_start = row_start
+        self.idx = idx
+        self.degree_type = _small_signed(int(most))  # of the attractor's edge counters
 
     # -- attractors ------------------------------------------------------------
-    def _gather_pred(self, nodes: NDArray[np.int64]) -> NDArray[np.int64]:
-        return self.pred_edge[gather_ranges(self.pred_ptr, nodes)]
+    def no_strategy(self) -> NDArray[np.integer]:
+        """An empty strategy (-1 at every state node)."""
+        return np.full(self.N, -1, dtype=self.idx)
+
+    def top_priority(self, G: NDArray[np.bool_]) -> int:
+        """The largest node priority in the (non-empty) node set G."""
+        return int(_masked_max(self.priority, G))
+
+    def attractor(self, player: int, target: NDArray[np.bool_], alive: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """The set of :meth:`positive_attractor`, without the strategy."""
+        return self._attract(player, target, alive, np.empty(0, dtype=self.idx))
 
     def positive_attractor(
         self, player: int, target: NDArray[np.bool_], alive: NDArray[np.bool_]
-    ) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    ) -> tuple[NDArray[np.bool_], NDArray[np.integer]]:
         """Nodes of ``alive`` from which ``player`` reaches ``target`` with positive probability
         inside ``alive``; nature counts as ``player``. Returns the set and, per player node that
         joined, the edge it uses to a node that joined earlier (-1 elsewhere)."""
-        inset, strat = _positive_attractor(int(player), np.asarray(target, dtype=np.bool_),
-                                           np.asarray(alive, dtype=np.bool_), self.owner, self.esrc, self.edst,
-                                           self.pred_ptr, self.pred_edge)
-        strat[~inset | (self.owner != player)] = -1
-        return inset, strat
+        strat = self.no_strategy()
+        return self._attract(player, target, alive, strat), strat
 
-    def first_edge_into(self, nodes: NDArray[np.bool_], region: NDArray[np.bool_]) -> NDArray[np.int64]:
-        """Per node: the first edge whose target lies in ``region`` (-1 if none)."""
-        ok = region[self.edst] & nodes[self.esrc]
-        e = np.flatnonzero(ok)
-        out = np.full(self.V, -1, dtype=np.int64)
-        out[self.esrc[e[::-1]]] = e[::-1]
+    def _attract(self, player, target, alive, strat):
+        cnt = np.empty(self.V, dtype=self.degree_type)
+        queue = np.empty(self.V, dtype=self.idx)
+        inset = _positive_attractor(int(player), np.asarray(target, dtype=np.bool_), np.asarray(alive, dtype=np.bool_),
+                                    self.owner, self.succ_ptr, self.edst, self.pred_ptr, self.pred_src, cnt, queue, strat)
+        return inset.view(np.bool_)
+
+    def first_edge_into(self, nodes: NDArray[np.bool_], region: NDArray[np.bool_]) -> NDArray[np.integer]:
+        """Per state node of ``nodes``: the first edge whose target lies in ``region`` (-1 if none)."""
+        out = self.no_strategy()
+        _first_edge_into(nodes, region, self.succ_ptr, self.edst, out)
         return out
 
     # -- the recursion -----------------------------------------------------------
+    # Node sets are V-sized bool arrays and the recursion holds a few per level: they are
+    # dropped as soon as they are used up (``del``), never mutated in place once handed on
+    # (a callee may return its argument), and differences are ``np.greater(x, y)``
+    # (x & ~y in one pass, without the complement).
     def almost_sure(self, player: int, alive: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """``AS(alive, player)``: the player's almost-sure region of the sub-arena ``alive``
-        (which must be closed for nature and give every node a successor in it)."""
-        G = alive.copy()
+        (which must be closed for nature and give every node a successor in it). Does not
+        modify ``alive``; may return it."""
+        G = alive
         while True:
             if not G.any():
                 return G
-            p = int(self.priority[G].max())
+            p = self.top_priority(G)
             a = p % 2
             if a != player:
                 # hard case: the opponent's positive region is the least fixpoint of
                 # "positive attractor of the opponent's almost-sure region of the rest"
                 P = np.zeros_like(G)
                 while True:
-                    H = G & ~P
+                    H = np.greater(G, P)
                     K = self.almost_sure(a, H)
                     if not K.any():
                         return H
-                    P, _ = self.positive_attractor(a, P | K, G)
+                    U = P | K
+                    del P, K, H
+                    P = self.attractor(a, U, G)
+                    del U
             # easy case: the top priority is the player's
             top = G & (self.priority == p)
-            A, _ = self.positive_attractor(a, top, G)
-            Gp = G & ~A
-            opp = Gp & ~self.almost_sure(a, Gp)
+            A = self.attractor(a, top, G)
+            del top
+            Gp = np.greater(G, A)
+            del A
+            opp = np.greater(Gp, self.almost_sure(a, Gp))
+            del Gp
             if not opp.any():
                 return G
-            B, _ = self.positive_attractor(1 - a, opp, G)
-            G &= ~B
+            B = self.attractor(1 - a, opp, G)
+            del opp
+            G = np.greater(G, B)
+            del B
 
-    def winning_strategy(self, player: int, H: NDArray[np.bool_]) -> NDArray[np.int64]:
+    def winning_strategy(self, player: int, H: NDArray[np.bool_]) -> NDArray[np.integer]:
         """An almost-sure winning strategy of ``player`` on a sub-arena ``H`` that the player
-        wins almost surely from every node (edge per player node of H, -1 elsewhere).
+        wins almost surely from every node (edge per player state node of H, -1 elsewhere).
 
         Take a first piece K won almost surely with a strategy that stays in K (the whole of H
         when its top priority is the player's; else the player's region of H minus the
@@ -305,53 +492,58 @@ class Arena:
         surely). A play that visits T \\ K infinitely often reaches K almost surely; one that
         stays in H \\ T is won by the recursive strategy.
         """
-        strat = np.full(self.V, -1, dtype=np.int64)
-        H = H.copy()
+        strat = self.no_strategy()
         while H.any():
             K, sK = self._first_piece(player, H)
             if not K.any():
                 raise RuntimeError("qualitative: internal error, no almost-sure piece in a region won almost surely")
             T, sT = self.positive_attractor(player, K, H)
-            strat = np.where(K, sK, np.where(T, sT, strat))
-            H &= ~T
+            np.copyto(strat, sT, where=T[: self.N])
+            np.copyto(strat, sK, where=K[: self.N])
+            del K, sK, sT
+            H = np.greater(H, T)
+            del T
         return strat
 
-    def _first_piece(self, player: int, H: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
-        p = int(self.priority[H].max())
+    def _first_piece(self, player: int, H: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.integer]]:
+        p = self.top_priority(H)
         a = p % 2
         if a == player:
             return H, self._easy_strategy(player, H, p)
         top = H & (self.priority == p)
-        A, _ = self.positive_attractor(a, top, H)
-        Xp = H & ~A
+        A = self.attractor(a, top, H)
+        del top
+        Xp = np.greater(H, A)
+        del A
         K = self.almost_sure(player, Xp)
+        del Xp
         if not K.any():
-            return K, np.full(self.V, -1, dtype=np.int64)
+            return K, self.no_strategy()
         return K, self.winning_strategy(player, K)
 
-    def _easy_strategy(self, player: int, H: NDArray[np.bool_], p: int) -> NDArray[np.int64]:
+    def _easy_strategy(self, player: int, H: NDArray[np.bool_], p: int) -> NDArray[np.integer]:
         """Strategy on H, won almost surely, whose top priority p is the player's: attract to
         the top nodes, and play the recursive strategy on the rest (won almost surely too)."""
         top = H & (self.priority == p)
         A, sA = self.positive_attractor(player, top, H)
-        Hp = H & ~A
-        strat = self.winning_strategy(player, Hp) if Hp.any() else np.full(self.V, -1, dtype=np.int64)
-        strat = np.where(A, sA, strat)
+        Hp = np.greater(H, A)
+        strat = self.winning_strategy(player, Hp) if Hp.any() else self.no_strategy()
+        del Hp
+        np.copyto(strat, sA, where=A[: self.N])
+        del A, sA
         # top nodes of the player: any successor inside H
-        mine = top & (self.owner == player)
+        mine = top[: self.N] & (self.owner[: self.N] == player)
+        del top
         if mine.any():
             fe = self.first_edge_into(mine, H)
             strat[mine] = fe[mine]
         return strat
 
     def local_strategy(self, strat: NDArray[np.int64], player: int, region: NDArray[np.bool_]) -> NDArray[np.int64]:
-        """Edge choices at state nodes -> local choice indices over product states."""
+        """Edge choices at state nodes -> local choice indices over product states (int64)."""
         out = np.full(self.N, -1, dtype=np.int64)
-        st = strat[: self.N]
-        mine = (self.owner[: self.N] == player) & region[: self.N] & (st >= 0)
-        rows = self.edge_row[st[mine]]
-        n = np.flatnonzero(mine)
-        out[n] = rows - self.row_start[n]
+        mine = (self.owner[: self.N] == player) & region[: self.N] & (strat >= 0)
+        out[mine] = self.edge_choice[strat[mine]]
         return out
 
 
