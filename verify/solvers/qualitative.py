@@ -265,7 +265,7 @@ def _fill_pred(succ_ptr, edst, pred_ptr, pred_src):
 
 @njit(cache=True)
 def _positive_attractor(player, target, alive, owner, succ_ptr, edst, pred_ptr, pred_src, cnt, queue, strat):
-    """:meth:`Arena.positive_attractor` layer by layer (compiled with numba): a node of the
+    """:meth:`Arena.attractor` layer by layer (compiled with numba): a node of the
     player or nature joins with the first edge (in frontier order, then predecessor order)
     into the previous layer, an opponent node when its last live edge leads into the set.
     Layers are consecutive segments of ``queue``, each sorted by node; ``cnt`` and ``queue``
@@ -326,10 +326,12 @@ def _positive_attractor(player, target, alive, owner, succ_ptr, edst, pred_ptr, 
 
 
 @njit(cache=True)
-def _first_edge_into(nodes, region, succ_ptr, edst, out):
-    """Per node of ``nodes`` (state nodes): its first edge into ``region``."""
+def _first_edge_into(nodes, region, owner, player, succ_ptr, edst, out):
+    """Per state node of ``nodes`` owned by ``player``: its first edge into ``region`` (-1 if
+    none) into ``out``."""
     for u in range(out.shape[0]):
-        if nodes[u]:
+        if nodes[u] and owner[u] == player:
+            out[u] = -1
             for e in range(succ_ptr[u], succ_ptr[u + 1]):
                 if region[edst[e]]:
                     out[u] = e
@@ -404,45 +406,30 @@ class Arena:
         self.degree_type = _small_signed(int(most))  # of the attractor's edge counters
 
     # -- attractors ------------------------------------------------------------
-    def no_strategy(self) -> NDArray[np.integer]:
-        """An empty strategy (-1 at every state node)."""
-        return np.full(self.N, -1, dtype=self.idx)
-
     def top_priority(self, G: NDArray[np.bool_]) -> int:
         """The largest node priority in the (non-empty) node set G."""
         return int(_masked_max(self.priority, G))
 
-    def attractor(self, player: int, target: NDArray[np.bool_], alive: NDArray[np.bool_]) -> NDArray[np.bool_]:
-        """The set of :meth:`positive_attractor`, without the strategy."""
-        return self._attract(player, target, alive, np.empty(0, dtype=self.idx))
-
-    def positive_attractor(
-        self, player: int, target: NDArray[np.bool_], alive: NDArray[np.bool_]
-    ) -> tuple[NDArray[np.bool_], NDArray[np.integer]]:
+    def attractor(self, player: int, target: NDArray[np.bool_], alive: NDArray[np.bool_],
+                  strategy: NDArray[np.integer] | None = None) -> NDArray[np.bool_]:
         """Nodes of ``alive`` from which ``player`` reaches ``target`` with positive probability
-        inside ``alive``; nature counts as ``player``. Returns the set and, per player node that
-        joined, the edge it uses to a node that joined earlier (-1 elsewhere)."""
-        strat = self.no_strategy()
-        return self._attract(player, target, alive, strat), strat
-
-    def _attract(self, player, target, alive, strat):
+        inside ``alive``; nature counts as ``player``. With ``strategy``, each player node that
+        joins gets in it the edge it uses to a node that joined earlier (other entries are left
+        as they are)."""
+        strat = np.empty(0, dtype=self.idx) if strategy is None else strategy
         cnt = np.empty(self.V, dtype=self.degree_type)
         queue = np.empty(self.V, dtype=self.idx)
         inset = _positive_attractor(int(player), np.asarray(target, dtype=np.bool_), np.asarray(alive, dtype=np.bool_),
                                     self.owner, self.succ_ptr, self.edst, self.pred_ptr, self.pred_src, cnt, queue, strat)
         return inset.view(np.bool_)
 
-    def first_edge_into(self, nodes: NDArray[np.bool_], region: NDArray[np.bool_]) -> NDArray[np.integer]:
-        """Per state node of ``nodes``: the first edge whose target lies in ``region`` (-1 if none)."""
-        out = self.no_strategy()
-        _first_edge_into(nodes, region, self.succ_ptr, self.edst, out)
-        return out
-
     # -- the recursion -----------------------------------------------------------
     # Node sets are V-sized bool arrays and the recursion holds a few per level: they are
     # dropped as soon as they are used up (``del``), never mutated in place once handed on
     # (a callee may return its argument), and differences are ``np.greater(x, y)``
-    # (x & ~y in one pass, without the complement).
+    # (x & ~y in one pass, without the complement). Strategies are written into one array
+    # over the state nodes: the pieces of a region are disjoint, and each piece writes only
+    # its own nodes (all -1 before).
     def almost_sure(self, player: int, alive: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """``AS(alive, player)``: the player's almost-sure region of the sub-arena ``alive``
         (which must be closed for nature and give every node a successor in it). Does not
@@ -481,9 +468,11 @@ class Arena:
             G = np.greater(G, B)
             del B
 
-    def winning_strategy(self, player: int, H: NDArray[np.bool_]) -> NDArray[np.integer]:
+    def winning_strategy(self, player: int, H: NDArray[np.bool_],
+                         out: NDArray[np.integer] | None = None) -> NDArray[np.integer]:
         """An almost-sure winning strategy of ``player`` on a sub-arena ``H`` that the player
-        wins almost surely from every node (edge per player state node of H, -1 elsewhere).
+        wins almost surely from every node: an edge per player state node of H, written into
+        ``out`` (which must be -1 on H; a fresh array of -1 by default) and returned.
 
         Take a first piece K won almost surely with a strategy that stays in K (the whole of H
         when its top priority is the player's; else the player's region of H minus the
@@ -492,24 +481,24 @@ class Arena:
         surely). A play that visits T \\ K infinitely often reaches K almost surely; one that
         stays in H \\ T is won by the recursive strategy.
         """
-        strat = self.no_strategy()
+        out = np.full(self.N, -1, dtype=self.idx) if out is None else out
         while H.any():
-            K, sK = self._first_piece(player, H)
+            K = self._first_piece(player, H, out)
             if not K.any():
                 raise RuntimeError("qualitative: internal error, no almost-sure piece in a region won almost surely")
-            T, sT = self.positive_attractor(player, K, H)
-            np.copyto(strat, sT, where=T[: self.N])
-            np.copyto(strat, sK, where=K[: self.N])
-            del K, sK, sT
+            T = self.attractor(player, K, H, out)  # writes the nodes of T \ K
+            del K
             H = np.greater(H, T)
             del T
-        return strat
+        return out
 
-    def _first_piece(self, player: int, H: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.integer]]:
+    def _first_piece(self, player: int, H: NDArray[np.bool_], out: NDArray[np.integer]) -> NDArray[np.bool_]:
+        """The first piece K of :meth:`winning_strategy`, its strategy written into ``out``."""
         p = self.top_priority(H)
         a = p % 2
         if a == player:
-            return H, self._easy_strategy(player, H, p)
+            self._easy_strategy(player, H, p, out)
+            return H
         top = H & (self.priority == p)
         A = self.attractor(a, top, H)
         del top
@@ -517,27 +506,22 @@ class Arena:
         del A
         K = self.almost_sure(player, Xp)
         del Xp
-        if not K.any():
-            return K, self.no_strategy()
-        return K, self.winning_strategy(player, K)
+        if K.any():
+            self.winning_strategy(player, K, out)
+        return K
 
-    def _easy_strategy(self, player: int, H: NDArray[np.bool_], p: int) -> NDArray[np.integer]:
+    def _easy_strategy(self, player: int, H: NDArray[np.bool_], p: int, out: NDArray[np.integer]) -> None:
         """Strategy on H, won almost surely, whose top priority p is the player's: attract to
         the top nodes, and play the recursive strategy on the rest (won almost surely too)."""
         top = H & (self.priority == p)
-        A, sA = self.positive_attractor(player, top, H)
+        A = self.attractor(player, top, H, out)  # writes the nodes of A \ top
         Hp = np.greater(H, A)
-        strat = self.winning_strategy(player, Hp) if Hp.any() else self.no_strategy()
+        del A
+        if Hp.any():
+            self.winning_strategy(player, Hp, out)
         del Hp
-        np.copyto(strat, sA, where=A[: self.N])
-        del A, sA
-        # top nodes of the player: any successor inside H
-        mine = top[: self.N] & (self.owner[: self.N] == player)
-        del top
-        if mine.any():
-            fe = self.first_edge_into(mine, H)
-            strat[mine] = fe[mine]
-        return strat
+        # top nodes of the player: their first edge into H
+        _first_edge_into(top, H, self.owner, player, self.succ_ptr, self.edst, out)
 
     def local_strategy(self, strat: NDArray[np.int64], player: int, region: NDArray[np.bool_]) -> NDArray[np.int64]:
         """Edge choices at state nodes -> local choice indices over product states (int64)."""
