@@ -420,7 +420,8 @@ class Arena:
         cnt = np.empty(self.V, dtype=self.degree_type)
         queue = np.empty(self.V, dtype=self.idx)
         inset = _positive_attractor(int(player), np.asarray(target, dtype=np.bool_), np.asarray(alive, dtype=np.bool_),
-                                    self.owner, self.succ_ptr, self.edst, self.pred_ptr, self.pred_src, cnt, queue, strat)
+                                    self.owner, self.succ_ptr, self.edst, self.pred_ptr, self.pred_src,
+                                    cnt, queue, strat)
         return inset.view(np.bool_)
 
     # -- the recursion -----------------------------------------------------------
