@@ -64,9 +64,9 @@ class Levels:
     def count(self) -> int:
         return int(self.bounds.shape[0] - 1)
 
-    def states(self, level: int) -> NDArray[np.int64]:
-        """The states of ``level``, sorted."""
-        return self.order[self.bounds[level]:self.bounds[level + 1]].astype(np.int64)
+    def states(self, level: int) -> NDArray[np.int32]:
+        """The states of ``level``, sorted (a read-only view of ``order``)."""
+        return self.order[self.bounds[level]:self.bounds[level + 1]]
 
 
 def scc_levels(model) -> Levels:
@@ -135,7 +135,8 @@ class LevelModel(SparseLayout):
 
     Attributes
     ----------
-    states : int64 (n,)
+    states : int32 (n,) (int64 above 2**31 states)
+        A read-only view of :attr:`Levels.order`.
     owner : int8 (n + 2,)
     row_start, entry_start, successor, probability, marks : the layout
     num_pairs : int
@@ -145,7 +146,7 @@ class LevelModel(SparseLayout):
         No internal entry has positive probability: every play leaves in one step.
     """
 
-    states: NDArray[np.int64]
+    states: NDArray[np.integer]
     owner: NDArray[np.int8]
     row_start: NDArray[np.int64]
     entry_start: NDArray[np.int64]
