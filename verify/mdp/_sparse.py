@@ -5,11 +5,17 @@ An MDP is any object with Storm-style sparse arrays ``row_start`` (N+1,), ``entr
 :class:`verify.product.Product`, or :class:`verify.mdp.SparseMDP`. Owners are ignored: every
 choice is the one player's. ``allowed`` (R,) bool restricts the choices (e.g. the one choice a
 fixed strategy picks); entries with probability 0 are not edges.
+
+The index arrays are used in the model's own integer type (int32 or int64, never copied), and
+the per-entry questions (which choices have a marked entry, the reverse graph, ...) are
+answered by numba kernels that walk ``row_start``/``entry_start``, so that no array of one
+int64 per entry is built: on models of millions of entries these were the peak memory.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -19,57 +25,200 @@ from numba import njit
 from secplan.models.sparse import LayoutSizes
 
 
+def _index_array(x: Any) -> NDArray[np.integer]:
+    """``x`` as an int32 or int64 array, without a copy when it already is one."""
+    arr = np.asarray(x)
+    return arr if arr.dtype in (np.int32, np.int64) else arr.astype(np.int64)
+
+
+def index_dtype(n: int) -> type:
+    """The smallest of int32/int64 that holds indices below ``n``."""
+    return np.int32 if n < 2**31 else np.int64
+
+
 @dataclass(frozen=True, eq=False)
 class Arrays(LayoutSizes):
-    """Flat views of an MDP plus derived index arrays (stored, not recomputed on every use)."""
+    """Flat views of an MDP (the model's own arrays, int32 or int64) and the allowed choices;
+    the derived ``positive`` (E,) and ``choice_state`` (R,) are computed once, on first use."""
 
-    row_start: NDArray[np.int64]
-    entry_start: NDArray[np.int64]
-    successor: NDArray[np.int64]
+    row_start: NDArray[np.integer]
+    entry_start: NDArray[np.integer]
+    successor: NDArray[np.integer]
     probability: NDArray[np.float64]
-    choice_state: NDArray[np.int64]  # (R,)
-    entry_choice: NDArray[np.int64]  # (E,)
-    entry_state: NDArray[np.int64]  # (E,) source state of every entry
     allowed: NDArray[np.bool_]  # (R,)
 
-    @property
+    @cached_property
     def positive(self) -> NDArray[np.bool_]:
+        """(E,) entries with positive probability (the edges)."""
         return self.probability > 0
+
+    @cached_property
+    def choice_state(self) -> NDArray[np.integer]:
+        """(R,) the state of every row (int32 below 2**31 states)."""
+        return _choice_state(self.row_start, np.empty(self.num_choices, dtype=index_dtype(self.num_states)))
+
+    def with_allowed(self, allowed: NDArray[np.bool_] | None) -> Arrays:
+        """The same model with other allowed choices (the cached derived arrays are shared)."""
+        b = Arrays(self.row_start, self.entry_start, self.successor, self.probability, _allowed(self, allowed))
+        for k in ("positive", "choice_state"):
+            if k in self.__dict__:
+                b.__dict__[k] = self.__dict__[k]
+        return b
+
+
+def _allowed(a: LayoutSizes, allowed: NDArray[np.bool_] | None) -> NDArray[np.bool_]:
+    R = a.num_choices
+    if allowed is None:
+        return np.ones(R, dtype=bool)
+    al = np.asarray(allowed, dtype=bool)
+    if al.shape != (R,):
+        raise ValueError(f"allowed must be a boolean array over the {R} choices, got shape {al.shape}")
+    return al
 
 
 def arrays(model: Any, allowed: NDArray[np.bool_] | None = None) -> Arrays:
-    """Flat arrays of ``model`` with ``allowed`` checked (default: every choice)."""
-    rs = np.asarray(model.row_start, dtype=np.int64)
-    es = np.asarray(model.entry_start, dtype=np.int64)
-    succ = np.asarray(model.successor, dtype=np.int64)
+    """Flat arrays of ``model`` with ``allowed`` checked (default: every choice). An
+    :class:`Arrays` is reused, with ``allowed`` when given (default: its own)."""
+    if isinstance(model, Arrays):
+        return model if allowed is None else model.with_allowed(allowed)
+    rs = _index_array(model.row_start)
+    es = _index_array(model.entry_start)
+    succ = _index_array(model.successor)
     prob = np.asarray(model.probability, dtype=np.float64)
-    N = rs.shape[0] - 1
     R = int(rs[-1])
     if es.shape != (R + 1,) or succ.shape != (int(es[-1]),) or prob.shape != succ.shape:
         raise ValueError("MDP arrays are inconsistent: entry_start must have R+1 entries and successor/probability E")
-    cs = np.repeat(np.arange(N, dtype=np.int64), np.diff(rs))
-    ec = np.repeat(np.arange(R, dtype=np.int64), np.diff(es))
-    if allowed is None:
-        al = np.ones(R, dtype=bool)
-    else:
-        al = np.asarray(allowed, dtype=bool)
-        if al.shape != (R,):
-            raise ValueError(f"allowed must be a boolean array over the {R} choices, got shape {al.shape}")
-    return Arrays(rs, es, succ, prob, cs, ec, cs[ec], al)
+    a = Arrays(rs, es, succ, prob, np.zeros(0, dtype=bool))
+    return a.with_allowed(allowed)
+
+
+@njit(cache=True)
+def _choice_state(rs, out):
+    for s in range(rs.shape[0] - 1):
+        for c in range(rs[s], rs[s + 1]):
+            out[c] = s
+    return out
 
 
 def any_per_choice(a: Arrays, entry_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """(R,) whether some entry of each choice is in ``entry_mask``."""
-    out = np.zeros(a.num_choices, dtype=bool)
-    out[a.entry_choice[entry_mask]] = True
-    return out
+    return _any_per_row(a.entry_start, entry_mask)
 
 
 def any_per_state(a: Arrays, choice_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """(N,) whether some choice of each state is in ``choice_mask``."""
-    out = np.zeros(a.num_states, dtype=bool)
-    out[a.choice_state[choice_mask]] = True
+    return _any_per_row(a.row_start, choice_mask)
+
+
+def per_choice(a: Arrays, state_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(R,) ``state_mask`` at the state of every choice (``state_mask[choice_state]``)."""
+    return _spread(a.row_start, np.asarray(state_mask, dtype=np.bool_))
+
+
+def marked_choices(a: Arrays, marks: NDArray[np.integer], bits: int | None) -> NDArray[np.bool_]:
+    """(R,) whether some positive entry of each choice has one of ``bits`` in ``marks``
+    (``bits=None``: any positive entry)."""
+    if bits is None:
+        return _any_per_row(a.entry_start, a.positive)
+    return _marked(a.entry_start, a.probability, marks, np.int64(bits))
+
+
+def leaving_choices(a: Arrays, inside: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(R,) whether some positive entry of each choice leads outside ``inside`` (N,)."""
+    return _leaving(a.entry_start, a.successor, a.probability, np.asarray(inside, dtype=np.bool_))
+
+
+@njit(cache=True)
+def _any_per_row(ptr, mask):
+    n = ptr.shape[0] - 1
+    out = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            if mask[k]:
+                out[i] = True
+                break
     return out
+
+
+@njit(cache=True)
+def _spread(ptr, mask):
+    out = np.empty(ptr[-1], dtype=np.bool_)
+    for i in range(ptr.shape[0] - 1):
+        for k in range(ptr[i], ptr[i + 1]):
+            out[k] = mask[i]
+    return out
+
+
+@njit(cache=True)
+def _marked(es, prob, marks, bits):
+    R = es.shape[0] - 1
+    out = np.zeros(R, dtype=np.bool_)
+    for c in range(R):
+        for e in range(es[c], es[c + 1]):
+            if prob[e] > 0 and (np.int64(marks[e]) & bits) != 0:
+                out[c] = True
+                break
+    return out
+
+
+@njit(cache=True)
+def _leaving(es, succ, prob, inside):
+    R = es.shape[0] - 1
+    out = np.zeros(R, dtype=np.bool_)
+    for c in range(R):
+        for e in range(es[c], es[c + 1]):
+            if prob[e] > 0 and not inside[succ[e]]:
+                out[c] = True
+                break
+    return out
+
+
+def reverse_edges(a: Arrays, choices: NDArray[np.bool_], sources: NDArray[np.bool_] | None = None,
+                  store_choice: bool = False):
+    """The positive entries of ``choices`` (at ``sources`` states when given) grouped by
+    successor: ``ptr`` (N+1,) int64 and, for successor ``t``, ``src[ptr[t]:ptr[t+1]]`` the source
+    states (or choices with ``store_choice``) in entry order; ``src`` is int32 where it fits."""
+    N = a.num_states
+    use_src = sources is not None
+    srcmask = np.asarray(sources, dtype=np.bool_) if use_src else np.zeros(0, dtype=np.bool_)
+    ch = np.asarray(choices, dtype=np.bool_)
+    ptr = _reverse_count(a.row_start, a.entry_start, a.successor, a.probability, ch, srcmask, use_src)
+    src = np.empty(int(ptr[N]), dtype=index_dtype(max(N, a.num_choices)))
+    _reverse_fill(a.row_start, a.entry_start, a.successor, a.probability, ch, srcmask, use_src, store_choice, ptr, src)
+    return ptr, src
+
+
+@njit(cache=True)
+def _reverse_count(rs, es, succ, prob, choices, sources, use_sources):
+    N = rs.shape[0] - 1
+    ptr = np.zeros(N + 1, dtype=np.int64)
+    for s in range(N):
+        if use_sources and not sources[s]:
+            continue
+        for c in range(rs[s], rs[s + 1]):
+            if choices[c]:
+                for e in range(es[c], es[c + 1]):
+                    if prob[e] > 0:
+                        ptr[succ[e] + 1] += 1
+    for i in range(N):
+        ptr[i + 1] += ptr[i]
+    return ptr
+
+
+@njit(cache=True)
+def _reverse_fill(rs, es, succ, prob, choices, sources, use_sources, store_choice, ptr, out):
+    N = rs.shape[0] - 1
+    fill = ptr[:-1].copy()
+    for s in range(N):  # entries in source order: every bucket is sorted
+        if use_sources and not sources[s]:
+            continue
+        for c in range(rs[s], rs[s + 1]):
+            if choices[c]:
+                for e in range(es[c], es[c + 1]):
+                    if prob[e] > 0:
+                        t = succ[e]
+                        out[fill[t]] = c if store_choice else s
+                        fill[t] += 1
 
 
 def backward_reach(a: Arrays, goal: NDArray[np.bool_], choices: NDArray[np.bool_], sources: NDArray[np.bool_] | None = None):
@@ -81,33 +230,19 @@ def backward_reach(a: Arrays, goal: NDArray[np.bool_], choices: NDArray[np.bool_
     goal states in increasing order and scans the predecessors of each state in increasing
     order (breadth-first search, compiled with numba).
     """
-    e = a.positive & choices[a.entry_choice]
-    if sources is not None:
-        e &= sources[a.entry_state]
-    return _bfs_backward(a.entry_state, a.successor, e, np.asarray(goal, dtype=np.bool_))
+    ptr, pred = reverse_edges(a, choices, sources)
+    return _bfs_backward(ptr, pred, np.asarray(goal, dtype=np.bool_))
 
 
 def forward_reach(a: Arrays, start: NDArray[np.bool_], choices: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """(N,) states reachable from ``start`` along positive entries of ``choices``."""
-    e = a.positive & choices[a.entry_choice]
-    return _bfs_forward(a.row_start, a.entry_start, a.successor, e, np.asarray(start, dtype=np.bool_))
+    return _bfs_forward(a.row_start, a.entry_start, a.successor, a.probability, np.asarray(choices, dtype=np.bool_),
+                        np.asarray(start, dtype=np.bool_))
 
 
 @njit(cache=True)
-def _bfs_backward(src, dst, edge, goal):
+def _bfs_backward(ptr, pred, goal):
     N = goal.shape[0]
-    ptr = np.zeros(N + 1, dtype=np.int64)
-    for e in range(src.shape[0]):
-        if edge[e]:
-            ptr[dst[e] + 1] += 1
-    for i in range(N):
-        ptr[i + 1] += ptr[i]
-    fill = ptr[:-1].copy()
-    pred = np.empty(ptr[N], dtype=np.int64)
-    for e in range(src.shape[0]):  # entries are in source order, so each bucket is sorted
-        if edge[e]:
-            pred[fill[dst[e]]] = src[e]
-            fill[dst[e]] += 1
     reached = np.zeros(N, dtype=np.bool_)
     toward = np.full(N, -1, dtype=np.int64)
     queue = np.empty(N, dtype=np.int64)
@@ -131,7 +266,7 @@ def _bfs_backward(src, dst, edge, goal):
 
 
 @njit(cache=True)
-def _bfs_forward(rs, es, succ, edge, start):
+def _bfs_forward(rs, es, succ, prob, choices, start):
     N = start.shape[0]
     reached = np.zeros(N, dtype=np.bool_)
     queue = np.empty(N, dtype=np.int64)
@@ -144,32 +279,59 @@ def _bfs_forward(rs, es, succ, edge, start):
     while head < tail:
         u = queue[head]
         head += 1
-        for e in range(es[rs[u]], es[rs[u + 1]]):
-            if edge[e] and not reached[succ[e]]:
-                reached[succ[e]] = True
-                queue[tail] = succ[e]
-                tail += 1
+        for c in range(rs[u], rs[u + 1]):
+            if not choices[c]:
+                continue
+            for e in range(es[c], es[c + 1]):
+                t = succ[e]
+                if prob[e] > 0 and not reached[t]:
+                    reached[t] = True
+                    queue[tail] = t
+                    tail += 1
     return reached
 
 
 def choice_toward(a: Arrays, choices: NDArray[np.bool_], toward: NDArray[np.int64]) -> NDArray[np.int64]:
     """(N,) a row in ``choices`` of every state ``s`` with ``toward[s] >= 0`` that has a positive
-    entry to ``toward[s]`` (-1 elsewhere)."""
-    N = a.num_states
-    e = np.flatnonzero(a.positive & choices[a.entry_choice])
-    tw = toward[a.entry_state[e]]
-    hit = e[(tw >= 0) & (a.successor[e] == tw)]
+    entry to ``toward[s]`` (the first such entry's row; -1 elsewhere)."""
+    return _choice_toward(a.row_start, a.entry_start, a.successor, a.probability, np.asarray(choices, dtype=np.bool_),
+                          np.asarray(toward))
+
+
+@njit(cache=True)
+def _choice_toward(rs, es, succ, prob, choices, toward):
+    N = rs.shape[0] - 1
     out = np.full(N, -1, dtype=np.int64)
-    # the last assignment wins: reverse so the first matching entry is kept
-    out[a.entry_state[hit][::-1]] = a.entry_choice[hit][::-1]
+    for s in range(N):
+        t = toward[s]
+        if t < 0:
+            continue
+        for c in range(rs[s], rs[s + 1]):
+            if not choices[c]:
+                continue
+            for e in range(es[c], es[c + 1]):
+                if prob[e] > 0 and succ[e] == t:
+                    out[s] = c
+                    break
+            if out[s] >= 0:
+                break
     return out
 
 
 def first_choice(a: Arrays, choices: NDArray[np.bool_]) -> NDArray[np.int64]:
     """(N,) the first row in ``choices`` of every state (-1 if none)."""
-    out = np.full(a.num_states, -1, dtype=np.int64)
-    r = np.flatnonzero(choices)
-    out[a.choice_state[r][::-1]] = r[::-1]
+    return _first_choice(a.row_start, np.asarray(choices, dtype=np.bool_))
+
+
+@njit(cache=True)
+def _first_choice(rs, choices):
+    N = rs.shape[0] - 1
+    out = np.full(N, -1, dtype=np.int64)
+    for s in range(N):
+        for c in range(rs[s], rs[s + 1]):
+            if choices[c]:
+                out[s] = c
+                break
     return out
 
 

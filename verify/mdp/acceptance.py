@@ -39,7 +39,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.verify.mdp._sparse import Arrays, any_per_choice, any_per_state, arrays, backward_reach, choice_toward, first_choice, to_local
+from secplan.verify.mdp._sparse import (
+    Arrays,
+    any_per_state,
+    arrays,
+    backward_reach,
+    choice_toward,
+    first_choice,
+    marked_choices,
+    to_local,
+)
 from secplan.verify.mdp.end_components import maximal_end_components
 from secplan.verify.status import Result, Status
 
@@ -81,11 +90,12 @@ def _attractor_rows(a: Arrays, ec_choices: NDArray[np.bool_], goal_choices: NDAr
     goal_states = any_per_state(a, goal_choices) & within
     _, toward = backward_reach(a, goal_states, ec_choices, sources=within)
     rows = choice_toward(a, ec_choices, toward)
-    g = first_choice(a, goal_choices)
-    rows = np.where(goal_states, g, rows)
+    del toward
+    np.copyto(rows, first_choice(a, goal_choices), where=goal_states)
     # states that cannot reach a goal (ECs without one): any EC choice
-    rows = np.where(within & (rows < 0), first_choice(a, ec_choices), rows)
-    return np.where(within, rows, -1)
+    np.copyto(rows, first_choice(a, ec_choices), where=within & (rows < 0))
+    rows[~within] = -1
+    return rows
 
 
 def accepting_end_components(
@@ -119,29 +129,26 @@ def accepting_end_components(
     """
     t0 = time.perf_counter()
     a = arrays(model, allowed)
-    mk = np.asarray(marks, dtype=np.int64)
-    if mk.shape != a.successor.shape:
-        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    mk = _marks(a, marks)
     N = a.num_states
-    pos = a.positive
     target = np.zeros(N, dtype=bool)
     rows = np.full(N, -1, dtype=np.int64)
     pair_of = np.full(N, -1, dtype=np.int64)
     # every EC that avoids some choices lies inside a MEC of all allowed choices and uses only
     # that MEC's choices: decompose once, then refine inside it per pair
-    base = maximal_end_components(model, a.allowed)
+    base = maximal_end_components(a, a.allowed)
     for i, (fin, inf) in enumerate(pairs):
         if base.count == 0:
             break
         if fin:
-            bad = any_per_choice(a, pos & ((mk & int(fin)) != 0))
-            mec = maximal_end_components(model, base.choices & ~bad, states=base.in_ec)
+            bad = marked_choices(a, mk, int(fin))
+            mec = maximal_end_components(a, base.choices & ~bad, states=base.in_ec)
+            del bad
         else:
             mec = base
         if mec.count == 0:
             continue
-        inf_entry = pos if inf is None else pos & ((mk & int(inf)) != 0)
-        good_c = mec.choices & any_per_choice(a, inf_entry)
+        good_c = mec.choices & marked_choices(a, mk, None if inf is None else int(inf))
         acc = np.zeros(mec.count, dtype=bool)
         acc[mec.labels[a.choice_state[good_c]]] = True
         acc_s = (mec.labels >= 0) & acc[np.maximum(mec.labels, 0)]
@@ -151,10 +158,21 @@ def accepting_end_components(
         # attractor over the whole accepting MECs: a path through an earlier target state is fine,
         # that state keeps its own (accepting) strategy
         r = _attractor_rows(a, mec.choices, good_c, acc_s)
-        rows = np.where(new, r, rows)
+        np.copyto(rows, r, where=new)
+        del r
         pair_of[new] = i
         target |= new
     return TargetRegion(Status.OK, target, to_local(a, rows), pair_of, True, seconds=time.perf_counter() - t0)
+
+
+def _marks(a: Arrays, marks: NDArray[np.integer]) -> NDArray[np.integer]:
+    """``marks`` as an integer array (its own type, not copied) with one entry per entry."""
+    mk = np.asarray(marks)
+    if mk.dtype.kind not in "iu":
+        mk = mk.astype(np.int64)
+    if mk.shape != a.successor.shape:
+        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    return mk
 
 
 def rabin_targets(
@@ -192,18 +210,15 @@ def streett_targets(
         return accepting_end_components(model, marks, [(0, 1), (2, None)], allowed)
     t0 = time.perf_counter()
     a = arrays(model, allowed)
-    mk = np.asarray(marks, dtype=np.int64)
-    if mk.shape != a.successor.shape:
-        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    mk = _marks(a, marks)
     N = a.num_states
-    pos = a.positive
-    has_c = np.stack([any_per_choice(a, pos & ((mk >> (2 * i)) & 1 == 1)) for i in range(num_pairs)], axis=1)
-    has_b = np.stack([any_per_choice(a, pos & ((mk >> (2 * i + 1)) & 1 == 1)) for i in range(num_pairs)], axis=1)
+    has_c = np.stack([marked_choices(a, mk, 1 << (2 * i)) for i in range(num_pairs)], axis=1)
+    has_b = np.stack([marked_choices(a, mk, 1 << (2 * i + 1)) for i in range(num_pairs)], axis=1)
     target = np.zeros(N, dtype=bool)
     rows = np.full(N, -1, dtype=np.int64)
     cand = a.allowed.copy()
     while cand.any():
-        mec = maximal_end_components(model, cand)
+        mec = maximal_end_components(a, cand)
         if mec.count == 0:
             break
         lab_c = mec.labels[a.choice_state]  # (R,)
@@ -221,7 +236,7 @@ def streett_targets(
             for i in range(num_pairs):
                 need |= in_c & has_c[:, i] & B[np.maximum(lab_c, 0), i]
             r = _attractor_rows(a, in_c & ok_s[a.choice_state], need & ok_s[a.choice_state], ok_s)
-            rows = np.where(ok_s, r, rows)
+            np.copyto(rows, r, where=ok_s)
             target |= ok_s
         # failing MECs lose the B_i choices of their failing pairs and are decomposed again
         drop = np.zeros(a.num_choices, dtype=bool)

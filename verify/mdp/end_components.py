@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from numba import njit
 
-from secplan.verify.mdp._sparse import arrays, tarjan
+from secplan.verify.mdp._sparse import arrays, per_choice, reverse_edges, tarjan
 from secplan.verify.status import Result, Status
 
 
@@ -111,9 +111,12 @@ def maximal_end_components(
     alive_s = np.ones(N, dtype=bool) if states is None else np.asarray(states, dtype=bool).copy()
     if alive_s.shape != (N,):
         raise ValueError(f"states must be a boolean array over the {N} states, got shape {alive_s.shape}")
-    alive_c = a.allowed & alive_s[a.choice_state]
+    alive_c = a.allowed & per_choice(a, alive_s)
+    # the live choices of the positive entries, by successor (a dead choice never revives)
+    ptr, rev = reverse_edges(a, alive_c, store_choice=True)
     labels, count, it = _mec_kernel(a.row_start, a.entry_start, a.successor, a.positive, a.choice_state,
-                                    a.entry_choice, alive_c, alive_s)
+                                    ptr, rev, alive_c, alive_s)
+    del ptr, rev
     labels.setflags(write=False)
     alive_c.setflags(write=False)
     return EndComponents(Status.OK, labels=labels, choices=alive_c, count=int(count), iterations=int(it),
@@ -121,29 +124,17 @@ def maximal_end_components(
 
 
 @njit(cache=True)
-def _mec_kernel(rs, es, succ, pos, cs, ec, alive_c, alive_s):
+def _mec_kernel(rs, es, succ, pos, cs, ptr, rev, alive_c, alive_s):
     """The iterated-SCC MEC decomposition (module docstring) on live choices ``alive_c`` and
-    states ``alive_s`` (both updated in place). Returns labels renumbered in order of first
-    state, their count and the SCC rounds."""
+    states ``alive_s`` (both updated in place); ``ptr``/``rev``: the choices of the positive
+    entries grouped by successor. Returns labels renumbered in order of first state, their
+    count and the SCC rounds."""
     N = rs.shape[0] - 1
     E = succ.shape[0]
     remaining = np.zeros(N, dtype=np.int64)
     for c in range(cs.shape[0]):
         if alive_c[c]:
             remaining[cs[c]] += 1
-    # reverse index of the positive entries by successor
-    ptr = np.zeros(N + 1, dtype=np.int64)
-    for e in range(E):
-        if pos[e]:
-            ptr[succ[e] + 1] += 1
-    for i in range(N):
-        ptr[i + 1] += ptr[i]
-    fill = ptr[:-1].copy()
-    rev = np.empty(ptr[N], dtype=np.int64)
-    for e in range(E):
-        if pos[e]:
-            rev[fill[succ[e]]] = e
-            fill[succ[e]] += 1
     work = np.empty(N, dtype=np.int64)
     nw = 0
     for s in range(N):
@@ -164,7 +155,7 @@ def _mec_kernel(rs, es, succ, pos, cs, ec, alive_c, alive_s):
             nw -= 1
             t = work[nw]
             for k in range(ptr[t], ptr[t + 1]):
-                c = ec[rev[k]]
+                c = rev[k]
                 if alive_c[c]:
                     alive_c[c] = False
                     s = cs[c]

@@ -27,15 +27,18 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.models.sparse import gather_ranges
+from numba import njit
+
 from secplan.verify.mdp._sparse import (
     Arrays,
-    any_per_choice,
     arrays,
     backward_reach,
     choice_toward,
     first_choice,
     forward_reach,
+    leaving_choices,
+    per_choice,
+    reverse_edges,
 )
 
 __all__ = ["target_mask", "reachable_from", "prob0_max", "prob1_max", "prob0_min", "prob1_min"]
@@ -80,9 +83,8 @@ def prob0_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
 def prob1_max_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
     """Prob1E and, at its non-target states, rows that reach T almost surely."""
     X = np.ones(a.num_states, dtype=bool)
-    pos = a.positive
     while True:
-        stay = a.allowed & X[a.choice_state] & ~any_per_choice(a, pos & ~X[a.successor])
+        stay = a.allowed & per_choice(a, X) & ~leaving_choices(a, X)
         Y, toward = backward_reach(a, t, stay)
         Y |= t
         if np.array_equal(X, Y):
@@ -109,27 +111,47 @@ def prob1_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
 
 def prob0_min_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
     """Prob0E and, at its states, rows that avoid the forced attractor of T (stay in Prob0E)."""
-    N = a.num_states
-    attr = t.copy()
-    hit = np.zeros(a.num_choices, dtype=bool)
-    remaining = np.bincount(a.choice_state[a.allowed], minlength=N).astype(np.int64)
-    e = np.flatnonzero(a.positive & a.allowed[a.entry_choice])
-    order = np.argsort(a.successor[e], kind="stable")
-    e = e[order]
-    ptr = np.searchsorted(a.successor[e], np.arange(N + 1))
-    frontier = np.flatnonzero(t)
-    while frontier.size:
-        ch = np.unique(a.entry_choice[e[gather_ranges(ptr, frontier)]])
-        ch = ch[~hit[ch]]
-        hit[ch] = True
-        st, cnt = np.unique(a.choice_state[ch], return_counts=True)
-        remaining[st] -= cnt
-        new = st[(remaining[st] == 0) & ~attr[st]]
-        attr[new] = True
-        frontier = new
+    ptr, rev = reverse_edges(a, a.allowed, store_choice=True)  # allowed choices by successor
+    attr, hit = _forced_attractor(a.choice_state, ptr, rev, a.allowed, np.asarray(t, dtype=np.bool_))
+    del ptr, rev
     zero = ~attr
     rows = np.where(zero, first_choice(a, a.allowed & ~hit), -1)
     return zero, rows
+
+
+@njit(cache=True)
+def _forced_attractor(cs, ptr, rev, allowed, t):
+    """The states all of whose allowed choices may enter the attractor of ``t``, grown from
+    ``t`` (a worklist over the reverse index ``ptr``/``rev`` of the allowed choices' positive
+    entries), and the allowed choices with a positive entry into it."""
+    N = t.shape[0]
+    attr = t.copy()
+    hit = np.zeros(cs.shape[0], dtype=np.bool_)
+    remaining = np.zeros(N, dtype=np.int64)
+    for c in range(cs.shape[0]):
+        if allowed[c]:
+            remaining[cs[c]] += 1
+    work = np.empty(N, dtype=np.int64)
+    nw = 0
+    for s in range(N):
+        if t[s]:
+            work[nw] = s
+            nw += 1
+    while nw > 0:
+        nw -= 1
+        u = work[nw]
+        for k in range(ptr[u], ptr[u + 1]):
+            c = rev[k]
+            if hit[c]:
+                continue
+            hit[c] = True
+            s = cs[c]
+            remaining[s] -= 1
+            if remaining[s] == 0 and not attr[s]:
+                attr[s] = True
+                work[nw] = s
+                nw += 1
+    return attr, hit
 
 
 def prob0_min(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] | None = None) -> NDArray[np.bool_]:
