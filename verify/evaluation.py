@@ -178,8 +178,9 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         vals = reach.values
         local = np.where(region.states, region.strategy, reach.strategy)
         solved = _Solved(reach.status, reach.iterations, region.memoryless_optimal)
+        del region, reach
     if keep is None:
-        return vals.copy(), local, solved
+        return vals, local, solved  # read-only: evaluate_controller subtracts into a new array
     values = np.full(N, np.nan)
     values[keep] = vals
     g = np.full(N, -1, dtype=np.int64)

@@ -176,22 +176,23 @@ def _leaving(es, succ, prob, inside):
 def reverse_edges(a: Arrays, choices: NDArray[np.bool_], sources: NDArray[np.bool_] | None = None,
                   store_choice: bool = False):
     """The positive entries of ``choices`` (at ``sources`` states when given) grouped by
-    successor: ``ptr`` (N+1,) int64 and, for successor ``t``, ``src[ptr[t]:ptr[t+1]]`` the source
-    states (or choices with ``store_choice``) in entry order; ``src`` is int32 where it fits."""
+    successor: ``ptr`` (N+1,) and, for successor ``t``, ``src[ptr[t]:ptr[t+1]]`` the source
+    states (or choices with ``store_choice``) in entry order; both int32 where that fits."""
     N = a.num_states
     use_src = sources is not None
     srcmask = np.asarray(sources, dtype=np.bool_) if use_src else np.zeros(0, dtype=np.bool_)
     ch = np.asarray(choices, dtype=np.bool_)
-    ptr = _reverse_count(a.row_start, a.entry_start, a.successor, a.probability, ch, srcmask, use_src)
+    ptr = np.zeros(N + 1, dtype=index_dtype(a.num_entries + 1))
+    _reverse_count(a.row_start, a.entry_start, a.successor, a.probability, ch, srcmask, use_src, ptr)
     src = np.empty(int(ptr[N]), dtype=index_dtype(max(N, a.num_choices)))
     _reverse_fill(a.row_start, a.entry_start, a.successor, a.probability, ch, srcmask, use_src, store_choice, ptr, src)
     return ptr, src
 
 
 @njit(cache=True)
-def _reverse_count(rs, es, succ, prob, choices, sources, use_sources):
+def _reverse_count(rs, es, succ, prob, choices, sources, use_sources, ptr):
+    """``ptr[t]``: the number of edges into the states before ``t``."""
     N = rs.shape[0] - 1
-    ptr = np.zeros(N + 1, dtype=np.int64)
     for s in range(N):
         if use_sources and not sources[s]:
             continue
@@ -202,13 +203,15 @@ def _reverse_count(rs, es, succ, prob, choices, sources, use_sources):
                         ptr[succ[e] + 1] += 1
     for i in range(N):
         ptr[i + 1] += ptr[i]
-    return ptr
 
 
 @njit(cache=True)
 def _reverse_fill(rs, es, succ, prob, choices, sources, use_sources, store_choice, ptr, out):
+    """Fill the buckets, using ``ptr[t + 1]`` as the cursor of bucket ``t`` (shifted back by one
+    bucket first and restored by the filling: no second pointer array)."""
     N = rs.shape[0] - 1
-    fill = ptr[:-1].copy()
+    for t in range(N, 0, -1):
+        ptr[t] = ptr[t - 1]
     for s in range(N):  # entries in source order: every bucket is sorted
         if use_sources and not sources[s]:
             continue
@@ -217,15 +220,15 @@ def _reverse_fill(rs, es, succ, prob, choices, sources, use_sources, store_choic
                 for e in range(es[c], es[c + 1]):
                     if prob[e] > 0:
                         t = succ[e]
-                        out[fill[t]] = c if store_choice else s
-                        fill[t] += 1
+                        out[ptr[t + 1]] = c if store_choice else s
+                        ptr[t + 1] += 1
 
 
 def backward_reach(a: Arrays, goal: NDArray[np.bool_], choices: NDArray[np.bool_], sources: NDArray[np.bool_] | None = None):
     """States that reach ``goal`` along positive entries of ``choices`` (sources restricted to
     ``sources`` when given), and a BFS predecessor toward the goal for every reached non-goal state.
 
-    Returns ``(reached (N,) bool, toward (N,) int64)``: ``toward[s]`` is a successor of ``s`` one
+    Returns ``(reached (N,) bool, toward (N,) int32 or int64)``: ``toward[s]`` is a successor of ``s`` one
     BFS layer closer to the goal (-1 for goal and unreached states). The search starts from the
     goal states in increasing order and scans the predecessors of each state in increasing
     order (breadth-first search, compiled with numba).
@@ -244,8 +247,8 @@ def forward_reach(a: Arrays, start: NDArray[np.bool_], choices: NDArray[np.bool_
 def _bfs_backward(ptr, pred, goal):
     N = goal.shape[0]
     reached = np.zeros(N, dtype=np.bool_)
-    toward = np.full(N, -1, dtype=np.int64)
-    queue = np.empty(N, dtype=np.int64)
+    toward = np.full(N, -1, dtype=pred.dtype)
+    queue = np.empty(N, dtype=pred.dtype)
     head = tail = 0
     for s in range(N):
         if goal[s]:
@@ -269,7 +272,7 @@ def _bfs_backward(ptr, pred, goal):
 def _bfs_forward(rs, es, succ, prob, choices, start):
     N = start.shape[0]
     reached = np.zeros(N, dtype=np.bool_)
-    queue = np.empty(N, dtype=np.int64)
+    queue = np.empty(N, dtype=succ.dtype)
     head = tail = 0
     for s in range(N):
         if start[s]:
@@ -336,8 +339,36 @@ def _first_choice(rs, choices):
 
 
 def to_local(a: Arrays, rows: NDArray[np.int64]) -> NDArray[np.int64]:
-    """Global rows (-1 kept) -> local choice indices."""
-    return np.where(rows >= 0, rows - a.row_start[:-1], -1).astype(np.int64)
+    """Global rows (-1 kept) -> local choice indices (a new int64 array)."""
+    return _to_local(a.row_start, np.asarray(rows))
+
+
+@njit(cache=True)
+def _to_local(rs, rows):
+    out = np.empty(rows.shape[0], dtype=np.int64)
+    for s in range(rows.shape[0]):
+        out[s] = rows[s] - rs[s] if rows[s] >= 0 else -1
+    return out
+
+
+def flat_true(mask: NDArray[np.bool_]) -> NDArray[np.integer]:
+    """``np.flatnonzero(mask)`` in int32 where that fits (half the memory)."""
+    return _flat_true(np.asarray(mask, dtype=np.bool_), np.zeros(0, dtype=index_dtype(mask.shape[0])))
+
+
+@njit(cache=True)
+def _flat_true(mask, like):
+    n = 0
+    for i in range(mask.shape[0]):
+        if mask[i]:
+            n += 1
+    out = np.empty(n, dtype=like.dtype)
+    n = 0
+    for i in range(mask.shape[0]):
+        if mask[i]:
+            out[n] = i
+            n += 1
+    return out
 
 
 @njit(cache=True)
@@ -357,7 +388,7 @@ def tarjan(ptr, succ, edge, alive):
     stack = np.empty(n, dtype=np.int32)
     on_stack = np.zeros(n, dtype=np.bool_)
     cst = np.empty(n, dtype=np.int32)
-    cpos = np.empty(n, dtype=np.int64)
+    cpos = np.empty(n, dtype=ptr.dtype)
     comp = np.full(n, -1, dtype=np.int32)
     order = np.empty(n, dtype=np.int32)
     bounds = np.zeros(n + 1, dtype=np.int64)

@@ -131,11 +131,11 @@ def _mec_kernel(rs, es, succ, pos, cs, ptr, rev, alive_c, alive_s):
     count and the SCC rounds."""
     N = rs.shape[0] - 1
     E = succ.shape[0]
-    remaining = np.zeros(N, dtype=np.int64)
+    remaining = np.zeros(N, dtype=rev.dtype)
     for c in range(cs.shape[0]):
         if alive_c[c]:
             remaining[cs[c]] += 1
-    work = np.empty(N, dtype=np.int64)
+    work = np.empty(N, dtype=rev.dtype)
     nw = 0
     for s in range(N):
         if alive_s[s] and remaining[s] == 0:
@@ -143,7 +143,7 @@ def _mec_kernel(rs, es, succ, pos, cs, ptr, rev, alive_c, alive_s):
         if not alive_s[s]:
             work[nw] = s
             nw += 1
-    state_ptr = np.empty(N + 1, dtype=np.int64)  # the entries of state s are contiguous
+    state_ptr = np.empty(N + 1, dtype=es.dtype)  # the entries of state s are contiguous
     for s in range(N + 1):
         state_ptr[s] = es[rs[s]]
     edge = np.zeros(E, dtype=np.bool_)
@@ -188,7 +188,7 @@ def _mec_kernel(rs, es, succ, pos, cs, ptr, rev, alive_c, alive_s):
         if left == 0:
             break
     # renumber 0..count-1 in order of first state
-    remap = np.full(N + 1, -1, dtype=np.int64)
+    remap = np.full(N + 1, -1, dtype=rev.dtype)
     out = np.full(N, -1, dtype=np.int64)
     count = 0
     for s in range(N):

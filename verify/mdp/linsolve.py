@@ -29,7 +29,7 @@ from scipy.sparse.linalg import splu
 
 from secplan.verify.mdp._sparse import tarjan
 
-__all__ = ["DENSE_LIMIT", "SingularSystem", "solve_blocks"]
+__all__ = ["DENSE_LIMIT", "SingularSystem", "solve_blocks", "solve_csr"]
 
 #: the largest SCC solved densely; a system with a larger one is handed to SuperLU
 DENSE_LIMIT = 400
@@ -53,19 +53,27 @@ def solve_blocks(P: csr_matrix, b: NDArray[np.float64], refine: int = 1) -> NDAr
     >>> bool(np.allclose(x - P @ x, [0.0, 0.25, 0.25]))
     True
     """
-    n = P.shape[0]
+    return solve_csr(P.indptr, P.indices, P.data, b, refine)
+
+
+def solve_csr(indptr: NDArray[np.integer], indices: NDArray[np.integer], data: NDArray[np.float64],
+              b: NDArray[np.float64], refine: int = 1) -> NDArray[np.float64]:
+    """:func:`solve_blocks` on the CSR arrays of ``P`` (index arrays int32 or int64, used as
+    they are: no copies)."""
     b = np.asarray(b, dtype=np.float64)
+    n = indptr.shape[0] - 1
     if n == 0:
         return np.zeros(0)
-    indptr = P.indptr.astype(np.int64, copy=False)
-    indices = P.indices.astype(np.int64, copy=False)
-    data = P.data.astype(np.float64, copy=False)
+    data = np.asarray(data, dtype=np.float64)
     every_edge, every_node = np.ones(indices.shape[0], dtype=np.bool_), np.ones(n, dtype=np.bool_)
     _, _, order, bounds = tarjan(indptr, indices, every_edge, every_node)
-    order = order.astype(np.int64)
+    del every_edge, every_node
     largest = int(np.max(np.diff(bounds)))
     if largest > DENSE_LIMIT:
+        del order, bounds
+        P = csr_matrix((data, indices, indptr), shape=(n, n))
         M = (identity(n, format="csc") - P).tocsc()
+        del P
         try:
             lu = splu(M)
         except RuntimeError:  # "Factor is exactly singular"

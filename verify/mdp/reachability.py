@@ -43,12 +43,23 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from numba import njit
 from scipy.sparse import csr_matrix
 
-from secplan.models.sparse import best_per_state, gather_ranges
-from secplan.verify.mdp._sparse import Arrays, arrays, backward_reach, choice_toward, first_choice, to_local
+from secplan.models.sparse import gather_ranges
+from secplan.verify.mdp._sparse import (
+    Arrays,
+    arrays,
+    backward_reach,
+    choice_toward,
+    first_choice,
+    flat_true,
+    index_dtype,
+    per_choice,
+    to_local,
+)
 from secplan.verify.mdp.end_components import maximal_end_components
-from secplan.verify.mdp.linsolve import SingularSystem, solve_blocks
+from secplan.verify.mdp.linsolve import SingularSystem, solve_csr
 from secplan.verify.mdp.precomputation import prob0_min_with_strategy, prob1_max_with_strategy, target_mask
 from secplan.verify.status import Result, Status
 
@@ -177,19 +188,23 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
     a = arrays(model, allowed)
     t = target_mask(a, target)
     N = a.num_states
-    first = first_choice(a, a.allowed)
+    rows = first_choice(a, a.allowed)  # the first allowed row, replaced below where known
     if maximize:
         yes, yes_rows = prob1_max_with_strategy(a, t)
         reach, _ = backward_reach(a, t, a.allowed)
         no = ~reach
-        rows = np.where(yes & ~t, yes_rows, first)
+        np.copyto(rows, yes_rows, where=yes & ~t)
+        del yes_rows
     else:
         no, no_rows = prob0_min_with_strategy(a, t)
         no &= ~t
         reach, _ = backward_reach(a, no, a.allowed, sources=~t)
         yes = ~reach | t
-        rows = np.where(no, no_rows, first)
+        np.copyto(rows, no_rows, where=no)
+        del no_rows
+    del reach
     maybe = ~yes & ~no
+    del no
     values = np.zeros(N)
     values[yes] = 1.0
     status, iters, residual, used = Status.OPTIMAL, 0, 0.0, "iterative"
@@ -222,7 +237,7 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
                 if initial is not None:
                     policy = _warm_policy(a, sys, yes, maybe, initial, policy)
             else:
-                policy = first[sys.states]
+                policy = rows[sys.states]  # the first allowed row (maybe states are neither yes nor no)
         try:
             # exact evaluation of the (LP-extracted) strategy, improved until no choice is
             # better by more than tol
@@ -235,7 +250,7 @@ def _solve(model, target, allowed, maximize, method, tol, max_iterations, lp_lim
         q = sys.q(values)
         best = _best(sys, q, maximize)
         residual = float(np.max(np.abs(best - v))) if v.size else 0.0
-    values = np.clip(values, 0.0, 1.0)
+    np.clip(values, 0.0, 1.0, out=values)
     values.setflags(write=False)
     strategy = to_local(a, rows)
     strategy.setflags(write=False)
@@ -338,31 +353,183 @@ def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterati
 
 
 class _System:
-    """The maybe states' allowed choices as a sparse matrix over all states."""
+    """The maybe states' allowed choices: ``rows`` (global, sorted), their probabilities among
+    the maybe states ``Pm`` (CSR arrays ``indptr``, ``indices``, ``data``; columns sorted and
+    duplicates summed, as scipy builds them) and of moving to a value-1 state in one step
+    ``b``. Built and applied by numba kernels straight from the model's arrays: no matrix over
+    all states and no per-entry index arrays."""
 
     def __init__(self, a: Arrays, maybe: NDArray[np.bool_], yes: NDArray[np.bool_]) -> None:
         self.a = a
         self.states = np.flatnonzero(maybe)
         self.m = self.states.size
-        self.col = np.full(a.num_states, -1, dtype=np.int64)
+        self.col = np.full(a.num_states, -1, dtype=index_dtype(self.m + 1))
         self.col[self.states] = np.arange(self.m)
-        self.rows = np.flatnonzero(a.allowed & maybe[a.choice_state])  # global rows
+        self.rows = flat_true(a.allowed & per_choice(a, maybe))  # global rows
         self.row_owner = self.col[a.choice_state[self.rows]]  # local state of every row
-        # entries of those rows
-        lens = a.entry_start[self.rows + 1] - a.entry_start[self.rows]
-        self.ent = gather_ranges(a.entry_start, self.rows)
-        self.ent_row = np.repeat(np.arange(self.rows.size), lens)
-        succ = a.successor[self.ent]
-        p = a.probability[self.ent]
-        self.P = csr_matrix((p, (self.ent_row, succ)), shape=(self.rows.size, a.num_states))
-        inm = maybe[succ]
-        self.Pm = csr_matrix((p[inm], (self.ent_row[inm], self.col[succ[inm]])), shape=(self.rows.size, self.m))
-        self.b = np.bincount(self.ent_row, weights=np.where(yes[succ], p, 0.0), minlength=self.rows.size)
+        self.indptr, self.indices, self.data, self.b = _maybe_matrix(
+            a.entry_start, a.successor, a.probability, self.rows, self.col, np.asarray(yes, dtype=np.bool_),
+            np.zeros(0, dtype=index_dtype(self.m)))
         # rows of each maybe state are contiguous (global order), group starts:
         self.group = np.searchsorted(self.row_owner, np.arange(self.m + 1))
 
+    @property
+    def Pm(self) -> csr_matrix:
+        """``Pm`` as a scipy matrix (rows x maybe states)."""
+        return csr_matrix((self.data, self.indices, self.indptr), shape=(self.rows.size, self.m))
+
     def q(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
-        return self.P @ values
+        """Row values ``sum_e p(e) values(succ(e))`` over all states (``P @ values`` of the
+        rows' matrix over all states, summed in its column order)."""
+        return _row_values(self.a.entry_start, self.a.successor, self.a.probability, self.rows,
+                           np.asarray(values, dtype=np.float64))
+
+    def qm(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``Pm @ v + b`` (the rows' values from the maybe states' values ``v``)."""
+        return _csr_matvec_plus(self.indptr, self.indices, self.data, v, self.b)
+
+
+@njit(cache=True)
+def _sorted_entries(es, succ, r, key, use_key, buf):
+    """The entries of row ``r`` in ``buf``, stably sorted by ``key[succ]`` (by ``succ`` without
+    ``use_key``; insertion sort: rows are short); returns their number."""
+    n = 0
+    for e in range(es[r], es[r + 1]):
+        k = key[succ[e]] if use_key else succ[e]
+        j = n
+        while j > 0 and (key[succ[buf[j - 1]]] if use_key else succ[buf[j - 1]]) > k:
+            buf[j] = buf[j - 1]
+            j -= 1
+        buf[j] = e
+        n += 1
+    return n
+
+
+@njit(cache=True)
+def _maybe_matrix(es, succ, prob, rows, col, yes, index_like):
+    """CSR of the rows' entries into maybe states (``col >= 0``; zeros kept, columns sorted,
+    duplicates summed in that order) and ``b``: each row's probability of value-1 states,
+    summed in entry order."""
+    nr = rows.shape[0]
+    width = 1
+    for i in range(nr):
+        width = max(width, es[rows[i] + 1] - es[rows[i]])
+    buf = np.empty(width, dtype=np.int64)
+    indptr = np.zeros(nr + 1, dtype=np.int64)
+    for i in range(nr):  # count the distinct maybe columns of each row
+        n = _sorted_entries(es, succ, rows[i], col, True, buf)
+        cnt = 0
+        last = -1
+        for k in range(n):
+            c = col[succ[buf[k]]]
+            if c >= 0 and c != last:
+                cnt += 1
+                last = c
+        indptr[i + 1] = indptr[i] + cnt
+    indices = np.empty(indptr[nr], dtype=index_like.dtype)
+    data = np.empty(indptr[nr])
+    b = np.zeros(nr)
+    for i in range(nr):
+        r = rows[i]
+        for e in range(es[r], es[r + 1]):
+            if yes[succ[e]]:
+                b[i] += prob[e]
+        n = _sorted_entries(es, succ, r, col, True, buf)
+        j = indptr[i] - 1
+        last = -1
+        for k in range(n):
+            e = buf[k]
+            c = col[succ[e]]
+            if c < 0:
+                continue
+            if c != last:
+                j += 1
+                indices[j] = c
+                data[j] = prob[e]
+                last = c
+            else:
+                data[j] += prob[e]
+    return indptr, indices, data, b
+
+
+@njit(cache=True)
+def _row_values(es, succ, prob, rows, values):
+    """``P @ values`` for the matrix of ``rows`` over all states with columns sorted and
+    duplicates summed (scipy's order of summation)."""
+    nr = rows.shape[0]
+    width = 1
+    for i in range(nr):
+        width = max(width, es[rows[i] + 1] - es[rows[i]])
+    buf = np.empty(width, dtype=np.int64)
+    out = np.empty(nr)
+    for i in range(nr):
+        n = _sorted_entries(es, succ, rows[i], succ, False, buf)
+        acc = 0.0
+        k = 0
+        while k < n:
+            t = succ[buf[k]]
+            p = prob[buf[k]]
+            k += 1
+            while k < n and succ[buf[k]] == t:
+                p += prob[buf[k]]
+                k += 1
+            acc += p * values[t]
+        out[i] = acc
+    return out
+
+
+@njit(cache=True)
+def _csr_matvec_plus(indptr, indices, data, v, b):
+    """``P @ v + b`` with the summation of scipy's CSR product."""
+    n = indptr.shape[0] - 1
+    out = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            acc += data[k] * v[indices[k]]
+        out[i] = acc + b[i]
+    return out
+
+
+@njit(cache=True)
+def _take_rows(indptr, indices, data, pos):
+    """The CSR rows ``pos`` of a CSR matrix."""
+    n = pos.shape[0]
+    ptr = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        ptr[i + 1] = ptr[i] + indptr[pos[i] + 1] - indptr[pos[i]]
+    ind = np.empty(ptr[n], dtype=indices.dtype)
+    dat = np.empty(ptr[n])
+    for i in range(n):
+        k = ptr[i]
+        for j in range(indptr[pos[i]], indptr[pos[i] + 1]):
+            ind[k] = indices[j]
+            dat[k] = data[j]
+            k += 1
+    return ptr, ind, dat
+
+
+@njit(cache=True)
+def _improve(q, pos, group, rows, policy, maximize, tol):
+    """One policy-improvement step on the row values ``q``: at every maybe state, the first of
+    its best rows among those better than the current row ``pos`` by more than ``tol``.
+    Returns the new policy (global rows) and whether any row was better."""
+    m = group.shape[0] - 1
+    out = policy.copy()
+    any_better = False
+    for i in range(m):
+        cur = q[pos[i]]
+        thr = cur + tol if maximize else cur - tol
+        best = -1
+        for r in range(group[i], group[i + 1]):
+            better = q[r] > thr if maximize else q[r] < thr
+            if better:
+                if best < 0 or (q[r] > q[best] if maximize else q[r] < q[best]):
+                    best = r
+        if best >= 0:
+            any_better = True
+            out[i] = rows[best]
+    return out, any_better
 
 
 def _best(sys: _System, q: NDArray[np.float64], maximize: bool) -> NDArray[np.float64]:
@@ -418,7 +585,7 @@ def _extract(a: Arrays, sys: _System, v: NDArray[np.float64], maximize: bool, ye
     full = np.zeros(a.num_states)
     full[yes] = 1.0
     full[sys.states] = v
-    q = sys.P @ full
+    q = sys.q(full)
     best = _best(sys, q, maximize)
     opt_local = np.abs(q - best[sys.row_owner]) <= tol
     if maximize:
@@ -448,7 +615,8 @@ def _evaluate(sys: _System, policy_rows: NDArray[np.int64]) -> NDArray[np.float6
     if sys.m == 0:
         return np.zeros(0)
     try:
-        return solve_blocks(sys.Pm[pos], sys.b[pos])
+        indptr, indices, data = _take_rows(sys.indptr, sys.indices, sys.data, pos)
+        return solve_csr(indptr, indices, data, sys.b[pos])
     except SingularSystem:
         raise _Singular() from None
 
@@ -470,12 +638,8 @@ def _policy_iteration(sys: _System, policy: NDArray[np.int64], maximize: bool, t
             if gain.max() <= tol / 10:
                 return prev[0], prev[1], it, True
         prev = (v, policy)
-        q = sys.Pm @ v + sys.b  # (rows,)
-        cur = q[np.searchsorted(sys.rows, policy)]
-        better = (q > cur[sys.row_owner] + tol) if maximize else (q < cur[sys.row_owner] - tol)
-        if not better.any() or it >= max_iterations:
-            return v, policy, it, not better.any()
-        # switch to the best choice where it strictly improves
-        score = np.where(better, q, -np.inf if maximize else np.inf)
-        best, first = best_per_state(score, sys.group, maximize)  # the first row attaining it
-        policy = np.where(np.isfinite(best), sys.rows[sys.group[:-1] + first], policy)
+        q = sys.qm(v)  # (rows,)
+        policy, better = _improve(q, np.searchsorted(sys.rows, policy), sys.group, sys.rows, policy, maximize, tol)
+        del q
+        if not better or it >= max_iterations:
+            return v, prev[1], it, not better
