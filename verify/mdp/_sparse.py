@@ -38,8 +38,9 @@ def index_dtype(n: int) -> type:
 
 @dataclass(frozen=True, eq=False)
 class Arrays(LayoutSizes):
-    """Flat views of an MDP (the model's own arrays, int32 or int64) and the allowed choices;
-    the derived ``positive`` (E,) and ``choice_state`` (R,) are computed once, on first use."""
+    """Flat views of an MDP (the model's own arrays, int32 or int64) and the allowed choices.
+    Nothing derived is stored: the kernels read ``probability > 0`` and the state of a row
+    where they need them."""
 
     row_start: NDArray[np.integer]
     entry_start: NDArray[np.integer]
@@ -47,23 +48,19 @@ class Arrays(LayoutSizes):
     probability: NDArray[np.float64]
     allowed: NDArray[np.bool_]  # (R,)
 
-    @cached_property
+    @property
     def positive(self) -> NDArray[np.bool_]:
-        """(E,) entries with positive probability (the edges)."""
+        """(E,) entries with positive probability (the edges; a new array)."""
         return self.probability > 0
 
-    @cached_property
+    @property
     def choice_state(self) -> NDArray[np.integer]:
-        """(R,) the state of every row (int32 below 2**31 states)."""
-        return _choice_state(self.row_start, np.empty(self.num_choices, dtype=index_dtype(self.num_states)))
+        """(R,) the state of every row (int32 below 2**31 states; a new array)."""
+        return choice_state(self.row_start)
 
     def with_allowed(self, allowed: NDArray[np.bool_] | None) -> Arrays:
-        """The same model with other allowed choices (the cached derived arrays are shared)."""
-        b = Arrays(self.row_start, self.entry_start, self.successor, self.probability, _allowed(self, allowed))
-        for k in ("positive", "choice_state"):
-            if k in self.__dict__:
-                b.__dict__[k] = self.__dict__[k]
-        return b
+        """The same model with other allowed choices."""
+        return Arrays(self.row_start, self.entry_start, self.successor, self.probability, _allowed(self, allowed))
 
 
 def _allowed(a: LayoutSizes, allowed: NDArray[np.bool_] | None) -> NDArray[np.bool_]:
@@ -92,11 +89,30 @@ def arrays(model: Any, allowed: NDArray[np.bool_] | None = None) -> Arrays:
     return a.with_allowed(allowed)
 
 
+def choice_state(rs: NDArray[np.integer]) -> NDArray[np.integer]:
+    """(R,) the state of every row of ``row_start`` ``rs`` (int32 below 2**31 states)."""
+    return row_states(rs, np.zeros(0, dtype=index_dtype(rs.shape[0])))
+
+
 @njit(cache=True)
-def _choice_state(rs, out):
+def row_states(rs, like):
+    """(R,) the state of every row, in the integer type of the array ``like`` (for kernels)."""
+    out = np.empty(rs[-1], dtype=like.dtype)
     for s in range(rs.shape[0] - 1):
         for c in range(rs[s], rs[s + 1]):
             out[c] = s
+    return out
+
+
+@njit(cache=True)
+def row_owner(rs, rows, col):
+    """``col[state of row]`` for the sorted ``rows`` (a merge walk over ``rs``)."""
+    out = np.empty(rows.shape[0], dtype=col.dtype)
+    s = 0
+    for i in range(rows.shape[0]):
+        while rs[s + 1] <= rows[i]:
+            s += 1
+        out[i] = col[s]
     return out
 
 
@@ -119,8 +135,8 @@ def marked_choices(a: Arrays, marks: NDArray[np.integer], bits: int | None) -> N
     """(R,) whether some positive entry of each choice has one of ``bits`` in ``marks``
     (``bits=None``: any positive entry)."""
     if bits is None:
-        return _any_per_row(a.entry_start, a.positive)
-    return _marked(a.entry_start, a.probability, marks, np.int64(bits))
+        return _marked(a.entry_start, a.probability, marks, np.int64(-1), True)
+    return _marked(a.entry_start, a.probability, marks, np.int64(bits), False)
 
 
 def leaving_choices(a: Arrays, inside: NDArray[np.bool_]) -> NDArray[np.bool_]:
@@ -150,12 +166,12 @@ def _spread(ptr, mask):
 
 
 @njit(cache=True)
-def _marked(es, prob, marks, bits):
+def _marked(es, prob, marks, bits, any_mark):
     R = es.shape[0] - 1
     out = np.zeros(R, dtype=np.bool_)
     for c in range(R):
         for e in range(es[c], es[c + 1]):
-            if prob[e] > 0 and (np.int64(marks[e]) & bits) != 0:
+            if prob[e] > 0 and (any_mark or (np.int64(marks[e]) & bits) != 0):
                 out[c] = True
                 break
     return out

@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from numba import njit
 
 from secplan.verify.mdp._sparse import (
     Arrays,
@@ -47,6 +48,7 @@ from secplan.verify.mdp._sparse import (
     choice_toward,
     first_choice,
     marked_choices,
+    per_choice,
     to_local,
 )
 from secplan.verify.mdp.end_components import maximal_end_components
@@ -91,11 +93,39 @@ def _attractor_rows(a: Arrays, ec_choices: NDArray[np.bool_], goal_choices: NDAr
     _, toward = backward_reach(a, goal_states, ec_choices, sources=within)
     rows = choice_toward(a, ec_choices, toward)
     del toward
-    np.copyto(rows, first_choice(a, goal_choices), where=goal_states)
-    # states that cannot reach a goal (ECs without one): any EC choice
-    np.copyto(rows, first_choice(a, ec_choices), where=within & (rows < 0))
-    rows[~within] = -1
+    # goal states take their first goal choice, states that cannot reach a goal (ECs without
+    # one) their first EC choice
+    _finish_rows(a.row_start, rows, goal_states, goal_choices, ec_choices, within)
     return rows
+
+
+@njit(cache=True)
+def _in_labels(labels, keep):
+    """(N,) whether each state lies in a component ``k`` with ``keep[k]`` (label -1: none)."""
+    out = np.zeros(labels.shape[0], dtype=np.bool_)
+    for s in range(labels.shape[0]):
+        if labels[s] >= 0:
+            out[s] = keep[labels[s]]
+    return out
+
+
+@njit(cache=True)
+def _finish_rows(rs, rows, goal_states, goal_choices, ec_choices, within):
+    for s in range(rows.shape[0]):
+        if not within[s]:
+            rows[s] = -1
+            continue
+        if goal_states[s]:
+            rows[s] = -1
+            for c in range(rs[s], rs[s + 1]):
+                if goal_choices[c]:
+                    rows[s] = c
+                    break
+        if rows[s] < 0:
+            for c in range(rs[s], rs[s + 1]):
+                if ec_choices[c]:
+                    rows[s] = c
+                    break
 
 
 def accepting_end_components(
@@ -150,8 +180,8 @@ def accepting_end_components(
             continue
         good_c = mec.choices & marked_choices(a, mk, None if inf is None else int(inf))
         acc = np.zeros(mec.count, dtype=bool)
-        acc[mec.labels[a.choice_state[good_c]]] = True
-        acc_s = (mec.labels >= 0) & acc[np.maximum(mec.labels, 0)]
+        acc[mec.labels[any_per_state(a, good_c)]] = True
+        acc_s = _in_labels(mec.labels, acc)
         new = acc_s & ~target
         if not new.any():
             continue
@@ -222,6 +252,7 @@ def streett_targets(
         if mec.count == 0:
             break
         lab_c = mec.labels[a.choice_state]  # (R,)
+        ok_c = None
         in_c = mec.choices
         C = np.zeros((mec.count, num_pairs), dtype=bool)
         B = np.zeros((mec.count, num_pairs), dtype=bool)
@@ -230,18 +261,19 @@ def streett_targets(
             B[lab_c[in_c & has_b[:, i]], i] = True
         failing = B & ~C  # (K, k)
         ok = ~failing.any(axis=1)
-        ok_s = (mec.labels >= 0) & ok[np.maximum(mec.labels, 0)]
+        ok_s = _in_labels(mec.labels, ok)
         if ok_s.any():
             need = np.zeros(a.num_choices, dtype=bool)
             for i in range(num_pairs):
                 need |= in_c & has_c[:, i] & B[np.maximum(lab_c, 0), i]
-            r = _attractor_rows(a, in_c & ok_s[a.choice_state], need & ok_s[a.choice_state], ok_s)
+            ok_c = per_choice(a, ok_s)
+            r = _attractor_rows(a, in_c & ok_c, need & ok_c, ok_s)
             np.copyto(rows, r, where=ok_s)
             target |= ok_s
         # failing MECs lose the B_i choices of their failing pairs and are decomposed again
         drop = np.zeros(a.num_choices, dtype=bool)
         for i in range(num_pairs):
             drop |= has_b[:, i] & failing[np.maximum(lab_c, 0), i]
-        cand = in_c & ~ok_s[a.choice_state] & ~drop
+        cand = in_c & ~(per_choice(a, ok_s) if ok_c is None else ok_c) & ~drop
     return TargetRegion(Status.OK, target, to_local(a, rows), np.full(N, -1, dtype=np.int64), False,
                         seconds=time.perf_counter() - t0)

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 from numba import njit
 
-from secplan.verify.mdp._sparse import arrays, per_choice, reverse_edges, tarjan
+from secplan.verify.mdp._sparse import arrays, per_choice, reverse_edges, row_states, tarjan
 from secplan.verify.status import Result, Status
 
 
@@ -114,8 +114,7 @@ def maximal_end_components(
     alive_c = a.allowed & per_choice(a, alive_s)
     # the live choices of the positive entries, by successor (a dead choice never revives)
     ptr, rev = reverse_edges(a, alive_c, store_choice=True)
-    labels, count, it = _mec_kernel(a.row_start, a.entry_start, a.successor, a.positive, a.choice_state,
-                                    ptr, rev, alive_c, alive_s)
+    labels, count, it = _mec_kernel(a.row_start, a.entry_start, a.successor, a.probability, ptr, rev, alive_c, alive_s)
     del ptr, rev
     labels.setflags(write=False)
     alive_c.setflags(write=False)
@@ -124,13 +123,14 @@ def maximal_end_components(
 
 
 @njit(cache=True)
-def _mec_kernel(rs, es, succ, pos, cs, ptr, rev, alive_c, alive_s):
+def _mec_kernel(rs, es, succ, prob, ptr, rev, alive_c, alive_s):
     """The iterated-SCC MEC decomposition (module docstring) on live choices ``alive_c`` and
     states ``alive_s`` (both updated in place); ``ptr``/``rev``: the choices of the positive
     entries grouped by successor. Returns labels renumbered in order of first state, their
     count and the SCC rounds."""
     N = rs.shape[0] - 1
     E = succ.shape[0]
+    cs = row_states(rs, rev)
     remaining = np.zeros(N, dtype=rev.dtype)
     for c in range(cs.shape[0]):
         if alive_c[c]:
@@ -167,7 +167,7 @@ def _mec_kernel(rs, es, succ, pos, cs, ptr, rev, alive_c, alive_s):
         it += 1
         for c in range(cs.shape[0]):  # the live choices' positive entries
             for e in range(es[c], es[c + 1]):
-                edge[e] = pos[e] and alive_c[c]
+                edge[e] = prob[e] > 0 and alive_c[c]
         lab = tarjan(state_ptr, succ, edge, alive_s)[0]
         # a choice must keep every positive successor inside its state's SCC
         left = 0
@@ -176,7 +176,7 @@ def _mec_kernel(rs, es, succ, pos, cs, ptr, rev, alive_c, alive_s):
                 continue
             s = cs[c]
             for e in range(es[c], es[c + 1]):
-                if pos[e] and lab[succ[e]] != lab[s]:
+                if prob[e] > 0 and lab[succ[e]] != lab[s]:
                     alive_c[c] = False
                     left += 1
                     remaining[s] -= 1

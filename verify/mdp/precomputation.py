@@ -31,6 +31,7 @@ from numba import njit
 
 from secplan.verify.mdp._sparse import (
     Arrays,
+    row_states,
     arrays,
     backward_reach,
     choice_toward,
@@ -88,7 +89,8 @@ def prob1_max_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np
         Y, toward = backward_reach(a, t, stay)
         Y |= t
         if np.array_equal(X, Y):
-            rows = np.where(Y & ~t, choice_toward(a, stay, toward), -1)
+            rows = choice_toward(a, stay, toward)
+            rows[~Y | t] = -1
             return Y, rows
         X = Y
 
@@ -112,7 +114,7 @@ def prob1_max(model: Any, target: NDArray[np.bool_], allowed: NDArray[np.bool_] 
 def prob0_min_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
     """Prob0E and, at its states, rows that avoid the forced attractor of T (stay in Prob0E)."""
     ptr, rev = reverse_edges(a, a.allowed, store_choice=True)  # allowed choices by successor
-    attr, hit = _forced_attractor(a.choice_state, ptr, rev, a.allowed, np.asarray(t, dtype=np.bool_))
+    attr, hit = _forced_attractor(a.row_start, ptr, rev, a.allowed, np.asarray(t, dtype=np.bool_))
     del ptr, rev
     zero = ~attr
     rows = np.where(zero, first_choice(a, a.allowed & ~hit), -1)
@@ -120,11 +122,12 @@ def prob0_min_with_strategy(a: Arrays, t: NDArray[np.bool_]) -> tuple[NDArray[np
 
 
 @njit(cache=True)
-def _forced_attractor(cs, ptr, rev, allowed, t):
+def _forced_attractor(rs, ptr, rev, allowed, t):
     """The states all of whose allowed choices may enter the attractor of ``t``, grown from
     ``t`` (a worklist over the reverse index ``ptr``/``rev`` of the allowed choices' positive
     entries), and the allowed choices with a positive entry into it."""
     N = t.shape[0]
+    cs = row_states(rs, rev)
     attr = t.copy()
     hit = np.zeros(cs.shape[0], dtype=np.bool_)
     remaining = np.zeros(N, dtype=np.int64)

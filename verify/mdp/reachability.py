@@ -56,6 +56,7 @@ from secplan.verify.mdp._sparse import (
     flat_true,
     index_dtype,
     per_choice,
+    row_owner,
     to_local,
 )
 from secplan.verify.mdp.end_components import maximal_end_components
@@ -295,7 +296,7 @@ def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterati
     node[states] = np.arange(states.size)
     inner = np.zeros(a.num_choices, dtype=bool)
     if maximize:
-        ec = maximal_end_components(a, a.allowed & maybe[a.choice_state], states=maybe)
+        ec = maximal_end_components(a, a.allowed & per_choice(a, maybe), states=maybe)
         if ec.count:
             inec = ec.labels >= 0
             # non-EC states keep their own node; each MEC is one node
@@ -305,7 +306,7 @@ def _interval(a: Arrays, maybe, yes, maximize: bool, epsilon: float, max_iterati
             node[inec] = int(single.sum()) + ec.labels[inec]
             inner = ec.choices
     K = int(node.max()) + 1
-    qrows = np.flatnonzero(a.allowed & maybe[a.choice_state] & ~inner)
+    qrows = np.flatnonzero(a.allowed & per_choice(a, maybe) & ~inner)
     owner = node[a.choice_state[qrows]]
     order = np.argsort(owner, kind="stable")
     qrows, owner = qrows[order], owner[order]
@@ -366,7 +367,7 @@ class _System:
         self.col = np.full(a.num_states, -1, dtype=index_dtype(self.m + 1))
         self.col[self.states] = np.arange(self.m)
         self.rows = flat_true(a.allowed & per_choice(a, maybe))  # global rows
-        self.row_owner = self.col[a.choice_state[self.rows]]  # local state of every row
+        self.row_owner = row_owner(a.row_start, self.rows, self.col)  # local state of every row
         self.indptr, self.indices, self.data, self.b = _maybe_matrix(
             a.entry_start, a.successor, a.probability, self.rows, self.col, np.asarray(yes, dtype=np.bool_),
             np.zeros(0, dtype=index_dtype(self.m)))
