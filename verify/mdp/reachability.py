@@ -362,7 +362,7 @@ class _System:
 
     def __init__(self, a: Arrays, maybe: NDArray[np.bool_], yes: NDArray[np.bool_]) -> None:
         self.a = a
-        self.states = np.flatnonzero(maybe)
+        self.states = flat_true(maybe)
         self.m = self.states.size
         self.col = np.full(a.num_states, -1, dtype=index_dtype(self.m + 1))
         self.col[self.states] = np.arange(self.m)
@@ -370,9 +370,9 @@ class _System:
         self.row_owner = row_owner(a.row_start, self.rows, self.col)  # local state of every row
         self.indptr, self.indices, self.data, self.b = _maybe_matrix(
             a.entry_start, a.successor, a.probability, self.rows, self.col, np.asarray(yes, dtype=np.bool_),
-            np.zeros(0, dtype=index_dtype(self.m)))
+            np.zeros(0, dtype=index_dtype(a.num_entries + 1)), np.zeros(0, dtype=index_dtype(self.m)))
         # rows of each maybe state are contiguous (global order), group starts:
-        self.group = np.searchsorted(self.row_owner, np.arange(self.m + 1))
+        self.group = np.searchsorted(self.row_owner, np.arange(self.m + 1)).astype(index_dtype(self.rows.size + 1))
 
     @property
     def Pm(self) -> csr_matrix:
@@ -407,7 +407,7 @@ def _sorted_entries(es, succ, r, key, use_key, buf):
 
 
 @njit(cache=True)
-def _maybe_matrix(es, succ, prob, rows, col, yes, index_like):
+def _maybe_matrix(es, succ, prob, rows, col, yes, ptr_like, index_like):
     """CSR of the rows' entries into maybe states (``col >= 0``; zeros kept, columns sorted,
     duplicates summed in that order) and ``b``: each row's probability of value-1 states,
     summed in entry order."""
@@ -416,7 +416,7 @@ def _maybe_matrix(es, succ, prob, rows, col, yes, index_like):
     for i in range(nr):
         width = max(width, es[rows[i] + 1] - es[rows[i]])
     buf = np.empty(width, dtype=np.int64)
-    indptr = np.zeros(nr + 1, dtype=np.int64)
+    indptr = np.zeros(nr + 1, dtype=ptr_like.dtype)
     for i in range(nr):  # count the distinct maybe columns of each row
         n = _sorted_entries(es, succ, rows[i], col, True, buf)
         cnt = 0
@@ -496,7 +496,7 @@ def _csr_matvec_plus(indptr, indices, data, v, b):
 def _take_rows(indptr, indices, data, pos):
     """The CSR rows ``pos`` of a CSR matrix."""
     n = pos.shape[0]
-    ptr = np.zeros(n + 1, dtype=np.int64)
+    ptr = np.zeros(n + 1, dtype=indptr.dtype)
     for i in range(n):
         ptr[i + 1] = ptr[i] + indptr[pos[i] + 1] - indptr[pos[i]]
     ind = np.empty(ptr[n], dtype=indices.dtype)
