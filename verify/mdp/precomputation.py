@@ -26,12 +26,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-
 from numba import njit
 
 from secplan.verify.mdp._sparse import (
     Arrays,
-    row_states,
     arrays,
     backward_reach,
     choice_toward,
@@ -40,6 +38,7 @@ from secplan.verify.mdp._sparse import (
     leaving_choices,
     per_choice,
     reverse_edges,
+    row_states,
 )
 
 __all__ = ["target_mask", "reachable_from", "prob0_max", "prob1_max", "prob0_min", "prob1_min"]
