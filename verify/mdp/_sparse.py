@@ -15,7 +15,6 @@ int64 per entry is built: on models of millions of entries these were the peak m
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -39,19 +38,14 @@ def index_dtype(n: int) -> type:
 @dataclass(frozen=True, eq=False)
 class Arrays(LayoutSizes):
     """Flat views of an MDP (the model's own arrays, int32 or int64) and the allowed choices.
-    Nothing derived is stored: the kernels read ``probability > 0`` and the state of a row
-    where they need them."""
+    Nothing derived is stored: the kernels test ``probability > 0`` and find the state of a
+    row where they need them."""
 
     row_start: NDArray[np.integer]
     entry_start: NDArray[np.integer]
     successor: NDArray[np.integer]
     probability: NDArray[np.float64]
     allowed: NDArray[np.bool_]  # (R,)
-
-    @property
-    def positive(self) -> NDArray[np.bool_]:
-        """(E,) entries with positive probability (the edges; a new array)."""
-        return self.probability > 0
 
     @property
     def choice_state(self) -> NDArray[np.integer]:
@@ -114,11 +108,6 @@ def row_owner(rs, rows, col):
             s += 1
         out[i] = col[s]
     return out
-
-
-def any_per_choice(a: Arrays, entry_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """(R,) whether some entry of each choice is in ``entry_mask``."""
-    return _any_per_row(a.entry_start, entry_mask)
 
 
 def any_per_state(a: Arrays, choice_mask: NDArray[np.bool_]) -> NDArray[np.bool_]:

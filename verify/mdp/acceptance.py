@@ -46,7 +46,6 @@ from secplan.verify.mdp._sparse import (
     arrays,
     backward_reach,
     choice_toward,
-    first_choice,
     marked_choices,
     per_choice,
     to_local,

@@ -524,9 +524,8 @@ def _improve(q, pos, group, rows, policy, maximize, tol):
         best = -1
         for r in range(group[i], group[i + 1]):
             better = q[r] > thr if maximize else q[r] < thr
-            if better:
-                if best < 0 or (q[r] > q[best] if maximize else q[r] < q[best]):
-                    best = r
+            if better and (best < 0 or (q[r] > q[best] if maximize else q[r] < q[best])):
+                best = r
         if best >= 0:
             any_better = True
             out[i] = rows[best]
