@@ -147,3 +147,54 @@ def test_validation_messages():
     assert r.status == "not_converged" and r.upper[3] - r.lower[3] > 0.1  # 3 -> 0 needs two sweeps
     with pytest.raises(ValueError, match="method must be"):
         max_reachability(GAMBLE, T, method="vi")
+
+
+def test_system_matches_the_scipy_matrices_bit_for_bit():
+    """The maybe-state system (built by numba kernels) has the CSR arrays scipy builds from the
+    same entries (columns sorted, duplicates summed, explicit zeros kept), and its row values
+    are scipy's products, bit for bit -- also for long rows and repeated successors."""
+    rng = np.random.default_rng(7)
+    n = 60
+    for trial in range(20):
+        _check_system(rng, n, sorted_rows=trial % 2 == 1)
+
+
+def _check_system(rng, n, sorted_rows):
+    from scipy.sparse import csr_matrix
+
+    from secplan.models.sparse import gather_ranges
+    from secplan.verify.mdp._sparse import arrays
+    from secplan.verify.mdp.reachability import _System
+
+    rows = []
+    for s in range(n):
+        choices = []
+        for _ in range(int(rng.integers(1, 4))):
+            k = int(rng.choice([1, 2, 3, 12, 16, 17, 40, 70]))
+            succ = rng.integers(0, n if rng.random() < 0.5 else 4, size=k)  # repeats on purpose
+            if sorted_rows:  # every row sorted: scipy sums the duplicates in entry order
+                succ = np.sort(succ)
+            w = rng.random(k) * (rng.random(k) > 0.1)  # some zeros
+            w[0] += 0.1
+            choices.append([(int(t), float(p)) for t, p in zip(succ, w / w.sum())])
+        rows.append(choices)
+    m = SparseMDP.from_rows(rows)
+    a = arrays(m)
+    maybe = rng.random(n) < 0.6
+    yes = ~maybe & (rng.random(n) < 0.5)
+    sys = _System(a, maybe, yes)
+    ent = gather_ranges(a.entry_start, sys.rows)
+    erow = np.repeat(np.arange(sys.rows.size), a.entry_start[sys.rows + 1] - a.entry_start[sys.rows])
+    succ, p = a.successor[ent], a.probability[ent]
+    inm = maybe[succ]
+    col = np.full(n, -1)
+    col[maybe] = np.arange(int(maybe.sum()))
+    Pm = csr_matrix((p[inm], (erow[inm], col[succ[inm]])), shape=(sys.rows.size, sys.m))
+    P = csr_matrix((p, (erow, succ)), shape=(sys.rows.size, n))
+    b = np.bincount(erow, weights=np.where(yes[succ], p, 0.0), minlength=sys.rows.size)
+    assert np.array_equal(sys.indptr, Pm.indptr) and np.array_equal(sys.indices, Pm.indices)
+    assert np.array_equal(sys.data, Pm.data) and np.array_equal(sys.b, b)
+    for _ in range(5):
+        v = rng.random(n)
+        assert np.array_equal(sys.q(v), P @ v)
+        assert np.array_equal(sys.qm(v[maybe]), Pm @ v[maybe] + b)

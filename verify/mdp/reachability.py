@@ -373,6 +373,20 @@ class _System:
             np.zeros(0, dtype=index_dtype(a.num_entries + 1)), np.zeros(0, dtype=index_dtype(self.m)))
         # rows of each maybe state are contiguous (global order), group starts:
         self.group = np.searchsorted(self.row_owner, np.arange(self.m + 1)).astype(index_dtype(self.rows.size + 1))
+        # scipy sums duplicates in entry order when every row of its matrix is sorted, else in
+        # the order its (unstable) sort leaves them: the same as a stable sort on rows of at most
+        # 16 entries, its own on longer ones. Rows of more than 16 entries with a column three
+        # times or more (rare) are therefore summed by scipy itself, row by row
+        self.irregular = _irregular_rows(a.entry_start, a.successor, self.rows)
+        self.p_sorted, pm_sorted = _rows_sorted(a.entry_start, a.successor, self.rows, self.col)
+        if not pm_sorted:
+            for i in self.irregular:
+                e = np.arange(a.entry_start[self.rows[i]], a.entry_start[self.rows[i] + 1])
+                e = e[self.col[a.successor[e]] >= 0]
+                row = _scipy_row(a.probability[e], self.col[a.successor[e]], self.m)
+                lo, hi = self.indptr[i], self.indptr[i + 1]
+                assert np.array_equal(row.indices, self.indices[lo:hi])
+                self.data[lo:hi] = row.data
 
     @property
     def Pm(self) -> csr_matrix:
@@ -382,28 +396,98 @@ class _System:
     def q(self, values: NDArray[np.float64]) -> NDArray[np.float64]:
         """Row values ``sum_e p(e) values(succ(e))`` over all states (``P @ values`` of the
         rows' matrix over all states, summed in its column order)."""
-        return _row_values(self.a.entry_start, self.a.successor, self.a.probability, self.rows,
-                           np.asarray(values, dtype=np.float64))
+        a = self.a
+        values = np.asarray(values, dtype=np.float64)
+        q = _row_values(a.entry_start, a.successor, a.probability, self.rows, values)
+        for i in [] if self.p_sorted else self.irregular:  # see __init__
+            e = slice(a.entry_start[self.rows[i]], a.entry_start[self.rows[i] + 1])
+            q[i] = (_scipy_row(a.probability[e], a.successor[e], a.num_states) @ values)[0]
+        return q
 
     def qm(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
         """``Pm @ v + b`` (the rows' values from the maybe states' values ``v``)."""
         return _csr_matvec_plus(self.indptr, self.indices, self.data, v, self.b)
 
 
+def _scipy_row(p: NDArray[np.float64], cols: NDArray[np.integer], width: int) -> csr_matrix:
+    """One row of entries as scipy's CSR construction leaves it in a matrix that needed sorting:
+    sorted by its (unstable) sort, then duplicates summed."""
+    row = csr_matrix((p, cols, np.array([0, cols.size])), shape=(1, width))
+    row.has_sorted_indices = False
+    row.sort_indices()
+    row.sum_duplicates()
+    return row
+
+
 @njit(cache=True)
 def _sorted_entries(es, succ, r, key, use_key, buf):
     """The entries of row ``r`` in ``buf``, stably sorted by ``key[succ]`` (by ``succ`` without
-    ``use_key``; insertion sort: rows are short); returns their number."""
-    n = 0
-    for e in range(es[r], es[r + 1]):
+    ``use_key``): insertion sort for short rows, merge sort for long ones. Returns their
+    number."""
+    lo, n = es[r], es[r + 1] - es[r]
+    if n > 32:
+        keys = np.empty(n, dtype=np.int64)
+        for k in range(n):
+            keys[k] = key[succ[lo + k]] if use_key else succ[lo + k]
+        order = np.argsort(keys, kind="mergesort")
+        for k in range(n):
+            buf[k] = lo + order[k]
+        return n
+    for i in range(n):
+        e = lo + i
         k = key[succ[e]] if use_key else succ[e]
-        j = n
+        j = i
         while j > 0 and (key[succ[buf[j - 1]]] if use_key else succ[buf[j - 1]]) > k:
             buf[j] = buf[j - 1]
             j -= 1
         buf[j] = e
-        n += 1
     return n
+
+
+@njit(cache=True)
+def _irregular_rows(es, succ, rows):
+    """Indices ``i`` of the ``rows`` with more than 16 entries among which some successor
+    appears three times or more."""
+    out = []
+    for i in range(rows.shape[0]):
+        lo, hi = es[rows[i]], es[rows[i] + 1]
+        if hi - lo <= 16:
+            continue
+        found = False
+        for x in range(lo, hi):
+            cnt = 0
+            for y in range(lo, hi):
+                if succ[y] == succ[x]:
+                    cnt += 1
+            if cnt >= 3:
+                found = True
+                break
+        if found:
+            out.append(i)
+    res = np.empty(len(out), dtype=np.int64)
+    for k in range(len(out)):
+        res[k] = out[k]
+    return res
+
+
+@njit(cache=True)
+def _rows_sorted(es, succ, rows, col):
+    """Whether the successors of every row are non-decreasing (the matrix over all states is
+    sorted), and whether their maybe columns are (the matrix over the maybe states is)."""
+    p_sorted = pm_sorted = True
+    for i in range(rows.shape[0]):
+        last_s = last_c = -1
+        for e in range(es[rows[i]], es[rows[i] + 1]):
+            t = succ[e]
+            if t < last_s:
+                p_sorted = False
+            last_s = t
+            c = col[t]
+            if c >= 0:
+                if c < last_c:
+                    pm_sorted = False
+                last_c = c
+    return p_sorted, pm_sorted
 
 
 @njit(cache=True)
