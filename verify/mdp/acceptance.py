@@ -38,8 +38,18 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from numba import njit
 
-from secplan.verify.mdp._sparse import Arrays, any_per_choice, any_per_state, arrays, backward_reach, choice_toward, first_choice, to_local
+from secplan.verify.mdp._sparse import (
+    Arrays,
+    any_per_state,
+    arrays,
+    backward_reach,
+    choice_toward,
+    marked_choices,
+    per_choice,
+    to_local,
+)
 from secplan.verify.mdp.end_components import maximal_end_components
 from secplan.verify.status import Result, Status
 
@@ -81,11 +91,40 @@ def _attractor_rows(a: Arrays, ec_choices: NDArray[np.bool_], goal_choices: NDAr
     goal_states = any_per_state(a, goal_choices) & within
     _, toward = backward_reach(a, goal_states, ec_choices, sources=within)
     rows = choice_toward(a, ec_choices, toward)
-    g = first_choice(a, goal_choices)
-    rows = np.where(goal_states, g, rows)
-    # states that cannot reach a goal (ECs without one): any EC choice
-    rows = np.where(within & (rows < 0), first_choice(a, ec_choices), rows)
-    return np.where(within, rows, -1)
+    del toward
+    # goal states take their first goal choice, states that cannot reach a goal (ECs without
+    # one) their first EC choice
+    _finish_rows(a.row_start, rows, goal_states, goal_choices, ec_choices, within)
+    return rows
+
+
+@njit(cache=True)
+def _in_labels(labels, keep):
+    """(N,) whether each state lies in a component ``k`` with ``keep[k]`` (label -1: none)."""
+    out = np.zeros(labels.shape[0], dtype=np.bool_)
+    for s in range(labels.shape[0]):
+        if labels[s] >= 0:
+            out[s] = keep[labels[s]]
+    return out
+
+
+@njit(cache=True)
+def _finish_rows(rs, rows, goal_states, goal_choices, ec_choices, within):
+    for s in range(rows.shape[0]):
+        if not within[s]:
+            rows[s] = -1
+            continue
+        if goal_states[s]:
+            rows[s] = -1
+            for c in range(rs[s], rs[s + 1]):
+                if goal_choices[c]:
+                    rows[s] = c
+                    break
+        if rows[s] < 0:
+            for c in range(rs[s], rs[s + 1]):
+                if ec_choices[c]:
+                    rows[s] = c
+                    break
 
 
 def accepting_end_components(
@@ -119,42 +158,50 @@ def accepting_end_components(
     """
     t0 = time.perf_counter()
     a = arrays(model, allowed)
-    mk = np.asarray(marks, dtype=np.int64)
-    if mk.shape != a.successor.shape:
-        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    mk = _marks(a, marks)
     N = a.num_states
-    pos = a.positive
     target = np.zeros(N, dtype=bool)
     rows = np.full(N, -1, dtype=np.int64)
     pair_of = np.full(N, -1, dtype=np.int64)
     # every EC that avoids some choices lies inside a MEC of all allowed choices and uses only
     # that MEC's choices: decompose once, then refine inside it per pair
-    base = maximal_end_components(model, a.allowed)
+    base = maximal_end_components(a, a.allowed)
     for i, (fin, inf) in enumerate(pairs):
         if base.count == 0:
             break
         if fin:
-            bad = any_per_choice(a, pos & ((mk & int(fin)) != 0))
-            mec = maximal_end_components(model, base.choices & ~bad, states=base.in_ec)
+            bad = marked_choices(a, mk, int(fin))
+            mec = maximal_end_components(a, base.choices & ~bad, states=base.in_ec)
+            del bad
         else:
             mec = base
         if mec.count == 0:
             continue
-        inf_entry = pos if inf is None else pos & ((mk & int(inf)) != 0)
-        good_c = mec.choices & any_per_choice(a, inf_entry)
+        good_c = mec.choices & marked_choices(a, mk, None if inf is None else int(inf))
         acc = np.zeros(mec.count, dtype=bool)
-        acc[mec.labels[a.choice_state[good_c]]] = True
-        acc_s = (mec.labels >= 0) & acc[np.maximum(mec.labels, 0)]
+        acc[mec.labels[any_per_state(a, good_c)]] = True
+        acc_s = _in_labels(mec.labels, acc)
         new = acc_s & ~target
         if not new.any():
             continue
         # attractor over the whole accepting MECs: a path through an earlier target state is fine,
         # that state keeps its own (accepting) strategy
         r = _attractor_rows(a, mec.choices, good_c, acc_s)
-        rows = np.where(new, r, rows)
+        np.copyto(rows, r, where=new)
+        del r
         pair_of[new] = i
         target |= new
     return TargetRegion(Status.OK, target, to_local(a, rows), pair_of, True, seconds=time.perf_counter() - t0)
+
+
+def _marks(a: Arrays, marks: NDArray[np.integer]) -> NDArray[np.integer]:
+    """``marks`` as an integer array (its own type, not copied) with one entry per entry."""
+    mk = np.asarray(marks)
+    if mk.dtype.kind not in "iu":
+        mk = mk.astype(np.int64)
+    if mk.shape != a.successor.shape:
+        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    return mk
 
 
 def rabin_targets(
@@ -192,21 +239,19 @@ def streett_targets(
         return accepting_end_components(model, marks, [(0, 1), (2, None)], allowed)
     t0 = time.perf_counter()
     a = arrays(model, allowed)
-    mk = np.asarray(marks, dtype=np.int64)
-    if mk.shape != a.successor.shape:
-        raise ValueError(f"marks must have one entry per MDP entry ({a.successor.size}), got shape {mk.shape}")
+    mk = _marks(a, marks)
     N = a.num_states
-    pos = a.positive
-    has_c = np.stack([any_per_choice(a, pos & ((mk >> (2 * i)) & 1 == 1)) for i in range(num_pairs)], axis=1)
-    has_b = np.stack([any_per_choice(a, pos & ((mk >> (2 * i + 1)) & 1 == 1)) for i in range(num_pairs)], axis=1)
+    has_c = np.stack([marked_choices(a, mk, 1 << (2 * i)) for i in range(num_pairs)], axis=1)
+    has_b = np.stack([marked_choices(a, mk, 1 << (2 * i + 1)) for i in range(num_pairs)], axis=1)
     target = np.zeros(N, dtype=bool)
     rows = np.full(N, -1, dtype=np.int64)
     cand = a.allowed.copy()
     while cand.any():
-        mec = maximal_end_components(model, cand)
+        mec = maximal_end_components(a, cand)
         if mec.count == 0:
             break
         lab_c = mec.labels[a.choice_state]  # (R,)
+        ok_c = None
         in_c = mec.choices
         C = np.zeros((mec.count, num_pairs), dtype=bool)
         B = np.zeros((mec.count, num_pairs), dtype=bool)
@@ -215,18 +260,19 @@ def streett_targets(
             B[lab_c[in_c & has_b[:, i]], i] = True
         failing = B & ~C  # (K, k)
         ok = ~failing.any(axis=1)
-        ok_s = (mec.labels >= 0) & ok[np.maximum(mec.labels, 0)]
+        ok_s = _in_labels(mec.labels, ok)
         if ok_s.any():
             need = np.zeros(a.num_choices, dtype=bool)
             for i in range(num_pairs):
                 need |= in_c & has_c[:, i] & B[np.maximum(lab_c, 0), i]
-            r = _attractor_rows(a, in_c & ok_s[a.choice_state], need & ok_s[a.choice_state], ok_s)
-            rows = np.where(ok_s, r, rows)
+            ok_c = per_choice(a, ok_s)
+            r = _attractor_rows(a, in_c & ok_c, need & ok_c, ok_s)
+            np.copyto(rows, r, where=ok_s)
             target |= ok_s
         # failing MECs lose the B_i choices of their failing pairs and are decomposed again
         drop = np.zeros(a.num_choices, dtype=bool)
         for i in range(num_pairs):
             drop |= has_b[:, i] & failing[np.maximum(lab_c, 0), i]
-        cand = in_c & ~ok_s[a.choice_state] & ~drop
+        cand = in_c & ~(per_choice(a, ok_s) if ok_c is None else ok_c) & ~drop
     return TargetRegion(Status.OK, target, to_local(a, rows), np.full(N, -1, dtype=np.int64), False,
                         seconds=time.perf_counter() - t0)
