@@ -373,11 +373,12 @@ def scale_one(grid: str, size: str, out: str) -> int:
     t0 = time.perf_counter()
     ev = evaluate_controller(P, sol.controller)
     res["eval_s"] = time.perf_counter() - t0
+    res["eval_max_diff_L"] = float(np.max(np.abs(ev.values - sol.lower)))
+    del ev  # one evaluation held at a time (with the solution), as a caller that checks one strategy
     q0 = P.index.aut_state == dra.initial
     t0 = time.perf_counter()
     evaluate_controller(P, sol.controller, states=q0)
     res["eval_q0_s"] = time.perf_counter() - t0
-    res["eval_max_diff_L"] = float(np.max(np.abs(ev.values - sol.lower)))
     res["peak_rss_mb"] = _rss_mb()
     res["bytes_per_state"] = res["peak_rss_mb"] * 2**20 / P.num_states
     res["phase"] = "induce"

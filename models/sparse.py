@@ -250,17 +250,45 @@ def restrict(
     >>> s.row_start.tolist(), s.successor.tolist()
     ([0, 1, 2], [1, 1])
     """
-    cs = np.repeat(np.arange(model.row_start.shape[0] - 1), np.diff(model.row_start))
-    col = np.cumsum(keep) - 1
-    nrows = np.bincount(col[cs[rows]], minlength=int(keep.sum()))
-    lens = model.entry_start[rows + 1] - model.entry_start[rows]
-    ent = gather_ranges(model.entry_start, rows)
-    succ = model.successor[ent]
-    own = col[cs[np.repeat(rows, lens)]]
-    return SparseMDP(
-        np.concatenate([[0], np.cumsum(nrows)]).astype(np.int64),
-        np.concatenate([[0], np.cumsum(lens)]).astype(np.int64),
-        np.where(keep[succ], col[succ], own).astype(np.int64),
-        model.probability[ent],
-        marks[ent],
-    )
+    rs, es = np.asarray(model.row_start), np.asarray(model.entry_start)
+    rows = np.asarray(rows)
+    keep = np.asarray(keep, dtype=np.bool_)
+    n = int(keep.sum())
+    E = int(np.sum(es[rows + 1] - es[rows])) if rows.size else 0
+    # int32 indices where they fit (the model's own type otherwise), built in one compiled pass
+    idx = np.int32 if max(E, rows.shape[0], n) < 2**31 - 1 else np.int64
+    row_start = np.empty(n + 1, dtype=idx)
+    entry_start = np.empty(rows.shape[0] + 1, dtype=idx)
+    successor = np.empty(E, dtype=idx)
+    ent = np.empty(E, dtype=idx if int(es[-1]) < 2**31 - 1 else np.int64)
+    col = np.empty(keep.shape[0], dtype=np.int32 if keep.shape[0] < 2**31 - 1 else np.int64)
+    _restrict(rs, es, np.asarray(model.successor), keep, rows, col, row_start, entry_start, successor, ent)
+    return SparseMDP(row_start, entry_start, successor, np.asarray(model.probability)[ent], np.asarray(marks)[ent])
+
+
+@njit(cache=True)
+def _restrict(rs, es, succ, keep, rows, col, row_start, entry_start, successor, ent):
+    """:func:`restrict`'s layout: kept states renumbered in order, the given rows' entries
+    (their global indices in ``ent``), successors outside ``keep`` pointed at the row's state."""
+    N = rs.shape[0] - 1
+    c = 0
+    for s in range(N):
+        col[s] = c
+        if keep[s]:
+            c += 1
+    k = 0
+    E = 0
+    row_start[0] = 0
+    for s in range(N):
+        if keep[s]:
+            while k < rows.shape[0] and rows[k] < rs[s + 1]:
+                r = rows[k]
+                entry_start[k] = E
+                for e in range(es[r], es[r + 1]):
+                    t = succ[e]
+                    successor[E] = col[t] if keep[t] else col[s]
+                    ent[E] = e
+                    E += 1
+                k += 1
+            row_start[col[s] + 1] = k
+    entry_start[rows.shape[0]] = E

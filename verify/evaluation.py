@@ -162,7 +162,7 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         if start.shape != (N,):
             raise ValueError(f"states must be a boolean array over the {N} product states, got shape {start.shape}")
         keep = reachable_from(product, start, allowed)
-        rows_of = np.flatnonzero(allowed & keep[product.choice_state])  # kept global rows
+        rows_of = np.flatnonzero(allowed & np.repeat(keep, np.diff(product.row_start)))  # kept global rows
         model = restrict(product, keep, rows_of, product.marks)
         marks = model.marks
         sub_allowed = None
