@@ -34,11 +34,12 @@ DEFAULT_MAX_STATES = 10_000_000
 """Largest product (upper bound: game states x automaton states) built unless a caller raises it
 (``--max-states``)."""
 
-BYTES_PER_PRODUCT_STATE = 700
+BYTES_PER_PRODUCT_STATE = 400
 """Memory to build and solve the product, per product state: peak RSS over product states,
-measured at 100 x 100 with ``python benchmarks/solver.py --scale`` (195 B on the sequence-style
-grid, 6.4M states; 650 B on the surveillance-style grid, whose largest SCC level holds half of
-its 2.3M states and dominates the solver's work space)."""
+measured at 100 x 100 with ``python benchmarks/solver.py --scale`` (171 B on the sequence-style
+grid, 6.4M states, 206 B with two evaluations of the optimal controller; 328 B on the
+surveillance-style grid, 335 B with the evaluations: its largest SCC level holds half of its 2.3M
+states and dominates the solver's work space), rounded up."""
 
 
 class ProductTooLarge(ValueError):
