@@ -62,7 +62,7 @@ def check_product_size(game_states: int, automaton_states: int, max_states: int 
     >>> check_product_size(1_000_000, 11)
     Traceback (most recent call last):
     ...
-    secplan.verify.problem.problem.ProductTooLarge: --max-states: the product of 1,000,000 game states and 11 automaton states may have up to 11,000,000 states (about 7.7 GB to build and solve), more than the limit of 10,000,000 states; raise it with --max-states 11000000 if the machine has the memory
+    secplan.verify.problem.problem.ProductTooLarge: --max-states: the product of 1,000,000 game states and 11 automaton states may have up to 11,000,000 states (about 4.4 GB to build and solve), more than the limit of 10,000,000 states; raise it with --max-states 11000000 if the machine has the memory
     """
     limit = DEFAULT_MAX_STATES if max_states is None else int(max_states)
     n = int(game_states) * int(automaton_states)
