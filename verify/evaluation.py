@@ -197,7 +197,10 @@ def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_
     probability of phi_win (the objective of the sinks' marks) already found below."""
     N = model.num_states
     phi = np.zeros(N)
-    local = np.full(N, -1, dtype=np.int64)
+    # local choices in the smallest signed type that holds them (1 byte per state on grid games;
+    # widened once, by the caller's _opponent, after the levels' work space is gone)
+    most = int(np.diff(np.asarray(model.row_start)).max()) if N else 1
+    local = np.full(N, -1, dtype=np.min_scalar_type(-max(most, 1)))
     levels = scc_levels(model)
     status, iterations, memoryless = Status.OPTIMAL, 0, True
     for lvl in range(levels.count):
@@ -212,6 +215,7 @@ def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_
         iterations += solved.iterations
         memoryless &= solved.memoryless_optimal
         del sub, sub_allowed
+    del levels
     values = np.subtract(1.0, phi, out=phi) if streett else phi  # in place
     return values, local, _Solved(status, iterations, memoryless)
 
