@@ -211,8 +211,8 @@ def level_model(
     states = levels.states(level)
     n = states.shape[0]
     R, E, X, trivial = _level_sizes(rs, es, succ, np.asarray(model.probability), levels.level, states, level)
-    # indices in int32 where the level and the model's state numbers fit (half the memory)
-    idx = np.int32 if max(E, R + 2, int(rs.shape[0])) < 2**31 - 1 else np.int64
+    # indices in int32 where the level's sizes and the model's state and row numbers fit (half the memory)
+    idx = np.int32 if max(E, R + 2, int(rs.shape[0]), int(rs[-1])) < 2**31 - 1 else np.int64
     row_start = np.empty(n + 3, dtype=idx)
     entry_start = np.empty(R + 3, dtype=idx)
     successor = np.empty(E, dtype=idx)
@@ -225,7 +225,7 @@ def level_model(
     num_exit_rows = _fill_level(rs, es, succ, np.asarray(model.probability), np.asarray(marks), levels.level, states,
                                 level, row_start, entry_start, successor, probability, out_marks, rows, exit_row,
                                 exit_prob, exit_succ)
-    exit_rows = _rows_with_exits(exit_row, R, num_exit_rows).astype(idx)
+    exit_rows = _rows_with_exits(exit_row, num_exit_rows).astype(idx)
     win_entry = (entry_start[exit_rows + 1] - 2).astype(idx)  # the WIN entry is a row's last but one
     successor[E - 2], successor[E - 1] = n, n + 1
     probability[E - 2:] = 1.0
@@ -311,7 +311,7 @@ def _fill_level(rs, es, succ, prob, marks, level_of, states, level, row_start, e
 
 
 @njit(cache=True)
-def _rows_with_exits(exit_row, R, count):
+def _rows_with_exits(exit_row, count):
     """The distinct rows of ``exit_row`` (non-decreasing), in order."""
     out = np.empty(count, dtype=np.int64)
     k = 0
