@@ -396,7 +396,7 @@ def tarjan(ptr, succ, edge, alive):
     cpos = np.empty(n, dtype=ptr.dtype)
     comp = np.full(n, -1, dtype=np.int32)
     order = np.empty(n, dtype=np.int32)
-    bounds = np.zeros(n + 1, dtype=np.int64)
+    bounds = np.zeros(n + 1, dtype=np.int32)  # node numbers are int32 here, as index and low
     nout = 0
     sp = 0
     counter = 0

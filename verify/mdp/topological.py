@@ -98,11 +98,22 @@ def scc_levels(model) -> Levels:
     level = _component_levels(ptr, succ, edge, comp, members, cbounds)[comp]
     del members, cbounds, edge
     count = int(level.max()) + 1
-    order = np.argsort(level, kind="stable").astype(np.int32 if N < 2**31 else np.int64)
     bounds = np.concatenate([[0], np.cumsum(np.bincount(level, minlength=count))]).astype(np.int64)
+    order = _by_level(level, bounds, np.empty(N, dtype=np.int32 if N < 2**31 else np.int64))
     for arr in (level, order, bounds):
         arr.setflags(write=False)
     return Levels(level, order, bounds, int(num_sccs))
+
+
+@njit(cache=True)
+def _by_level(level, bounds, out):
+    """The states sorted by level, increasing state number within a level (a stable counting
+    sort: no int64 argsort of the model's size)."""
+    nxt = bounds[:-1].copy()
+    for s in range(level.shape[0]):
+        out[nxt[level[s]]] = s
+        nxt[level[s]] += 1
+    return out
 
 
 @njit(cache=True)
