@@ -39,6 +39,7 @@ __all__ = [
     "SparseMDP",
     "gather_ranges",
     "row_values",
+    "row_sums",
     "row_matrix",
     "best_per_state",
     "restrict",
@@ -163,12 +164,15 @@ def row_values(model: SparseModel, values: NDArray[np.float64]) -> NDArray[np.fl
     >>> row_values(m, np.array([0.0, 1.0])).tolist()
     [0.5, 1.0, 1.0]
     """
-    return _row_values(np.asarray(model.entry_start), np.asarray(model.successor),
-                       np.asarray(model.probability, dtype=np.float64), np.asarray(values, dtype=np.float64))
+    return row_sums(np.asarray(model.entry_start), np.asarray(model.successor),
+                    np.asarray(model.probability, dtype=np.float64), np.asarray(values, dtype=np.float64))
 
 
 @njit(cache=True)
-def _row_values(es, succ, prob, v):
+def row_sums(es, succ, prob, v):
+    """The kernel of :func:`row_values` on raw CSR arrays (``es`` row pointers, ``succ``
+    columns, ``prob`` data): ``P @ v``, each row summed in stored order (compiled with numba;
+    callable from other kernels)."""
     R = es.shape[0] - 1
     q = np.zeros(R)
     for r in range(R):

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 from numba import njit
 from scipy.sparse import csr_matrix
 
-from secplan.models.sparse import gather_ranges
+from secplan.models.sparse import gather_ranges, row_sums
 from secplan.verify.mdp._sparse import (
     Arrays,
     arrays,
@@ -406,7 +406,7 @@ class _System:
 
     def qm(self, v: NDArray[np.float64]) -> NDArray[np.float64]:
         """``Pm @ v + b`` (the rows' values from the maybe states' values ``v``)."""
-        return _csr_matvec_plus(self.indptr, self.indices, self.data, v, self.b)
+        return row_sums(self.indptr, self.indices, self.data, np.asarray(v, dtype=np.float64)) + self.b
 
 
 def _scipy_row(p: NDArray[np.float64], cols: NDArray[np.integer], width: int) -> csr_matrix:
@@ -560,19 +560,6 @@ def _row_values(es, succ, prob, rows, values):
                 k += 1
             acc += p * values[t]
         out[i] = acc
-    return out
-
-
-@njit(cache=True)
-def _csr_matvec_plus(indptr, indices, data, v, b):
-    """``P @ v + b`` with the summation of scipy's CSR product."""
-    n = indptr.shape[0] - 1
-    out = np.empty(n)
-    for i in range(n):
-        acc = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            acc += data[k] * v[indices[k]]
-        out[i] = acc + b[i]
     return out
 
 
