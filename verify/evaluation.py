@@ -181,13 +181,19 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         del region, reach
     if keep is None:
         return vals, local, solved  # read-only: evaluate_controller subtracts into a new array
+    # back to the whole product: the sub-model is released first, the local choices are written in
+    # the smallest signed type that holds them (widened once by the caller's _opponent)
+    ok = local >= 0
+    grow = rows_of[np.asarray(model.row_start)[:-1][ok] + local[ok]]  # the chosen rows, global
+    del model, marks, rows_of, local
+    sel = np.flatnonzero(keep)[ok]
+    del ok
+    most = int(np.diff(np.asarray(product.row_start)).max()) if N else 1
+    g = np.full(N, -1, dtype=np.min_scalar_type(-max(most, 1)))
+    g[sel] = grow - np.asarray(product.row_start)[sel]
+    del grow, sel
     values = np.full(N, np.nan)
     values[keep] = vals
-    g = np.full(N, -1, dtype=np.int64)
-    ks = np.flatnonzero(keep)
-    ok = local >= 0
-    grow = rows_of[model.row_start[:-1][ok] + local[ok]]
-    g[ks[ok]] = grow - product.row_start[ks[ok]]
     return values, g, solved
 
 
