@@ -33,7 +33,9 @@ as notes/storm.md advises for the sequence controllers): Storm's build time, che
 RSS are its own. Printed: product states, build/solve times, certificate status (and method where the
 solution names one), peak RSS and bytes per product state, the evaluation times, Storm's times
 and memory, Storm check / secplan evaluation, and max |Storm - L| over the checked states
-(at most 1e-8). Also the peak RSS of bare processes with the same imports (subtract it).
+(at most 1e-8). Also the peak RSS of bare processes with the same imports (subtract it), and
+where the memory goes: the RSS after loading the compiled kernels (a fixed cost per process), the
+product's and the game's numpy arrays, and the peak's bytes per state above that fixed cost.
 ``--timeout`` applies to each subprocess; a size that times out or runs out of memory (``--memory``:
 address-space limit per subprocess) is reported in the table. Medians over ``--repeat`` runs.
 """
@@ -243,6 +245,21 @@ STORM_PRECISION = 1e-10
 AGREE = 1e-8  # max |Storm - L| allowed
 
 
+def _arrays_mb(*objs) -> float:
+    """MiB of the numpy arrays held directly by these objects' fields (views counted once, at their base)."""
+    import dataclasses
+
+    bases = {}
+    for obj in objs:
+        for f in dataclasses.fields(obj):
+            a = getattr(obj, f.name)
+            if isinstance(a, np.ndarray):
+                while isinstance(a.base, np.ndarray):
+                    a = a.base
+                bases[id(a)] = a.nbytes
+    return sum(bases.values()) / 2**20
+
+
 def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB -> MiB on Linux
 
@@ -358,7 +375,8 @@ def scale_one(grid: str, size: str, out: str) -> int:
     P = build_product(gg.game, dra, initial=np.arange(gg.game.num_states))
     res.update(build_s=time.perf_counter() - t0, product_states=int(P.num_states), product_entries=int(P.num_entries),
                game_states=int(gg.game.num_states), automaton_states=int(dra.num_states), formula=formula,
-               phase="solve", rss_after_build_mb=_rss_mb())
+               phase="solve", rss_after_build_mb=_rss_mb(), product_arrays_mb=_arrays_mb(P, P.index),
+               game_arrays_mb=_arrays_mb(gg.game))
     _write_json(path, res)
     t0 = time.perf_counter()
     sol = solve_game(P, tol=TOL)
@@ -373,7 +391,10 @@ def scale_one(grid: str, size: str, out: str) -> int:
     t0 = time.perf_counter()
     ev = evaluate_controller(P, sol.controller)
     res["eval_s"] = time.perf_counter() - t0
-    res["eval_max_diff_L"] = float(np.max(np.abs(ev.values - sol.lower)))
+    diff = np.subtract(ev.values, sol.lower)
+    np.abs(diff, out=diff)  # in place: the check's own temporaries are one array, not two
+    res["eval_max_diff_L"] = float(diff.max())
+    del diff
     del ev  # one evaluation held at a time (with the solution), as a caller that checks one strategy
     q0 = P.index.aut_state == dra.initial
     t0 = time.perf_counter()
@@ -501,7 +522,8 @@ def scale_size(grid: str, size: str, args) -> dict:
 
 
 _NUMERIC = ("load_s", "build_s", "solve_s", "eval_s", "eval_q0_s", "induce_s", "rss_after_solve_mb",
-            "bytes_per_state_solve", "peak_rss_mb", "bytes_per_state", "wall_s")
+            "bytes_per_state_solve", "peak_rss_mb", "bytes_per_state", "wall_s", "rss_after_load_mb",
+            "rss_after_build_mb")
 
 _CLOSED_SHORT = {"levels without internal entries (one Bellman backup)": "backup",
                  "levels certified when strategy improvement stopped": "direct",
@@ -626,6 +648,18 @@ def scale_main(args) -> int:
                      _fmt(r.get("induce_s"))])
     _print_table(["grid", "size", "product states", "load", "build", "solve", "status", "levels closed", "max gap",
                   "RSS solve MB", "B/state solve", "RSS +evals MB", "B/state +evals", "eval", "eval q0", "induce"], rows)
+    print("\nwhere the memory goes (MB = MiB; load = RSS after importing and loading the compiled kernels, a "
+          "fixed cost of the process; product, game = their numpy arrays; peak = 'RSS +evals' above; "
+          "B/state above load = (peak - load) over the product states)")
+    rows = []
+    for r in table:
+        n, peak, load = r.get("product_states"), r.get("peak_rss_mb"), r.get("rss_after_load_mb")
+        above = (peak - load) * 2**20 / n if n and peak is not None and load is not None else None
+        rows.append([r["grid"], r["size"], _fmt(load, ".0f"), _fmt(r.get("rss_after_build_mb"), ".0f"),
+                     _fmt(r.get("product_arrays_mb"), ".0f"), _fmt(r.get("game_arrays_mb"), ".0f"), _fmt(peak, ".0f"),
+                     _fmt(r.get("bytes_per_state"), ".0f"), _fmt(above, ".0f")])
+    _print_table(["grid", "size", "load MB", "RSS build MB", "product MB", "game MB", "peak MB", "B/state",
+                  "B/state above load"], rows)
     if not args.no_storm:
         print("\nStorm on the MDP the optimal controller induces (own process; Pmin; interval: sound interval "
               f"iteration abs {STORM_PRECISION:g}, lp: Storm's LP, no error bound); ratios against 'eval q0' "
