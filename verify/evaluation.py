@@ -188,13 +188,19 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
     del model, marks, rows_of, local
     sel = np.flatnonzero(keep)[ok]
     del ok
-    most = int(np.diff(np.asarray(product.row_start)).max()) if N else 1
-    g = np.full(N, -1, dtype=np.min_scalar_type(-max(most, 1)))
+    g = np.full(N, -1, dtype=_choice_dtype(product))
     g[sel] = grow - np.asarray(product.row_start)[sel]
     del grow, sel
     values = np.full(N, np.nan)
     values[keep] = vals
     return values, g, solved
+
+
+def _choice_dtype(model) -> np.dtype:
+    """The smallest signed integer type that holds every local choice index of ``model`` and -1
+    (1 byte per state on grid games)."""
+    most = int(np.diff(np.asarray(model.row_start)).max()) if model.num_states else 1
+    return np.min_scalar_type(-max(most, 1))
 
 
 def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_pairs: int,
@@ -203,10 +209,9 @@ def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_
     probability of phi_win (the objective of the sinks' marks) already found below."""
     N = model.num_states
     phi = np.zeros(N)
-    # local choices in the smallest signed type that holds them (1 byte per state on grid games;
-    # widened once, by the caller's _opponent, after the levels' work space is gone)
-    most = int(np.diff(np.asarray(model.row_start)).max()) if N else 1
-    local = np.full(N, -1, dtype=np.min_scalar_type(-max(most, 1)))
+    # local choices in the smallest signed type that holds them (widened once, by the caller's
+    # _opponent, after the levels' work space is gone)
+    local = np.full(N, -1, dtype=_choice_dtype(model))
     levels = scc_levels(model)
     status, iterations, memoryless = Status.OPTIMAL, 0, True
     for lvl in range(levels.count):

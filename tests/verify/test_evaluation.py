@@ -135,7 +135,7 @@ def test_evaluations_match_brute_force(P):
         sub = evaluate_controller(P, sigma, method="lp", states=start)
         seen = np.isfinite(sub.values)
         assert seen[0] and np.allclose(sub.values[seen], ev.values[seen], atol=1e-9)
-        assert np.all(sub.strategy[~seen] == -1)
+        assert np.all(sub.strategy[~seen] == -1) and sub.strategy.dtype == np.int64
         assert np.allclose(induced_value(P, sigma, np.where(sub.strategy < 0, ev.strategy, sub.strategy))[seen],
                            ev.values[seen], atol=1e-9)
     for j, tau in enumerate(attackers):
