@@ -38,6 +38,7 @@ __all__ = [
     "SparseLayout",
     "SparseMDP",
     "gather_ranges",
+    "choice_dtype",
     "row_values",
     "row_sums",
     "row_matrix",
@@ -138,6 +139,18 @@ class SparseMDP(SparseLayout):
             np.asarray(prob, dtype=np.float64),
             np.asarray(marks, dtype=np.int64),
         )
+
+
+def choice_dtype(model: SparseModel) -> np.dtype:
+    """The smallest signed integer type that holds every local choice index of ``model`` and -1
+    (1 byte per state on grid games): for strategies held while a solver works.
+
+    >>> choice_dtype(SparseMDP.from_rows([[{0: 1.0}, {0: 1.0}]])).name
+    'int8'
+    """
+    rs = np.asarray(model.row_start)
+    most = int(np.diff(rs).max()) if rs.shape[0] > 1 else 1
+    return np.min_scalar_type(-max(most, 1))
 
 
 def gather_ranges(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:

@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.models.sparse import restrict
+from secplan.models.sparse import choice_dtype, restrict
 from secplan.verify.mdp import max_reachability, rabin_targets, reachable_from, streett_targets
 from secplan.verify.mdp.topological import LevelModel, level_model, scc_levels
 from secplan.verify.problem.product import Product
@@ -188,19 +188,12 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
     del model, marks, rows_of, local
     sel = np.flatnonzero(keep)[ok]
     del ok
-    g = np.full(N, -1, dtype=_choice_dtype(product))
+    g = np.full(N, -1, dtype=choice_dtype(product))
     g[sel] = grow - np.asarray(product.row_start)[sel]
     del grow, sel
     values = np.full(N, np.nan)
     values[keep] = vals
     return values, g, solved
-
-
-def _choice_dtype(model) -> np.dtype:
-    """The smallest signed integer type that holds every local choice index of ``model`` and -1
-    (1 byte per state on grid games)."""
-    most = int(np.diff(np.asarray(model.row_start)).max()) if model.num_states else 1
-    return np.min_scalar_type(-max(most, 1))
 
 
 def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_pairs: int,
@@ -211,7 +204,7 @@ def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_
     phi = np.zeros(N)
     # local choices in the smallest signed type that holds them (widened once, by the caller's
     # _opponent, after the levels' work space is gone)
-    local = np.full(N, -1, dtype=_choice_dtype(model))
+    local = np.full(N, -1, dtype=choice_dtype(model))
     levels = scc_levels(model)
     status, iterations, memoryless = Status.OPTIMAL, 0, True
     for lvl in range(levels.count):

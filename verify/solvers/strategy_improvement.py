@@ -52,7 +52,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.models.sparse import best_per_state, row_matrix, row_values
+from secplan.models.sparse import best_per_state, choice_dtype, row_matrix, row_values
 from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, evaluate_attacker, evaluate_controller
 from secplan.verify.mdp.topological import LevelModel, level_model, scc_levels
 from secplan.verify.problem.strategies import validate_strategy
@@ -259,7 +259,7 @@ def solve_chain_game(
     tau_in = None if attacker is None else validate_strategy(product, attacker, Owner.ATTACKER)
     say = progress or (lambda msg: None)
     levels = scc_levels(product)
-    acc = _Assembly(N, int(np.diff(product.row_start).max()) if N else 1)
+    acc = _Assembly(N, choice_dtype(product))
     for lvl in range(levels.count):
         sub = level_model(product, levels, lvl, acc.lower, product.owner, product.marks, product.num_pairs,
                           Owner.NATURE)
@@ -330,10 +330,9 @@ class _Part:
 class _Assembly:
     """The whole product's arrays, filled level by level."""
 
-    def __init__(self, n: int, max_choices: int) -> None:
-        # strategies in the smallest signed type that holds every local choice index (the
-        # results are int64, converted at the end; 1 byte per state instead of 8 while solving)
-        small = np.min_scalar_type(-max(int(max_choices), 1))
+    def __init__(self, n: int, small: np.dtype) -> None:
+        # strategies in the smallest signed type that holds every local choice index (models.sparse.choice_dtype;
+        # the results are int64, converted at the end; 1 byte per state instead of 8 while solving)
         self.lower = np.zeros(n)
         self.upper = np.zeros(n)
         self.sigma = np.full(n, -1, dtype=small)
