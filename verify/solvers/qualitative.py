@@ -180,6 +180,16 @@ def _count_arena(row_start, entry_start, probability, priority, allowed):
 
 
 @njit(cache=True)
+def _positive_entries(entry_start, probability, r):
+    """The number of positive-probability entries of row ``r``."""
+    npos = 0
+    for j in range(entry_start[r], entry_start[r + 1]):
+        if probability[j] > 0:
+            npos += 1
+    return npos
+
+
+@njit(cache=True)
 def _fill_arena(row_start, entry_start, successor, probability, priority, allowed, pmin, base, n_state_edges,
                 n_row_edges, succ_ptr, edst, edge_choice, node_priority):
     """Second pass: the successor CSR (``succ_ptr``, ``edst``) in its final order, written
@@ -194,21 +204,13 @@ def _fill_arena(row_start, entry_start, successor, probability, priority, allowe
     for n in range(N):
         multi = 0
         for r in range(row_start[n], row_start[n + 1]):
-            if allowed[r]:
-                npos = 0
-                for j in range(entry_start[r], entry_start[r + 1]):
-                    if probability[j] > 0:
-                        npos += 1
-                if npos > 1:
-                    multi += 1
+            if allowed[r] and _positive_entries(entry_start, probability, r) > 1:
+                multi += 1
         cm, c1 = cs, cs + multi           # this state's edges to row nodes, then to single targets
         for r in range(row_start[n], row_start[n + 1]):
             if not allowed[r]:
                 continue
-            npos = 0
-            for j in range(entry_start[r], entry_start[r + 1]):
-                if probability[j] > 0:
-                    npos += 1
+            npos = _positive_entries(entry_start, probability, r)
             if npos == 0:
                 continue
             if npos > 1:
