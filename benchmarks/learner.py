@@ -19,7 +19,7 @@ With ``--quality`` it instead learns ``--seeds`` runs with :func:`learning.run.l
 ``--preset`` (``certified`` by default; ``paper``: the model's hyperparameters) and compares, per
 cell, the exact game value (``verify.solvers.solve_game``, automaton in its initial state) with
 the certified value (``verify.evaluation.evaluate_controller``) of each extracted controller
-(greedy, snapshot, lex, progress; see ``learning.run.extract_controller``): per seed the value at
+(greedy, snapshot, lex, progress; see ``secplan.learning.extraction.extract_controller``): per seed the value at
 the initial cell, its gap, the mean gap over all cells, the wall time and the steps; then the
 medians. ``--json-out`` saves the numbers.
 

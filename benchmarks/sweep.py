@@ -1,4 +1,4 @@
-"""Scaling of ``secplan sweep`` (``learning.sweep.run_tasks`` on a Dask ``LocalCluster``): the same
+"""Scaling of ``secplan sweep`` (``reports.studies.run_tasks`` on a Dask ``LocalCluster``): the same
 16 learning tasks (surveillance, paper preset, 16 seeds, about 5 s each) on 1 worker and on 2
 workers, side by side in one run; then the scheduler's own overhead per task.
 
@@ -30,8 +30,8 @@ import time
 
 from dask.distributed import Client, LocalCluster
 
-from secplan.learning.sweep import loads_sweep_spec, plan_sweep, result_rows, run_tasks, solve_problem
-from secplan.learning.sweep import WALL_COLUMNS
+from secplan.reports.studies import loads_sweep_spec, plan_sweep, result_rows, run_solve_task, run_tasks
+from secplan.reports.studies import WALL_COLUMNS
 
 
 def _noop(i: int) -> int:
@@ -57,7 +57,7 @@ def sweep_once(workers: int, text: str, out: str, noop: int) -> dict:
                       silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
         client.run(_warm, "surveillance")
         for s in plan.solves:  # the exact value: solved before the clock starts (shared, not scaled)
-            client.submit(solve_problem, s, pure=False).result()
+            client.submit(run_solve_task, s, pure=False).result()
         t0 = time.perf_counter()
         outcomes, exact = run_tasks(plan.tasks, solves=plan.solves, client=client)
         makespan = time.perf_counter() - t0

@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.models.io import package_versions, write_atomic
+from secplan.files import package_versions, write_atomic
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
 

@@ -17,7 +17,7 @@ Presets (:meth:`MinimaxQConfig.preset`): ``paper`` is the paper's recipe (the de
 (``benchmarks/learner.py --quality``) certifies near-optimal: counterfactual updates, geometric
 annealing of 1 - gamma from 1e-3 to 2e-6 over the whole run, alpha falling to 0.005, a snapshot
 at 1 - gamma = 1e-5, the average of the table over the last quarter (Polyak-Ruppert) and the
-loop-safe ``progress`` extraction (``learning.progress``).
+loop-safe ``progress`` extraction (``learning.extraction.attractor``).
 
 References
 ----------
@@ -40,9 +40,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.learning.environment import Discounts
+from secplan.learning.sampler import Discounts
 
-__all__ = ["MinimaxQConfig", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS"]
+__all__ = ["MinimaxQConfig", "resolve_config", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS"]
 
 ANNEALS = ("linear", "geometric")
 EXTRACTIONS = ("greedy", "snapshot", "lex", "progress")
@@ -113,12 +113,12 @@ class MinimaxQConfig:
     snapshots: tuple[float, ...] = ()
     """Values of 1 - gamma at which ``learning.run.learn`` keeps a copy of the table (the first
     episode whose annealed 1 - gamma is at or below the value; the end of the run if never):
-    tie-breakers for the ``snapshot`` and ``lex`` extractions (``learning.lexicographic``)."""
+    tie-breakers for the ``snapshot`` and ``lex`` extractions (``learning.extraction.lexicographic``)."""
     extract: str = "greedy"
     """How ``learning.run.learn`` turns the table into the controller it writes: ``greedy``
-    (``learning.greedy``), ``snapshot`` (greedy of the first snapshot), ``lex`` (near-ties of
-    the final table broken by the first snapshot, ``learning.lexicographic``) or ``progress``
-    (loop-safe, no tuning: ``learning.progress``)."""
+    (``learning.extraction.greedy``), ``snapshot`` (greedy of the first snapshot), ``lex`` (near-ties of
+    the final table broken by the first snapshot, ``learning.extraction.lexicographic``) or ``progress``
+    (loop-safe, no tuning: ``learning.extraction.attractor``)."""
     lex_tau: float = 0.005
     """Near-tie width of the ``lex`` extraction."""
     average_from: float | None = None
@@ -139,7 +139,7 @@ class MinimaxQConfig:
     multi_pair: bool = False
     """Several Rabin pairs: the pair index joins the state (a lower bound, see ``minimax_q``)."""
     prune_marks: bool = False
-    """Rewards and discounts from ``learning.environment.prune_marks`` (same language, fewer C
+    """Rewards and discounts from ``learning.sampler.prune_marks`` (same language, fewer C
     edges); build the environment with ``ProductEnvironment.build(game, dra, prune=True)``."""
     threads: int = 1
     """Worker threads of the kernel; above 1 they share the table without locks (not
@@ -350,6 +350,40 @@ class MinimaxQConfig:
                 kw[name] = float(getattr(h, name))
         kw.update(changes)
         return MinimaxQConfig(**kw)
+
+
+def resolve_config(preset: str, hyper: Any = None, *, multi_pair: bool = False, **changes: Any) -> MinimaxQConfig:
+    """The configuration of a learning run: the one resolver that ``secplan learn``, sweeps and
+    ``secplan reproduce`` call.
+
+    ``preset`` is a name of ``PRESETS``. ``paper`` starts from the model's hyperparameters
+    ``hyper`` (a ``models.casestudies.Hyperparameters``; the paper's defaults when None), as the
+    paper's recipe was before presets existed; every other preset from its own fields. The
+    ``changes`` (fields of :class:`MinimaxQConfig`) go on top, and ``multi_pair`` says whether
+    the product has several Rabin pairs. The ``paper`` preset does not anneal: given
+    ``anneal_from`` it anneals over half the episodes unless ``anneal_episodes`` is given, and
+    ``anneal_episodes`` without ``anneal_from`` is refused.
+
+    Examples
+    --------
+    >>> resolve_config("paper") == MinimaxQConfig.preset("paper")
+    True
+    >>> c = resolve_config("paper", episodes=100, anneal_from=Discounts(0.9, 0.9, 0.9))
+    >>> c.anneal_episodes, resolve_config("certified", episodes=100).anneal_episodes
+    (50, 0)
+    """
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}: one of {', '.join(PRESETS)}")
+    if preset != "paper":
+        return MinimaxQConfig.preset(preset).replace(multi_pair=multi_pair, **changes)
+    if "anneal_episodes" in changes and changes.get("anneal_from") is None:
+        raise ValueError("anneal_episodes: the paper preset does not anneal; give anneal_from "
+                         "(the discounts annealing starts from)")
+    base = (MinimaxQConfig.preset("paper") if hyper is None
+            else MinimaxQConfig.from_hyperparameters(hyper, preset_name="paper"))
+    if changes.get("anneal_from") is not None and "anneal_episodes" not in changes:
+        changes["anneal_episodes"] = max(1, int(changes.get("episodes", base.episodes)) // 2)
+    return base.replace(multi_pair=multi_pair, **changes)
 
 
 def _decay(start: float, end: float, decay: float, floor_at: float | None, episodes: int) -> float:

@@ -32,7 +32,7 @@ from numba import njit, prange
 from numpy.typing import NDArray
 
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import ProductEnvironment
+from secplan.learning.sampler import ProductEnvironment
 from secplan.learning.minimax_q import check_table
 
 __all__ = ["run_fast", "splitmix_next", "splitmix_stream"]

@@ -40,7 +40,7 @@ at random by a further draw (``random_ties``, the default; with it off: the lowe
 Without random ties a zero-initialised table makes the greedy controller repeat its first action
 wherever nothing has been learned yet, and on the task-sequence case study no value ever reaches
 the initial automaton state within the paper's budget. The final greedy strategies
-(``learning.greedy``) break ties by the lowest index. Attacker-turn skipping
+(``learning.extraction.greedy``) break ties by the lowest index. Attacker-turn skipping
 (``skip_attacker``): where every attack would complete the IDS the attacker plays its no-attack
 choice and its V is that choice's value. Several Rabin pairs (``multi_pair``): the pair index is
 drawn at the start of each episode and stays in the state; the greedy controller commits to one
@@ -72,7 +72,7 @@ from numpy.typing import NDArray
 from secplan.models.game import Owner
 
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import ProductEnvironment
+from secplan.learning.sampler import ProductEnvironment
 from secplan.learning.random_stream import SplitMix64
 
 __all__ = ["new_values", "run_reference", "check_table"]

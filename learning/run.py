@@ -58,22 +58,21 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
-from secplan.models.io import write_atomic
+from secplan.files import write_atomic
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategy_io import write_strategy
 
 from secplan.learning.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
-from secplan.learning.config import EXTRACTIONS, MinimaxQConfig
-from secplan.learning.environment import ProductEnvironment
-from secplan.learning.greedy import best_pair, greedy_strategies
+from secplan.learning.config import MinimaxQConfig
+from secplan.learning.sampler import ProductEnvironment
+from secplan.learning.extraction import extract_controller
+from secplan.learning.extraction.greedy import best_pair, greedy_strategies
 from secplan.learning.kernel import run_fast
-from secplan.learning.lexicographic import lexicographic_controller
 from secplan.learning.minimax_q import new_values
-from secplan.learning.progress import progress_controller
 from secplan.learning.random_stream import stream_state
 
-__all__ = ["LearningResult", "learn", "checkpoint_marks", "extract_controller"]
+__all__ = ["LearningResult", "learn", "checkpoint_marks"]
 
 Progress = Callable[[int, int, int, float], None]
 """``progress(episodes_done, episodes_total, steps_since_last_call, seconds_of_that_chunk)``."""
@@ -118,32 +117,6 @@ class LearningResult:
     snapshots: NDArray[np.float64] | None = None
     seen: NDArray[np.uint8] | None = None
     average: NDArray[np.float64] | None = None
-
-
-def extract_controller(
-    name: str,
-    product: Product,
-    values: NDArray[np.float64],
-    config: MinimaxQConfig,
-    snapshots: NDArray[np.float64] | None = None,
-    seen: NDArray[np.uint8] | None = None,
-    pair: int = 0,
-    skip: NDArray[np.bool_] | None = None,
-    forced: NDArray[np.int64] | None = None,
-) -> NDArray[np.int64]:
-    """The controller of extraction ``name`` (``greedy``, ``snapshot``, ``lex``, ``progress``;
-    see ``MinimaxQConfig.extract``). ``snapshot`` and ``lex`` use the first snapshot and fall back
-    to greedy while there is none."""
-    if name not in EXTRACTIONS:
-        raise ValueError(f"unknown extraction {name!r}: one of {', '.join(EXTRACTIONS)}")
-    have = snapshots is not None and len(snapshots) > 0
-    if name == "snapshot" and have:
-        return greedy_strategies(product, snapshots[0], pair, skip, forced)[0]
-    if name == "lex" and have:
-        return lexicographic_controller(product, values, snapshots[0], config.lex_tau, pair)
-    if name == "progress":
-        return progress_controller(product, values, seen, pair)
-    return greedy_strategies(product, values, pair, skip, forced)[0]
 
 
 def checkpoint_marks(episodes: int, checkpoints: int) -> NDArray[np.int64]:

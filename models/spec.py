@@ -59,7 +59,7 @@ import tomli_w
 from secplan.models.casestudies import IDS_VARIANTS, PAPER_CASES, CaseStudy, Hyperparameters
 from secplan.models.game import GameValidationError
 from secplan.models.grid import ANOMALY, ATTACK, GridWorld
-from secplan.models.io import write_atomic
+from secplan.files import write_atomic
 
 __all__ = ["SpecError", "load_spec", "dump_spec", "loads_spec", "dumps_spec"]
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from secplan.models.grid import ANOMALY, GridWorld
 from secplan.reports import claims as C
-from secplan.reports.pipeline import Outcome
+from secplan.reports.studies.pipeline import Outcome
 from secplan.reports.plots.modes import (
     IntendedPath,
     grid_attack_effect,

@@ -148,7 +148,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_max_states(p)
 
     p = sub.add_parser("sweep", help="a study of many learning runs (models, presets, options, seeds) on Dask")
-    p.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (schema: learning/sweep.py)")
+    p.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (schema: reports/studies/spec.py)")
     p.add_argument("--out", metavar="DIR", required=True, help="results.csv, the report, one run directory per task")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes of the local cluster (default: one per core)")

@@ -14,7 +14,7 @@ import numpy as np
 
 from secplan.models.game import Owner
 from secplan.reports.cases import PanelMode, b_to_c_path, paper_case
-from secplan.reports.pipeline import Outcome, StrategyPair, initial_state
+from secplan.reports.studies.pipeline import Outcome, StrategyPair, initial_state
 from secplan.reports.plots.curves import draw_learning_curve, draw_preset_curves, draw_surrogate_vs_exact
 from secplan.reports.plots.modes import grid_attack_effect, grid_attacker, grid_controller, grid_values
 from secplan.reports.plots.strategy import arrow_legend, draw_path, draw_strategy

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from secplan.models.io import write_atomic
+from secplan.files import write_atomic
 
 __all__ = [
     "Figure",

@@ -2,7 +2,7 @@
 
 The report is built in four parts, one module each:
 
-* :mod:`reports.pipeline` computes the :class:`Outcome` (exact solve, surrogate, minimax-Q runs,
+* :mod:`reports.studies.pipeline` computes the :class:`Outcome` (exact solve, surrogate, minimax-Q runs,
   exact evaluations, Storm cross-check), plain frozen arrays;
 * :mod:`reports.cases` and :mod:`reports.claims`: the claims a model's declared paper case makes
   (``CaseStudy.paper_case``), judged on the outcome;
@@ -31,13 +31,13 @@ from typing import Any
 
 import numpy as np
 
-from secplan.learning.sweep import ModelRef
-from secplan.models.io import package_versions
+from secplan.reports.studies import ModelRef
+from secplan.files import package_versions
 from secplan.reports import claims as C
 from secplan.reports.cases import PanelMode, judge_claims, panel_modes
 from secplan.reports.figures import draw_figures, draw_presets_figure
 from secplan.reports.outputs import REPORT_FILES, prepare_output_dir
-from secplan.reports.pipeline import (
+from secplan.reports.studies.pipeline import (
     BUDGETS,
     Budget,
     LearningCurve,

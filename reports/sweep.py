@@ -5,7 +5,7 @@ and ``figures/``.
 Figures: the certified value at the start against the budget (episodes x steps) per preset and
 option variant, with a min-max band over seeds and the exact game value as a reference line
 (one panel per model); the distribution of the mean gap over cells; the wall time per run.
-The executor and the tasks are :mod:`learning.sweep`; this module only reads their outcomes.
+The executor and the tasks are :mod:`reports.studies`; this module only reads their outcomes.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from secplan.learning.sweep import SweepPlan, TaskOutcome, plan_document, result_rows
-from secplan.models.io import package_versions
+from secplan.reports.studies import SweepPlan, TaskOutcome, plan_document, result_rows
+from secplan.files import package_versions
 from secplan.reports.plots.sweep import draw_gap_distribution, draw_time_per_run, draw_value_vs_budget
 from secplan.reports.render import Figure, Report, Section, Table, save_figure, write_report
 

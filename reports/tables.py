@@ -1,7 +1,7 @@
 """The report's text: tables (headline, per-cell results, claims) and the sections in words
 (why the exact value is 0 or 1, with the long-run statistics of the chain that explains it).
 
-Everything here reads an :class:`reports.pipeline.Outcome`; :mod:`reports.render` turns the
+Everything here reads an :class:`reports.studies.pipeline.Outcome`; :mod:`reports.render` turns the
 tables and sections into HTML, Markdown and CSV.
 """
 
@@ -19,7 +19,7 @@ from secplan.models.grid import ANOMALY
 from secplan.reports import claims as C
 from secplan.reports.cases import PanelMode
 from secplan.reports.figures import draw_why_value
-from secplan.reports.pipeline import Outcome, StrategyPair, initial_state
+from secplan.reports.studies.pipeline import Outcome, StrategyPair, initial_state
 from secplan.reports.plots.modes import grid_values
 from secplan.reports.render import Section, Table
 

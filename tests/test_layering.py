@@ -8,18 +8,21 @@ Rules (the README's architecture section shows the same tree):
    it in ``VERIFY_ROOMS`` (and itself, and ``models``):
 
    ``status`` -> nothing; ``ltl`` -> status; ``automata`` -> ltl; ``mdp`` -> models;
-   ``problem`` -> ltl, automata; ``evaluation`` -> problem, mdp; ``randomised`` -> evaluation; ``exact`` -> problem,
-   mdp; ``solvers`` -> evaluation,
-   problem, mdp, automata; ``storm`` -> problem, ltl, evaluation.
+   ``problem`` -> ltl, automata; ``evaluation`` (evaluation, exact certificate, randomised
+   controllers) -> problem, mdp; ``solvers`` -> evaluation, problem, mdp, automata; ``storm``
+   (induced MDP, stormpy bridge) -> problem, ltl.
    ``learning`` may use all of verify except ``storm``; nothing imports ``reports.commands``
-   but the CLI.
+   but the CLI; only ``reports.studies`` (sweeps, the seeds of reproduce) runs Dask.
 3. **No cycles** between library modules.
 4. **No private names across modules**: no ``from a import _b`` where ``a`` is another project
    module, and no import of a private module (``_name.py``) from outside its own package.
 5. **Project imports at module level**: a function, method or ``if`` block may import an optional
    backend (stormpy, spot, cvxpy, numba, matplotlib, ...), never a project module, so the
    dependency graph is visible at the top of each file.
-6. **The install lists every package**: each folder with an ``__init__.py`` is a package named in
+6. **Generic utilities at the top**: the modules of ``secplan`` itself (``secplan.files``,
+   ``secplan.errors``) import no layer, so every layer may import them; the package's
+   ``__init__`` (the short public API) names the layers' entry points lazily.
+7. **The install lists every package**: each folder with an ``__init__.py`` is a package named in
    ``pyproject.toml``, and no generic top-level name (``models``, ``verify``, ...) is imported.
 """
 
@@ -44,10 +47,8 @@ VERIFY_ROOMS: dict[str, set[str]] = {
     "mdp": {"status"},
     "problem": {"status", "ltl", "automata"},
     "evaluation": {"status", "problem", "mdp"},
-    "randomised": {"status", "problem", "mdp", "evaluation"},
-    "exact": {"status", "problem", "mdp"},
     "solvers": {"status", "evaluation", "problem", "mdp", "automata", "ltl"},
-    "storm": {"status", "problem", "ltl", "evaluation", "automata"},
+    "storm": {"status", "problem", "ltl"},
 }
 
 
@@ -140,7 +141,8 @@ def _room(module: str) -> str | None:
 
 def test_the_scan_sees_the_library():
     assert len(MODULES) > 60 and len(PROJECT) > 150
-    assert {"secplan.verify.problem.product", "secplan.verify.evaluation", "secplan.learning.kernel"} <= set(MODULES)
+    assert {"secplan.verify.problem.product", "secplan.verify.evaluation.evaluate", "secplan.learning.kernel",
+            "secplan.reports.studies.executor", "secplan.learning.extraction.attractor"} <= set(MODULES)
 
 
 def test_layers_point_one_way():
@@ -170,6 +172,19 @@ def test_learning_does_not_use_storm_and_only_the_cli_uses_commands():
     bad = [f"{i.where()}: {i.target}" for i in PROJECT
            if (_layer(i.module) == "learning" and _room(i.target) == "storm")
            or (i.target.startswith("secplan.reports.commands") and not i.module.startswith("secplan.reports.c"))]
+    assert not bad, "\n".join(bad)
+
+
+def test_only_studies_run_dask():
+    bad = [f"{i.where()}: {i.target}" for imps in IMPORTS.values() for i in imps
+           if i.target.split(".")[0] in ("dask", "distributed") and not i.module.startswith("secplan.reports.studies.")]
+    assert not bad, "Dask outside reports.studies:\n" + "\n".join(bad)
+
+
+def test_generic_utilities_import_no_layer():
+    top = [m for m in MODULES if m.count(".") == 1 and _layer(m) not in (*LAYERS, "__main__")]
+    assert {"secplan.files"} <= set(top)
+    bad = [f"{i.where()}: {i.target}" for i in PROJECT if i.module in top and _layer(i.target) in LAYERS]
     assert not bad, "\n".join(bad)
 
 

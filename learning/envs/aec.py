@@ -27,7 +27,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 from pettingzoo import AECEnv
 
-from secplan.learning.environment import Discounts, ProductEnvironment
+from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.envs.observation import ObservationLayout
 from secplan.learning.envs.rollout import advance
 from secplan.models.game import Owner

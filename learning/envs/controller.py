@@ -33,7 +33,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import ArrayLike, NDArray
 
-from secplan.learning.environment import Discounts, ProductEnvironment
+from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.envs.aec import Renderer, setup_episodes
 from secplan.learning.envs.rollout import advance
 from secplan.models.game import Owner

@@ -8,7 +8,7 @@ randomised policy, e.g. a softmax network). :func:`query_policy` calls it once p
 state of the product -- every (game state, automaton state) pair the controller can be in --
 and :func:`evaluate_policy` computes the exact minimum satisfaction probability from every
 product state against the attacker's best response
-(:func:`verify.randomised.evaluate_randomised_controller`; for a randomised policy the attacker
+(:func:`verify.evaluation.randomised.evaluate_randomised_controller`; for a randomised policy the attacker
 faces an MDP) and the upper bound U of the best controller against that response: where
 U = L the policy is optimal.
 
@@ -36,7 +36,7 @@ from secplan.learning.envs.observation import ObservationLayout
 from secplan.models.game import Owner
 from secplan.verify.evaluation import Evaluation, evaluate_attacker
 from secplan.verify.problem.problem import Problem
-from secplan.verify.randomised import evaluate_randomised_controller, pure_strategy
+from secplan.verify.evaluation.randomised import evaluate_randomised_controller, pure_strategy
 
 __all__ = ["Policy", "PolicyError", "PolicyEvaluation", "query_policy", "evaluate_policy"]
 

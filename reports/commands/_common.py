@@ -9,7 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from secplan.models.io import write_atomic
+from secplan.files import write_atomic
 from secplan.verify.problem.problem import Problem, load_problem
 
 __all__ = ["problem_from_args", "max_states_option", "print_json", "write_atomic"]

@@ -28,7 +28,7 @@ from typing import Any
 from tqdm import tqdm
 
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import Discounts
+from secplan.learning.sampler import Discounts
 from secplan.learning.run import learn
 from secplan.reports.commands._common import problem_from_args
 from secplan.reports.outputs import LEARN_RUN_FILES, prepare_output_dir

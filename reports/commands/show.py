@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from secplan.models.io import write_atomic
+from secplan.files import write_atomic
 from secplan.models.model import load_model
 from secplan.reports.plots.grid import draw_grid
 

@@ -1,5 +1,5 @@
 """``secplan sweep SPEC.toml --out DIR [--workers N] [--scheduler ADDRESS]``: a study of many
-learning runs on Dask (``learning.sweep``), its results table and report (``reports.sweep``).
+learning runs on Dask (``reports.studies``), its results table and report (``reports.sweep``).
 
 Without ``--scheduler`` a ``LocalCluster`` with ``--workers`` single-threaded worker processes
 (default: one per core) is started and closed at the end; with ``--scheduler tcp://HOST:PORT``
@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from secplan.learning.sweep import SweepProgress, load_sweep_spec, plan_sweep, run_tasks, write_plan
+from secplan.reports.studies import SweepProgress, load_sweep_spec, plan_sweep, run_tasks, write_plan
 from secplan.reports.render import format_cell
 from secplan.reports.sweep import SUMMARY_COLUMNS, summary_rows, write_sweep_report
 

@@ -3,7 +3,7 @@
 import pytest
 
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import Discounts
+from secplan.learning.sampler import Discounts
 
 
 def test_paper_defaults_and_linear_schedules():

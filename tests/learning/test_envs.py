@@ -15,7 +15,7 @@ from secplan.models.game import Owner
 from secplan.models.grid import ACTIONS, move_distribution
 from secplan.verify.problem.problem import load_problem
 from secplan.verify.problem.strategy_io import write_strategy
-from secplan.learning.environment import Discounts
+from secplan.learning.sampler import Discounts
 from secplan.learning.envs import ControllerEnv, ProductGameEnv, attacker_strategy, make_controller_env
 import secplan.reports.envs as registered
 

@@ -8,7 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import Discounts, ProductEnvironment
+from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values, run_reference
 from secplan.models.game import GameBuilder, Owner

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import Discounts, ProductEnvironment
+from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.kernel import run_fast, splitmix_stream
 from secplan.learning.minimax_q import new_values, run_reference
 from secplan.learning.random_stream import SplitMix64, stream_state

@@ -7,7 +7,7 @@ import pytest
 
 from secplan.learning.checkpoint import CheckpointError, load_checkpoint
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import Discounts, ProductEnvironment
+from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values
 from secplan.learning.random_stream import stream_state

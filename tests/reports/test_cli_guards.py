@@ -200,7 +200,7 @@ def test_write_errors_name_the_file_not_the_temporary_one(tmp_path, monkeypatch)
     """Item 10: errors showed ``.tmp-XXXX-name`` paths."""
     import errno
 
-    from secplan.models import io as mio
+    from secplan import files as mio
 
     def refuse(src, dst):
         raise OSError(errno.EACCES, "Permission denied", src)

@@ -5,7 +5,6 @@ not printed to the terminal."""
 import json
 import time
 
-import pytest
 
 from secplan.reports.cli import main
 from secplan.reports.progress import phase

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from secplan.learning.sweep import ModelRef
-from secplan.reports.pipeline import Budget, compute, initial_state
+from secplan.reports.studies import ModelRef
+from secplan.reports.studies.pipeline import Budget, compute, initial_state
 from secplan.reports.tables import presets_table
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.problem import load_problem

@@ -7,10 +7,10 @@ import types
 import numpy as np
 
 from secplan.models.grid import GridWorld
-from secplan.reports import pipeline
+from secplan.reports.studies import pipeline
 from secplan.reports.cases import judge_claims, learned_nothing, panel_modes
 from secplan.reports.claims import check_high_alert
-from secplan.reports.pipeline import StormCheck, StrategyPair
+from secplan.reports.studies.pipeline import StormCheck, StrategyPair
 from secplan.reports.plots.modes import follow_word
 from secplan.reports.reproduce import _tally
 from secplan.verify.problem.problem import load_problem

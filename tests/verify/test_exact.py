@@ -1,4 +1,4 @@
-"""The exact (rational) check of a certificate (verify.exact) against the float solver and
+"""The exact (rational) check of a certificate (verify.evaluation.exact) against the float solver and
 brute force on small random games."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import pytest
 from secplan.models.game import Owner
 from secplan.models.sparse import row_values
 from secplan.verify.evaluation import evaluate_controller
-from secplan.verify.exact import certify_exact
+from secplan.verify.evaluation.exact import certify_exact
 from secplan.verify.problem.problem import load_problem
 from secplan.verify.solvers.game import solve_game
 from tests.verify.test_qualitative import random_product

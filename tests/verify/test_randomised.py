@@ -13,7 +13,7 @@ from secplan.models.game import Owner
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.problem import load_problem
 from secplan.verify.problem.strategies import StrategyError
-from secplan.verify.randomised import evaluate_randomised_controller, mix_controller, validate_distribution
+from secplan.verify.evaluation.randomised import evaluate_randomised_controller, mix_controller, validate_distribution
 from secplan.verify.solvers import solve_game
 from secplan.verify.storm import check_controller
 from tests.conftest import requires_stormpy

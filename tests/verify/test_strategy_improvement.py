@@ -7,7 +7,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given, settings
-from hypothesis import strategies as st
 
 from secplan.models.game import GameBuilder, Owner
 from tests.verify.test_qualitative import (

@@ -30,7 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
-from secplan.models.io import write_atomic
+from secplan.files import write_atomic
 from secplan.verify.automata.dra import (
     DRA,
     MAX_ENUM_AP,
@@ -137,7 +137,7 @@ def to_hoa(dra: DRA, name: str | None = None) -> str:
 
 
 def save_hoa(dra: DRA, path: str | os.PathLike[str]) -> None:
-    """Write ``to_hoa(dra)`` to ``path`` atomically (:func:`models.io.write_atomic`)."""
+    """Write ``to_hoa(dra)`` to ``path`` atomically (:func:`secplan.files.write_atomic`)."""
     write_atomic(path, to_hoa(dra))
 
 

@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 from numba import njit
 
-from secplan.models.sparse import SparseLayout, gather_ranges
+from secplan.models.sparse import SparseLayout
 from secplan.verify.mdp._sparse import tarjan
 
 __all__ = ["Levels", "scc_levels", "LevelModel", "level_model", "WIN_MARK", "LOSE_MARK"]

@@ -128,7 +128,7 @@ class Product(SparseLayout):
     explicit_base_entry : int64 (E,) or None
                                the game entry of every product entry where it is not the one
                                that ``base_row`` implies (a product with mixed choices,
-                               ``verify.randomised.mix_controller``); None for built products,
+                               ``verify.evaluation.randomised.mix_controller``); None for built products,
                                whose ``base_entry`` is derived on demand (not stored: it is
                                ``game.entry_start[base_row[r]] + (e - entry_start[r])``)
     """

@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.models.io import package_versions, write_atomic
+from secplan.files import package_versions, write_atomic
 from secplan.models.sparse import best_per_state, row_values
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product

@@ -51,7 +51,7 @@ from secplan.models.game import Owner
 from secplan.verify.automata.dra import fin_bit, inf_bit
 from secplan.verify.problem.product import Product
 
-from secplan.learning.greedy import greedy_strategies
+from secplan.learning.extraction.greedy import greedy_strategies
 
 __all__ = ["progress_controller"]
 

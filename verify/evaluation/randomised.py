@@ -31,7 +31,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, evaluate_controller
+from secplan.verify.evaluation.evaluate import CERTIFICATE_TOL, Evaluation, evaluate_controller
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategies import StrategyError, describe_state
 

@@ -1,10 +1,12 @@
-"""Learn a problem with a preset over several seeds and certify the result (for reports).
+"""Learn a problem over several seeds: in this process or on the executor of studies.
 
-:func:`learn_preset` is what ``secplan reproduce`` needs to show the presets side by side: for
-each seed one :func:`learning.run.learn` run (its own directory ``OUT/seed-<k>``) with the
-preset's configuration -- ``paper`` from the model's hyperparameters, exactly as ``secplan learn
---preset paper`` -- and the certified values (``verify.evaluation``, exact) of the extracted
-and the greedy controller at the initial state and along the learning curve.
+:func:`run_seeds` is what ``secplan reproduce`` runs for each preset: one
+:func:`secplan.learning.run.learn` run per seed (its own directory ``OUT/seed-<k>``), one after
+the other here or as tasks of :func:`secplan.reports.studies.executor.run_tasks` on a local Dask
+cluster. :func:`learn_preset` resolves a preset's configuration (``paper`` from the model's
+hyperparameters, exactly as ``secplan learn --preset paper``) and returns the certified values
+(``verify.evaluation``, exact) of the extracted and the greedy controller at the initial state
+and along the learning curve.
 
 References
 ----------
@@ -25,10 +27,14 @@ from numpy.typing import NDArray
 
 from secplan.verify.problem.problem import Problem
 
-from secplan.learning.config import MinimaxQConfig
+from secplan.learning.config import MinimaxQConfig, resolve_config
 from secplan.learning.run import LearningResult, Progress, learn
 
-__all__ = ["PresetRuns", "preset_config", "learn_preset"]
+from secplan.reports.studies.executor import run_tasks
+from secplan.reports.studies.plan import make_learn_task, problem_digest
+from secplan.reports.studies.spec import ModelRef
+
+__all__ = ["PresetRuns", "learn_preset", "run_seeds"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,16 +62,6 @@ class PresetRuns:
     curve_certified: NDArray[np.float64]
 
 
-def preset_config(problem: Problem, preset: str, **changes: Any) -> MinimaxQConfig:
-    """The configuration of ``preset`` for ``problem`` (``paper``: the model's hyperparameters,
-    as ``secplan learn --preset paper``), with ``changes`` on top."""
-    multi = problem.product.num_pairs > 1
-    if preset == "paper":
-        return MinimaxQConfig.from_hyperparameters(problem.model.hyper, preset_name="paper", multi_pair=multi,
-                                                   **changes)
-    return MinimaxQConfig.preset(preset, multi_pair=multi, **changes)
-
-
 def learn_preset(
     problem: Problem,
     preset: str,
@@ -88,7 +84,7 @@ def learn_preset(
     >>> runs.certified["progress"].shape, runs.curve_certified.shape, runs.curve_episodes.tolist()
     ((2,), (2, 2), [2, 4])
     """
-    cfg = preset_config(problem, preset, **changes)
+    cfg = resolve_config(preset, problem.model.hyper, multi_pair=problem.product.num_pairs > 1, **changes)
     out = Path(out_dir)
     grid = problem.model.grid
     s0 = int(problem.model.game.initial[0])
@@ -104,3 +100,27 @@ def learn_preset(
     episodes = results[0].curve["episodes"] if results else np.zeros(0, dtype=np.int64)
     curve = np.array([r.curve["certified"][:, s0] for r in results]).reshape(len(results), len(episodes))
     return PresetRuns(preset, cfg, tuple(int(s) for s in seeds), tuple(results), certified, episodes, curve)
+
+
+def run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequence[int], base: Path,
+               checkpoints: int, executor: str) -> list[LearningResult]:
+    """One :func:`learning.run.learn` run per seed (directory ``base/seed-<k>``): one after the
+    other in this process, or (``executor`` "dask") as tasks of the executor of ``secplan sweep``
+    (:func:`secplan.reports.studies.executor.run_tasks`) on a local Dask cluster, one single-threaded worker per
+    core, whose workers load the model by ``ref``."""
+    if executor == "dask":
+        if ref is None:
+            raise ValueError("the Dask executor needs a ModelRef (how a worker loads the model)")
+        digest = problem_digest(problem)
+        tasks = [make_learn_task(ref, problem, cfg, s, base, checkpoints=checkpoints, seed_index=k,
+                                 run_dir=base / f"seed-{k}", full=True, digest=digest) for k, s in enumerate(seeds)]
+        outcomes, _ = run_tasks(tasks, workers=os.cpu_count())
+        failed = [o for o in outcomes if o.learning is None]
+        if failed:
+            raise RuntimeError(f"learning run {failed[0].task.run_dir} failed: {failed[0].error}")
+        return [o.learning for o in outcomes]
+    grid = problem.model.grid
+    return [learn(problem.product, base / f"seed-{k}", cfg, seed=s, checkpoints=checkpoints,
+                  model=str(getattr(problem.model, "name", "")), formula=getattr(problem.objective, "text", None),
+                  cell_state=grid.layout.cell_state if grid is not None else None)
+            for k, s in enumerate(seeds)]

@@ -20,7 +20,7 @@ import psutil
 import pytest
 from dask.distributed import Client, LocalCluster
 
-from secplan.learning.sweep import (
+from secplan.reports.studies import (
     WALL_COLUMNS,
     loads_sweep_spec,
     load_sweep_spec,

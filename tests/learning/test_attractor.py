@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from secplan.learning.config import MinimaxQConfig
-from secplan.learning.environment import Discounts
-from secplan.learning.greedy import greedy_strategies
-from secplan.learning.progress import progress_controller
+from secplan.learning.sampler import Discounts
+from secplan.learning.extraction.greedy import greedy_strategies
+from secplan.learning.extraction.attractor import progress_controller
 from secplan.learning.run import learn
 from secplan.models.game import GameBuilder, Owner
 from secplan.verify.automata.dra import DRA, inf_bit

@@ -4,7 +4,7 @@ paper's attacker-turn skipping on hand-made automata."""
 import numpy as np
 import pytest
 
-from secplan.learning.environment import IN_B, IN_C, PLAIN, Discounts, ProductEnvironment
+from secplan.learning.sampler import IN_B, IN_C, PLAIN, Discounts, ProductEnvironment
 from secplan.learning.random_stream import SplitMix64
 from secplan.models.game import Owner
 from secplan.models.grid import GridWorld, compile_grid

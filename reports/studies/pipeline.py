@@ -16,7 +16,6 @@ Nothing here draws or writes a report: :mod:`reports.reproduce` turns an outcome
 
 from __future__ import annotations
 
-import os
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -27,14 +26,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.learning import MinimaxQConfig
-from secplan.learning.presets import preset_config
-from secplan.learning.run import LearningResult, learn
-from secplan.learning.sweep import ModelRef, make_learn_task, problem_digest, run_tasks
 from secplan.models.game import Owner
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.solvers import solve_game, solve_surrogate
 from secplan.verify.storm import check_controller
+
+from secplan.learning.config import MinimaxQConfig, resolve_config
+
+from secplan.reports.studies.seeds import run_seeds
+from secplan.reports.studies.spec import ModelRef
 
 __all__ = [
     "Budget",
@@ -272,30 +272,6 @@ def _learning_config(problem, budget: Budget):
     return MinimaxQConfig.from_hyperparameters(problem.model.hyper, **changes)
 
 
-def _run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequence[int], base: Path,
-               checkpoints: int, executor: str) -> list[LearningResult]:
-    """One :func:`learning.run.learn` run per seed (directory ``base/seed-<k>``): one after the
-    other in this process, or (``executor`` "dask") as tasks of the executor of ``secplan sweep``
-    (:func:`learning.sweep.run_tasks`) on a local Dask cluster, one single-threaded worker per
-    core, whose workers load the model by ``ref``."""
-    if executor == "dask":
-        if ref is None:
-            raise ValueError("the Dask executor needs a ModelRef (how a worker loads the model)")
-        digest = problem_digest(problem)
-        tasks = [make_learn_task(ref, problem, cfg, s, base, checkpoints=checkpoints, seed_index=k,
-                                 run_dir=base / f"seed-{k}", full=True, digest=digest) for k, s in enumerate(seeds)]
-        outcomes, _ = run_tasks(tasks, workers=os.cpu_count())
-        failed = [o for o in outcomes if o.learning is None]
-        if failed:
-            raise RuntimeError(f"learning run {failed[0].task.run_dir} failed: {failed[0].error}")
-        return [o.learning for o in outcomes]
-    grid = problem.model.grid
-    return [learn(problem.product, base / f"seed-{k}", cfg, seed=s, checkpoints=checkpoints,
-                  model=str(getattr(problem.model, "name", "")), formula=getattr(problem.objective, "text", None),
-                  cell_state=grid.layout.cell_state if grid is not None else None)
-            for k, s in enumerate(seeds)]
-
-
 def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None,
            progress: Callable[[str], None] | None, ref: ModelRef | None = None,
            ) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any], tuple[PresetResult, ...]]:
@@ -313,13 +289,14 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     # int seeds for learn's own SeedSequence: children 0..seeds-1 of one SeedSequence for the paper
     # recipe (as before presets), the next `seeds` children for the certified preset
     states = [int(s % 2**63) for s in _seed_states(seed, 2 * seeds)]
-    run_seeds, cert_seeds = states[:seeds], states[seeds:]
+    seed_list, cert_seeds = states[:seeds], states[seeds:]
     episodes, steps = budget.certified_budget or (None, None)
-    ccfg = preset_config(problem, "certified", **({"episodes": episodes, "steps": steps} if episodes else {}))
+    ccfg = resolve_config("certified", problem.model.hyper, multi_pair=P.num_pairs > 1,
+                          **({"episodes": episodes, "steps": steps} if episodes else {}))
     with tempfile.TemporaryDirectory() as tmp:
         base = runs_dir if runs_dir is not None else Path(tmp)
-        results = _run_seeds(problem, ref, cfg, run_seeds, base, budget.checkpoints, budget.executor)
-        cresults = _run_seeds(problem, ref, ccfg, cert_seeds, base / "certified", budget.checkpoints, budget.executor)
+        results = run_seeds(problem, ref, cfg, seed_list, base, budget.checkpoints, budget.executor)
+        cresults = run_seeds(problem, ref, ccfg, cert_seeds, base / "certified", budget.checkpoints, budget.executor)
     t_learn = sum(r.seconds_learning for r in results + cresults)
     for k, res in enumerate(results):
         marks = np.asarray(res.curve["episodes"], dtype=np.int64)
@@ -350,7 +327,7 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
         for k, v in enumerate(presets[1].certified):
             progress(f"learned (certified preset, {ccfg.extract} extraction), seed {k}: exact worst-case value {v:.4f} at the "
                      "initial state")
-    info = {"config": cfg.to_dict(), "seeds": run_seeds, "seconds_minimax_q": t_learn,
+    info = {"config": cfg.to_dict(), "seeds": seed_list, "seconds_minimax_q": t_learn,
             "runs": [f"runs/seed-{k}" for k in range(seeds)] if kept else None,
             "executor": budget.executor,
             "certified_preset": {"config": ccfg.to_dict(), "seeds": cert_seeds,
