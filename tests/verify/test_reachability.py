@@ -149,22 +149,20 @@ def test_validation_messages():
         max_reachability(GAMBLE, T, method="vi")
 
 
-def test_system_matches_the_scipy_matrices_bit_for_bit():
-    """The maybe-state system (built by numba kernels) has the CSR arrays scipy builds from the
-    same entries (columns sorted, duplicates summed, explicit zeros kept), and its row values
-    are scipy's products, bit for bit -- also for long rows and repeated successors."""
+def test_system_matches_an_independent_construction():
+    """The maybe-state system (built by numba kernels) has one stored entry per distinct (row,
+    maybe column), columns increasing in each row, explicit zeros kept, and its ``Pm``, ``b``
+    and row values equal a dense construction with ``np.add.at`` to 1e-12 -- also for long rows
+    and repeated successors (the kernels sum in another order)."""
     rng = np.random.default_rng(7)
-    n = 60
-    for trial in range(20):
-        _check_system(rng, n, sorted_rows=trial % 2 == 1)
+    for _ in range(20):
+        _check_system(rng, 60)
 
 
-def _check_system(rng, n, sorted_rows):
-    from scipy.sparse import csr_matrix
-
+def _check_system(rng, n):
     from secplan.models.sparse import gather_ranges
     from secplan.verify.mdp._sparse import arrays
-    from secplan.verify.mdp.reachability import _System
+    from secplan.verify.mdp.maybe_system import MaybeSystem
 
     rows = []
     for s in range(n):
@@ -172,8 +170,6 @@ def _check_system(rng, n, sorted_rows):
         for _ in range(int(rng.integers(1, 4))):
             k = int(rng.choice([1, 2, 3, 12, 16, 17, 40, 70]))
             succ = rng.integers(0, n if rng.random() < 0.5 else 4, size=k)  # repeats on purpose
-            if sorted_rows:  # every row sorted: scipy sums the duplicates in entry order
-                succ = np.sort(succ)
             w = rng.random(k) * (rng.random(k) > 0.1)  # some zeros
             w[0] += 0.1
             choices.append([(int(t), float(p)) for t, p in zip(succ, w / w.sum())])
@@ -182,19 +178,86 @@ def _check_system(rng, n, sorted_rows):
     a = arrays(m)
     maybe = rng.random(n) < 0.6
     yes = ~maybe & (rng.random(n) < 0.5)
-    sys = _System(a, maybe, yes)
+    sys = MaybeSystem(a, maybe, yes)
+    R = sys.rows.size
     ent = gather_ranges(a.entry_start, sys.rows)
-    erow = np.repeat(np.arange(sys.rows.size), a.entry_start[sys.rows + 1] - a.entry_start[sys.rows])
+    erow = np.repeat(np.arange(R), a.entry_start[sys.rows + 1] - a.entry_start[sys.rows])
     succ, p = a.successor[ent], a.probability[ent]
     inm = maybe[succ]
     col = np.full(n, -1)
     col[maybe] = np.arange(int(maybe.sum()))
-    Pm = csr_matrix((p[inm], (erow[inm], col[succ[inm]])), shape=(sys.rows.size, sys.m))
-    P = csr_matrix((p, (erow, succ)), shape=(sys.rows.size, n))
-    b = np.bincount(erow, weights=np.where(yes[succ], p, 0.0), minlength=sys.rows.size)
-    assert np.array_equal(sys.indptr, Pm.indptr) and np.array_equal(sys.indices, Pm.indices)
-    assert np.array_equal(sys.data, Pm.data) and np.array_equal(sys.b, b)
+    pairs = np.unique(np.stack([erow[inm], col[succ[inm]]]), axis=1)  # sorted by row, then column
+    assert np.array_equal(np.repeat(np.arange(R), np.diff(sys.indptr)), pairs[0])
+    assert np.array_equal(sys.indices, pairs[1])
+    P = np.zeros((R, n))
+    np.add.at(P, (erow, succ), p)
+    Pm = P[:, maybe]
+    b = P[:, yes].sum(axis=1)
+    assert np.allclose(sys.Pm.toarray(), Pm, rtol=0, atol=1e-12)
+    assert np.allclose(sys.b, b, rtol=0, atol=1e-12)
     for _ in range(5):
         v = rng.random(n)
-        assert np.array_equal(sys.q(v), P @ v)
-        assert np.array_equal(sys.qm(v[maybe]), Pm @ v[maybe] + b)
+        assert np.allclose(sys.q(v), P @ v, rtol=0, atol=1e-12)
+        assert np.allclose(sys.qm(v[maybe]), Pm @ v[maybe] + b, rtol=0, atol=1e-12)
+
+
+def _chain_mdp(n):
+    """State i < n advances to i + 1 with 1/2 or with 1/4, else falls to the sink n + 1; the
+    target is n. The largest probability of reaching it from i is 2**-(n - i), the least
+    4**-(n - i)."""
+    rows = [[{i + 1: 0.5, n + 1: 0.5}, {i + 1: 0.25, n + 1: 0.75}] for i in range(n)]
+    rows += [[{n: 1.0}], [{n + 1: 1.0}]]
+    target = np.zeros(n + 2, dtype=bool)
+    target[n] = True
+    return SparseMDP.from_rows(rows), target
+
+
+def test_lp_prints_nothing_and_leaves_stdout_working(capfd):
+    """The LP (HiGHS) writes nothing to file descriptors 1 and 2, and ``sys.stdout`` works
+    afterwards."""
+    m, t = _chain_mdp(10)
+    hi = max_reachability(m, t, method="lp")
+    lo = min_reachability(m, t, method="lp")
+    assert hi.method == lo.method == "lp" and hi.status == lo.status == "optimal"
+    assert np.allclose(hi.values[:10], 0.5 ** np.arange(10, 0, -1), rtol=1e-12, atol=0)
+    assert np.allclose(lo.values[:10], 0.25 ** np.arange(10, 0, -1), rtol=1e-12, atol=0)
+    assert hi.strategy[:10].tolist() == [0] * 10 and lo.strategy[:10].tolist() == [1] * 10
+    assert capfd.readouterr() == ("", "")
+    print("still here")
+    assert capfd.readouterr() == ("still here\n", "")
+
+
+LP_THREADS = """
+import sys, threading
+import numpy as np
+from secplan.verify.mdp import SparseMDP, max_reachability
+n = 300
+m = SparseMDP.from_rows([[{i + 1: 0.5, n + 1: 0.5}, {i + 1: 0.25, n + 1: 0.75}] for i in range(n)]
+                        + [[{n: 1.0}], [{n + 1: 1.0}]])
+t = np.zeros(n + 2, dtype=bool)
+t[n] = True
+out = []
+def solve():
+    for _ in range(20):
+        out.append(max_reachability(m, t, method="lp"))
+threads = [threading.Thread(target=solve) for _ in range(2)]
+for th in threads:
+    th.start()
+for th in threads:
+    th.join()
+assert len(out) == 40 and all(r.method == "lp" and r.values[n - 1] == 0.5 for r in out)
+print("stdout works")
+"""
+
+
+def test_concurrent_lp_solves_leave_stdout_working():
+    """Two threads solving LPs at the same time leave the process's stdout working. In a
+    subprocess: under pytest's capture ``sys.stdout`` is no real file, and the hazard (a
+    process-wide redirection of file descriptor 1, undone by each solve) needs a real one; with
+    that redirection this script lost its output in 4 runs out of 4."""
+    import subprocess
+    import sys
+
+    p = subprocess.run([sys.executable, "-c", LP_THREADS], capture_output=True, text=True, timeout=300, check=False)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout == "stdout works\n" and p.stderr == ""
