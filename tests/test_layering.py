@@ -245,3 +245,10 @@ def test_pyproject_lists_every_package_folder():
     packages = {m for m in MODULES if _is_package(m)}
     assert set(config["packages"]) == packages
     assert {k: (ROOT / v).resolve() for k, v in config["package-dir"].items()} == {k: v.resolve() for k, v in FOLDERS.items()}
+
+
+def test_no_library_module_is_over_700_lines():
+    """A module past 700 lines is cut where it falls apart (one algorithm per module), not squeezed."""
+    lines = {m: len(path.read_text().splitlines()) for m, path in MODULES.items()}
+    bad = [f"{m}: {n} lines" for m, n in sorted(lines.items()) if n > 700]
+    assert not bad, "modules over 700 lines:\n" + "\n".join(bad)
