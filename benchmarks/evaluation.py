@@ -1,4 +1,4 @@
-"""Benchmark of product construction and exact strategy evaluation (issue 4), printing figures.
+"""Benchmark of product construction and exact strategy evaluation, printing figures.
 
 Figures (limits from the issue):
   1. building the surveillance product (every cell a start): at most 1 s;

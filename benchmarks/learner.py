@@ -1,4 +1,4 @@
-"""Benchmark of minimax-Q: the plain reference loop against the numba kernel (issue 6).
+"""Benchmark of minimax-Q: the plain reference loop against the numba kernel.
 
 Runs :func:`learning.run_reference` and :func:`learning.run_fast` side by side (interleaved,
 ``--repeats`` times, each on its own fresh table, both from the same episode index so both see

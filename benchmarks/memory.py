@@ -1,4 +1,4 @@
-"""Memory of the product game (issue 15, item 3 "Lean memory").
+"""Memory of the product game.
 
 For every size (7 x 9, 30 x 30, 60 x 60, 100 x 100) and task (sequence- and surveillance-style:
 the case study's labels scaled to the grid as in benchmarks/solver.py, DRA of

@@ -1,4 +1,4 @@
-"""Benchmark of the exact game solver and the discounted surrogate (issue 5), printing figures.
+"""Benchmark of the exact game solver and the discounted surrogate, printing figures.
 
 Figures (limits from the issue):
   1. both case studies with both IDS variants: every product state certified (L = U within
@@ -17,7 +17,7 @@ Run:  python benchmarks/solver.py [--skip-large] [--skip-anneal] [--cases survei
                                  [--ids paper reference] [--backend own|spot] [--storm]
 Times are single wall-clock runs (``time.perf_counter``) on a shared machine.
 
-Scale mode (issue 15, item 5): ``python benchmarks/solver.py --scale [--sizes 7x9 30x30 60x60 100x100]
+Scale mode: ``python benchmarks/solver.py --scale [--sizes 7x9 30x30 60x60 100x100]
 [--grids sequence surveillance] [--no-storm] [--storm-method auto|interval|lp] [--interval-timeout S]
 [--timeout S] [--storm-timeout S] [--memory GB] [--repeat K] [--json PATH]``.
 For each grid (the case study's letters, slip and formula ``(phi_ids['paper']) | (phi_task)``, the
@@ -29,7 +29,7 @@ its peak RSS (``ru_maxrss``) is read after the evaluations, before the induced M
 fresh subprocess loads that MDP from a .npz, builds the stormpy model and checks ``Pmin`` of the
 formula (sound interval iteration, absolute 1e-10; with ``--storm-method auto``, the default, a
 check that takes longer than ``--interval-timeout`` is redone with Storm's LP in a fresh process,
-as notes/storm.md advises for the sequence controllers): Storm's build time, check time and peak
+as the sequence controllers need, docs/semantics.md §9): Storm's build time, check time and peak
 RSS are its own. Printed: product states, build/solve times, certificate status (and method where the
 solution names one), peak RSS and bytes per product state, the evaluation times, Storm's times
 and memory, Storm check / secplan evaluation, and max |Storm - L| over the checked states
@@ -237,7 +237,7 @@ def main(argv=None) -> int:
 
 
 # ---------------------------------------------------------------------------------------------
-# scale mode (issue 15, item 5)
+# scale mode
 
 SCALE_SIZES = ("7x9", "30x30", "60x60", "100x100")
 SCALE_GRIDS = ("sequence", "surveillance")

@@ -1,8 +1,8 @@
-"""Benchmark of the own LTL -> DRA translator against Spot (issue 3, part 2).
+"""Benchmark of the own LTL -> DRA translator against Spot.
 
 Prints, each on its own line:
 
-* the eight case-study formulas (DESIGN §3/§5): states and pairs of ours and Spot's DRA (both
+* the eight case-study formulas (docs/semantics.md §2.1, §4): states and pairs of ours and Spot's DRA (both
   complete), and our time (median of 7 warm runs, wall clock and CPU time: on a shared machine
   the CPU time is the stable figure);
 * on random formulas (``spot.randltl``, 3 and 4 atomic propositions, tree size up to 20):
@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         worst_cpu_ms = max(worst_cpu_ms, cpu_ms)
         eq = spot.are_equivalent(spot.automaton(to_hoa(a)), spot.formula(f.replace("F<=1", "F[0..1]")))
         print(f"{name:11s} ours {a.num_states:3d} states {a.num_pairs} pair(s)  spot {b.num_states:3d} states "
-              f"{b.num_pairs} pair(s)  DESIGN {design[f]:3d}  equivalent {eq}  time {ms:6.2f} ms (CPU {cpu_ms:6.2f} ms)")
+              f"{b.num_pairs} pair(s)  expected {design[f]:3d}  equivalent {eq}  time {ms:6.2f} ms (CPU {cpu_ms:6.2f} ms)")
     print(f"case studies: slowest {worst_case_ms:.2f} ms wall, {worst_cpu_ms:.2f} ms CPU (target <= 20 ms; "
           "median of 7 warm runs)")
 

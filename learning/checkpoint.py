@@ -1,4 +1,4 @@
-"""Learning checkpoints: ``checkpoint.npz`` plus a JSON manifest, written atomically (STYLE 14).
+"""Learning checkpoints: ``checkpoint.npz`` plus a JSON manifest, written atomically (docs/formats.md §3).
 
 Format (schema ``secplan.learning-checkpoint`` version 1)::
 

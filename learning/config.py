@@ -1,4 +1,4 @@
-"""Minimax-Q hyperparameters and their schedules (DESIGN §3, the paper's defaults).
+"""Minimax-Q hyperparameters and their schedules (the paper's defaults: docs/semantics.md §2.1).
 
 Learning rate and exploration fall linearly per episode k, as in the reference implementation:
 ``alpha_k = max(alpha_start - k * alpha_decay, alpha_end)`` (0.5 to 0.05 with decay 2**-15), and
@@ -13,7 +13,7 @@ All schedules are computed here, vectorised over a range of episodes (:meth:`Min
 the reference loop and the numba kernel both read these arrays, so they see the same floats.
 
 Presets (:meth:`MinimaxQConfig.preset`): ``paper`` is the paper's recipe (the defaults);
-``certified`` the recipe of ``shared/notes/learning-quality.md`` that the quality benchmark
+``certified`` the recipe that the quality benchmark
 (``benchmarks/learner.py --quality``) certifies near-optimal: counterfactual updates, geometric
 annealing of 1 - gamma from 1e-3 to 2e-6 over the whole run, alpha falling to 0.005, a snapshot
 at 1 - gamma = 1e-5, the average of the table over the last quarter (Polyak-Ruppert) and the
@@ -107,7 +107,7 @@ class MinimaxQConfig:
     alpha_floor_at: float | None = None
     """If set, alpha falls linearly from ``alpha_start`` to ``alpha_end`` over this fraction of
     the episodes (it replaces ``alpha_decay``; Even-Dar and Mansour 2003: a rate that falls to a
-    small floor; measured in ``shared/notes/learning-quality.md``)."""
+    small floor; measured with ``benchmarks/learner.py --quality``, README "Learning")."""
     epsilon_floor_at: float | None = None
     """The same for epsilon (replaces ``epsilon_decay``)."""
     snapshots: tuple[float, ...] = ()

@@ -1,4 +1,4 @@
-"""Turn-based minimax-Q on the product game: the plain reference loop (DESIGN §8, STYLE 7).
+"""Turn-based minimax-Q on the product game: the plain reference loop (docs/semantics.md §8, docs/style.md §7).
 
 The controller maximises and the attacker minimises the discounted surrogate of Prop. 1. Values
 are kept per (game choice, automaton state) -- and per Rabin pair with ``multi_pair`` -- in one

@@ -4,7 +4,7 @@ The reference minimax-Q loop and the fast kernel draw every random number from t
 with the same starting state they make the same choices and produce bit-identical Q-tables
 (the equivalence test in ``tests/learning/test_kernel.py`` checks it). The state is one unsigned
 64-bit integer; a run derives it from its :class:`numpy.random.SeedSequence`
-(:func:`stream_state`), so there is still one seed per run (STYLE 8).
+(:func:`stream_state`), so there is still one seed per run (docs/style.md §8).
 
 A uniform draw is ``(z >> 11) * 2**-53`` for the 64-bit output ``z``: an exact multiple of
 ``2**-53`` in ``[0, 1)``, the same float in both implementations. The numba version of

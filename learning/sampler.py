@@ -1,4 +1,4 @@
-"""The product of a game and a DRA as a sampling environment, built on the fly (DESIGN §8).
+"""The product of a game and a DRA as a sampling environment, built on the fly (docs/semantics.md §8).
 
 The learner never sees a probability: it only calls :meth:`ProductEnvironment.step`, which draws
 a successor entry of the chosen game choice, advances the automaton on the entry's letter (a

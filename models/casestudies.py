@@ -1,4 +1,4 @@
-"""The paper's two case studies, surveillance and task sequence, as a registry (DESIGN §3).
+"""The paper's two case studies, surveillance and task sequence, as a registry (docs/semantics.md §2.1).
 
 Each :class:`CaseStudy` holds the 7 x 9 grid (all cells free, slip 0.2), its labels, the task
 formula phi_task, the two intrusion-detection formulas phi_ids by variant name (``"paper"``: the
@@ -7,8 +7,8 @@ implementation), the paper's learning hyperparameters and an initial cell.
 
 Formulas use the propositions of the grid compiler (:mod:`models.grid`): the cell labels and the
 round letters ``attack`` (the paper's and the reference implementation's ``m``) and ``anomaly``
-(``u``). ``F[0..k]`` is Spot's bounded eventually, which includes the present step (DESIGN §3,
-"Bounded eventually").
+(``u``). ``F[0..k]`` is Spot's bounded eventually, which includes the present step
+(docs/semantics.md §3).
 
 References
 ----------
@@ -150,7 +150,7 @@ class CaseStudy:
 _ROWS, _COLS = 7, 9
 
 # phi_ids(*) of the paper with m = 0 (two consecutive anomalies) and n = 1 (an attack within the
-# next two steps), strengthened after detection (attack -> attack & X F attack); DESIGN §3.
+# next two steps), strengthened after detection (attack -> attack & X F attack); docs/semantics.md §2.1.
 PAPER_IDS = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"
 REFERENCE_IDS_SURVEILLANCE = "F(anomaly & X anomaly & (X X attack | X X X attack))"
 REFERENCE_IDS_SEQUENCE = (

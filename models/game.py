@@ -1,4 +1,4 @@
-"""Turn-based stochastic games in Storm's sparse layout (DESIGN §2).
+"""Turn-based stochastic games in Storm's sparse layout (docs/semantics.md §1).
 
 A game has states owned by the controller, the attacker or nature. State ``s`` owns the
 contiguous block of choices (rows) ``row_start[s]:row_start[s+1]``; choice ``r`` has an action
@@ -53,7 +53,7 @@ class Owner(enum.IntEnum):
 
 
 class GameValidationError(ValueError):
-    """A game violates one of the rules of DESIGN §2; the message names the state (and choice)."""
+    """A game violates one of the rules of docs/semantics.md §1; the message names the state (and choice)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -170,7 +170,7 @@ class Game(SparseLayout):
 
 
 def validate(game: Game) -> None:
-    """Check the rules of DESIGN §2; raise :class:`GameValidationError` naming the state."""
+    """Check the rules of docs/semantics.md §1; raise :class:`GameValidationError` naming the state."""
     S, R, E = game.num_states, game.num_choices, game.num_entries
     name = game.state_name
     if game.row_start.shape != (S + 1,) or game.row_start[0] != 0:

@@ -1,4 +1,4 @@
-"""Grid worlds with an actuation attacker, compiled into turn-based stochastic games (DESIGN §3).
+"""Grid worlds with an actuation attacker, compiled into turn-based stochastic games (docs/semantics.md §2).
 
 One round: the controller at cell x picks an action a; the attacker sees a and picks a'
 (a' = a means no attack); nature moves the robot according to a' (intended direction with
@@ -271,7 +271,7 @@ class GridGame:
 
 
 def compile_grid(world: GridWorld) -> GridGame:
-    """Compile a grid world into the turn-based game of DESIGN §3.
+    """Compile a grid world into the turn-based game of docs/semantics.md §2.
 
     Examples
     --------

@@ -1,4 +1,4 @@
-"""MODEL arguments of the CLI (DESIGN §9): a case-study name, a grid spec or a PRISM-games file.
+"""MODEL arguments of the CLI (docs/cli.md §1): a case-study name, a grid spec or a PRISM-games file.
 
 :func:`load_model` turns any of them into one :class:`Model`: the game, the grid it came from
 (if any), the formulas and where they were written, the learning parameters and the initial

@@ -1,4 +1,4 @@
-"""PRISM-games import: an ``smg`` file becomes a turn-based stochastic game (DESIGN §2).
+"""PRISM-games import: an ``smg`` file becomes a turn-based stochastic game (docs/semantics.md §1).
 
 Storm (through stormpy) parses and builds the model; this module only translates Storm's sparse
 model into a :class:`~models.game.Game`:

@@ -31,7 +31,7 @@ Schema (every key not listed here is an error)::
     episodes = 524288
 
 Formulas use Spot's syntax over the labels and the round letters ``attack`` and ``anomaly``
-(DESIGN §3, §4). A lower-case identifier in a formula that is neither a label nor a round letter
+(docs/semantics.md §2, §3). A lower-case identifier in a formula that is neither a label nor a round letter
 is reported here; the full check of a formula's atoms against the game's propositions is the
 formula parser's (:mod:`verify`), which gets the place from ``CaseStudy.origins``.
 

@@ -9,7 +9,7 @@ script, no network).
 
 References
 ----------
-STYLE 14 (artifacts are data: CSV and JSON, no pickles).
+docs/style.md §14 (artifacts are data: CSV and JSON, no pickles).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Shared test configuration: optional-backend markers (STYLE 10) and hypothesis profiles."""
+"""Shared test configuration: optional-backend markers (docs/style.md §10) and hypothesis profiles."""
 
 import importlib.util
 import os

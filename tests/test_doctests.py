@@ -1,4 +1,4 @@
-"""The Examples sections of every module of the installed package run as doctests (STYLE 3).
+"""The Examples sections of every module of the installed package run as doctests (docs/style.md §3).
 
 Collected from the installed ``secplan`` package (not from the repository folders), so each
 module is imported once, under its real name ``secplan.<layer>.<module>``.

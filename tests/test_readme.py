@@ -1,4 +1,4 @@
-"""The README's Python example runs and prints the numbers its comments state (STYLE 12)."""
+"""The README's Python example runs and prints the numbers its comments state (docs/style.md §12)."""
 
 import contextlib
 import io

@@ -1,4 +1,4 @@
-"""Issue 12 item 8: what the README and the help texts say is true."""
+"""What the README and the help texts say is true."""
 
 import argparse
 import fnmatch

@@ -11,7 +11,7 @@ otherwise   ``[s, q]``                            ``[s, q]``
 ==========  ====================================  ==========================================
 
 with s the game state and q the automaton state. Both players know the current cell and the
-automaton state (DESIGN §3: no sensing attack); the attacker also sees the controller's action,
+automaton state (docs/semantics.md §2: no sensing attack); the attacker also sees the controller's action,
 which in a PRISM-games model is part of the game state. Actions are local choice indices
 ``0..k-1`` of the current state; the action mask marks the ``k`` legal ones among
 ``num_actions`` (the largest ``k`` of the player's states).

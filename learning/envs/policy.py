@@ -14,7 +14,7 @@ U = L the policy is optimal.
 
 Because the automaton state is part of the observation, a memoryless policy of the
 observations is a finite-memory policy of the game, which is all the controller ever needs
-(DESIGN §7).
+(docs/semantics.md §6).
 
 References
 ----------

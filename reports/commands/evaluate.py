@@ -1,6 +1,6 @@
 """``secplan evaluate MODEL (--strategy DIR | --policy MODULE:CALLABLE) [--json]``: the exact
 worst-case value of a controller strategy or of any policy callable, and how far it is from
-optimal (DESIGN §7, §9).
+optimal (docs/semantics.md §6, docs/cli.md §3).
 
 Loads the strategy directory (:mod:`verify.strategy_io`), checks that it was written for this
 model's product, and evaluates the controller exactly. The words are the README's ("Words"):

@@ -1,5 +1,5 @@
 """``secplan learn MODEL [--preset paper|certified] [options] --out DIR``: minimax-Q on the
-model's product (DESIGN §8, §9).
+model's product (docs/semantics.md §8, docs/formats.md §2).
 
 Runs :func:`learning.run.learn` with a preset (``MinimaxQConfig.preset``): ``certified`` (the
 default) is the recipe that the quality benchmark certifies near-optimal, ``paper`` the paper's

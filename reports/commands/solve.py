@@ -1,5 +1,5 @@
 """``secplan solve MODEL [--formula LTL | --automaton FILE.hoa] [--ids ...] [--controller P] [--json]``:
-the exact game value, optimal strategies of both players and the L = U certificate (DESIGN §7, §9).
+the exact game value, optimal strategies of both players and the L = U certificate (docs/semantics.md §6, docs/cli.md §3).
 
 The product is built from every game state with the automaton in its initial state
 (:func:`secplan.verify.problem.problem.load_problem`), solved by strategy improvement

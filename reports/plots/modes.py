@@ -1,7 +1,7 @@
 """Automaton modes and grid slices of product-game strategies and values.
 
 A memoryless strategy on the product is a finite-memory strategy on the game whose modes are
-automaton states (DESIGN §7). The figures and the claims look at one mode at a time: a mode is
+automaton states (docs/semantics.md §6). The figures and the claims look at one mode at a time: a mode is
 chosen by *following the automaton on letters* (:func:`follow_word`), never by a hard-coded
 state index, and a product array is then cut into a rows x columns picture for that mode
 (:func:`grid_controller`, :func:`grid_attacker`, :func:`grid_values`).

@@ -4,7 +4,7 @@ Both arrows start at the cell centre (``pivot="tail"``), and the attacker's is d
 it differs from the controller's, so the two never lie on top of each other; every strategy
 panel can carry a legend of the arrow colours (:func:`arrow_legend`).
 
-One vectorised ``quiver`` per arrow layer (STYLE 13). Coordinates are data coordinates with x
+One vectorised ``quiver`` per arrow layer (docs/style.md §13). Coordinates are data coordinates with x
 the column and y the row (row 0 at the top, the y axis inverted as ``imshow`` does); an arrow
 for action a at cell (r, c) sits at ``X = c, Y = r`` with ``U, V`` the column and row change
 of the action (N is ``V = -1``), so ``quiver.U``/``quiver.V`` read back the strategy exactly.

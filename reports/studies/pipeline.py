@@ -234,7 +234,7 @@ def initial_state(problem) -> int:
 
 
 def _seed_states(seed: int, n: int) -> list[int]:
-    """``n`` independent 64-bit stream states from one SeedSequence (STYLE 8)."""
+    """``n`` independent 64-bit stream states from one SeedSequence (docs/style.md §8)."""
     return [int(c.generate_state(1, dtype=np.uint64)[0]) for c in np.random.SeedSequence(seed).spawn(n)]
 
 

@@ -11,7 +11,7 @@ and along the learning curve.
 References
 ----------
 Bozkurt, Wang, Pajic, ICRA 2021, Section V (learning curves of the learned controller);
-``shared/notes/learning-quality.md`` (the certified preset).
+``benchmarks/learner.py --quality`` and the README's "Learning" (the certified preset).
 """
 
 from __future__ import annotations

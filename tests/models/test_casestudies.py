@@ -1,4 +1,4 @@
-"""The case-study registry against DESIGN §3 and the paper."""
+"""The case-study registry against docs/semantics.md §2.1 and the paper."""
 
 import pytest
 
@@ -77,11 +77,11 @@ def test_ids_variants_by_spot():
     paper = spot.formula(PAPER)
     seq_ref = spot.formula(case_study("sequence").phi_ids["reference"])
     surv_ref = spot.formula(case_study("surveillance").phi_ids["reference"])
-    # DESIGN §3: the sequence's reference formula is equivalent to phi_ids; surveillance's is not
+    # docs/semantics.md §2.1: the sequence's reference formula is equivalent to phi_ids; surveillance's is not
     assert spot.are_equivalent(paper, seq_ref)
     assert not spot.are_equivalent(paper, surv_ref)
     # it only drops the after-detection clause, so phi_ids implies it
     assert spot.translate(spot.formula_And([paper, spot.formula_Not(surv_ref)])).is_empty()
-    # DRA sizes of DESIGN §5 (Spot, deterministic, transition-based)
+    # DRA sizes of docs/semantics.md §4 (Spot, deterministic, transition-based)
     for f, n in ((case_study("sequence").phi_task, 5), (surv_ref, 5), (seq_ref, 6)):
         assert spot.translate(f, "deterministic", "generic").num_states() == n

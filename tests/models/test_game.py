@@ -1,4 +1,4 @@
-"""Turn-based games: validation (one test per rule of DESIGN §2), building, sampling."""
+"""Turn-based games: validation (one test per rule of docs/semantics.md §1), building, sampling."""
 
 import math
 

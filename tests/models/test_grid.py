@@ -1,4 +1,4 @@
-"""Grid worlds (DESIGN §3): move distributions, round letters, state counts, layout."""
+"""Grid worlds (docs/semantics.md §2): move distributions, round letters, state counts, layout."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Issue 12: a fuzz test of the whole CLI. Hypothesis takes a valid command line of every
+"""A fuzz test of the whole CLI. Hypothesis takes a valid command line of every
 subcommand and mutates one thing: an option's value (huge or negative integers, NaN, garbage,
 deeply nested or huge formulas), the MODEL, FORMULA or a file argument (missing, a folder,
 truncated, binary garbage, absurd sizes), a dropped required option or an unknown one.

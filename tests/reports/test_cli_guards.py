@@ -1,4 +1,4 @@
-"""Issue 12: the documented options work, bad numbers and damaged files give exit 2 naming the
+"""The documented options work, bad numbers and damaged files give exit 2 naming the
 option or file, and no command writes over another run (in-process, ``secplan.reports.cli.main``)."""
 
 import json
@@ -20,7 +20,7 @@ def _run(capsys, *argv):
 
 
 def test_anneal_from_with_anneal_episodes_learns(tmp_path, capsys):
-    """Item 1: the documented option always failed (the config was validated before the annealing
+    """Regression: the documented option always failed (the config was validated before the annealing
     length was filled in)."""
     out = tmp_path / "run"
     code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--preset", "paper", "--anneal-from", "0.9,0.9,0.5",
@@ -44,7 +44,7 @@ def test_anneal_episodes_alone_names_the_missing_option(tmp_path, capsys):
 @pytest.mark.parametrize("flag", ["--steps", "--episodes", "--checkpoints", "--seed", "--anneal-episodes"])
 @pytest.mark.parametrize("value", [str(2**63), str(10**40), "-1"])
 def test_integers_outside_int64_name_the_option(tmp_path, capsys, flag, value):
-    """Item 7 (beyond int64: a numba TypingError traceback) and item 10 (``--seed -1``)."""
+    """Regressions: seeds beyond int64 (a numba TypingError traceback) and ``--seed -1``."""
     extra = ["--anneal-from", "0.9,0.9,0.5"] if flag == "--anneal-episodes" else []
     argv = ["learn", "surveillance", *TINY, *extra, flag, value, "--out", str(tmp_path / "r")]
     code, _, err = _run(capsys, *argv)
@@ -53,7 +53,7 @@ def test_integers_outside_int64_name_the_option(tmp_path, capsys, flag, value):
 
 
 def test_discounts_outside_the_unit_interval_are_refused(tmp_path, capsys):
-    """Item 10: ``--discounts 1,1,1`` was accepted silently."""
+    """Regression: ``--discounts 1,1,1`` was accepted silently."""
     code, _, err = _run(capsys, "learn", "surveillance", *TINY, "--discounts", "1,1,1", "--out", str(tmp_path / "r"))
     assert code == 2 and "--discounts" in err
 
@@ -63,7 +63,7 @@ def _learn(capsys, out, *extra):
 
 
 def test_learn_refuses_a_folder_with_another_run_unless_resume_or_force(tmp_path, capsys):
-    """Item 5: ``learn`` without ``--resume`` started over next to the old strategy files."""
+    """Regression: ``learn`` without ``--resume`` started over next to the old strategy files."""
     out = tmp_path / "run"
     assert _learn(capsys, out)[0] == 0
     before = (out / "strategy.npz").read_bytes()
@@ -81,7 +81,7 @@ def test_learn_refuses_a_folder_with_another_run_unless_resume_or_force(tmp_path
 
 
 def test_out_below_a_regular_file_says_so(tmp_path, capsys):
-    """Item 10: "File exists" when the parent is a regular file."""
+    """Regression: "File exists" when the parent is a regular file."""
     (tmp_path / "f").write_text("x")
     code, _, err = _learn(capsys, tmp_path / "f" / "run")
     assert code == 2 and "--out" in err and "is a file, not a folder" in err and "File exists" not in err
@@ -89,7 +89,7 @@ def test_out_below_a_regular_file_says_so(tmp_path, capsys):
 
 @pytest.mark.parametrize("damage", ["truncate-npz", "garbage-npz", "json-object", "json-list", "not-json"])
 def test_resume_from_a_damaged_checkpoint_names_the_file(tmp_path, capsys, damage):
-    """Item 7: ``--resume`` from a truncated or corrupted checkpoint gave a traceback."""
+    """Regression: ``--resume`` from a truncated or corrupted checkpoint gave a traceback."""
     out = tmp_path / "run"
     assert _learn(capsys, out)[0] == 0
     npz, js = out / "checkpoint.npz", out / "checkpoint.json"
@@ -109,7 +109,7 @@ def test_resume_from_a_damaged_checkpoint_names_the_file(tmp_path, capsys, damag
 
 
 def test_outputs_get_the_umask_permissions(tmp_path, capsys):
-    """Item 6: every output was mode 0600 (``tempfile.mkstemp``) whatever the umask."""
+    """Regression: every output was mode 0600 (``tempfile.mkstemp``) whatever the umask."""
     old = os.umask(0o022)
     try:
         assert _learn(capsys, tmp_path / "run")[0] == 0
@@ -124,8 +124,8 @@ def test_outputs_get_the_umask_permissions(tmp_path, capsys):
 @pytest.mark.parametrize("backend", ["own", "spot"])
 @pytest.mark.parametrize("text", ["F !" * 300 + "a", "X " * 600 + "a", "a & " * 30000 + "a"])
 def test_translate_deep_or_huge_formula_is_an_input_error(capsys, backend, text):
-    """Item 7: more than about 500 chained prefix operators gave a RecursionError traceback (and
-    Spot segfaulted on a 100 KB formula); item 10: the formula was echoed whole."""
+    """Regressions: more than about 500 chained prefix operators gave a RecursionError traceback (and
+    Spot segfaulted on a 100 KB formula); the formula was echoed whole."""
     code, out, err = _run(capsys, "translate", text, "--backend", backend)
     assert code == 2 and out == ""
     if "Spot" not in err:  # without Spot installed: the limits still come first
@@ -140,7 +140,7 @@ def test_solve_formula_too_deep_is_an_input_error(capsys):
 
 @pytest.mark.parametrize("command", ["learn", "evaluate", "reproduce"])
 def test_no_automaton_hint_for_commands_without_that_option(tmp_path, capsys, command):
-    """Item 10: "give one with --formula or an automaton with --automaton" was offered to
+    """Regression: "give one with --formula or an automaton with --automaton" was offered to
     commands that reject --automaton."""
     model = tmp_path / "m.prism"
     model.write_text("smg\nplayer p\n  [a]\nendplayer\nmodule m\n  s : [0..1] init 0;\n  [a] s=0 -> (s'=1);\nendmodule\n")
@@ -151,7 +151,7 @@ def test_no_automaton_hint_for_commands_without_that_option(tmp_path, capsys, co
 
 
 def test_learn_rate_in_the_summary_is_the_progress_bar_rate(tmp_path, capsys):
-    """Item 10: the bar's steps/s (last chunk) disagreed with the summary's (whole run)."""
+    """Regression: the bar's steps/s (last chunk) disagreed with the summary's (whole run)."""
     code, out, err = _learn(capsys, tmp_path / "run")
     assert code == 0 and "(the progress bar's rate;" in out
 
@@ -168,8 +168,8 @@ task = "GF g"
 
 
 def test_reproduce_refuses_another_report_before_any_work_and_force_replaces_it(tmp_path, capsys):
-    """Item 5: an interrupted reproduce into an existing report left the old index.html beside
-    runs of another formula; item 10: --out was checked only after solving."""
+    """Regressions: an interrupted reproduce into an existing report left the old index.html beside
+    runs of another formula; --out was checked only after solving."""
     import time
 
     spec = tmp_path / "tiny.toml"
@@ -197,7 +197,7 @@ def test_reproduce_out_below_a_file_is_refused_before_solving(tmp_path, capsys):
 
 
 def test_write_errors_name_the_file_not_the_temporary_one(tmp_path, monkeypatch):
-    """Item 10: errors showed ``.tmp-XXXX-name`` paths."""
+    """Regression: errors showed ``.tmp-XXXX-name`` paths."""
     import errno
 
     from secplan import files as mio

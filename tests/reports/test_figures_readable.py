@@ -1,4 +1,4 @@
-"""Issue 12 item 9: figures readable at page width (numbers in cells at least 8 pt as shown,
+"""Figures readable at page width (numbers in cells at least 8 pt as shown,
 readable colours on every cell), a legend for the arrows, no +-1e-6 colour bar for an all-zero
 difference, and controller and attacker arrows that never lie on top of each other."""
 

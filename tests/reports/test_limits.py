@@ -1,4 +1,4 @@
-"""Issue 12 item 2: the size of the product is estimated before anything large is built, the
+"""The size of the product is estimated before anything large is built, the
 refusal says how to raise the limit, long steps show progress on stderr, and large matrices are
 not printed to the terminal."""
 

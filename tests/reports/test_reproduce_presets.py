@@ -1,5 +1,5 @@
 """``secplan reproduce`` learns with both presets and shows them side by side; with the paper
-budget its seeds run through the executor of ``secplan sweep`` (issue 10 item 6, issue 13 item 6)."""
+budget its seeds run through the executor of ``secplan sweep``."""
 
 from pathlib import Path
 

@@ -76,7 +76,7 @@ def test_bad_formula_exits_2(tiny):
 
 def test_solve_problem_in_process_matches_the_case_study_value():
     """The surveillance case study (paper IDS): the solver finds value 0 from every cell, every
-    product state certified (issue 7's independent computation suggested exactly this)."""
+    product state certified."""
     from secplan.reports.commands.solve import solve_problem
     from secplan.verify.problem.problem import load_problem
 

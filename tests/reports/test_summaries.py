@@ -1,4 +1,4 @@
-"""Issue 12 item 4: summaries never say more than the report. A Storm check that did not run for
+"""Summaries never say more than the report. A Storm check that did not run for
 a pair says "not checked" and why; a claim with no evidence is "not judged", never "holds"."""
 
 import importlib.util

@@ -1,4 +1,4 @@
-"""Issue 12, "words that mean one thing": a value is exact (certified) when it was computed
+"""Words that mean one thing: a value is exact (certified) when it was computed
 exactly; optimality is the gap to the game value, reported separately (README, "Words")."""
 
 import json
@@ -17,7 +17,7 @@ def surveillance_run(tmp_path_factory):
 
 
 def test_provably_optimal_controller_is_called_exact_and_optimal(surveillance_run, capsys):
-    """Item 3: surveillance has game value 0, so every controller is optimal (worst case 0 = game
+    """Surveillance has game value 0, so every controller is optimal (worst case 0 = game
     value 0); evaluate printed "not certified: gap 1" for it."""
     capsys.readouterr()
     assert main(["evaluate", "surveillance", "--strategy", str(surveillance_run)]) == 0

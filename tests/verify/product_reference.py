@@ -1,4 +1,4 @@
-"""The product construction as it was before the lean-memory rewrite (issue 15, item 3): every
+"""The product construction as it was before the lean-memory rewrite: every
 array int64, the complete product's (entry, automaton state) edge list in memory at once and one
 ``scipy.sparse.csgraph.breadth_first_order``. Kept as the oracle of the numbering, values and marks
 that ``verify.problem.product.build_product`` must reproduce exactly."""

@@ -1,4 +1,4 @@
-"""IDS formulas (equivalence with DESIGN §3's strings) and the window-IDS analysis."""
+"""IDS formulas (equivalence with the strings of docs/semantics.md §2.1) and the window-IDS analysis."""
 
 import math
 

@@ -89,7 +89,7 @@ def test_missing_automaton_file(tmp_path):
 
 @requires_spot
 def test_real_case_study_with_spot_backend():
-    """DESIGN §5: the paper phi_ids (equivalent to ids2) | surveillance task: 11 states, one pair."""
+    """docs/semantics.md §4: the paper phi_ids (equivalent to ids2) | surveillance task: 11 states, one pair."""
     from secplan.models.model import load_model
     m = load_model("surveillance")
     o = resolve_objective(m, backend="spot")

@@ -174,7 +174,7 @@ def fill(P, strat, owner):
 
 
 def _pitfall_game():
-    """DESIGN §7: attacker state m with an accepting (B) self-loop and an exit to a fair coin
+    """docs/semantics.md §6: attacker state m with an accepting (B) self-loop and an exit to a fair coin
     between a winning and a losing sink. Value 1/2 at m."""
     b = GameBuilder(ap=["c0", "b0"])
     m = b.add_state(Owner.ATTACKER); r = b.add_state(Owner.NATURE)

@@ -12,7 +12,7 @@ checks by other code, one for each bound of the certificate:
   = 0.298917: whatever the controller does, it wins with no more. (Storm's ``Pmax`` of the
   original formula on that MDP agrees too, but takes over two minutes: Storm's LP min-max
   method is used here since its interval iteration stalls on both MDPs, see
-  ``../shared/notes/storm.md``.)
+  docs/semantics.md §9.)
 
 Together: the value is 0.298917, by code that shares only the game with the solver.
 """

@@ -1,4 +1,4 @@
-"""The optional Spot backend (verify/spot_backend.py): DESIGN §5 sizes and language equivalence."""
+"""The optional Spot backend (verify/automata/spot.py): the sizes of docs/semantics.md §4 and language equivalence."""
 
 import pytest
 
@@ -12,7 +12,7 @@ IDS2_REF = "F(anomaly & X anomaly & ((X X attack & X X X F attack) | (X X X atta
 TASK1 = "GF b & GF c & FG d"
 TASK2 = "F(b & F(c & F(d & F e))) & G !a"
 
-# DESIGN §5, completed automata, one pair each
+# docs/semantics.md §4, completed automata, one pair each
 CASES = [(TASK1, 2), (TASK2, 6), (IDS1, 5), (IDS2, 6), (IDS2_REF, 6), (f"({IDS1}) | ({TASK1})", 9),
          (f"({IDS1}) | ({TASK2})", 25), (f"({IDS2}) | ({TASK1})", 11), (f"({IDS2}) | ({TASK2})", 31)]
 

@@ -1,4 +1,4 @@
-"""Strategy improvement: the two pitfalls of DESIGN §7 and brute force over all pure memoryless
+"""Strategy improvement: the two pitfalls of docs/semantics.md §6 and brute force over all pure memoryless
 strategies on random games (the brute force lives in test_qualitative.py and does not use the
 solvers)."""
 

@@ -1,4 +1,4 @@
-"""The own LTL -> DRA translator (verify/translator): case-study sizes (DESIGN §5), the lasso
+"""The own LTL -> DRA translator (verify/translator): case-study sizes (docs/semantics.md §4), the lasso
 evaluator as oracle (no Spot), Spot language equivalence, one pair where Spot finds one, limits."""
 
 import time
@@ -21,7 +21,7 @@ IDS2 = "F(anomaly & X(anomaly & X F<=1(attack & X F attack)))"
 IDS2_REF = "F(anomaly & X anomaly & ((X X attack & X X X F attack) | (X X X attack & X X X X F attack)))"
 TASK1 = "GF b & GF c & FG d"
 TASK2 = "F(b & F(c & F(d & F e))) & G !a"
-# DESIGN §5: Spot 2.13's one-pair sizes, completed
+# docs/semantics.md §4: Spot 2.13's one-pair sizes, completed
 CASES = [(TASK1, 2), (TASK2, 6), (IDS1, 5), (IDS2, 6), (IDS2_REF, 6),
          (f"({IDS1}) | ({TASK1})", 9), (f"({IDS1}) | ({TASK2})", 25),
          (f"({IDS2}) | ({TASK1})", 11), (f"({IDS2}) | ({TASK2})", 31),
@@ -50,7 +50,7 @@ def test_case_study_words():
 
 
 def test_case_study_speed():
-    """DESIGN: each case-study formula in at most 20 ms (median of 3, warm; generous factor for
+    """Each case-study formula in at most 20 ms (median of 3, warm; generous factor for
     a loaded CI machine)."""
     for formula, _ in CASES:
         translate(formula)

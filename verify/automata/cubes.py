@@ -1,4 +1,4 @@
-"""Letters, cubes, guards and edges of the automata (DESIGN §5): one implementation of turning a
+"""Letters, cubes, guards and edges of the automata (docs/semantics.md §4): one implementation of turning a
 set of letters into a guard.
 
 A letter over the propositions ``ap`` is a bit code (bit i set iff ``ap[i]`` is in the letter);

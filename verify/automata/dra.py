@@ -1,4 +1,4 @@
-"""Deterministic Rabin automata with transition-based acceptance (DESIGN §5).
+"""Deterministic Rabin automata with transition-based acceptance (docs/semantics.md §4).
 
 A DRA over the atomic propositions ``ap`` has states ``0..n-1``, an initial state, and for
 every state a list of edges ``(guard, dst, marks)``. A guard is a disjunction of cubes; a cube

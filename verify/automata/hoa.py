@@ -1,4 +1,4 @@
-"""HOA v1 export and import of deterministic Rabin automata (DESIGN §5).
+"""HOA v1 export and import of deterministic Rabin automata (docs/formats.md §6).
 
 Export writes a complete, deterministic, transition-based automaton with ``acc-name: Rabin n``
 and ``Acceptance: 2n (Fin(0)&Inf(1)) | (Fin(2)&Inf(3)) | ...`` (mark ``2i`` is C_i, ``2i+1`` is

@@ -1,4 +1,4 @@
-"""Optional Spot backend: LTL -> DRA through Spot's deterministic automata (DESIGN §5).
+"""Optional Spot backend: LTL -> DRA through Spot's deterministic automata (docs/semantics.md §4).
 
 Spot (PyPI ``spottl``, imported as ``spot``) is never a runtime requirement: it is imported
 lazily, only here, and a missing Spot gives a :class:`SpotUnavailable` error. Two candidates are
@@ -38,7 +38,7 @@ def spot_module() -> Any:
     global _SPOT
     if _SPOT is None:
         try:
-            import spot  # noqa: PLC0415 - the one place that imports Spot (STYLE 10)
+            import spot  # noqa: PLC0415 - the one place that imports Spot (docs/style.md §10)
         except ImportError as exc:
             raise SpotUnavailable("the Spot backend needs Spot: pip install spottl") from exc
         _SPOT = spot

@@ -1,4 +1,4 @@
-"""The LTL -> DRA entry point: ``translate(formula, backend)`` (DESIGN §4-§5).
+"""The LTL -> DRA entry point: ``translate(formula, backend)`` (docs/semantics.md §3-§4).
 
 ``backend="own"`` is secplan's translator (:mod:`verify.translator`); ``backend="spot"`` uses Spot
 when it is installed (:mod:`verify.spot_backend`). Both return a complete, deterministic,

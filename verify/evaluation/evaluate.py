@@ -1,7 +1,7 @@
 """Exact evaluation of fixed strategies on the product game, and the optimality certificate.
 
 The controller maximises and the attacker minimises the probability of the transition-based
-Rabin condition on the product's entry marks (DESIGN §7).
+Rabin condition on the product's entry marks (docs/semantics.md §6).
 
 - :func:`evaluate_controller` fixes a pure memoryless controller strategy sigma. What remains
   is an attacker MDP whose objective is the complementary Streett condition; its maximal

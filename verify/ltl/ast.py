@@ -1,4 +1,4 @@
-"""Abstract syntax of LTL formulas (DESIGN §4): frozen, hashable nodes with structural equality.
+"""Abstract syntax of LTL formulas (docs/semantics.md §3): frozen, hashable nodes with structural equality.
 
 Every node is a frozen dataclass; two formulas are equal iff they have the same tree. ``And`` and
 ``Or`` are n-ary and flatten nested nodes of their own kind on construction, so
@@ -11,7 +11,7 @@ bounded operators) work everywhere. Every pass in :mod:`verify.ltl` is bottom-up
 Bounded operators are kept as nodes so that printing round-trips: ``NextN(n, f)`` is ``X[n] f``,
 ``BoundedFinally(lo, hi, f)`` is ``F[lo..hi] f`` and ``BoundedGlobally(lo, hi, f)`` is
 ``G[lo..hi] f``. The paper's ``F<=k f`` is ``BoundedFinally(0, k, f)``: secplan's bounded
-eventually *includes the present step* (Spot's ``F[0..k]``, DESIGN §3). :func:`expand_bounded`
+eventually *includes the present step* (Spot's ``F[0..k]``, docs/semantics.md §3). :func:`expand_bounded`
 rewrites them into plain ``X``, ``|`` and ``&``.
 
 The operators ``&``, ``|`` and ``~`` are overloaded on formulas for building them in code

@@ -1,9 +1,9 @@
-"""Intrusion-detection (IDS) formulas of the paper and the combined objective phi_win (DESIGN §3-§4).
+"""Intrusion-detection (IDS) formulas of the paper and the combined objective phi_win (docs/semantics.md §2.1, §3).
 
 The attacker wins if it stays stealthy; the controller wins if the IDS catches the attacker
 or the task is done: ``phi_win = phi_ids | phi_task``. The IDS is written with the propositions
 ``anomaly`` (u: the robot did not land where the controller's own action made most likely) and
-``attack`` (m: the attacker changed the action), emitted once per round (DESIGN §3).
+``attack`` (m: the attacker changed the action), emitted once per round (docs/semantics.md §2).
 
 Builders (our reading of the paper's eq. (5)-(7), see below):
 
@@ -21,12 +21,12 @@ Builders (our reading of the paper's eq. (5)-(7), see below):
 * :func:`win` ``(phi_ids, phi_task)`` = ``phi_ids | phi_task``.
 
 ``F<=k f`` includes the present step (``f | X f | ... | X^k f``, Spot's ``F[0..k]``), the
-reading under which the paper's statements and the reference formulas agree (DESIGN §3).
-With m = 0 and n = 1, ``paper_ids()`` is DESIGN §3's
+reading under which the paper's statements and the reference formulas agree (docs/semantics.md §3).
+With m = 0 and n = 1, ``paper_ids()`` is the ``paper`` variant of docs/semantics.md §2.1,
 ``F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))``.
 
 Reading of the paper. We did not have the text of eq. (5)-(7) at hand; the builders are
-reconstructed from DESIGN §3: phi_ids(*) with m = 0 (consecutive anomalies counted) and n = 1,
+reconstructed from docs/semantics.md §2.1: phi_ids(*) with m = 0 (consecutive anomalies counted) and n = 1,
 which equals the reference implementation's sequence-task formula
 ``F(u & X u & ((X X m & X X X F m) | (X X X m & X X X X F m)))``. The reference surveillance
 formula ``F(u & X u & (X X m | X X X m))`` is the same without :func:`after_detection`
@@ -222,7 +222,7 @@ def paper_ids(m: int = 0, n: int = 1, anomaly: str = ANOMALY, attack: str = ATTA
 
 
 def ids_formula(variant: str = "paper", case: str = "surveillance") -> Formula:
-    """phi_ids by variant name (DESIGN §3).
+    """phi_ids by variant name (docs/semantics.md §2.1).
 
     Parameters
     ----------

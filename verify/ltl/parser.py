@@ -1,4 +1,4 @@
-r"""Parser for LTL formulas in Spot's syntax (DESIGN §4).
+r"""Parser for LTL formulas in Spot's syntax (docs/semantics.md §3).
 
 Grammar
 -------
@@ -39,7 +39,7 @@ Tokens
 * Bounded operators: ``X[n] f`` (n steps ahead), ``F[i..j] f`` and ``G[i..j] f`` (positions
   i..j ahead, both included; ``:`` may replace ``..``), ``F[i..] f`` = ``X[i] F f`` (also
   ``F[i..$]``), and the paper's ``F<=k f`` = ``F[0..k] f``, which **includes the present step**
-  (DESIGN §3). ``F[i..j]`` with i > j is rejected (Spot silently swaps the bounds). Bounds
+  (docs/semantics.md §3). ``F[i..j]`` with i > j is rejected (Spot silently swaps the bounds). Bounds
   above ``max_bound`` are rejected.
 
 A :class:`ParseError` names the 1-based column and what was expected.

@@ -6,7 +6,7 @@ operand (Spot reads it unchanged, including ``W M xor <-> X[n] F[i..j]``).
 :func:`to_storm` writes a **fully parenthesised** formula over ``! & | X F G U`` with quoted
 propositions: Storm's property parser binds ``X``, ``F``, ``G`` weaker than ``&``
 (``X "u" & "p"`` is ``X("u" & "p")`` there), so every operand is put in parentheses, and the
-other operators are rewritten into these (notes/storm.md §8).
+other operators are rewritten into these (docs/semantics.md §9).
 
 All three printers work bottom-up over distinct sub-formulas (no deep recursion).
 

@@ -3,7 +3,7 @@
 :func:`resolve_objective` is what every model-based subcommand calls: it takes the model's own
 phi_win (or a ``--formula`` / ``--automaton`` given on the command line), parses it, checks that
 every atomic proposition is one the model emits, and produces the deterministic Rabin automaton
-(DESIGN §4-§5). Error messages cite where the formula was written (``Model.formula_origin``,
+(docs/semantics.md §3-§4). Error messages cite where the formula was written (``Model.formula_origin``,
 or ``--formula``) and the column of a parse error.
 
 References

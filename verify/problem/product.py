@@ -1,4 +1,4 @@
-"""The product of a turn-based stochastic game and a DRA, reachable part only (DESIGN §6).
+"""The product of a turn-based stochastic game and a DRA, reachable part only (docs/semantics.md §5).
 
 A non-silent game entry s -> s' with letter σ goes from (s, q) to (s', δ(q, σ)) and carries the
 acceptance marks of the automaton edge δ(q, σ); a silent entry goes to (s', q) with no marks.

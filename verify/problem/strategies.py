@@ -1,7 +1,7 @@
 """Strategies on the product: validation of strategy arrays and the choices a strategy leaves.
 
 A pure memoryless strategy of a player is an int64 array over product states: the local choice
-index at the player's states, -1 elsewhere (DESIGN §7). :func:`validate_strategy` is the one
+index at the player's states, -1 elsewhere (docs/semantics.md §6). :func:`validate_strategy` is the one
 check every consumer runs (evaluation, solvers, strategy files, Storm); its errors name the
 product state with its game state and automaton state.
 

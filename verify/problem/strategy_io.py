@@ -1,4 +1,4 @@
-"""Strategy files: a directory with ``strategy.npz`` and ``manifest.json`` (STYLE 14).
+"""Strategy files: a directory with ``strategy.npz`` and ``manifest.json`` (docs/formats.md §1).
 
 Format (schema ``secplan.strategy`` version 1)::
 

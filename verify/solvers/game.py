@@ -62,7 +62,7 @@ def solve_game(
 
     Examples
     --------
-    DESIGN §7's stalling game: controller state s may loop without B or go to t, and t returns
+    The stalling game of docs/semantics.md §6: controller state s may loop without B or go to t, and t returns
     to s through B. Under the loop every value is 0 and no single switch looks better; the
     escape step finds value 1.
 

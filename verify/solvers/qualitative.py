@@ -560,7 +560,7 @@ def solve_qualitative(
 
     Examples
     --------
-    The attacker state of DESIGN §7: it may stay on a B loop or leave to a fair coin between a
+    The attacker state of docs/semantics.md §6: it may stay on a B loop or leave to a fair coin between a
     winning and a losing sink. Neither player wins it almost surely (its value is 1/2).
 
     >>> from secplan.models.game import GameBuilder, Owner

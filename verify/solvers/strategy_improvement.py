@@ -1,7 +1,7 @@
 """Exact values and optimal strategies of the product game: strategy improvement for the controller.
 
 The controller maximises and the attacker minimises the probability of the product's Rabin
-condition (DESIGN §7). One iteration:
+condition (docs/semantics.md §6). One iteration:
 
 1. **Evaluate** the current pure memoryless controller strategy sigma exactly
    (:func:`verify.evaluation.evaluate_controller`: attacker MDP, end components, LP or policy

@@ -101,7 +101,7 @@ def _environment(precision: float, minmax: str = "interval") -> Any:
 
     if minmax not in MINMAX_METHODS:
         raise ValueError(f"minmax must be one of {MINMAX_METHODS}, not {minmax!r}")
-    if minmax == "lp":  # no bounds, but it finishes where the iterations stall (notes/storm.md)
+    if minmax == "lp":  # no bounds, but it finishes where the iterations stall (docs/semantics.md §9)
         env = E.Environment()
         env.solver().min_max().method = E.MinMaxMethod.LINEAR_PROGRAMMING
         return env

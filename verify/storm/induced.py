@@ -2,7 +2,7 @@
 ORIGINAL LTL formula (this module builds it with numpy; :mod:`secplan.verify.storm.bridge` hands it to Storm).
 
 Letters live on game entries, not on states, and silent entries must not advance the formula's
-time (DESIGN §3: LTL's X steps from round to round). So the Storm model is built over
+time (docs/semantics.md §2: LTL's X steps from round to round). So the Storm model is built over
 **post-letter** nodes ``(n, l)``: product state ``n`` entered by a lettered entry with letter
 ``l``, labelled with the propositions of ``l``. A Storm choice at ``(n, l)`` is one *composite
 decision* of the deciding player along the silent fragment that starts at ``n``: the fixed

@@ -1,4 +1,4 @@
-"""secplan's own LTL -> DRA translator (DESIGN §5).
+"""secplan's own LTL -> DRA translator (docs/semantics.md §4).
 
 The construction (:mod:`verify.translator.normalform`) works on hash-consed NNF formulas
 (:mod:`~verify.translator.formula`) whose automaton states are unfolded formulas modulo
