@@ -13,8 +13,10 @@ is computed for every y at once (a loop over the choices with a vectorisable inn
 the per-letter successor and class tables ``next_t[l, y]``, ``class_t[p, l, y]`` are contiguous in
 y, and each backup is one pass over the row. Where the order of the Q updates could matter (the
 pending choice belongs to the current state) it replays in the reference loop's order. About 5x
-the former rate on the task-sequence case (Q = 31; ``benchmarks/learner.py`` prints both kernels). Single-threaded and deterministic: the whole case-study table (< 1 MB) stays
-in cache, and one core reaches the throughput the benchmarks ask for (``benchmarks/learner.py``).
+the former rate on the task-sequence case (Q = 31; ``benchmarks/learner.py`` prints both kernels). With one stream state (``config.threads`` = 1, the default) the kernel is
+single-threaded and deterministic: the whole case-study table (< 1 MB) stays in cache, and one core
+reaches the throughput the benchmarks ask for (``benchmarks/learner.py``). With W > 1 stream states
+:func:`run_fast` runs W Hogwild threads on the one table, whose result depends on thread timing.
 
 References
 ----------
@@ -74,7 +76,7 @@ def splitmix_stream(state: np.uint64, n: int) -> NDArray[np.float64]:
 # draws and arithmetic are those of learning.minimax_q, in its order. The blocks run at every
 # step (the greedy choice, the plain backups, exploration, sampling an entry, the vectorised
 # V(s, y)) stay written out in the kernels: as inlined helpers with array arguments they cost
-# 5-20 % of the throughput (benchmarks/learner.py), which issue 11 item 5 rules out.
+# 5-20 % of the throughput (benchmarks/learner.py), too much to pay for shorter code.
 
 
 @njit(cache=True, inline="always")

@@ -1,4 +1,4 @@
-"""The ``secplan`` command line (DESIGN §9).
+"""The ``secplan`` command line (docs/cli.md).
 
 Each subcommand lives in ``reports/commands/<name>.py`` as ``run(args) -> int``. Exit codes:
 0 success, 2 bad input (a message on stderr), 1 internal failure.
@@ -12,6 +12,7 @@ import sys
 from collections.abc import Sequence
 
 from secplan import __version__
+from secplan.verify.problem.problem import BYTES_PER_PRODUCT_STATE, DEFAULT_MAX_STATES
 
 __all__ = ["main", "build_parser"]
 
@@ -33,7 +34,8 @@ def _add_model(p: argparse.ArgumentParser, ids: bool = True) -> None:
 def _add_max_states(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-states", type=int, metavar="N", default=None,
                    help="refuse before building a product that may have more than N states "
-                        "(game states x automaton states; default 10,000,000, about 7 GB)")
+                        f"(game states x automaton states; default {DEFAULT_MAX_STATES:,}, about "
+                        f"{DEFAULT_MAX_STATES * BYTES_PER_PRODUCT_STATE / 1e9:.0f} GB)")
 
 
 def build_parser() -> argparse.ArgumentParser:

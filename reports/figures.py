@@ -25,7 +25,7 @@ __all__ = ["plt_agg", "draw_figures", "draw_why_value"]
 
 
 def plt_agg():
-    """matplotlib.pyplot on the Agg backend (imported here: matplotlib is optional)."""
+    """matplotlib.pyplot on the Agg backend (imported on first use, so that importing this module does not load matplotlib)."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)

@@ -12,8 +12,8 @@ __all__ = ["write_atomic", "package_versions"]
 def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
     """Write ``data`` to ``path`` atomically (temporary file in the same folder, then ``os.replace``).
 
-The file gets the permissions of a plain ``open(path, "w")``: ``0o666`` less the process's umask
-(``tempfile.mkstemp`` alone would leave every output ``0o600``, unreadable by colleagues).
+    The file gets the permissions of a plain ``open(path, "w")``: ``0o666`` less the process's umask
+    (``tempfile.mkstemp`` alone would leave every output ``0o600``, unreadable by colleagues).
 
     Examples
     --------
