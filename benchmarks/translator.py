@@ -11,7 +11,7 @@ Prints, each on its own line:
   applies and overall, the share of one-pair results among fast-path formulas for which Spot
   finds a one-pair automaton, the median time ratio ours/Spot and our slowest formula.
 
-Spot's automaton is :func:`verify.spot_backend.spot_translate` (reduced parity or generic,
+Spot's automaton is :func:`secplan.verify.automata.spot.spot_translate` (reduced parity or generic,
 whichever is smaller, completed); Spot's time is that of its own translation calls
 (``translate(..., 'parity min odd', 'deterministic')``, ``reduce_parity`` and the generic
 translation), without our HOA conversion.

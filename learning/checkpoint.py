@@ -3,10 +3,10 @@
 Format (schema ``secplan.learning-checkpoint`` version 1)::
 
     DIR/checkpoint.npz     loaded with allow_pickle=False
-        values             float64 (P, Q, R_game)  the minimax-Q table (learning.minimax_q)
+        values             float64 (P, Q, R_game)  the minimax-Q table (secplan.learning.minimax_q)
         episode            int64 (1,)              episodes done
         stream             uint64 (W,)             SplitMix64 state(s) after them (W = threads)
-        curve_episodes     int64 (K,)              learning-curve points so far (learning.run)
+        curve_episodes     int64 (K,)              learning-curve points so far (secplan.learning.run)
         curve_certified    float64 (K, S)          certified value of the greedy controller at (s, q0)
         curve_estimate     float64 (K, S)          the table's own estimate V(s, q0)
         curve_seconds      float64 (K,)            learning seconds up to each point

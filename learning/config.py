@@ -17,7 +17,7 @@ Presets (:meth:`MinimaxQConfig.preset`): ``paper`` is the paper's recipe (the de
 (``benchmarks/learner.py --quality``) certifies near-optimal: counterfactual updates, geometric
 annealing of 1 - gamma from 1e-3 to 2e-6 over the whole run, alpha falling to 0.005, a snapshot
 at 1 - gamma = 1e-5, the average of the table over the last quarter (Polyak-Ruppert) and the
-loop-safe ``progress`` extraction (``learning.extraction.attractor``).
+loop-safe ``progress`` extraction (``secplan.learning.extraction.attractor``).
 
 References
 ----------
@@ -93,7 +93,7 @@ class MinimaxQConfig:
     target is exact, so this is the paper's joint max-min table without its lag."""
     counterfactual: bool = False
     """Replay every game sample from every automaton state (not in the paper; see
-    ``learning.minimax_q``)."""
+    ``secplan.learning.minimax_q``)."""
     random_ties: bool = True
     """Break ties between greedy choices uniformly at random while learning (else: lowest index)."""
     anneal_from: Discounts | None = None
@@ -111,18 +111,18 @@ class MinimaxQConfig:
     epsilon_floor_at: float | None = None
     """The same for epsilon (replaces ``epsilon_decay``)."""
     snapshots: tuple[float, ...] = ()
-    """Values of 1 - gamma at which ``learning.run.learn`` keeps a copy of the table (the first
+    """Values of 1 - gamma at which ``secplan.learning.run.learn`` keeps a copy of the table (the first
     episode whose annealed 1 - gamma is at or below the value; the end of the run if never):
-    tie-breakers for the ``snapshot`` and ``lex`` extractions (``learning.extraction.lexicographic``)."""
+    tie-breakers for the ``snapshot`` and ``lex`` extractions (``secplan.learning.extraction.lexicographic``)."""
     extract: str = "greedy"
-    """How ``learning.run.learn`` turns the table into the controller it writes: ``greedy``
-    (``learning.extraction.greedy``), ``snapshot`` (greedy of the first snapshot), ``lex`` (near-ties of
-    the final table broken by the first snapshot, ``learning.extraction.lexicographic``) or ``progress``
-    (loop-safe, no tuning: ``learning.extraction.attractor``)."""
+    """How ``secplan.learning.run.learn`` turns the table into the controller it writes: ``greedy``
+    (``secplan.learning.extraction.greedy``), ``snapshot`` (greedy of the first snapshot), ``lex`` (near-ties of
+    the final table broken by the first snapshot, ``secplan.learning.extraction.lexicographic``) or ``progress``
+    (loop-safe, no tuning: ``secplan.learning.extraction.attractor``)."""
     lex_tau: float = 0.005
     """Near-tie width of the ``lex`` extraction."""
     average_from: float | None = None
-    """If set, ``learning.run.learn`` also keeps the running average of the table over the
+    """If set, ``secplan.learning.run.learn`` also keeps the running average of the table over the
     episodes after this fraction of the run (Polyak-Ruppert averaging: the noise of a constant
     small learning rate averages out), updated every ``average_every`` episodes; the
     ``snapshot``/``lex``/``progress`` extractions then read the average instead of the final
@@ -139,11 +139,11 @@ class MinimaxQConfig:
     multi_pair: bool = False
     """Several Rabin pairs: the pair index joins the state (a lower bound, see ``minimax_q``)."""
     prune_marks: bool = False
-    """Rewards and discounts from ``learning.sampler.prune_marks`` (same language, fewer C
+    """Rewards and discounts from ``secplan.learning.sampler.prune_marks`` (same language, fewer C
     edges); build the environment with ``ProductEnvironment.build(game, dra, prune=True)``."""
     threads: int = 1
     """Worker threads of the kernel; above 1 they share the table without locks (not
-    reproducible bit for bit, see ``learning.kernel.run_fast``)."""
+    reproducible bit for bit, see ``secplan.learning.kernel.run_fast``)."""
 
     def __post_init__(self) -> None:
         if self.episodes < 0 or self.steps < 1:
@@ -337,7 +337,7 @@ class MinimaxQConfig:
 
     @staticmethod
     def from_hyperparameters(h: Any, **changes: Any) -> MinimaxQConfig:
-        """From a ``models.casestudies.Hyperparameters`` (fields gamma, gamma_B, gamma_C,
+        """From a ``secplan.models.casestudies.Hyperparameters`` (fields gamma, gamma_B, gamma_C,
         episodes, steps, and where present the alpha/epsilon schedule)."""
         kw: dict[str, Any] = {}
         if all(hasattr(h, n) for n in ("gamma", "gamma_B", "gamma_C")):
@@ -357,7 +357,7 @@ def resolve_config(preset: str, hyper: Any = None, *, multi_pair: bool = False, 
     ``secplan reproduce`` call.
 
     ``preset`` is a name of ``PRESETS``. ``paper`` starts from the model's hyperparameters
-    ``hyper`` (a ``models.casestudies.Hyperparameters``; the paper's defaults when None), as the
+    ``hyper`` (a ``secplan.models.casestudies.Hyperparameters``; the paper's defaults when None), as the
     paper's recipe was before presets existed; every other preset from its own fields. The
     ``changes`` (fields of :class:`MinimaxQConfig`) go on top, and ``multi_pair`` says whether
     the product has several Rabin pairs. The ``paper`` preset does not anneal: given

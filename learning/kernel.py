@@ -1,9 +1,9 @@
-"""The fast minimax-Q kernel: the update of ``learning.minimax_q.run_reference`` in numba.
+"""The fast minimax-Q kernel: the update of ``secplan.learning.minimax_q.run_reference`` in numba.
 
 Same loop, same SplitMix64 stream, same arithmetic in the same order, compiled with
 ``@njit(cache=True)``; with the same stream state it leaves the same value table, bit for bit
 (``tests/learning/test_kernel.py``, ``test_presets.py``, ``test_equivalence_random.py``). See
-:mod:`learning.minimax_q` for the update and the episode structure. The schedules of every
+:mod:`secplan.learning.minimax_q` for the update and the episode structure. The schedules of every
 episode (alpha, epsilon, the three discounts) come as arrays from ``MinimaxQConfig.schedule``,
 the same arrays the reference loop reads.
 
@@ -520,7 +520,7 @@ def run_fast(
     stop_episode: int | None = None,
     seen: NDArray[np.uint8] | None = None,
 ) -> int | list[int]:
-    """The numba twin of :func:`learning.minimax_q.run_reference` (same signature, same result).
+    """The numba twin of :func:`secplan.learning.minimax_q.run_reference` (same signature, same result).
 
     With a sequence of W > 1 stream states (``config.threads`` workers, one stream each, e.g.
     spawned from the run's SeedSequence) the episodes are dealt round-robin to W threads

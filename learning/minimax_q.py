@@ -6,7 +6,7 @@ float64 array ``values[p, q, r]`` of shape ``(P, Q, R_game)``: ``values[p].T`` i
 Q-table. V at a player state is the max (controller) or min (attacker) of its choices' values.
 The learner never reads a probability: nature moves are sampled, one entry at a time.
 
-The update (the same in :func:`run_reference` and the numba kernel ``learning.kernel``): when a
+The update (the same in :func:`run_reference` and the numba kernel ``secplan.learning.kernel``): when a
 player at product state (s, q) has taken choice r, the environment is sampled through silent
 entries and nature states until the next player state (s', q'), collecting the sampled reward R
 and discount D of those entries (R = 0, D = 1 when they are all silent). Then
@@ -40,7 +40,7 @@ at random by a further draw (``random_ties``, the default; with it off: the lowe
 Without random ties a zero-initialised table makes the greedy controller repeat its first action
 wherever nothing has been learned yet, and on the task-sequence case study no value ever reaches
 the initial automaton state within the paper's budget. The final greedy strategies
-(``learning.extraction.greedy``) break ties by the lowest index. Attacker-turn skipping
+(``secplan.learning.extraction.greedy``) break ties by the lowest index. Attacker-turn skipping
 (``skip_attacker``): where every attack would complete the IDS the attacker plays its no-attack
 choice and its V is that choice's value. Several Rabin pairs (``multi_pair``): the pair index is
 drawn at the start of each episode and stays in the state; the greedy controller commits to one
@@ -52,7 +52,7 @@ state x -- the pending choice's row is backed up at (row, x) with the rewards, d
 automaton run that the same entries give from x (Toro Icarte et al., "Reward machines", JAIR
 2022, counterfactual experiences). Q times more updates per step, far fewer steps needed.
 
-All randomness comes from one SplitMix64 stream (``learning.random_stream``), so the kernel
+All randomness comes from one SplitMix64 stream (``secplan.learning.random_stream``), so the kernel
 reproduces this loop bit for bit.
 
 References

@@ -8,7 +8,7 @@ with the same starting state they make the same choices and produce bit-identica
 
 A uniform draw is ``(z >> 11) * 2**-53`` for the 64-bit output ``z``: an exact multiple of
 ``2**-53`` in ``[0, 1)``, the same float in both implementations. The numba version of
-:meth:`SplitMix64.next` is ``learning.kernel.splitmix_next``.
+:meth:`SplitMix64.next` is ``secplan.learning.kernel.splitmix_next``.
 
 References
 ----------

@@ -1,12 +1,12 @@
 """A minimax-Q run you can trust: one seed, checkpoints, resume, learning curves, strategy files.
 
-:func:`learn` runs the fast kernel (:func:`learning.kernel.run_fast`) in chunks and, at
+:func:`learn` runs the fast kernel (:func:`secplan.learning.kernel.run_fast`) in chunks and, at
 ``checkpoints`` evenly spaced episodes, records a learning-curve point -- the *certified*
-worst-case value of the greedy controller (``verify.evaluation.evaluate_controller``, exact) at
+worst-case value of the greedy controller (``secplan.verify.evaluation.evaluate_controller``, exact) at
 every game state with the automaton in its initial state, next to the table's own estimate --
-and writes a checkpoint (:mod:`learning.checkpoint`). At the end it writes the extracted controller
+and writes a checkpoint (:mod:`secplan.learning.checkpoint`). At the end it writes the extracted controller
 (``config.extract``: greedy, snapshot, lex or progress) with the greedy attacker, and the plain
-greedy pair, in the strategy format ``secplan evaluate`` reads (``verify.strategy_io``).
+greedy pair, in the strategy format ``secplan evaluate`` reads (``secplan.verify.problem.strategy_io``).
 
 Run directory::
 
@@ -14,7 +14,7 @@ Run directory::
     DIR/greedy/strategy.npz, manifest.json  the plain greedy controller and attacker
     DIR/snapshots.npz                       the tables kept at config.snapshots (if any) and the
                                             averaged table (config.average_from)
-    DIR/checkpoint.npz, DIR/checkpoint.json the last checkpoint (learning.checkpoint), with the
+    DIR/checkpoint.npz, DIR/checkpoint.json the last checkpoint (secplan.learning.checkpoint), with the
                                             snapshots and the sampled graph, so --resume keeps them
     DIR/curve.npz, DIR/curve.json           the learning curve (of the extracted controller)
 
@@ -34,7 +34,7 @@ initial state.
 Determinism: the stream state is part of the checkpoint and the kernel is deterministic, so a
 resumed run ends with exactly the table of an uninterrupted one (tested), and chunking does not
 change the result. With ``config.threads`` W > 1 the W workers draw from streams spawned from
-the run's SeedSequence and share the table without locks (see ``learning.kernel.run_fast``): the
+the run's SeedSequence and share the table without locks (see ``secplan.learning.kernel.run_fast``): the
 result then depends on thread timing.
 
 References

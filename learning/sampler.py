@@ -62,7 +62,7 @@ def prune_marks(dst: NDArray[np.int64], marks: NDArray[np.int64], num_pairs: int
     Drops (a) every mark on an edge between two different strongly connected components of the
     automaton graph (such an edge occurs at most once in a run) and (b) the marks of pair i inside
     a component where pair i accepts no cycle (a run that stays there fails pair i anyway); this
-    is :func:`verify.minimise.clear_dead_marks_tables` on the table restricted to the game's
+    is :func:`secplan.verify.automata.minimise.clear_dead_marks_tables` on the table restricted to the game's
     letters (our own translator already applies it to the full alphabet). Neither changes
     which runs are accepted -- the edges a run takes infinitely often lie in one component -- but
     fewer C edges mean fewer factors gamma_C in the surrogate of Prop. 1, whose values and
@@ -174,7 +174,7 @@ class ProductEnvironment:
 
         With ``prune`` the rewards and discounts come from :func:`prune_marks` (same accepted
         runs, a closer surrogate); by default from the automaton's own marks, exactly as the
-        product (``verify.product``) and the model-based surrogate solver read them.
+        product (``secplan.verify.problem.product``) and the model-based surrogate solver read them.
         """
         dst, marks = dra.tabulate(game.letters)
         if prune:

@@ -5,7 +5,7 @@ formula phi_task, the two intrusion-detection formulas phi_ids by variant name (
 paper's phi_ids(*) with m = 0, n = 1; ``"reference"``: the formula of the authors' reference
 implementation), the paper's learning hyperparameters and an initial cell.
 
-Formulas use the propositions of the grid compiler (:mod:`models.grid`): the cell labels and the
+Formulas use the propositions of the grid compiler (:mod:`secplan.models.grid`): the cell labels and the
 round letters ``attack`` (the paper's and the reference implementation's ``m``) and ``anomaly``
 (``u``). ``F[0..k]`` is Spot's bounded eventually, which includes the present step
 (docs/semantics.md §3).

@@ -152,7 +152,7 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
     ModelError
         An unknown name (the message lists the case studies), a missing file, an unsupported
         file type, ``controller`` for a grid model, an unknown ``ids`` variant.
-    models.spec.SpecError, models.prism.PrismError
+    secplan.models.spec.SpecError, secplan.models.prism.PrismError
         For bad files (both are ``ValueError``).
 
     Examples

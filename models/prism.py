@@ -1,7 +1,7 @@
 """PRISM-games import: an ``smg`` file becomes a turn-based stochastic game (docs/semantics.md §1).
 
 Storm (through stormpy) parses and builds the model; this module only translates Storm's sparse
-model into a :class:`~models.game.Game`:
+model into a :class:`~secplan.models.game.Game`:
 
 - every Storm state becomes a game state, every Storm choice a choice (its action name is the
   command's action label, ``tau`` for an unlabelled command), every matrix entry an entry;
@@ -100,7 +100,7 @@ def _storm_call(file: str, what: str, fn, *args, **kwargs):
 
 
 def load_prism(path: str | os.PathLike[str], controller: str | None = None, constants: str = "") -> PrismGame:
-    """Import a PRISM-games ``smg`` file (or an ``mdp``/``dtmc``) as a :class:`~models.game.Game`.
+    """Import a PRISM-games ``smg`` file (or an ``mdp``/``dtmc``) as a :class:`~secplan.models.game.Game`.
 
     Parameters
     ----------

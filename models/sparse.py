@@ -2,7 +2,7 @@
 
 A sparse model has states ``0..S-1``; state ``s`` owns the contiguous rows (choices)
 ``row_start[s]:row_start[s+1]``, and row ``r`` the entries ``entry_start[r]:entry_start[r+1]``
-with ``successor`` and ``probability``. :class:`models.game.Game`, ``verify``'s ``Product``,
+with ``successor`` and ``probability``. :class:`secplan.models.game.Game`, ``verify``'s ``Product``,
 ``InducedMDP`` and ``ArrayGame`` and :class:`SparseMDP` all have this layout
 (:class:`SparseModel`); they share the sizes and index maps of :class:`SparseLayout`.
 

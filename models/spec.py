@@ -69,7 +69,7 @@ MAX_GRID_CELLS = 2**20
 """Largest grid a spec may describe (about 22 million game states; the product with the
 automaton is larger still and is checked against ``--max-states`` before it is built)."""
 GAME_STATES_PER_CELL = 21
-"""Game states per free cell (1 controller, 4 attacker, 16 nature states; models.grid)."""
+"""Game states per free cell (1 controller, 4 attacker, 16 nature states; secplan.models.grid)."""
 
 _TOP_KEYS = {"name", "description", "paper_case", "grid", "labels", "formulas", "hyper"}
 _GRID_KEYS = {"shape", "slip", "initial", "obstacles", "absorbing"}

@@ -4,7 +4,7 @@ A grid declares the paper's case study it reproduces in ``CaseStudy.paper_case``
 case studies do, and so may a grid spec: ``paper_case = "surveillance"``); :func:`paper_case`
 reads that declaration, never the model's name. :data:`PAPER_CASE_REPORTS` holds, per case, the
 automaton modes its figures show (:func:`panel_modes`) and the claims of
-:mod:`reports.claims` judged on every strategy pair of an outcome (:func:`judge_claims`).
+:mod:`secplan.reports.claims` judged on every strategy pair of an outcome (:func:`judge_claims`).
 Any other model gets the initial mode and no claims.
 """
 

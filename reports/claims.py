@@ -8,7 +8,7 @@ that turn numbers into a verdict are module constants and are stated in every cl
 The claims (Bozkurt, Wang, Pajic, ICRA 2021, Section V):
 
 1. Surveillance: the controller takes a long path from b to c instead of the short one through
-   (3, 3) (:func:`check_long_path`, on :func:`reports.plots.modes.intended_path`).
+   (3, 3) (:func:`check_long_path`, on :func:`secplan.reports.plots.modes.intended_path`).
 2. Surveillance: the attacker does not act on most of the first cells of that path
    (:func:`check_attacker_quiet`).
 3. Sequence: values in the right part of the grid are lower than in the left part
@@ -216,8 +216,8 @@ def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: 
     of the cells, and at least :data:`NEAR_FRACTION` of those are next to the danger zone or
     where the controller is about to win (see :data:`NEAR_FRACTION`).
 
-    ``controller`` and ``attacker`` are the mode's grid arrays (``reports.plots.modes``). With
-    ``effect`` (``reports.plots.modes.grid_attack_effect``) a deviation counts only where it
+    ``controller`` and ``attacker`` are the mode's grid arrays (``secplan.reports.plots.modes``). With
+    ``effect`` (``secplan.reports.plots.modes.grid_attack_effect``) a deviation counts only where it
     lowers the value by more than ``tol``.
 
     Examples

@@ -1,4 +1,4 @@
-"""Gymnasium ids for secplan's environments, drawn with the plotting code of :mod:`reports.plots`.
+"""Gymnasium ids for secplan's environments, drawn with the plotting code of :mod:`secplan.reports.plots`.
 
 Importing this module registers (``gymnasium.register``):
 
@@ -16,9 +16,9 @@ default, ``"optimal"`` or a strategy directory), ``ids``, ``formula``, ``control
 ``max_steps``, ``start``, ``discounts``, ``render_mode``. Without importing this module first,
 ``gymnasium.make("secplan.reports.envs:secplan/Surveillance-v0")`` imports it.
 
-The environments live in ``learning`` (:mod:`learning.envs`), which may not import ``reports``;
+The environments live in ``learning`` (:mod:`secplan.learning.envs`), which may not import ``reports``;
 they take a drawing callable, and :func:`render_state` -- the grid of
-:func:`reports.plots.draw_grid` with the robot, the automaton state and the pending actions --
+:func:`secplan.reports.plots.draw_grid` with the robot, the automaton state and the pending actions --
 is the one this module hands them. This is why the registration lives here, at the top layer.
 """
 
@@ -89,7 +89,7 @@ def make_env(model: str | os.PathLike[str] | None = None, attacker: str | os.Pat
              render_mode: str | None = None, **kwargs: Any) -> ControllerEnv:
     """The Gymnasium controller environment of MODEL against ``attacker``, drawable as
     ``rgb_array`` (:func:`render_state`); ``kwargs`` as in
-    :func:`learning.envs.controller.make_controller_env`.
+    :func:`secplan.learning.envs.controller.make_controller_env`.
 
     Examples
     --------

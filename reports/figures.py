@@ -1,7 +1,7 @@
 """The report's figures: strategies by automaton mode, value maps, learning curve, surrogate vs
 exact, and the value-0/1 explanation. Each function draws PNGs under ``out/figures`` and returns
-the :class:`reports.render.Figure` (or section) entries that show them; the layout of the
-strategy figures follows the paper case the model declares (:mod:`reports.cases`).
+the :class:`secplan.reports.render.Figure` (or section) entries that show them; the layout of the
+strategy figures follows the paper case the model declares (:mod:`secplan.reports.cases`).
 """
 
 from __future__ import annotations
@@ -36,7 +36,7 @@ def plt_agg():
 
 PANEL_SIZE = (5.4, 4.6)
 """Inches per panel; at most two panels side by side, so a figure is never wider than the
-report's page (``reports.plots.values.PAGE_WIDTH_IN``) and its text is shown at its own size."""
+report's page (``secplan.reports.plots.values.PAGE_WIDTH_IN``) and its text is shown at its own size."""
 
 
 def panels(plt, n: int, size: tuple[float, float] = PANEL_SIZE):
@@ -211,7 +211,7 @@ def draw_presets_figure(outcome: Outcome, figdir: Path) -> Figure:
 def draw_why_value(outcome: Outcome, out: Path, stats: dict[str, Any], sigma, tau, who: tuple[str, str],
                    which: int, modes: list[PanelMode], qs: Mapping[str, int]) -> list[Figure]:
     """The figure of the value-0/1 section: the long-run occupancy of the chain that ``sigma``
-    (controller) and ``tau`` (attacker) leave (``stats`` from :func:`reports.tables.round_stats`),
+    (controller) and ``tau`` (attacker) leave (``stats`` from :func:`secplan.reports.tables.round_stats`),
     and those strategies in the first modes."""
     prob = outcome.problem
     P, model = prob.product, prob.model

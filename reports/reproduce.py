@@ -2,12 +2,12 @@
 
 The report is built in four parts, one module each:
 
-* :mod:`reports.studies.pipeline` computes the :class:`Outcome` (exact solve, surrogate, minimax-Q runs,
+* :mod:`secplan.reports.studies.pipeline` computes the :class:`Outcome` (exact solve, surrogate, minimax-Q runs,
   exact evaluations, Storm cross-check), plain frozen arrays;
-* :mod:`reports.cases` and :mod:`reports.claims`: the claims a model's declared paper case makes
+* :mod:`secplan.reports.cases` and :mod:`secplan.reports.claims`: the claims a model's declared paper case makes
   (``CaseStudy.paper_case``), judged on the outcome;
-* :mod:`reports.figures`: the PNGs under ``figures/``;
-* :mod:`reports.tables` and :mod:`reports.render`: the tables and words, and the files
+* :mod:`secplan.reports.figures`: the PNGs under ``figures/``;
+* :mod:`secplan.reports.tables` and :mod:`secplan.reports.render`: the tables and words, and the files
   ``index.html``, ``index.md``, ``results.csv``, ``manifest.json``.
 
 This module joins them: :func:`reproduce` loads the problem, computes the outcome and writes the

@@ -1,11 +1,11 @@
 """The report of a sweep (``secplan sweep``): ``results.csv`` (one row per task, full precision),
-``index.html`` and ``index.md`` with the existing renderer (:mod:`reports.render`), ``manifest.json``
+``index.html`` and ``index.md`` with the existing renderer (:mod:`secplan.reports.render`), ``manifest.json``
 and ``figures/``.
 
 Figures: the certified value at the start against the budget (episodes x steps) per preset and
 option variant, with a min-max band over seeds and the exact game value as a reference line
 (one panel per model); the distribution of the mean gap over cells; the wall time per run.
-The executor and the tasks are :mod:`reports.studies`; this module only reads their outcomes.
+The executor and the tasks are :mod:`secplan.reports.studies`; this module only reads their outcomes.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ def summary_rows(outcomes: Sequence[TaskOutcome], exact: Mapping[str, Mapping[st
 def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: Mapping[str, Mapping[str, Any]],
                        out: str | os.PathLike[str], *, seconds: float | None = None,
                        workers: str = "") -> Report:
-    """The :class:`reports.render.Report` of a finished sweep; draws its figures into
+    """The :class:`secplan.reports.render.Report` of a finished sweep; draws its figures into
     ``out/figures``."""
     import matplotlib
 

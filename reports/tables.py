@@ -1,7 +1,7 @@
 """The report's text: tables (headline, per-cell results, claims) and the sections in words
 (why the exact value is 0 or 1, with the long-run statistics of the chain that explains it).
 
-Everything here reads an :class:`reports.studies.pipeline.Outcome`; :mod:`reports.render` turns the
+Everything here reads an :class:`secplan.reports.studies.pipeline.Outcome`; :mod:`secplan.reports.render` turns the
 tables and sections into HTML, Markdown and CSV.
 """
 

@@ -8,7 +8,7 @@
 - :class:`ObservationLayout` (:mod:`.observation`): what the agents see.
 
 Rendering takes a drawing callable, so this layer does not import ``reports``;
-``secplan.reports.envs`` registers the Gymnasium ids with the grid drawing of ``reports.plots``.
+``secplan.reports.envs`` registers the Gymnasium ids with the grid drawing of ``secplan.reports.plots``.
 """
 
 from secplan.learning.envs.aec import AGENTS, ProductGameEnv, Renderer, start_states

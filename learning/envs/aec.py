@@ -1,9 +1,9 @@
 """The product game as a PettingZoo AEC environment: controller against attacker, nature inside.
 
 Agents ``"controller"`` and ``"attacker"`` act where they own the product state; nature's moves
-are sampled inside :meth:`ProductGameEnv.step` (:func:`learning.envs.rollout.advance`, the
+are sampled inside :meth:`ProductGameEnv.step` (:func:`secplan.learning.envs.rollout.advance`, the
 learner's sampler). Observations are ``{"observation": int64 vector, "action_mask": int8}``
-(:class:`learning.envs.observation.ObservationLayout`). Rewards are the Prop. 1 surrogate of
+(:class:`secplan.learning.envs.observation.ObservationLayout`). Rewards are the Prop. 1 surrogate of
 the entries after the move, zero-sum (the attacker gets the negative), and
 ``infos[agent]["discount"]`` is the move's discount (1 for a silent move), so that
 ``sum_t (prod_{k<t} discount_k) reward_t`` is the surrogate return the minimax-Q learner
@@ -88,7 +88,7 @@ class ProductGameEnv(AECEnv):
 
     Parameters
     ----------
-    problem : :func:`verify.problem.problem.load_problem` of any model and objective
+    problem : :func:`secplan.verify.problem.problem.load_problem` of any model and objective
     max_steps : time steps before truncation (default: the model's episode length)
     discounts : Prop. 1 discounts (default: the model's)
     pair : the Rabin pair whose surrogate is paid

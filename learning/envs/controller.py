@@ -2,8 +2,8 @@
 
 One :meth:`ControllerEnv.step` is one controller decision: the controller's choice, then the
 fixed attacker's choices and nature's moves (sampled with the learner's sampler,
-:func:`learning.envs.rollout.advance`) until the controller's next state. The observation is the
-controller's view of :class:`learning.envs.observation.ObservationLayout` (``[row, column, q]``
+:func:`secplan.learning.envs.rollout.advance`) until the controller's next state. The observation is the
+controller's view of :class:`secplan.learning.envs.observation.ObservationLayout` (``[row, column, q]``
 on grids, ``[s, q]`` otherwise); ``info["action_mask"]`` marks the legal actions. The reward is
 the Prop. 1 surrogate of the entries of the step and ``info["discount"]`` their discount, so
 that ``sum_t (prod_{k<t} discount_k) reward_t`` is the surrogate return (whose optimum is the
@@ -13,8 +13,8 @@ illegal action (possible where states have fewer choices than the action space) 
 episode terminates with reward 0, the controller's worst surrogate value.
 
 The fixed attacker (:func:`attacker_strategy`): ``"none"`` (the no-attack choice everywhere),
-``"optimal"`` (the exact solver's optimal attacker, :func:`verify.solvers.solve_game`), a
-strategy directory (its attacker array, :mod:`verify.problem.strategy_io`) or an array over
+``"optimal"`` (the exact solver's optimal attacker, :func:`secplan.verify.solvers.solve_game`), a
+strategy directory (its attacker array, :mod:`secplan.verify.problem.strategy_io`) or an array over
 product states.
 
 References
@@ -94,9 +94,9 @@ class ControllerEnv(gymnasium.Env):
 
     Parameters
     ----------
-    problem : :func:`verify.problem.problem.load_problem` of any model and objective
+    problem : :func:`secplan.verify.problem.problem.load_problem` of any model and objective
     attacker : int64 (N,) attacker strategy over product states (:func:`attacker_strategy`)
-    max_steps, discounts, pair, start : as in :class:`learning.envs.aec.ProductGameEnv`
+    max_steps, discounts, pair, start : as in :class:`secplan.learning.envs.aec.ProductGameEnv`
     render_mode : None or ``"rgb_array"`` (needs ``renderer``)
     renderer : draws a state (``secplan.reports.envs`` provides the grid drawing)
 

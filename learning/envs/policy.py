@@ -1,14 +1,14 @@
 """Any policy checked against ground truth: its exact worst-case value on the product game.
 
 A *policy* is a Python callable from the controller's observation
-(:class:`learning.envs.observation.ObservationLayout`: ``[row, column, q]`` on grids, ``[s, q]``
-otherwise; the observation of :class:`learning.envs.controller.ControllerEnv`) to an action (an
+(:class:`secplan.learning.envs.observation.ObservationLayout`: ``[row, column, q]`` on grids, ``[s, q]``
+otherwise; the observation of :class:`secplan.learning.envs.controller.ControllerEnv`) to an action (an
 integer, a local choice index) or to a probability vector over the ``num_actions`` actions (a
 randomised policy, e.g. a softmax network). :func:`query_policy` calls it once per controller
 state of the product -- every (game state, automaton state) pair the controller can be in --
 and :func:`evaluate_policy` computes the exact minimum satisfaction probability from every
 product state against the attacker's best response
-(:func:`verify.evaluation.randomised.evaluate_randomised_controller`; for a randomised policy the attacker
+(:func:`secplan.verify.evaluation.randomised.evaluate_randomised_controller`; for a randomised policy the attacker
 faces an MDP) and the upper bound U of the best controller against that response: where
 U = L the policy is optimal.
 

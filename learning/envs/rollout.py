@@ -1,7 +1,7 @@
 """One move of a player followed by nature, sampled with the learner's sampler.
 
-Both environments (:mod:`learning.envs.aec`, :mod:`learning.envs.controller`) move the same way:
-the player's choice is taken with :meth:`learning.sampler.ProductEnvironment.step`, then
+Both environments (:mod:`secplan.learning.envs.aec`, :mod:`secplan.learning.envs.controller`) move the same way:
+the player's choice is taken with :meth:`secplan.learning.sampler.ProductEnvironment.step`, then
 nature's single choices are taken until a player state is reached or the episode's budget of
 time steps (lettered entries, one round of the grid game each) is spent. The rewards of the
 entries are the Prop. 1 surrogate, summed with the discounts of the entries before them, so the

@@ -1,6 +1,6 @@
 """Greedy strategies of a minimax-Q value table, as arrays over product states.
 
-The table ``values[p, q, r]`` (see :mod:`learning.minimax_q`) is read at product state n =
+The table ``values[p, q, r]`` (see :mod:`secplan.learning.minimax_q`) is read at product state n =
 (s, q) through the product's own index: the rows of n are game rows ``base_row``, so the greedy
 choice is the local index of the best row -- argmax for the controller, argmin for the attacker,
 lowest index on ties, as in the learner. Where the learner skipped the attacker's turn, the

@@ -6,7 +6,7 @@ discount, see ``MinimaxQConfig.snapshots``) ranks highest; the lowest index on r
 The final table is near-optimal but, at discounts close to 1, its near-ties let the greedy
 controller close loops in transient modes; the snapshot's discount still charges for loops.
 ``tau`` is hand-tuned (0.005 on the task-sequence case, measured with ``benchmarks/learner.py --quality``);
-:mod:`learning.extraction.attractor` needs none.
+:mod:`secplan.learning.extraction.attractor` needs none.
 
 References
 ----------

@@ -2,14 +2,14 @@
 worst-case value of a controller strategy or of any policy callable, and how far it is from
 optimal (docs/semantics.md §6, docs/cli.md §3).
 
-Loads the strategy directory (:mod:`verify.strategy_io`), checks that it was written for this
+Loads the strategy directory (:mod:`secplan.verify.problem.strategy_io`), checks that it was written for this
 model's product, and evaluates the controller exactly. The words are the README's ("Words"):
 
 * ``value`` (= ``lower``, L) is the controller's worst case over every attacker at the model's
   initial state; ``exact`` says it was computed exactly (the attacker MDP left by the controller
   solved exactly: L is both attained by the attacker's best response and a lower bound for every
   attacker). A value is never called exact or certified otherwise.
-* ``game_value`` is the exact game value from the solver (:mod:`verify.solvers`) where it
+* ``game_value`` is the exact game value from the solver (:mod:`secplan.verify.solvers`) where it
   certified it at the initial state, else null; ``optimality_gap`` = ``game_value - value`` (null
   when the game value is not known), ``is_optimal`` whether that gap is at most 1e-9.
 * ``upper`` (U) is the best any controller reaches against the file's attacker (or, without one,
@@ -23,8 +23,8 @@ Deprecated keys (read for one release, see ``deprecated`` in the output): ``opti
 
 With ``--policy MODULE:CALLABLE`` the controller is a Python callable from the controller's
 observation (``[row, column, q]`` on grids, ``[s, q]`` otherwise: the observation of the
-Gymnasium environment, :mod:`learning.envs`) to an action or a probability vector; it is asked
-once per controller state of the product (:func:`learning.envs.policy.evaluate_policy`) and
+Gymnasium environment, :mod:`secplan.learning.envs`) to an action or a probability vector; it is asked
+once per controller state of the product (:func:`secplan.learning.envs.policy.evaluate_policy`) and
 evaluated exactly against the attacker's best response, randomised policies included. MODULE is
 an importable module (the current directory is on the path) or a ``.py`` file; CALLABLE may be
 dotted (``module:Class.method``). ``upper`` is then the best controller value against that best

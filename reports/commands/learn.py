@@ -1,7 +1,7 @@
 """``secplan learn MODEL [--preset paper|certified] [options] --out DIR``: minimax-Q on the
 model's product (docs/semantics.md §8, docs/formats.md §2).
 
-Runs :func:`learning.run.learn` with a preset (``MinimaxQConfig.preset``): ``certified`` (the
+Runs :func:`secplan.learning.run.learn` with a preset (``MinimaxQConfig.preset``): ``certified`` (the
 default) is the recipe that the quality benchmark certifies near-optimal, ``paper`` the paper's
 recipe with the model's hyperparameters, exactly as before presets existed. Every option below
 overrides one field of the preset; the run's manifests record the fully resolved configuration

@@ -12,7 +12,7 @@ __all__ = ["run"]
 
 
 def run(args: argparse.Namespace) -> int:
-    """Run the pipeline of :mod:`reports.reproduce` and print where the report is and the
+    """Run the pipeline of :mod:`secplan.reports.reproduce` and print where the report is and the
     headline numbers."""
     def progress(msg: str) -> None:
         print(f"secplan reproduce: {msg}", file=sys.stderr, flush=True)

@@ -23,7 +23,7 @@ def _first(names, k: int = 5) -> str:
 
 
 def summary_lines(model) -> list[str]:
-    """The lines ``show`` prints for a :class:`models.model.Model`."""
+    """The lines ``show`` prints for a :class:`secplan.models.model.Model`."""
 
     g = model.game
     c = g.counts()
@@ -63,7 +63,7 @@ def summary_lines(model) -> list[str]:
 
 
 def render_grid_png(world, title: str | None = None) -> bytes:
-    """The PNG bytes of :func:`reports.plots.grid.draw_grid` for ``world``."""
+    """The PNG bytes of :func:`secplan.reports.plots.grid.draw_grid` for ``world``."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -3,7 +3,7 @@ the exact game value, optimal strategies of both players and the L = U certifica
 
 The product is built from every game state with the automaton in its initial state
 (:func:`secplan.verify.problem.problem.load_problem`), solved by strategy improvement
-(:func:`verify.solvers.solve_game`) and certified at every product state. ``value``, ``lower``,
+(:func:`secplan.verify.solvers.solve_game`) and certified at every product state. ``value``, ``lower``,
 ``upper`` and ``certified`` refer to the model's initial state; ``cell_values`` (grid models) is
 the value from every cell with the automaton in its initial state (null for obstacles). Progress
 goes to stderr, the result to stdout; the per-cell matrix is printed only for grids of at most

@@ -1,5 +1,5 @@
 """``secplan sweep SPEC.toml --out DIR [--workers N] [--scheduler ADDRESS]``: a study of many
-learning runs on Dask (``reports.studies``), its results table and report (``reports.sweep``).
+learning runs on Dask (``secplan.reports.studies``), its results table and report (``secplan.reports.sweep``).
 
 Without ``--scheduler`` a ``LocalCluster`` with ``--workers`` single-threaded worker processes
 (default: one per core) is started and closed at the end; with ``--scheduler tcp://HOST:PORT``

@@ -4,7 +4,7 @@ Grid lines, row 0 at the top, labelled cells as coloured squares carrying their 
 obstacles dark, absorbing cells hatched and the initial cell framed. A label that covers a large
 part of the grid (the surveillance safe region ``d``) is drawn as a light tint with a legend entry
 instead of a letter in every cell. Cell (r, c) has its centre at data coordinates (x=c, y=r),
-the convention of the other plots in :mod:`reports.plots`.
+the convention of the other plots in :mod:`secplan.reports.plots`.
 
 References
 ----------

@@ -10,7 +10,7 @@ with the automaton advanced on the letters along the way.
 
 Conventions: strategies are int64 arrays over product states holding the *local* choice index
 at the states of the player and -1 elsewhere; for a grid the local choice k is ``ACTIONS[k]``
-for both players (models.grid). A cell whose product state does not exist in the mode (not
+for both players (secplan.models.grid). A cell whose product state does not exist in the mode (not
 reachable) gets -1 (actions) or NaN (values).
 
 References

@@ -91,7 +91,7 @@ def draw_strategy(
 ):
     """Controller arrows (black) and, where the attacker's executed action differs from the
     controller's, attacker arrows (red, drawn from the cell centre, shorter). With a ``world``
-    the cells and labels are drawn underneath (``reports.plots.grid.draw_grid``, with its legend
+    the cells and labels are drawn underneath (``secplan.reports.plots.grid.draw_grid``, with its legend
     when ``legend``). Returns ``ax``.
 
     ``indifferent`` (rows x columns, bool) marks deviations that do not change the value; they

@@ -14,7 +14,7 @@ __all__ = ["draw_values", "draw_difference", "label_cells", "light_cmap", "PAGE_
            "readable_fontsize"]
 
 PAGE_WIDTH_IN = 11.0
-"""Width of the report's content (``reports.render``: 1100 px at 96 px per inch, less padding);
+"""Width of the report's content (``secplan.reports.render``: 1100 px at 96 px per inch, less padding);
 a wider figure is scaled down to it in the browser."""
 
 MIN_TEXT_PT = 8.0

@@ -11,7 +11,7 @@
    best response) and every attacker strategy (the controller's best response);
 4. cross-check evaluations with Storm (each call in a child process with a timeout).
 
-Nothing here draws or writes a report: :mod:`reports.reproduce` turns an outcome into one.
+Nothing here draws or writes a report: :mod:`secplan.reports.reproduce` turns an outcome into one.
 """
 
 from __future__ import annotations
@@ -275,7 +275,7 @@ def _learning_config(problem, budget: Budget):
 def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None,
            progress: Callable[[str], None] | None, ref: ModelRef | None = None,
            ) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any], tuple[PresetResult, ...]]:
-    """``seeds`` runs of :func:`learning.run.learn` with the paper's recipe at ``budget`` and
+    """``seeds`` runs of :func:`secplan.learning.run.learn` with the paper's recipe at ``budget`` and
     ``seeds`` runs with the ``certified`` preset (each writes its run directory under
     ``runs_dir``, so ``secplan evaluate --strategy`` can read it), then the exact certificate of
     every learned pair."""

@@ -107,7 +107,7 @@ class LearnTask:
     checkpoints: int
     run_dir: str
     full: bool = False
-    """Return the whole :class:`learning.run.LearningResult` (tables, controllers, curve) in
+    """Return the whole :class:`secplan.learning.run.LearningResult` (tables, controllers, curve) in
     :attr:`TaskOutcome.learning`; such a task always runs (that result is not kept on disk)."""
 
     @property

@@ -5,7 +5,7 @@
 the other here or as tasks of :func:`secplan.reports.studies.executor.run_tasks` on a local Dask
 cluster. :func:`learn_preset` resolves a preset's configuration (``paper`` from the model's
 hyperparameters, exactly as ``secplan learn --preset paper``) and returns the certified values
-(``verify.evaluation``, exact) of the extracted and the greedy controller at the initial state
+(``secplan.verify.evaluation``, exact) of the extracted and the greedy controller at the initial state
 and along the learning curve.
 
 References
@@ -46,7 +46,7 @@ class PresetRuns:
     preset : the preset's name
     config : the resolved configuration every seed used
     seeds : the seeds
-    results : one :class:`learning.run.LearningResult` per seed
+    results : one :class:`secplan.learning.run.LearningResult` per seed
     certified : extraction name -> float64 (seeds,), certified value at the initial state
     curve_episodes : int64 (K,), the learning-curve budgets
     curve_certified : float64 (seeds, K), certified value of the extracted controller at the
@@ -104,7 +104,7 @@ def learn_preset(
 
 def run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequence[int], base: Path,
                checkpoints: int, executor: str) -> list[LearningResult]:
-    """One :func:`learning.run.learn` run per seed (directory ``base/seed-<k>``): one after the
+    """One :func:`secplan.learning.run.learn` run per seed (directory ``base/seed-<k>``): one after the
     other in this process, or (``executor`` "dask") as tasks of the executor of ``secplan sweep``
     (:func:`secplan.reports.studies.executor.run_tasks`) on a local Dask cluster, one single-threaded worker per
     core, whose workers load the model by ``ref``."""

@@ -1,7 +1,7 @@
 """The sweep spec: a TOML file naming models, IDS variants, presets, option grids and seeds.
 
 A *sweep spec* (TOML, read by :func:`load_sweep_spec`; every error names the file, the key and
-its line, like the grid specs of :mod:`models.spec`) names models, IDS variants, presets, option
+its line, like the grid specs of :mod:`secplan.models.spec`) names models, IDS variants, presets, option
 grids and seeds::
 
     name = "presets-by-budget"        # optional; default: the file name
@@ -29,7 +29,7 @@ grids and seeds::
     # counterfactual = false
 
 Option keys (every other key is an error) are the fields of
-:class:`learning.config.MinimaxQConfig` that ``secplan learn`` exposes: ``episodes``, ``steps``,
+:class:`secplan.learning.config.MinimaxQConfig` that ``secplan learn`` exposes: ``episodes``, ``steps``,
 ``discounts`` and ``anneal_from`` ([g, gB, gC]; ``anneal_from = "none"``: no annealing),
 ``anneal``, ``anneal_episodes``, ``alpha_start``, ``alpha_end``, ``alpha_decay``,
 ``alpha_floor_at``, the same four for ``epsilon``, ``counterfactual``, ``skip_attacker``,

@@ -1,4 +1,4 @@
-"""DRA extensions (verify/automaton.py): completion, state-based view, lasso acceptance, tables."""
+"""DRA extensions (verify/automata/dra.py): completion, state-based view, lasso acceptance, tables."""
 
 import itertools
 

@@ -1,4 +1,4 @@
-"""HOA v1 export/import (verify/hoa.py): hand-checked automata, errors, and Spot agreement."""
+"""HOA v1 export/import (verify/automata/hoa.py): hand-checked automata, errors, and Spot agreement."""
 
 import pytest
 

@@ -1,4 +1,4 @@
-"""Minimisation (verify/minimise.py): hand-checked reductions and language preservation on random
+"""Minimisation (verify/automata/minimise.py): hand-checked reductions and language preservation on random
 DRAs (all short lassos; Spot equivalence when installed)."""
 
 import itertools

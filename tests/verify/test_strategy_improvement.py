@@ -170,7 +170,7 @@ def test_iar_priorities_decide_rabin_acceptance_on_lassos():
 @pytest.mark.skipif(not __import__("tests.conftest", fromlist=["HAS_STORMPY"]).HAS_STORMPY, reason="stormpy is not installed")
 def test_two_pairs_evaluation_agrees_with_storm():
     """The optimal controller's exact evaluation equals Storm's Pmin of the Rabin condition on
-    the induced MDP (through the mark labels of verify.storm_bridge)."""
+    the induced MDP (through the mark labels of secplan.verify.storm.bridge)."""
     from secplan.verify.evaluation import evaluate_controller
     from secplan.verify.storm import check_controller
 

@@ -1,4 +1,4 @@
-"""The own LTL -> DRA translator (verify/translator): case-study sizes (docs/semantics.md §4), the lasso
+"""The own LTL -> DRA translator (verify/automata/translator): case-study sizes (docs/semantics.md §4), the lasso
 evaluator as oracle (no Spot), Spot language equivalence, one pair where Spot finds one, limits."""
 
 import time
@@ -134,7 +134,7 @@ def test_state_limit_raises_instead_of_hanging():
 @given(formulas(max_leaves=10))
 def test_internal_nnf_and_rewrites_are_equivalences(f):
     """Stage check (notes §3, property 4): the NNF conversion and the constructor rewrites of
-    verify/translator/formula.py preserve the language."""
+    verify/automata/translator/formula.py preserve the language."""
     import spot
 
     from secplan.verify.automata.translator.formula import Store, from_ast

@@ -2,7 +2,7 @@
 
 Export writes a complete, deterministic, transition-based automaton with ``acc-name: Rabin n``
 and ``Acceptance: 2n (Fin(0)&Inf(1)) | (Fin(2)&Inf(3)) | ...`` (mark ``2i`` is C_i, ``2i+1`` is
-B_i, as in :mod:`verify.automaton`).
+B_i, as in :mod:`secplan.verify.automata.dra`).
 
 Import reads one automaton, with explicit or implicit labels, aliases, state-based or
 transition-based acceptance, and any acceptance condition whose disjunctive normal form has at

@@ -5,7 +5,7 @@ lazily, only here, and a missing Spot gives a :class:`SpotUnavailable` error. Tw
 built and the smaller Rabin-like one is kept (fewer states, then fewer pairs): the deterministic
 parity automaton reduced to its minimal number of colours (``reduce_parity``; a one-pair DRA
 whenever one exists), and Spot's ``generic`` deterministic automaton when its acceptance is
-Rabin-like. Both are converted through HOA (:func:`verify.hoa.from_hoa`), which completes them.
+Rabin-like. Both are converted through HOA (:func:`secplan.verify.automata.hoa.from_hoa`), which completes them.
 
 References
 ----------
@@ -55,9 +55,9 @@ def have_spot() -> bool:
 
 
 def to_spot_syntax(formula: Any) -> str:
-    """Spot's text of a formula: a string is parsed with :func:`verify.ltl.parse` (so syntax
+    """Spot's text of a formula: a string is parsed with :func:`secplan.verify.ltl.parse` (so syntax
     errors name the column, and ``F<=k`` means ``F[0..k]``) and printed with
-    :func:`verify.ltl.to_spot`, as is a secplan formula object.
+    :func:`secplan.verify.ltl.to_spot`, as is a secplan formula object.
 
     >>> to_spot_syntax("F<=1 a")
     'F[0..1] "a"'
@@ -100,7 +100,7 @@ def spot_translate(formula: Any) -> DRA:
 
     Parameters
     ----------
-    formula : str or verify.ltl formula
+    formula : str or secplan.verify.ltl formula
         Spot syntax (``F<=k`` is accepted and means ``F[0..k]``).
 
     Returns

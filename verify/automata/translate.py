@@ -1,7 +1,7 @@
 """The LTL -> DRA entry point: ``translate(formula, backend)`` (docs/semantics.md §3-§4).
 
-``backend="own"`` is secplan's translator (:mod:`verify.translator`); ``backend="spot"`` uses Spot
-when it is installed (:mod:`verify.spot_backend`). Both return a complete, deterministic,
+``backend="own"`` is secplan's translator (:mod:`secplan.verify.automata.translator`); ``backend="spot"`` uses Spot
+when it is installed (:mod:`secplan.verify.automata.spot`). Both return a complete, deterministic,
 transition-based Rabin automaton over the formula's atomic propositions.
 
 References
@@ -33,7 +33,7 @@ def translate(formula: Any, backend: str = "own", **options: Any) -> DRA:
 
     Parameters
     ----------
-    formula : str or verify.ltl formula
+    formula : str or secplan.verify.ltl formula
         An LTL formula in secplan's (Spot-compatible) syntax, or an already parsed formula.
     backend : {"own", "spot"}
         ``"own"``: secplan's translator; ``"spot"``: Spot (optional dependency).
@@ -49,7 +49,7 @@ def translate(formula: Any, backend: str = "own", **options: Any) -> DRA:
     ------
     ValueError
         Unknown backend, a formula that does not parse, or one too large for the limits.
-    verify.spot_backend.SpotUnavailable
+    secplan.verify.automata.spot.SpotUnavailable
         ``backend="spot"`` without Spot installed.
     """
     if backend not in BACKENDS:

@@ -147,7 +147,7 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
     ``states`` (everything when ``states`` is None); returns full-size values (NaN outside),
     local rows and a :class:`_Solved`. ``initial`` warm-starts the policy iteration (whole
     product only). A product (not a level of one) is solved level by level
-    (:mod:`verify.mdp.topological`)."""
+    (:mod:`secplan.verify.mdp.topological`)."""
     N = product.num_states
     if initial is not None and states is not None:
         raise ValueError("a warm start needs the whole product (states=None)")
@@ -241,7 +241,7 @@ def evaluate_controller(
     controller : int array (N,)
         Local choice index at controller states, -1 elsewhere.
     method : "auto", "lp", "iterative" or "interval"
-        Reachability method (:func:`verify.mdp.max_reachability`); "interval" gives values
+        Reachability method (:func:`secplan.verify.mdp.max_reachability`); "interval" gives values
         within 1e-10 (sound bounds) without linear solves, the others exact values.
     states : bool (N,), optional
         Evaluate only the part of the product that the fixed strategy (and any opponent) can
@@ -249,7 +249,7 @@ def evaluate_controller(
     warm : Evaluation, optional
         An earlier evaluation of a controller strategy on the same product (whole product): its
         attacker best response warm-starts the attacker's policy iteration (made proper where it
-        is not; see :func:`verify.mdp.max_reachability`). Same values, fewer rounds when the
+        is not; see :func:`secplan.verify.mdp.max_reachability`). Same values, fewer rounds when the
         controller changed little (strategy improvement). Used by policy iteration only
         (``method="iterative"``, or "auto" above the LP limit).
     levels : bool

@@ -1,6 +1,6 @@
 """The L = U certificate of a strategy pair checked in exact rational arithmetic (small products).
 
-:func:`verify.evaluation.certify` computes L and U in float64 and calls a state certified where
+:func:`secplan.verify.evaluation.certify` computes L and U in float64 and calls a state certified where
 they agree within a tolerance. :func:`certify_exact` decides the same question exactly for a
 pure memoryless pair (sigma, tau): with ``x`` the exact probability of phi_win in the Markov
 chain of the pair (bottom SCCs and their Rabin acceptance by graph analysis, reachability by
@@ -8,11 +8,11 @@ Gaussian elimination over :class:`fractions.Fraction`; every float probability i
 dyadic rational, and each row's are divided by their exact sum, which is 1 only up to rounding),
 
 - ``x = L_sigma`` iff ``x = 0`` on the attacker's target end components ``T`` of the MDP
-  G[sigma] (graph analysis, :func:`verify.mdp.streett_targets`) and no attacker row outside ``T``
+  G[sigma] (graph analysis, :func:`secplan.verify.mdp.streett_targets`) and no attacker row outside ``T``
   has ``sum p x < x(s)``: then ``1 - x`` is the value of a strategy (tau) and a fixpoint of the
   attacker's Bellman operator, hence its least fixpoint, the optimum;
 - ``x = U_tau`` iff ``x = 1`` on the controller's accepting end components of G[tau]
-  (:func:`verify.mdp.rabin_targets`) and no controller row outside them has ``sum p x > x(s)``.
+  (:func:`secplan.verify.mdp.rabin_targets`) and no controller row outside them has ``sum p x > x(s)``.
 
 When both hold, ``L_sigma = U_tau = x`` at every state, exactly: both strategies are optimal
 and ``x`` is the game value (as a rational). The cost is cubic in the number of transient
@@ -77,7 +77,7 @@ def certify_exact(product, controller: ArrayLike, attacker: ArrayLike,
 
     Examples
     --------
-    The game of :func:`verify.evaluation.certify`: staying on the B_0 loop wins surely.
+    The game of :func:`secplan.verify.evaluation.certify`: staying on the B_0 loop wins surely.
 
     >>> from secplan.models.game import GameBuilder
     >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit

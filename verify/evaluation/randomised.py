@@ -8,7 +8,7 @@ A run of the mixed product has the distribution over (state, entry) sequences th
 randomised controller induces on the original one, so every path property -- the Rabin
 condition on the entries' marks included -- has the same probability for every attacker
 strategy. What remains is an attacker MDP, solved by
-:func:`verify.evaluation.evaluate_controller` with the (only) choice 0 at every controller
+:func:`secplan.verify.evaluation.evaluate_controller` with the (only) choice 0 at every controller
 state: the exact minimum satisfaction probability and the attacker's best response (a
 memoryless strategy of the attacker states, whose choices and numbering are unchanged).
 
@@ -159,7 +159,7 @@ def evaluate_randomised_controller(product: Product, distribution: ArrayLike, me
     distribution : float array (R,)
         Probability of every product choice at controller states (each state's sum 1); ignored
         elsewhere.
-    method : reachability method, as in :func:`verify.evaluation.evaluate_controller`
+    method : reachability method, as in :func:`secplan.verify.evaluation.evaluate_controller`
 
     Examples
     --------

@@ -2,8 +2,8 @@
 
 The public verbs are re-exported here: :func:`parse`, :func:`to_string`, :func:`to_spot`,
 :func:`to_storm`, :func:`nnf`, :func:`simplify`, :func:`holds` (the lasso evaluator), the IDS
-builders of :mod:`verify.ltl.ids`, and the node classes of :mod:`verify.ltl.ast`. The window-IDS
-analysis (:mod:`verify.ltl.ids_analysis`, which needs scipy) is imported on its own.
+builders of :mod:`secplan.verify.ltl.ids`, and the node classes of :mod:`secplan.verify.ltl.ast`. The window-IDS
+analysis (:mod:`secplan.verify.ltl.ids_analysis`, which needs scipy) is imported on its own.
 """
 
 from secplan.verify.ltl.ast import (

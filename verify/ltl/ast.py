@@ -5,7 +5,7 @@ Every node is a frozen dataclass; two formulas are equal iff they have the same 
 ``And((a, And((b, c)))) == And((a, b, c))``. Hashes are computed once per node (children's hashes
 are cached), so formulas are cheap dictionary keys even when large; equality compares hashes
 first and walks the trees without recursion, so formulas thousands of levels deep (expanded
-bounded operators) work everywhere. Every pass in :mod:`verify.ltl` is bottom-up over
+bounded operators) work everywhere. Every pass in :mod:`secplan.verify.ltl` is bottom-up over
 :func:`subformulas`, never recursive.
 
 Bounded operators are kept as nodes so that printing round-trips: ``NextN(n, f)`` is ``X[n] f``,

@@ -116,7 +116,7 @@ def window_alarm(window: int, max_anomalies: int, anomaly: str = ANOMALY) -> For
     ``F( OR over position sets {0 = i_0 < i_1 < ... < i_K} within 0..W-1 of AND_j X^{i_j} u )``:
     the window starts at the first of its K + 1 anomalies. For K = 1 this is
     ``alarm([W - 2])`` (two anomalies at most W - 1 steps apart); it is the IDS whose false
-    alarms :mod:`verify.ltl.ids_analysis` counts.
+    alarms :mod:`secplan.verify.ltl.ids_analysis` counts.
 
     Raises
     ------

@@ -1,6 +1,6 @@
 """Printing LTL formulas: secplan/Spot syntax that round-trips, and Storm's syntax.
 
-:func:`to_string` writes the syntax of :mod:`verify.ltl.parser` with the fewest parentheses
+:func:`to_string` writes the syntax of :mod:`secplan.verify.ltl.parser` with the fewest parentheses
 that keep ``parse(to_string(f)) == f``. :func:`to_spot` quotes every proposition and parenthesises every
 operand (Spot reads it unchanged, including ``W M xor <-> X[n] F[i..j]``).
 :func:`to_storm` writes a **fully parenthesised** formula over ``! & | X F G U`` with quoted

@@ -170,7 +170,7 @@ def simplify(f: Formula) -> Formula:
     Returns
     -------
     Formula
-        Never larger than ``f`` (:func:`verify.ltl.ast.size`), except that ``true U b`` /
+        Never larger than ``f`` (:func:`secplan.verify.ltl.ast.size`), except that ``true U b`` /
         ``false R b`` become the same-size ``F b`` / ``G b``.
     """
     memo: dict[Formula, Formula] = {}

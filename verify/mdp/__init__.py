@@ -2,7 +2,7 @@
 
 Every function takes an MDP in Storm's sparse layout -- any object with ``row_start`` (N+1,),
 ``entry_start`` (R+1,), ``successor`` (E,) and ``probability`` (E,), such as a
-:class:`models.game.Game`, a :class:`verify.product.Product` or a :class:`SparseMDP` -- and an
+:class:`secplan.models.game.Game`, a :class:`secplan.verify.problem.product.Product` or a :class:`SparseMDP` -- and an
 optional ``allowed`` (R,) boolean mask of the choices that may be used (how a fixed strategy of
 the other player is applied without copying the model). Owners are ignored.
 

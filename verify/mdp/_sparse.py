@@ -1,8 +1,8 @@
 """Shared sparse-array helpers of the MDP analyses (not public).
 
 An MDP is any object with Storm-style sparse arrays ``row_start`` (N+1,), ``entry_start``
-(R+1,), ``successor`` (E,) and ``probability`` (E,) -- a :class:`models.game.Game`, a
-:class:`verify.product.Product`, or :class:`verify.mdp.SparseMDP`. Owners are ignored: every
+(R+1,), ``successor`` (E,) and ``probability`` (E,) -- a :class:`secplan.models.game.Game`, a
+:class:`secplan.verify.problem.product.Product`, or :class:`secplan.verify.mdp.SparseMDP`. Owners are ignored: every
 choice is the one player's. ``allowed`` (R,) bool restricts the choices (e.g. the one choice a
 fixed strategy picks); entries with probability 0 are not edges.
 

@@ -4,7 +4,7 @@ An end component (EC) is a set of states T with a non-empty set of choices A(s) 
 s in T such that every positive-probability successor of a choice in A(s) lies in T, and the
 graph of T under these choices is strongly connected. The maximal ones (MECs) partition the
 states that lie in some EC. Computed by iterating strongly connected components
-(:func:`verify.mdp._sparse.tarjan`, compiled with numba), removing choices that leave their SCC and states
+(:func:`secplan.verify.mdp._sparse.tarjan`, compiled with numba), removing choices that leave their SCC and states
 left without choices, until stable.
 
 References
@@ -84,7 +84,7 @@ def maximal_end_components(
     Parameters
     ----------
     model : object with ``row_start``, ``entry_start``, ``successor``, ``probability``
-        An MDP in sparse layout (a Game, a Product or :class:`verify.mdp.SparseMDP`); owners
+        An MDP in sparse layout (a Game, a Product or :class:`secplan.verify.mdp.SparseMDP`); owners
         are ignored.
     allowed : bool (R,), optional
         Only these choices may be used (default: all).

@@ -1,6 +1,6 @@
 """Maximum and minimum reachability probabilities in MDPs: LP or policy iteration.
 
-Both methods start from the graph precomputation (:mod:`verify.mdp.precomputation`): the
+Both methods start from the graph precomputation (:mod:`secplan.verify.mdp.precomputation`): the
 states with value 0 and 1 are fixed, and only the remaining ("maybe") states are solved.
 
 - ``method="lp"``: the linear program (min sum x s.t. x_s >= sum_t P(s,a,t) x_t + P(s,a,yes)
@@ -681,7 +681,7 @@ def _extract(a: Arrays, sys: _System, v: NDArray[np.float64], maximize: bool, ye
 
 def _evaluate(sys: _System, policy_rows: NDArray[np.int64]) -> NDArray[np.float64]:
     """Exact value of a proper policy on the maybe states: (I - P_mm) v = b, solved block by
-    block along the system's SCCs (:func:`verify.mdp.linsolve.solve_blocks`)."""
+    block along the system's SCCs (:func:`secplan.verify.mdp.linsolve.solve_blocks`)."""
     pos = np.searchsorted(sys.rows, policy_rows)  # index into sys.rows
     if sys.m == 0:
         return np.zeros(0)

@@ -71,7 +71,7 @@ class Levels:
 
 def scc_levels(model) -> Levels:
     """The SCC levels of ``model``'s graph (positive-probability entries of all rows), by
-    Tarjan's algorithm (:func:`verify.mdp._sparse.tarjan`): it completes every SCC after all
+    Tarjan's algorithm (:func:`secplan.verify.mdp._sparse.tarjan`): it completes every SCC after all
     SCCs it reaches, so one pass over the SCCs in that order gives every level from its
     successors' (compiled with numba).
 

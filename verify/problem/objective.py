@@ -98,14 +98,14 @@ def resolve_objective(model: Any, formula: str | None = None, automaton_path: st
 
     Parameters
     ----------
-    model : models.model.Model
+    model : secplan.models.model.Model
         Uses ``model.game.ap``, ``model.formula`` (text or ``None``) and ``model.formula_origin``.
     formula : str, optional
         An LTL formula (the CLI's ``--formula``); overrides the model's.
     automaton_path : str, optional
-        A HOA v1 file (the CLI's ``--automaton``), read with :func:`verify.hoa.load_hoa`.
+        A HOA v1 file (the CLI's ``--automaton``), read with :func:`secplan.verify.automata.hoa.load_hoa`.
     backend : {"own", "spot"}
-        Translator backend, passed to :func:`verify.translate.translate`.
+        Translator backend, passed to :func:`secplan.verify.automata.translate.translate`.
 
     Returns
     -------

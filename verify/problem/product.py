@@ -105,7 +105,7 @@ class ProductIndex:
 
 @dataclass(frozen=True, eq=False)
 class Product(SparseLayout):
-    """The reachable product game, in the same sparse layout as :class:`models.game.Game`.
+    """The reachable product game, in the same sparse layout as :class:`secplan.models.game.Game`.
 
     Every index array has the smallest dtype that fits (``build_product``; int32 below means
     int64 when the largest value exceeds 2^31 - 1); consumers must not assume int64 (convert
@@ -128,7 +128,7 @@ class Product(SparseLayout):
     explicit_base_entry : int64 (E,) or None
                                the game entry of every product entry where it is not the one
                                that ``base_row`` implies (a product with mixed choices,
-                               ``verify.evaluation.randomised.mix_controller``); None for built products,
+                               ``secplan.verify.evaluation.randomised.mix_controller``); None for built products,
                                whose ``base_entry`` is derived on demand (not stored: it is
                                ``game.entry_start[base_row[r]] + (e - entry_start[r])``)
     """

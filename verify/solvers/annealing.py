@@ -4,7 +4,7 @@ strategies are certified optimal by the exact evaluation.
 The default schedule (:func:`default_schedule`) starts at the paper's (0.999, 0.99, 0.9) and
 raises the gaps to 1 to increasing powers, so that their ratios shrink too. At every step the surrogate game is solved by
 policy iteration (warm-started from the previous step's strategies), and its greedy controller
-sigma and attacker tau are judged by :func:`verify.evaluation.certify`: L(sigma) is the exact
+sigma and attacker tau are judged by :func:`secplan.verify.evaluation.certify`: L(sigma) is the exact
 guaranteed value of sigma, U(tau) the exact value the controller can get against tau. A step is
 *certified* where L(sigma) = U(tau) (within ``tol``) at every product state of interest: then
 both greedy strategies are optimal there. The procedure stops at the first certified step.
@@ -131,7 +131,7 @@ def anneal(
 
     Parameters
     ----------
-    product : verify.product.Product (one Rabin pair)
+    product : secplan.verify.problem.product.Product (one Rabin pair)
     schedule : sequence of (gamma, gamma_b, gamma_c); default :func:`default_schedule`
     exact : float array (N,), optional
         The game values (e.g. from :func:`secplan.verify.solvers.game.solve_game`), to

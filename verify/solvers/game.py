@@ -33,7 +33,7 @@ def solve_game(
 
     Parameters
     ----------
-    product : verify.product.Product
+    product : secplan.verify.problem.product.Product
     controller : int array (N,), optional
         Warm start (e.g. a learned greedy strategy); default :func:`reach_warm_start` (the
         qualitative almost-sure strategy on the controller's region, greedy for reaching it

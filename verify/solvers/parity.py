@@ -12,8 +12,8 @@ infinitely often; s, the number of them, is the smallest position moved infinite
 the least odd priority seen infinitely often is 2s + 1, and an even priority below it means some
 such pair has B infinitely often: the Rabin condition. The priorities are flipped to max-even
 (d' = 2k + 2 - d) and written as the marks of a Rabin *chain* with k pairs (B_j iff d' = 2j + 2,
-C_j iff d' >= 2j + 3), so the result is again a :class:`verify.automaton.DRA` whose Rabin and
-parity readings agree, and :func:`verify.solvers.qualitative.rabin_priorities` recovers d'.
+C_j iff d' >= 2j + 3), so the result is again a :class:`secplan.verify.automata.dra.DRA` whose Rabin and
+parity readings agree, and :func:`secplan.verify.solvers.qualitative.rabin_priorities` recovers d'.
 
 :func:`solve_rabin_game` solves a product with several pairs this way. In the parity product
 pure memoryless strategies are optimal for both players. The value of (s, q) does not depend on
@@ -144,7 +144,7 @@ def solve_rabin_game(
 ):
     """Solve a product whose DRA has several Rabin pairs (see the module docstring).
 
-    Returns a :class:`verify.solvers.strategy_improvement.GameSolution` over the *original*
+    Returns a :class:`secplan.verify.solvers.strategy_improvement.GameSolution` over the *original*
     product: ``values`` exact, ``controller`` a memoryless strategy (``lower`` its exact L on
     the original product), ``upper`` the parity product's certified upper bound mapped back,
     ``attacker`` the memoryless projection of the parity product's optimal attacker, and

@@ -5,7 +5,7 @@ priority seen infinitely often is even ("max-even"); the attacker wins otherwise
 pair (Fin C & Inf B) :func:`rabin_priorities` maps an entry in C to 3, else in B to 2, else to 1
 (so C seen infinitely often loses whatever B does, which is the pair's semantics; an entry in
 both C and B counts as C). A Rabin *chain* (pairs nested as produced by
-:func:`verify.solvers.parity.to_parity`) maps to 2k + 1 priorities the same way.
+:func:`secplan.verify.solvers.parity.to_parity`) maps to 2k + 1 priorities the same way.
 
 The game is turned into an arena whose nodes are the product states, one random node per row
 with several positive entries, and one node per entry whose priority exceeds the minimum
@@ -99,7 +99,7 @@ def rabin_priorities(marks: NDArray[np.integer], num_pairs: int) -> NDArray[np.i
     Pair i is read as "max priority 2i + 2": an entry in C_i gets at least 2i + 3, an entry in
     B_i at least 2i + 2, everything else 1. For one pair: C -> 3, B \\ C -> 2, else 1. For
     several pairs this is exact only for a Rabin *chain* (C_0 ⊇ B_1 ∪ C_1 ⊇ ... as produced by
-    :func:`verify.solvers.parity.to_parity`); use that conversion for general Rabin automata.
+    :func:`secplan.verify.solvers.parity.to_parity`); use that conversion for general Rabin automata.
     The result has the smallest signed integer type that holds 2 * num_pairs + 1 (int8 for up to
     63 pairs), one byte per entry instead of eight.
 
@@ -129,7 +129,7 @@ class QualitativeSolution(Result):
     controller, attacker : int (N,)
         Local choices winning almost surely from the player's region at its own states in the
         region; -1 elsewhere (outside the region, and at states of other owners). int64, or a
-        smaller signed type in the solution of :func:`verify.solvers.game.solve_game`.
+        smaller signed type in the solution of :func:`secplan.verify.solvers.game.solve_game`.
     seconds : float
     """
 
@@ -541,7 +541,7 @@ def solve_qualitative(
 
     Parameters
     ----------
-    product : verify.product.Product (or any object with its sparse arrays and ``owner``)
+    product : secplan.verify.problem.product.Product (or any object with its sparse arrays and ``owner``)
     priority : int array (E,), optional
         Max-even priority of every product entry; default :func:`rabin_priorities` of the
         product's marks.

@@ -2,8 +2,8 @@
 
 ``solve_reachability(model, target)``: the controller maximises, the attacker minimises the
 probability of reaching ``target``; ``solve_safety(model, safe)``: the controller maximises the
-probability of staying in ``safe`` forever. ``model`` is a :class:`models.game.Game`, a
-:class:`verify.product.Product`, or anything with their sparse arrays and ``owner``.
+probability of staying in ``safe`` forever. ``model`` is a :class:`secplan.models.game.Game`, a
+:class:`secplan.verify.problem.product.Product`, or anything with their sparse arrays and ``owner``.
 
 Method: the objective is encoded as a one-pair Rabin condition on a copy of the model in which
 the decisive states are absorbing (reachability: every target state gets a single self-loop in
@@ -44,7 +44,7 @@ __all__ = ["ReachabilitySolution", "ArrayGame", "solve_reachability", "solve_saf
 
 @dataclass(frozen=True, eq=False)
 class ArrayGame(SparseMDP):
-    """A bare game: a :class:`models.sparse.SparseMDP` (layout and entry marks) with an owner
+    """A bare game: a :class:`secplan.models.sparse.SparseMDP` (layout and entry marks) with an owner
     per state and the number of Rabin pairs of its marks (what the solver reads)."""
 
     owner: NDArray[np.int8] = field(kw_only=True)
@@ -54,7 +54,7 @@ class ArrayGame(SparseMDP):
 @dataclass(frozen=True, eq=False)
 class ReachabilitySolution(CertifiedSolution):
     """Values and optimal strategies of a reachability or safety game: the fields of
-    :class:`verify.solvers.results.CertifiedSolution` (at the absorbing states of the encoding
+    :class:`secplan.verify.solvers.results.CertifiedSolution` (at the absorbing states of the encoding
     the strategies take choice 0) and
 
     Attributes

@@ -4,7 +4,7 @@ The controller maximises and the attacker minimises the probability of the produ
 condition (docs/semantics.md §6). One iteration:
 
 1. **Evaluate** the current pure memoryless controller strategy sigma exactly
-   (:func:`verify.evaluation.evaluate_controller`: attacker MDP, end components, LP or policy
+   (:func:`secplan.verify.evaluation.evaluate_controller`: attacker MDP, end components, LP or policy
    iteration): L(n), the attacker's best response.
 2. **Improve** locally: at a controller state switch to a row whose value
    ``Q_L(row) = sum_e p(e) L(succ(e))`` exceeds L(n) by more than ``tol``.
@@ -16,18 +16,18 @@ condition (docs/semantics.md §6). One iteration:
    alone stalls on parity objectives (a self-loop without B and a detour through B both have
    value 0 under the loop).
 
-The result is finished by the certificate of :func:`verify.evaluation.certify` (computed with
+The result is finished by the certificate of :func:`secplan.verify.evaluation.certify` (computed with
 the same two evaluations, the final L reused): an attacker strategy tau (the best response to
 the final sigma, with the qualitative strategy on the attacker's almost-sure region) is
 evaluated in turn (U = best controller response to tau); L = U at a state certifies the value
 there and the optimality of both strategies. A best response to an optimal sigma need not be
 an optimal attacker strategy, so on a gap the attacker is improved by the same iteration with
-the roles swapped (evaluations by :func:`verify.evaluation.evaluate_attacker`) and the
+the roles swapped (evaluations by :func:`secplan.verify.evaluation.evaluate_attacker`) and the
 certificate is computed again.
 
-Priorities come from the marks (:func:`verify.solvers.qualitative.rabin_priorities`). A product
+Priorities come from the marks (:func:`secplan.verify.solvers.qualitative.rabin_priorities`). A product
 with several Rabin pairs is first turned into a parity (Rabin-chain) product with the index
-appearance record (:mod:`verify.solvers.parity`), where pure memoryless strategies are optimal
+appearance record (:mod:`secplan.verify.solvers.parity`), where pure memoryless strategies are optimal
 for both players; values and strategies are mapped back to the original product states (the
 value of (s, q) does not depend on the record, so any record reached with q is used).
 
@@ -66,14 +66,14 @@ __all__ = ["GameSolution", "solve_chain_game", "improve_once", "reach_warm_start
 @dataclass(frozen=True, eq=False)
 class GameSolution(CertifiedSolution):
     """Values and optimal strategies of the product game: the fields of
-    :class:`verify.solvers.results.CertifiedSolution` and
+    :class:`secplan.verify.solvers.results.CertifiedSolution` and
 
     Attributes
     ----------
     status : Status
         CERTIFIED (L = U within ``tol`` at every product state), GAP (somewhere not; see
         ``max_gap``), NOT_CONVERGED (iteration limit), MEMORY (several pairs, see
-        :func:`verify.solvers.parity.solve_rabin_game`) or an evaluation status.
+        :func:`secplan.verify.solvers.parity.solve_rabin_game`) or an evaluation status.
     iterations : int
         Evaluations of controller strategies.
     escapes : int
@@ -84,9 +84,9 @@ class GameSolution(CertifiedSolution):
     seconds : float
     parity : tuple or None
         For several Rabin pairs: (parity automaton, parity product, its solution); see
-        :func:`verify.solvers.parity.solve_rabin_game`.
+        :func:`secplan.verify.solvers.parity.solve_rabin_game`.
     levels : int
-        SCC levels the product was solved by (:mod:`verify.mdp.topological`).
+        SCC levels the product was solved by (:mod:`secplan.verify.mdp.topological`).
     certificate_method : str
         How L and U were computed and how many levels closed in which way: directly when
         strategy improvement stopped, after the escape step, after improving the attacker, or
@@ -243,11 +243,11 @@ def solve_chain_game(
     progress: Callable[[str], None] | None = None,
 ) -> GameSolution:
     """:func:`secplan.verify.solvers.game.solve_game` for a product whose marks form a Rabin *chain* (one pair, or the
-    output of :func:`verify.solvers.parity.to_parity`): a parity game on the entries, where pure
+    output of :func:`secplan.verify.solvers.parity.to_parity`): a parity game on the entries, where pure
     memoryless strategies are optimal for both players.
 
     The product is solved level by level in the topological order of its SCCs
-    (:mod:`verify.mdp.topological`): bottom levels first, each level with its exits' values
+    (:mod:`secplan.verify.mdp.topological`): bottom levels first, each level with its exits' values
     (L for the controller's side, U for the attacker's) already known. A level with no internal
     entry is one Bellman backup; every other level is solved by strategy improvement and
     certified on its own. L and U assembled from the levels are exactly the evaluations of the

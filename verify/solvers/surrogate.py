@@ -184,7 +184,7 @@ def solve_surrogate(
 
     Parameters
     ----------
-    product : verify.product.Product (one Rabin pair)
+    product : secplan.verify.problem.product.Product (one Rabin pair)
     gamma, gamma_b, gamma_c : discounts in [0, 1)
     method : "policy" (strategy iteration with sparse LU evaluations) or "value"
     controller, attacker : optional warm-start strategies (local choice indices)

@@ -196,11 +196,11 @@ def check_induced(
 
 def check_controller(product: Product, controller: ArrayLike, formula: str | None, **kw: Any) -> StormCheck:
     """Storm's ``Pmin`` of ``formula`` against a fixed controller strategy (compare with
-    :func:`verify.evaluation.evaluate_controller`)."""
+    :func:`secplan.verify.evaluation.evaluate_controller`)."""
     return storm_check(product, controller, Owner.CONTROLLER, formula, **kw)
 
 
 def check_attacker(product: Product, attacker: ArrayLike, formula: str | None, **kw: Any) -> StormCheck:
     """Storm's ``Pmax`` of ``formula`` against a fixed attacker strategy (compare with
-    :func:`verify.evaluation.evaluate_attacker`)."""
+    :func:`secplan.verify.evaluation.evaluate_attacker`)."""
     return storm_check(product, attacker, Owner.ATTACKER, formula, **kw)

@@ -1,11 +1,11 @@
 """secplan's own LTL -> DRA translator (docs/semantics.md §4).
 
-The construction (:mod:`verify.translator.normalform`) works on hash-consed NNF formulas
-(:mod:`~verify.translator.formula`) whose automaton states are unfolded formulas modulo
-propositional equivalence, kept as BDDs (:mod:`~verify.translator.bdd`,
-:mod:`~verify.translator.afstate`); its components are breakpoint DCAs
-(:mod:`~verify.translator.breakpoint`) and round-robin DBAs (:mod:`~verify.translator.roundrobin`).
-The result is minimised by bisimulation (:mod:`verify.minimise`).
+The construction (:mod:`secplan.verify.automata.translator.normalform`) works on hash-consed NNF formulas
+(:mod:`~secplan.verify.automata.translator.formula`) whose automaton states are unfolded formulas modulo
+propositional equivalence, kept as BDDs (:mod:`~secplan.verify.automata.translator.bdd`,
+:mod:`~secplan.verify.automata.translator.afstate`); its components are breakpoint DCAs
+(:mod:`~secplan.verify.automata.translator.breakpoint`) and round-robin DBAs (:mod:`~secplan.verify.automata.translator.roundrobin`).
+The result is minimised by bisimulation (:mod:`secplan.verify.automata.minimise`).
 
 References
 ----------
@@ -31,11 +31,11 @@ __all__ = ["translate_own", "fast_path_applies", "Limits", "TranslationLimit"]
 
 
 def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize: bool = True, **limits: Any) -> DRA:
-    """Translate an LTL formula (text or :mod:`verify.ltl` formula) into a complete DRA.
+    """Translate an LTL formula (text or :mod:`secplan.verify.ltl` formula) into a complete DRA.
 
     Parameters
     ----------
-    formula : str or verify.ltl.Formula
+    formula : str or secplan.verify.ltl.Formula
     max_states : int
         Most automaton states explored before :class:`TranslationLimit` is raised.
     minimize : bool
@@ -45,7 +45,7 @@ def translate_own(formula: Any, *, max_states: int = Limits.max_states, minimize
 
     Raises
     ------
-    verify.ltl.ParseError
+    secplan.verify.ltl.ParseError
         The text does not parse.
     TranslationLimit
         The formula exceeds a limit (a ``ValueError``).

@@ -1,6 +1,6 @@
 """Deterministic co-Büchi automata by the breakpoint construction over af-states.
 
-A state is a pair (all, acc) of af-states (:mod:`verify.translator.afstate`). ``all`` follows
+A state is a pair (all, acc) of af-states (:mod:`secplan.verify.automata.translator.afstate`). ``all`` follows
 the formula; ``acc`` is a safety formula, the projection of an earlier ``all``, that is being
 checked. On a letter, with all' = step(all):
 

@@ -464,7 +464,7 @@ class Store:
 
 
 def from_ast(store: Store, f: Any) -> int:
-    """Convert a :mod:`verify.ltl` formula into an NNF node of ``store``."""
+    """Convert a :mod:`secplan.verify.ltl` formula into an NNF node of ``store``."""
     memo: dict[tuple[int, bool], int] = {}
 
     def go(g: Any, neg: bool) -> int:

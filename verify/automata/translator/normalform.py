@@ -1,6 +1,6 @@
 """LTL -> DRA: the normal-form construction with a Δ2 fast path and a Master-Theorem fallback.
 
-1. The formula (NNF, :mod:`verify.translator.formula`) is put in disjunctive normal form over
+1. The formula (NNF, :mod:`secplan.verify.automata.translator.formula`) is put in disjunctive normal form over
    its *elements* (maximal subformulas that are not ``&``/``|``).
 2. Clauses whose elements are all co-safety are joined into one co-safety formula D, run as a
    DFA whose accepting sink (tt) is merged into one accepting state ⊤ of the whole product: so
@@ -8,8 +8,8 @@
 3. Clauses whose elements are all Σ2 or Π2 (the Δ2 fast path; every case-study formula) are
    split as σ ∧ π (σ: the Σ2 elements, π: the Π2 elements that are not Σ2) and grouped by π;
    a group gives one Rabin pair ``Fin(DCA(∨σ)) & Inf(DBA(π))``. The DCA is the breakpoint
-   construction (:mod:`verify.translator.breakpoint`); the DBA is a round robin
-   (:mod:`verify.translator.roundrobin`) when π is a conjunction of ``GF`` (co-safety), else
+   construction (:mod:`secplan.verify.automata.translator.breakpoint`); the DBA is a round robin
+   (:mod:`secplan.verify.automata.translator.roundrobin`) when π is a conjunction of ``GF`` (co-safety), else
    the complement of the DCA of ¬π. Clauses with σ = tt are joined into one Π2 disjunction.
 4. The remaining clauses (not Δ2) are split into their Σ2 elements σ and the rest ν and
    grouped by ν (σs ORed); ν is translated with the Master Theorem, each pair also requiring
@@ -20,7 +20,7 @@
 5. All components run in one product, explored from the initial state; states where D is at
    tt, or where some pair can no longer be rejected, are merged into ⊤; states where nothing
    can accept any more are merged into ⊥. The result is minimised by bisimulation
-   (:func:`verify.minimise.minimise`), after dropping marks between SCCs and useless pairs.
+   (:func:`secplan.verify.automata.minimise.minimise`), after dropping marks between SCCs and useless pairs.
 
 References
 ----------
@@ -127,7 +127,7 @@ class _Complement:
 
 
 class _TableDRA:
-    """A prebuilt DRA as a component (its marks as in :mod:`verify.automaton`); a state is dead
+    """A prebuilt DRA as a component (its marks as in :mod:`secplan.verify.automata.dra`); a state is dead
     when no accepting cycle of any of its pairs is reachable from it (then every pair that reads
     this component is treated as dead there, which is exact for the pairs it accepts with)."""
 
