@@ -114,6 +114,8 @@ def test_docs_citations_name_existing_sections():
     sections = {doc.name: set(HEADING.findall(doc.read_text())) for doc in DOCS}
     cited, bad = 0, []
     for path in _tracked("*.py", "*.md"):
+        if path.name == "test_docs.py":  # its own examples of citations
+            continue
         for line, text in _comments_and_strings(path) if path.suffix == ".py" else [(0, path.read_text())]:
             for m in CITATION.finditer(text):
                 for number in re.findall(r"§(\d+(?:\.\d+)?)", m.group(2)):
