@@ -1,4 +1,4 @@
-"""MODEL arguments of the CLI (DESIGN §9): a case-study name, a grid spec or a PRISM-games file.
+"""MODEL arguments of the CLI (docs/cli.md §1): a case-study name, a grid spec or a PRISM-games file.
 
 :func:`load_model` turns any of them into one :class:`Model`: the game, the grid it came from
 (if any), the formulas and where they were written, the learning parameters and the initial
@@ -152,7 +152,7 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
     ModelError
         An unknown name (the message lists the case studies), a missing file, an unsupported
         file type, ``controller`` for a grid model, an unknown ``ids`` variant.
-    models.spec.SpecError, models.prism.PrismError
+    secplan.models.spec.SpecError, secplan.models.prism.PrismError
         For bad files (both are ``ValueError``).
 
     Examples

@@ -17,7 +17,7 @@ Rules (the README's architecture section shows the same tree):
 4. **No private names across modules**: no ``from a import _b`` where ``a`` is another project
    module, and no import of a private module (``_name.py``) from outside its own package.
 5. **Project imports at module level**: a function, method or ``if`` block may import an optional
-   backend (stormpy, spot, cvxpy, numba, matplotlib, ...), never a project module, so the
+   backend (stormpy, spot, numba, matplotlib, ...), never a project module, so the
    dependency graph is visible at the top of each file.
 6. **Generic utilities at the top**: the modules of ``secplan`` itself (``secplan.files``,
    ``secplan.errors``) import no layer, so every layer may import them; the package's

@@ -4,7 +4,7 @@ Both arrows start at the cell centre (``pivot="tail"``), and the attacker's is d
 it differs from the controller's, so the two never lie on top of each other; every strategy
 panel can carry a legend of the arrow colours (:func:`arrow_legend`).
 
-One vectorised ``quiver`` per arrow layer (STYLE 13). Coordinates are data coordinates with x
+One vectorised ``quiver`` per arrow layer (docs/style.md §13). Coordinates are data coordinates with x
 the column and y the row (row 0 at the top, the y axis inverted as ``imshow`` does); an arrow
 for action a at cell (r, c) sits at ``X = c, Y = r`` with ``U, V`` the column and row change
 of the action (N is ``V = -1``), so ``quiver.U``/``quiver.V`` read back the strategy exactly.
@@ -91,7 +91,7 @@ def draw_strategy(
 ):
     """Controller arrows (black) and, where the attacker's executed action differs from the
     controller's, attacker arrows (red, drawn from the cell centre, shorter). With a ``world``
-    the cells and labels are drawn underneath (``reports.plots.grid.draw_grid``, with its legend
+    the cells and labels are drawn underneath (``secplan.reports.plots.grid.draw_grid``, with its legend
     when ``legend``). Returns ``ax``.
 
     ``indifferent`` (rows x columns, bool) marks deviations that do not change the value; they

@@ -1,4 +1,4 @@
-"""Strategy improvement: the two pitfalls of DESIGN §7 and brute force over all pure memoryless
+"""Strategy improvement: the two pitfalls of docs/semantics.md §6 and brute force over all pure memoryless
 strategies on random games (the brute force lives in test_qualitative.py and does not use the
 solvers)."""
 
@@ -170,7 +170,7 @@ def test_iar_priorities_decide_rabin_acceptance_on_lassos():
 @pytest.mark.skipif(not __import__("tests.conftest", fromlist=["HAS_STORMPY"]).HAS_STORMPY, reason="stormpy is not installed")
 def test_two_pairs_evaluation_agrees_with_storm():
     """The optimal controller's exact evaluation equals Storm's Pmin of the Rabin condition on
-    the induced MDP (through the mark labels of verify.storm_bridge)."""
+    the induced MDP (through the mark labels of secplan.verify.storm.bridge)."""
     from secplan.verify.evaluation import evaluate_controller
     from secplan.verify.storm import check_controller
 

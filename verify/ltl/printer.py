@@ -1,12 +1,12 @@
 """Printing LTL formulas: secplan/Spot syntax that round-trips, and Storm's syntax.
 
-:func:`to_string` writes the syntax of :mod:`verify.ltl.parser` with the fewest parentheses
+:func:`to_string` writes the syntax of :mod:`secplan.verify.ltl.parser` with the fewest parentheses
 that keep ``parse(to_string(f)) == f``. :func:`to_spot` quotes every proposition and parenthesises every
 operand (Spot reads it unchanged, including ``W M xor <-> X[n] F[i..j]``).
 :func:`to_storm` writes a **fully parenthesised** formula over ``! & | X F G U`` with quoted
 propositions: Storm's property parser binds ``X``, ``F``, ``G`` weaker than ``&``
 (``X "u" & "p"`` is ``X("u" & "p")`` there), so every operand is put in parentheses, and the
-other operators are rewritten into these (notes/storm.md §8).
+other operators are rewritten into these (docs/semantics.md §9).
 
 All three printers work bottom-up over distinct sub-formulas (no deep recursion).
 

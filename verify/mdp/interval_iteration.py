@@ -1,4 +1,4 @@
-"""Interval iteration for reachability in MDPs (for :mod:`verify.mdp.reachability`).
+"""Interval iteration for reachability in MDPs (for :mod:`secplan.verify.mdp.reachability`).
 
 Bounds from below and above, improved by vectorised Jacobi sweeps, after collapsing the maximal
 end components among the maybe states (Pmax); no linear solve, so it scales to models whose LU

@@ -1,4 +1,4 @@
-"""The linear program of a reachability objective, and a strategy from its values (for :mod:`verify.mdp.reachability`).
+"""The linear program of a reachability objective, and a strategy from its values (for :mod:`secplan.verify.mdp.reachability`).
 
 Over the maybe states the values are the least solution of ``x_s >= sum_t P(s,a,t) x_t +
 P(s,a,yes)`` for every allowed choice ``a`` (Pmax), or the greatest of the ``<=`` inequalities

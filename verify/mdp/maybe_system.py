@@ -1,4 +1,4 @@
-"""The linear system of the "maybe" states of a reachability objective (for :mod:`verify.mdp.reachability`).
+"""The linear system of the "maybe" states of a reachability objective (for :mod:`secplan.verify.mdp.reachability`).
 
 The maybe states are those whose value is neither 0 nor 1 after the graph precomputation. Their
 allowed choices ("rows") give the equations ``x_s = sum_t P(s,a,t) x_t + P(s,a,yes)`` that the

@@ -1,7 +1,7 @@
-"""Policy iteration for reachability in MDPs, with exact policy evaluation (for :mod:`verify.mdp.reachability`).
+"""Policy iteration for reachability in MDPs, with exact policy evaluation (for :mod:`secplan.verify.mdp.reachability`).
 
 Each round evaluates the current policy exactly on the maybe states (``(I - P) v = b``, solved
-block by block along its SCCs, :mod:`verify.mdp.linsolve`) and switches every state to its best
+block by block along its SCCs, :mod:`secplan.verify.mdp.linsolve`) and switches every state to its best
 choice where that is better by more than ``tol``. Started from a proper policy (every maybe
 state reaches the value-1 states with positive probability), strict improvement keeps it
 proper, so every system is regular.
@@ -77,7 +77,7 @@ def policy_iteration(sys: MaybeSystem, policy: NDArray[np.int64], maximize: bool
 
 def _evaluate(sys: MaybeSystem, policy_rows: NDArray[np.int64]) -> NDArray[np.float64]:
     """Exact value of a proper policy on the maybe states: (I - P_mm) v = b, solved block by
-    block along the system's SCCs (:func:`verify.mdp.linsolve.solve_blocks`)."""
+    block along the system's SCCs (:func:`secplan.verify.mdp.linsolve.solve_blocks`)."""
     pos = np.searchsorted(sys.rows, policy_rows)  # index into sys.rows
     if sys.m == 0:
         return np.zeros(0)

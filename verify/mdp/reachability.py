@@ -1,15 +1,15 @@
 """Maximum and minimum reachability probabilities in MDPs: LP or policy iteration.
 
-Both methods start from the graph precomputation (:mod:`verify.mdp.precomputation`): the
+Both methods start from the graph precomputation (:mod:`secplan.verify.mdp.precomputation`): the
 states with value 0 and 1 are fixed, and only the remaining ("maybe") states are solved (their
-equations: :mod:`verify.mdp.maybe_system`).
+equations: :mod:`secplan.verify.mdp.maybe_system`).
 
 - ``method="lp"``: the linear program (min sum x s.t. x_s >= sum_t P(s,a,t) x_t + P(s,a,yes)
   for Pmax; max sum x with <= for Pmin) over the maybe states, solved by HiGHS through
-  ``scipy.optimize.linprog`` (:mod:`verify.mdp.lp`); the solver status is checked. A strategy
+  ``scipy.optimize.linprog`` (:mod:`secplan.verify.mdp.lp`); the solver status is checked. A strategy
   is extracted from the LP values (for Pmax, among the value-optimal choices the one that moves
   closer to the value-1 states, so that it is proper), evaluated exactly by a sparse linear
-  solve and, if needed, improved by policy iteration (:mod:`verify.mdp.policy_iteration`).
+  solve and, if needed, improved by policy iteration (:mod:`secplan.verify.mdp.policy_iteration`).
 - ``method="iterative"``: policy iteration with exact (sparse LU) policy evaluation. For Pmax it
   starts from the attractor strategy of the value-1 states; every maybe state reaches them with
   positive probability under it, so every linear system is regular, and strict improvement keeps
@@ -17,7 +17,7 @@ equations: :mod:`verify.mdp.maybe_system`).
   Prob0E states leaves no end component among the maybe states, so every strategy is proper.
   It stops when no choice improves a value by more than ``tol``; the values are then those of
   an actual strategy and a fixpoint of the Bellman operator, hence the optimum (up to ``tol``).
-- ``method="interval"``: interval iteration (:mod:`verify.mdp.interval_iteration`; bounds from
+- ``method="interval"``: interval iteration (:mod:`secplan.verify.mdp.interval_iteration`; bounds from
   below and above, vectorised Jacobi sweeps) after collapsing the maximal end components among
   the maybe states (Pmax); no linear solve, so it scales to models whose LU factors would not
   fit. Stops when the bounds are ``epsilon`` apart; ``lower``/``upper`` of the result are sound

@@ -3,7 +3,7 @@
 :func:`resolve_objective` is what every model-based subcommand calls: it takes the model's own
 phi_win (or a ``--formula`` / ``--automaton`` given on the command line), parses it, checks that
 every atomic proposition is one the model emits, and produces the deterministic Rabin automaton
-(DESIGN §4-§5). Error messages cite where the formula was written (``Model.formula_origin``,
+(docs/semantics.md §3-§4). Error messages cite where the formula was written (``Model.formula_origin``,
 or ``--formula``) and the column of a parse error.
 
 References
@@ -98,14 +98,14 @@ def resolve_objective(model: Any, formula: str | None = None, automaton_path: st
 
     Parameters
     ----------
-    model : models.model.Model
+    model : secplan.models.model.Model
         Uses ``model.game.ap``, ``model.formula`` (text or ``None``) and ``model.formula_origin``.
     formula : str, optional
         An LTL formula (the CLI's ``--formula``); overrides the model's.
     automaton_path : str, optional
-        A HOA v1 file (the CLI's ``--automaton``), read with :func:`verify.hoa.load_hoa`.
+        A HOA v1 file (the CLI's ``--automaton``), read with :func:`secplan.verify.automata.hoa.load_hoa`.
     backend : {"own", "spot"}
-        Translator backend, passed to :func:`verify.translate.translate`.
+        Translator backend, passed to :func:`secplan.verify.automata.translate.translate`.
 
     Returns
     -------

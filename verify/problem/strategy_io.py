@@ -1,4 +1,4 @@
-"""Strategy files: a directory with ``strategy.npz`` and ``manifest.json`` (STYLE 14).
+"""Strategy files: a directory with ``strategy.npz`` and ``manifest.json`` (docs/formats.md §1).
 
 Format (schema ``secplan.strategy`` version 1)::
 
@@ -155,7 +155,7 @@ def write_strategy(
         "arrays": sorted(arrays),
         "source": source,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "packages": package_versions("secplan", "numpy", "scipy", "cvxpy", "highspy"),
+        "packages": package_versions("secplan", "numpy", "scipy"),
         "extra": extra or {},
     }
     d.mkdir(parents=True, exist_ok=True)

@@ -101,7 +101,7 @@ def _environment(precision: float, minmax: str = "interval") -> Any:
 
     if minmax not in MINMAX_METHODS:
         raise ValueError(f"minmax must be one of {MINMAX_METHODS}, not {minmax!r}")
-    if minmax == "lp":  # no bounds, but it finishes where the iterations stall (notes/storm.md)
+    if minmax == "lp":  # no bounds, but it finishes where the iterations stall (docs/semantics.md §9)
         env = E.Environment()
         env.solver().min_max().method = E.MinMaxMethod.LINEAR_PROGRAMMING
         return env
@@ -196,11 +196,11 @@ def check_induced(
 
 def check_controller(product: Product, controller: ArrayLike, formula: str | None, **kw: Any) -> StormCheck:
     """Storm's ``Pmin`` of ``formula`` against a fixed controller strategy (compare with
-    :func:`verify.evaluation.evaluate_controller`)."""
+    :func:`secplan.verify.evaluation.evaluate_controller`)."""
     return storm_check(product, controller, Owner.CONTROLLER, formula, **kw)
 
 
 def check_attacker(product: Product, attacker: ArrayLike, formula: str | None, **kw: Any) -> StormCheck:
     """Storm's ``Pmax`` of ``formula`` against a fixed attacker strategy (compare with
-    :func:`verify.evaluation.evaluate_attacker`)."""
+    :func:`secplan.verify.evaluation.evaluate_attacker`)."""
     return storm_check(product, attacker, Owner.ATTACKER, formula, **kw)
