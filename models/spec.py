@@ -61,7 +61,7 @@ from secplan.models.game import GameValidationError
 from secplan.models.grid import ANOMALY, ATTACK, GridWorld
 from secplan.files import write_atomic
 
-__all__ = ["SpecError", "load_spec", "dump_spec", "loads_spec", "dumps_spec"]
+__all__ = ["SpecError", "SpecContext", "kind_name", "load_spec", "dump_spec", "loads_spec", "dumps_spec"]
 
 _LABEL_RE = re.compile(r"[a-z_][a-z0-9_]*\Z")
 _RESERVED = {"true", "false", "xor", ATTACK, ANOMALY}
@@ -273,12 +273,20 @@ def key_lines(text: str) -> dict[str, int]:
         return {}
 
 
-class _Ctx:
-    """Error factory for one file: finds the line of a key (or of its closest parent)."""
+class SpecContext:
+    """Error factory for one TOML file (grid specs, sweep specs): finds the line of a key (or of
+    its closest parent). ``lines`` (key path -> line, as :func:`key_lines` returns) replaces
+    reading them from ``text``.
 
-    def __init__(self, file: str, text: str) -> None:
+    Examples
+    --------
+    >>> SpecContext("s.toml", "[grid]\\nshape = 3\\n").error("grid.shape[0]", "bad").args[0]
+    's.toml line 2 (grid.shape[0]): bad'
+    """
+
+    def __init__(self, file: str, text: str = "", lines: Mapping[str, int] | None = None) -> None:
         self.file = file
-        self.lines = key_lines(text)
+        self.lines = dict(lines) if lines is not None else key_lines(text)
 
     def line(self, key: str) -> int | None:
         k = key
@@ -335,7 +343,7 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(file, None, None, f"TOML syntax error: {exc}") from None
-    ctx = _Ctx(file, text)
+    ctx = SpecContext(file, text)
     _no_unknown(ctx, doc, _TOP_KEYS, "")
 
     name = _string(ctx, doc, "name", default_name)
@@ -427,7 +435,7 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
     for k, v in hyper_t.items():
         if k in _INT_HYPER:
             if isinstance(v, bool) or not isinstance(v, int):
-                raise ctx.error(f"hyper.{k}", f"must be an integer, not {_kind(v)}")
+                raise ctx.error(f"hyper.{k}", f"must be an integer, not {kind_name(v)}")
             hv[k] = v
         else:
             hv[k] = _number(ctx, hyper_t, k, f"hyper.{k}", 0.0)
@@ -456,62 +464,63 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
     return CaseStudy(name, world, task, phi_ids, hyper, description, origins, paper_case)
 
 
-def _kind(v: object) -> str:
+def kind_name(v: object) -> str:
+    """How an error names the TOML type of a value (``an integer``, ``an array``, ...)."""
     return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array", dict: "a table"}.get(
         type(v), type(v).__name__
     )
 
 
-def _no_unknown(ctx: _Ctx, table: Mapping[str, Any], allowed: set[str], prefix: str) -> None:
+def _no_unknown(ctx: SpecContext, table: Mapping[str, Any], allowed: set[str], prefix: str) -> None:
     for k in table:
         if k not in allowed:
             key = f"{prefix}.{k}" if prefix else k
             raise ctx.error(key, f"unknown key {k!r}; allowed here: {', '.join(sorted(allowed))}")
 
 
-def _table(ctx: _Ctx, doc: Mapping[str, Any], key: str, required: bool) -> dict[str, Any]:
+def _table(ctx: SpecContext, doc: Mapping[str, Any], key: str, required: bool) -> dict[str, Any]:
     if key not in doc:
         if required:
             raise ctx.error(None, f"missing table [{key}]")
         return {}
     v = doc[key]
     if not isinstance(v, dict):
-        raise ctx.error(key, f"must be a table, not {_kind(v)}")
+        raise ctx.error(key, f"must be a table, not {kind_name(v)}")
     return v
 
 
-def _string(ctx: _Ctx, doc: Mapping[str, Any], key: str, default: str) -> str:
+def _string(ctx: SpecContext, doc: Mapping[str, Any], key: str, default: str) -> str:
     v = doc.get(key, default)
     if not isinstance(v, str):
-        raise ctx.error(key, f"must be a string, not {_kind(v)}")
+        raise ctx.error(key, f"must be a string, not {kind_name(v)}")
     return v
 
 
-def _number(ctx: _Ctx, table: Mapping[str, Any], name: str, key: str, default: float) -> float:
+def _number(ctx: SpecContext, table: Mapping[str, Any], name: str, key: str, default: float) -> float:
     v = table.get(name, default)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ctx.error(key, f"must be a number, not {_kind(v)}")
+        raise ctx.error(key, f"must be a number, not {kind_name(v)}")
     if v != v:
         raise ctx.error(key, "must be a number, not NaN")
     return float(v)
 
 
-def _int_pair(ctx: _Ctx, v: object, key: str) -> tuple[int, int]:
+def _int_pair(ctx: SpecContext, v: object, key: str) -> tuple[int, int]:
     if not isinstance(v, list) or len(v) != 2 or any(isinstance(x, bool) or not isinstance(x, int) for x in v):
         raise ctx.error(key, f"must be a pair of integers [row, column], not {v!r}")
     return int(v[0]), int(v[1])
 
 
-def _cell(ctx: _Ctx, v: object, key: str, shape: tuple[int, int]) -> tuple[int, int]:
+def _cell(ctx: SpecContext, v: object, key: str, shape: tuple[int, int]) -> tuple[int, int]:
     c = _int_pair(ctx, v, key)
     if not (0 <= c[0] < shape[0] and 0 <= c[1] < shape[1]):
         raise ctx.error(key, f"cell {list(c)} lies outside the {shape[0]} x {shape[1]} grid")
     return c
 
 
-def _cells(ctx: _Ctx, v: object, key: str, shape: tuple[int, int]) -> list[tuple[int, int]]:
+def _cells(ctx: SpecContext, v: object, key: str, shape: tuple[int, int]) -> list[tuple[int, int]]:
     if not isinstance(v, list):
-        raise ctx.error(key, f"must be an array of cells [[row, column], ...], not {_kind(v)}")
+        raise ctx.error(key, f"must be an array of cells [[row, column], ...], not {kind_name(v)}")
     out: list[tuple[int, int]] = []
     seen: set[tuple[int, int]] = set()
     for k, item in enumerate(v):
@@ -550,7 +559,7 @@ def formula_atoms(formula: str) -> list[str]:
     return list(dict.fromkeys(out))
 
 
-def _check_brackets(ctx: _Ctx, formula: str, key: str) -> None:
+def _check_brackets(ctx: SpecContext, formula: str, key: str) -> None:
     """Balanced ``()`` and ``[]`` and closed double quotes (a lexical check: the formula is joined
     into phi_win later, where an unbalanced part would be reported at a confusing column)."""
     stack: list[tuple[str, int]] = []
@@ -576,9 +585,9 @@ def _check_brackets(ctx: _Ctx, formula: str, key: str) -> None:
         raise ctx.error(key, f"column {k + 1}: {ch!r} is never closed in {formula!r}")
 
 
-def _formula(ctx: _Ctx, v: object, key: str, labels: set[str]) -> str:
+def _formula(ctx: SpecContext, v: object, key: str, labels: set[str]) -> str:
     if not isinstance(v, str):
-        raise ctx.error(key, f"must be a string (an LTL formula), not {_kind(v)}")
+        raise ctx.error(key, f"must be a string (an LTL formula), not {kind_name(v)}")
     if not v.strip():
         raise ctx.error(key, "the formula is empty")
     _check_brackets(ctx, v, key)
