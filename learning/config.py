@@ -34,15 +34,19 @@ strategies of the discounted surrogate are optimal below a game-dependent 1 - ga
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.models.spec import kind_name
 from secplan.learning.sampler import Discounts
 
-__all__ = ["MinimaxQConfig", "resolve_config", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS"]
+__all__ = ["MinimaxQConfig", "resolve_config", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS", "Option",
+           "OPTIONS", "OPTIONS_BY_NAME", "OPTION_KINDS", "option_changes"]
 
 ANNEALS = ("linear", "geometric")
 EXTRACTIONS = ("greedy", "snapshot", "lex", "progress")
@@ -415,3 +419,180 @@ PRESETS: dict[str, dict[str, Any]] = {
     },
 }
 """Preset name -> the fields it sets (everything else keeps the paper's default)."""
+
+
+# -- the options a user may set ---------------------------------------------------------------
+INT64_MAX = 2**63 - 1
+"""The largest integer option (the kernel counts in int64)."""
+
+OPTION_KINDS = ("int", "float", "bool", "choice", "discounts", "floats")
+
+
+@dataclass(frozen=True)
+class Option:
+    """One setting of a learning run that a user may give: ``secplan learn --NAME`` (dashes for
+    underscores) and the key ``NAME`` of a sweep spec, with the same meaning.
+
+    ``kind`` is one of ``OPTION_KINDS``: ``choice`` one of ``choices``, ``discounts`` three
+    discounts (gamma, gamma_B, gamma_C) each strictly between 0 and 1 (Prop. 1), ``floats`` a
+    list of numbers. ``field`` is the :class:`MinimaxQConfig` field it sets (default: ``name``);
+    ``low`` the smallest value of an integer (the largest is 2^63-1); ``none``, for an option
+    that can be switched off, what its value ``none`` (the field None) means.
+
+    Examples
+    --------
+    >>> o = OPTIONS_BY_NAME["discounts"]
+    >>> o.flag, o.target, o.check([0.9, 0.9, 0.5])
+    ('--discounts', 'final', (0.9, 0.9, 0.5))
+    >>> OPTIONS_BY_NAME["episodes"].check(0)
+    Traceback (most recent call last):
+    ...
+    ValueError: must be an integer from 1 to 2^63-1
+    """
+
+    name: str
+    kind: str
+    help: str
+    field: str = ""
+    choices: tuple[str, ...] = ()
+    low: int = 0
+    none: str = ""
+    metavar: str | None = None
+
+    @property
+    def target(self) -> str:
+        """The :class:`MinimaxQConfig` field this option sets."""
+        return self.field or self.name
+
+    @property
+    def flag(self) -> str:
+        """The option of ``secplan learn``."""
+        return "--" + self.name.replace("_", "-")
+
+    def check(self, value: Any) -> Any:
+        """``value`` (a TOML value, or what the command line parsed) as the option's type:
+        int, float, bool, str, a tuple of three floats or of any number of floats, or None
+        (``"none"`` where the option can be switched off).
+
+        Raises
+        ------
+        ValueError
+            Not a value of this option; the message says what is expected (the caller names
+            where the value came from).
+        """
+        if self.none and value == "none":
+            return None
+        number = (int, float)
+        if self.kind == "int":
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ValueError(f"expected an integer, got {kind_name(value)}")
+            if not self.low <= value <= INT64_MAX:
+                raise ValueError(f"must be an integer from {self.low} to 2^63-1")
+            return int(value)
+        if self.kind == "float":
+            if isinstance(value, bool) or not isinstance(value, number):
+                alt = ' or "none"' if self.none else ""
+                raise ValueError(f"expected a number{alt}, got {kind_name(value)}")
+            return float(value)
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise ValueError(f"expected true or false, got {kind_name(value)}")
+            return value
+        if self.kind == "choice":
+            if not isinstance(value, str) or value not in self.choices:
+                raise ValueError(f"expected one of {', '.join(self.choices)}, got {value!r}")
+            return value
+        numbers = (isinstance(value, (list, tuple))
+                   and all(isinstance(x, number) and not isinstance(x, bool) for x in value))
+        if self.kind == "discounts":
+            if not numbers or len(value) != 3:
+                alt = ' or "none"' if self.none else ""
+                raise ValueError(f"expected three discounts [gamma, gamma_B, gamma_C]{alt}, got {value!r}")
+            if not all(0.0 < x < 1.0 for x in value):
+                raise ValueError("each discount must lie strictly between 0 and 1 (Prop. 1)")
+            return tuple(float(x) for x in value)
+        if not numbers:
+            raise ValueError(f"expected a list of numbers, got {value!r}")
+        return tuple(float(x) for x in value)
+
+    def defaults(self) -> str:
+        """The option's value in each preset, for help texts: ``paper 2^19, certified 2^15``
+        (``both presets ...`` when they agree; ``paper`` takes the model's hyperparameters,
+        these are the paper's)."""
+        shown = {name: _shown(getattr(MinimaxQConfig.preset(name), self.target)) for name in PRESETS}
+        if len(set(shown.values())) == 1:
+            return f"{'both presets' if len(shown) == 2 else 'every preset'} {next(iter(shown.values()))}"
+        return ", ".join(f"{name} {v}" for name, v in shown.items())
+
+
+def _shown(v: Any) -> str:
+    """A field's value as a help text writes it (2^19, 0.999,0.99,0.9, on/off, none)."""
+    if isinstance(v, bool):
+        return "on" if v else "off"
+    if v is None or v == ():
+        return "none"
+    if isinstance(v, Discounts):
+        return f"{v.gamma:g},{v.gamma_B:g},{v.gamma_C:g}"
+    if isinstance(v, tuple):
+        return ",".join(f"{x:g}" for x in v)
+    if isinstance(v, (int, float)) and v > 0 and math.log2(v).is_integer() and abs(math.log2(v)) >= 10:
+        return f"2^{int(math.log2(v))}"
+    return f"{v:g}" if isinstance(v, float) else str(v)
+
+
+_FRACTION = "FRACTION"
+OPTIONS: tuple[Option, ...] = (
+    Option("episodes", "int", "episodes", low=1),
+    Option("steps", "int", "steps per episode", low=1),
+    Option("skip_attacker", "bool", "skip the attacker's turn where every attack completes the IDS (the paper's option)"),
+    Option("discounts", "discounts", "final gamma, gamma_B, gamma_C", field="final", metavar="G,GB,GC"),
+    Option("anneal_from", "discounts", "discount annealing: start from these discounts", none="no annealing",
+           metavar="G,GB,GC"),
+    Option("anneal", "choice", "linear: each discount moves linearly (Bozkurt et al. 2020); geometric: "
+           "log(1 - gamma) moves linearly (Even-Dar and Mansour 2003)", choices=ANNEALS),
+    Option("anneal_episodes", "int", "episodes of discount annealing (0: all; the paper preset: half the episodes "
+           "unless given)"),
+    Option("alpha_start", "float", "initial learning rate"),
+    Option("alpha_end", "float", "final learning rate"),
+    Option("alpha_decay", "float", "learning-rate decay per episode"),
+    Option("alpha_floor_at", "float", "alpha reaches its final value after this fraction of the episodes (replaces "
+           "the decay)", metavar=_FRACTION),
+    Option("epsilon_start", "float", "initial exploration rate"),
+    Option("epsilon_end", "float", "final exploration rate"),
+    Option("epsilon_decay", "float", "exploration decay per episode"),
+    Option("epsilon_floor_at", "float", "epsilon reaches its final value after this fraction of the episodes (replaces "
+           "the decay)", metavar=_FRACTION),
+    Option("prune_marks", "bool", "drop acceptance marks that cannot matter (transient edges; C where B cannot recur)"),
+    Option("counterfactual", "bool", "replay every sample from every automaton state (Toro Icarte et al. 2022)"),
+    Option("direct_moves", "bool", "back up player choices that move silently and surely to a player state with "
+           "learning rate 1"),
+    Option("random_ties", "bool", "break ties between greedy choices uniformly at random while learning (else: "
+           "the lowest index)"),
+    Option("snapshots", "floats", "keep the table when the annealed 1 - gamma reaches these values", metavar="X,Y"),
+    Option("extract", "choice", "the controller a run writes: greedy, snapshot (greedy of the first snapshot), lex "
+           "(near-ties of the final table broken by the snapshot) or progress (loop-safe)", choices=EXTRACTIONS),
+    Option("lex_tau", "float", "near-tie width of the lex extraction"),
+    Option("average_from", "float", "extract from the running average of the table over the episodes after this "
+           "fraction (Polyak-Ruppert averaging)", none="no averaging: extract from the final table",
+           metavar=_FRACTION),
+    Option("average_every", "int", "episodes between updates of the average", low=1),
+)
+"""The options of a learning run that ``secplan learn`` and sweep specs take (the same list)."""
+
+OPTIONS_BY_NAME: dict[str, Option] = {o.name: o for o in OPTIONS}
+
+
+def option_changes(values: Mapping[str, Any]) -> dict[str, Any]:
+    """The :class:`MinimaxQConfig` fields that option values (option name -> a checked value,
+    :meth:`Option.check`) set: what :func:`resolve_config` takes as ``changes``.
+
+    Examples
+    --------
+    >>> option_changes({"discounts": (0.9, 0.9, 0.5), "average_from": None, "episodes": 8})
+    {'final': Discounts(gamma=0.9, gamma_B=0.9, gamma_C=0.5), 'average_from': None, 'episodes': 8}
+    """
+    out: dict[str, Any] = {}
+    for name, v in values.items():
+        option = OPTIONS_BY_NAME[name]
+        out[option.target] = Discounts(*v) if option.kind == "discounts" and v is not None else v
+    return out
