@@ -36,7 +36,7 @@ from secplan.files import write_atomic
 from secplan.models.game import Owner
 from secplan.verify.problem.problem import Problem
 
-from secplan.learning.config import MinimaxQConfig
+from secplan.learning.config import MinimaxQConfig, resolve_config
 
 from secplan.reports.studies.spec import ModelRef, SweepSpec, config_changes
 
@@ -116,14 +116,11 @@ class LearnTask:
 
 
 def config_for(problem: Problem, preset: str, options: Sequence[tuple[str, Any]]) -> MinimaxQConfig:
-    """The resolved configuration of a cell, as ``secplan learn`` resolves it: ``paper`` from
-    the model's hyperparameters, ``certified`` from its preset; the options on top."""
-    changes = config_changes(options)
-    if preset == "paper":
-        base = MinimaxQConfig.from_hyperparameters(problem.model.hyper, preset_name="paper")
-    else:
-        base = MinimaxQConfig.preset(preset)
-    return base.replace(multi_pair=problem.product.num_pairs > 1, **changes)
+    """The resolved configuration of a cell, as ``secplan learn`` resolves it
+    (:func:`learning.config.resolve_config`: ``paper`` from the model's hyperparameters, other
+    presets from their fields; the options on top)."""
+    return resolve_config(preset, problem.model.hyper, multi_pair=problem.product.num_pairs > 1,
+                          **config_changes(options))
 
 
 def make_learn_task(model: ModelRef, problem: Problem, config: MinimaxQConfig, seed: int, runs_dir: str | os.PathLike[str],

@@ -28,14 +28,15 @@ grids and seeds::
     # episodes = 4096
     # counterfactual = false
 
-Option keys (every other key is an error) are the fields of
-:class:`learning.config.MinimaxQConfig` that ``secplan learn`` exposes: ``episodes``, ``steps``,
-``discounts`` and ``anneal_from`` ([g, gB, gC]; ``anneal_from = "none"``: no annealing),
-``anneal``, ``anneal_episodes``, ``alpha_start``, ``alpha_end``, ``alpha_decay``,
-``alpha_floor_at``, the same four for ``epsilon``, ``counterfactual``, ``skip_attacker``,
-``prune_marks``, ``direct_moves``, ``random_ties``, ``snapshots`` (a list of 1 - gamma),
-``extract`` and ``lex_tau``. The ``paper`` preset starts from the model's hyperparameters,
-exactly as ``secplan learn --preset paper`` does.
+Option keys (every other key is an error) are the options of ``secplan learn``, one list for
+both (:data:`learning.config.OPTIONS`): ``episodes``, ``steps``, ``discounts`` and
+``anneal_from`` ([g, gB, gC]; ``anneal_from = "none"``: no annealing), ``anneal``,
+``anneal_episodes``, ``alpha_start``, ``alpha_end``, ``alpha_decay``, ``alpha_floor_at``, the
+same four for ``epsilon``, ``counterfactual``, ``skip_attacker``, ``prune_marks``,
+``direct_moves``, ``random_ties``, ``snapshots`` (a list of 1 - gamma), ``extract``,
+``lex_tau``, ``average_from`` (``"none"``: no averaging) and ``average_every``. A cell's
+configuration is :func:`learning.config.resolve_config` of its preset and options, exactly as
+``secplan learn`` resolves it (``paper`` starts from the model's hyperparameters).
 
 The sweep is models x IDS variants x configurations x seeds; :mod:`secplan.reports.studies.plan`
 turns a spec into tasks, :mod:`secplan.reports.studies.executor` runs them.
@@ -55,26 +56,23 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from secplan.models.spec import SpecError, key_lines
+from secplan.models.casestudies import IDS_VARIANTS
+from secplan.models.spec import SpecContext, SpecError, kind_name
+from secplan.verify.automata.translate import BACKENDS
 from secplan.verify.problem.problem import Problem, load_problem
 
-from secplan.learning.config import ANNEALS, EXTRACTIONS, PRESETS, MinimaxQConfig
-from secplan.learning.sampler import Discounts
+from secplan.learning.config import OPTIONS as CONFIG_OPTIONS
+from secplan.learning.config import PRESETS, Option, option_changes, resolve_config
 
 __all__ = ["OPTIONS", "ModelRef", "SweepSpec", "config_changes", "load_sweep_spec", "loads_sweep_spec"]
 
-# option key -> kind: int, float, bool, str, triple (three discounts), floats (a list)
-OPTIONS: dict[str, str] = {
-    "episodes": "int", "steps": "int", "discounts": "triple", "anneal_from": "triple", "anneal": "str",
-    "anneal_episodes": "int", "alpha_start": "float", "alpha_end": "float", "alpha_decay": "float",
-    "alpha_floor_at": "float", "epsilon_start": "float", "epsilon_end": "float", "epsilon_decay": "float",
-    "epsilon_floor_at": "float", "counterfactual": "bool", "skip_attacker": "bool", "prune_marks": "bool",
-    "direct_moves": "bool", "random_ties": "bool", "snapshots": "floats", "extract": "str", "lex_tau": "float",
-}
-_CHOICES = {"anneal": ANNEALS, "extract": EXTRACTIONS}
+OPTIONS: dict[str, Option] = {o.name: o for o in CONFIG_OPTIONS}
+"""Option key -> the option (``learning.config.OPTIONS``, the list ``secplan learn`` takes)."""
 _TOP_KEYS = {"name", "description", "seed", "seeds", "checkpoints", "models", "grid", "cells"}
 _MODEL_KEYS = {"model", "ids", "formula", "controller", "backend"}
-_IDS = ("paper", "reference")
+DEFAULT_PRESET = "certified"
+Cell = tuple[str, tuple[tuple[str, Any], ...], str]
+"""A configuration of a sweep: (preset, options as sorted (key, value) pairs, spec key)."""
 
 
 # -- the spec ---------------------------------------------------------------------------------------
@@ -127,88 +125,34 @@ class SweepSpec:
         return ("episodes", "steps", *sorted(named - {"episodes", "steps"}))
 
     def error(self, key: str, message: str) -> SpecError:
-        k = key
-        while k and k not in self.lines:
-            cut = max(k.rfind("."), k.rfind("["))
-            k = k[:cut] if cut > 0 else ""
-        return SpecError(self.file, key, self.lines.get(k) if k else None, message)
+        return SpecContext(self.file, lines=self.lines).error(key, message)
 
 
-class _Ctx:
-    def __init__(self, file: str, text: str) -> None:
-        self.file = file
-        self.spec = SweepSpec("", file, (), (), (), lines=key_lines(text))
-
-    def error(self, key: str, message: str) -> SpecError:
-        return self.spec.error(key, message)
-
-
-def _kind(v: object) -> str:
-    return {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "a list",
-            dict: "a table"}.get(type(v), type(v).__name__)
-
-
-def _option(ctx: _Ctx, key: str, name: str, v: Any) -> Any:
-    """A validated option value (TOML value -> the config's type)."""
-    kind = OPTIONS[name]
-    if kind == "int":
-        if isinstance(v, bool) or not isinstance(v, int):
-            raise ctx.error(key, f"expected an integer, got {_kind(v)}")
-        if v < (1 if name in ("episodes", "steps") else 0):
-            raise ctx.error(key, f"{v} must be at least {1 if name in ('episodes', 'steps') else 0}")
-        return int(v)
-    if kind == "float":
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise ctx.error(key, f"expected a number, got {_kind(v)}")
-        return float(v)
-    if kind == "bool":
-        if not isinstance(v, bool):
-            raise ctx.error(key, f"expected true or false, got {_kind(v)}")
-        return v
-    if kind == "str":
-        if not isinstance(v, str) or v not in _CHOICES[name]:
-            raise ctx.error(key, f"expected one of {', '.join(_CHOICES[name])}, got {v!r}")
-        return v
-    if kind == "triple":
-        if name == "anneal_from" and v == "none":
-            return None
-        if (not isinstance(v, list) or len(v) != 3
-                or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)):
-            alt = ' or "none"' if name == "anneal_from" else ""
-            raise ctx.error(key, f"expected three discounts [gamma, gamma_B, gamma_C]{alt}, got {v!r}")
-        return tuple(float(x) for x in v)
-    # floats
-    if not isinstance(v, list) or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v):
-        raise ctx.error(key, f"expected a list of numbers, got {v!r}")
-    return tuple(float(x) for x in v)
+def _option(ctx: SpecContext, key: str, name: str, v: Any) -> Any:
+    """A validated option value (TOML value -> the config's type, ``Option.check``)."""
+    try:
+        return OPTIONS[name].check(v)
+    except ValueError as exc:
+        raise ctx.error(key, str(exc)) from None
 
 
 def _is_value_list(name: str, v: Any) -> bool:
     """Whether a [grid] value is a list of values (not one list-valued option)."""
-    kind = OPTIONS.get(name, "")
     if not isinstance(v, list):
         return False
-    if kind in ("triple", "floats"):
+    if name in OPTIONS and OPTIONS[name].kind in ("discounts", "floats"):
         return bool(v) and all(isinstance(x, (list, str)) for x in v)
     return True
 
 
 def config_changes(options: Sequence[tuple[str, Any]]) -> dict[str, Any]:
-    """The ``MinimaxQConfig`` fields that spec options set."""
-    out: dict[str, Any] = {}
-    for k, v in options:
-        if k == "discounts":
-            out["final"] = Discounts(*v)
-        elif k == "anneal_from":
-            out["anneal_from"] = None if v is None else Discounts(*v)
-        else:
-            out[k] = v
-    return out
+    """The ``MinimaxQConfig`` fields that spec options set (``learning.config.option_changes``)."""
+    return option_changes(dict(options))
 
 
-def _check_cell(ctx: _Ctx, key: str, preset: str, opts: tuple[tuple[str, Any], ...]) -> None:
+def _check_cell(ctx: SpecContext, key: str, preset: str, opts: tuple[tuple[str, Any], ...]) -> None:
     try:
-        MinimaxQConfig.preset(preset, **config_changes(opts))
+        resolve_config(preset, **config_changes(opts))
     except (ValueError, TypeError) as exc:
         raise ctx.error(key, f"configuration {preset} {dict(opts)}: {exc}") from None
 
@@ -245,8 +189,7 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SpecError(file, None, None, f"TOML syntax: {exc}") from None
-    ctx = _Ctx(file, text)
-    here = Path(base) if base is not None else Path.cwd()
+    ctx = SpecContext(file, text)
     for k in doc:
         if k not in _TOP_KEYS:
             raise ctx.error(k, f"unknown key {k!r}; allowed: {', '.join(sorted(_TOP_KEYS))}")
@@ -254,7 +197,7 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
     def text_key(k: str, default: str) -> str:
         v = doc.get(k, default)
         if not isinstance(v, str):
-            raise ctx.error(k, f"expected a string, got {_kind(v)}")
+            raise ctx.error(k, f"expected a string, got {kind_name(v)}")
         return v
 
     name, description = text_key("name", default_name), text_key("description", "")
@@ -264,26 +207,35 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
     checkpoints = doc.get("checkpoints", 2)
     if isinstance(checkpoints, bool) or not isinstance(checkpoints, int) or checkpoints < 1:
         raise ctx.error("checkpoints", f"expected an integer >= 1, got {checkpoints!r}")
+    seeds = _parse_seeds(ctx, doc)
+    models = _parse_models(ctx, doc, Path(base) if base is not None else Path.cwd())
+    cells = _parse_cells(ctx, doc)
+    return SweepSpec(name, file, tuple(models), tuple(dict.fromkeys(cells)), seeds, int(root), int(checkpoints),
+                     description, ctx.lines)
 
-    # seeds: a count or a list of child indices
+
+def _parse_seeds(ctx: SpecContext, doc: Mapping[str, Any]) -> tuple[int, ...]:
+    """``seeds``: a count or a list of child indices."""
     if "seeds" not in doc:
         raise ctx.error("seeds", "required: a count (seeds = 3) or a list of seed indices (seeds = [0, 4])")
     sv = doc["seeds"]
     if isinstance(sv, int) and not isinstance(sv, bool):
         if sv < 1:
             raise ctx.error("seeds", f"a count must be at least 1, got {sv}")
-        seeds = tuple(range(sv))
-    elif isinstance(sv, list) and sv:
+        return tuple(range(sv))
+    if isinstance(sv, list) and sv:
         for i, x in enumerate(sv):
             if isinstance(x, bool) or not isinstance(x, int) or x < 0:
                 raise ctx.error(f"seeds[{i}]", f"a seed index is an integer >= 0, got {x!r}")
         if len(set(sv)) != len(sv):
             raise ctx.error("seeds", f"repeated seed index in {sv}")
-        seeds = tuple(int(x) for x in sv)
-    else:
-        raise ctx.error("seeds", f"expected a count or a non-empty list of seed indices, got {sv!r}")
+        return tuple(int(x) for x in sv)
+    raise ctx.error("seeds", f"expected a count or a non-empty list of seed indices, got {sv!r}")
 
-    # models
+
+def _parse_models(ctx: SpecContext, doc: Mapping[str, Any], here: Path) -> list[ModelRef]:
+    """``models``: names or files (relative to ``here``) or tables, one :class:`ModelRef` per
+    IDS variant."""
     mv = doc.get("models")
     if not isinstance(mv, list) or not mv:
         raise ctx.error("models", "required: a non-empty list of models (names or spec files, or [[models]] tables)")
@@ -293,7 +245,7 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
         if isinstance(m, str):
             m = {"model": m}
         if not isinstance(m, dict):
-            raise ctx.error(key, f"expected a model name or a table, got {_kind(m)}")
+            raise ctx.error(key, f"expected a model name or a table, got {kind_name(m)}")
         for k in m:
             if k not in _MODEL_KEYS:
                 raise ctx.error(f"{key}.{k}", f"unknown key {k!r}; allowed: {', '.join(sorted(_MODEL_KEYS))}")
@@ -302,28 +254,31 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
             raise ctx.error(f"{key}.model" if "model" in m else key, "expected the model: a case-study name or a file")
         where = here / label
         model = str(where.resolve()) if (where.suffix in (".toml", ".prism", ".smg") or where.exists()) else label
-        ids = m.get("ids", "paper")
+        ids = m.get("ids", IDS_VARIANTS[0])
         ids_list = [ids] if isinstance(ids, str) else ids
-        if not isinstance(ids_list, list) or not ids_list or any(x not in _IDS for x in ids_list):
-            raise ctx.error(f"{key}.ids", f"expected paper, reference or a list of them, got {ids!r}")
+        if not isinstance(ids_list, list) or not ids_list or any(x not in IDS_VARIANTS for x in ids_list):
+            raise ctx.error(f"{key}.ids", f"expected {', '.join(IDS_VARIANTS)} or a list of them, got {ids!r}")
         for k in ("formula", "controller"):
             if k in m and not isinstance(m[k], str):
-                raise ctx.error(f"{key}.{k}", f"expected a string, got {_kind(m[k])}")
-        backend = m.get("backend", "own")
-        if backend not in ("own", "spot"):
-            raise ctx.error(f"{key}.backend", f"expected own or spot, got {backend!r}")
+                raise ctx.error(f"{key}.{k}", f"expected a string, got {kind_name(m[k])}")
+        backend = m.get("backend", BACKENDS[0])
+        if backend not in BACKENDS:
+            raise ctx.error(f"{key}.backend", f"expected {' or '.join(BACKENDS)}, got {backend!r}")
         for x in dict.fromkeys(ids_list):
             models.append(ModelRef(model, x, m.get("formula"), m.get("controller"), label, key, backend))
+    return models
 
-    # configurations: the grid's cross product, then explicit cells
-    cells: list[tuple[str, tuple[tuple[str, Any], ...], str]] = []
+
+def _parse_cells(ctx: SpecContext, doc: Mapping[str, Any]) -> list[Cell]:
+    """The configurations: the ``[grid]``'s cross product, then the explicit ``[[cells]]``."""
+    cells: list[Cell] = []
     grid = doc.get("grid")
     listed = doc.get("cells")
     if grid is None and listed is None:
         grid = {}
     if grid is not None:
         if not isinstance(grid, dict):
-            raise ctx.error("grid", f"expected a table, got {_kind(grid)}")
+            raise ctx.error("grid", f"expected a table, got {kind_name(grid)}")
         axes: list[tuple[str, list[Any]]] = []
         for k, v in grid.items():
             if k != "preset" and k not in OPTIONS:
@@ -334,14 +289,13 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
                 raise ctx.error(f"grid.{k}", "an empty list of values")
             if k == "preset":
                 for x, kk in zip(vals, keys):
-                    if x not in PRESETS:
-                        raise ctx.error(kk, f"unknown preset {x!r}: one of {', '.join(PRESETS)}")
+                    _preset(ctx, kk, x)
                 axes.append((k, list(vals)))
             else:
                 axes.append((k, [_option(ctx, kk, k, x) for x, kk in zip(vals, keys)]))
         for combo in itertools.product(*(vals for _, vals in axes)):
             d = dict(zip((k for k, _ in axes), combo))
-            preset = d.pop("preset", "certified")
+            preset = d.pop("preset", DEFAULT_PRESET)
             opts = tuple(sorted(d.items()))
             _check_cell(ctx, "grid", preset, opts)
             cells.append((preset, opts, "grid"))
@@ -350,9 +304,7 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
             raise ctx.error("cells", "expected [[cells]] tables")
         for i, c in enumerate(listed):
             key = f"cells[{i}]"
-            preset = c.get("preset", "certified")
-            if preset not in PRESETS:
-                raise ctx.error(f"{key}.preset", f"unknown preset {preset!r}: one of {', '.join(PRESETS)}")
+            preset = _preset(ctx, f"{key}.preset", c.get("preset", DEFAULT_PRESET))
             d = {}
             for k, v in c.items():
                 if k == "preset":
@@ -363,6 +315,10 @@ def loads_sweep_spec(text: str, file: str = "<sweep>", base: str | os.PathLike[s
             opts = tuple(sorted(d.items()))
             _check_cell(ctx, key, preset, opts)
             cells.append((preset, opts, key))
-    return SweepSpec(name, file, tuple(models), tuple(dict.fromkeys(cells)), seeds, int(root), int(checkpoints),
-                     description, ctx.spec.lines)
+    return cells
 
+
+def _preset(ctx: SpecContext, key: str, v: Any) -> str:
+    if not isinstance(v, str) or v not in PRESETS:
+        raise ctx.error(key, f"unknown preset {v!r}: one of {', '.join(PRESETS)}")
+    return v
