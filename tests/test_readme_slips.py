@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from secplan.reports.cli import MODEL_HELP, build_parser, main
+from secplan.reports.cli import build_parser, main
+from secplan.reports.commands._common import MODEL_HELP
 from secplan.verify.automata.translator.normalform import Limits
 from secplan.verify.problem import strategy_io
 from secplan.verify.problem.problem import load_problem
@@ -53,6 +54,7 @@ def test_readme_report_folders_are_ignored_by_git():
 
 def test_every_option_has_a_help_text():
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    missing = [f"{name} {a.option_strings or a.dest}" for name, p in sub.choices.items() for a in p._actions
+    parsers = {name: p.build() for name, p in sub.choices.items()}  # each adds its arguments when built
+    missing = [f"{name} {a.option_strings or a.dest}" for name, p in parsers.items() for a in p._actions
                if not a.help and not isinstance(a, argparse._HelpAction)]
-    assert missing == []
+    assert missing == [] and all(len(p._actions) > 1 for p in parsers.values())

@@ -1,4 +1,5 @@
-"""What the subcommands share: the problem from their options, JSON output, atomic writes."""
+"""What the subcommands share: the model's options and the problem from them, JSON output,
+atomic writes."""
 
 from __future__ import annotations
 
@@ -10,9 +11,42 @@ from typing import Any
 import numpy as np
 
 from secplan.files import write_atomic
+from secplan.models.casestudies import IDS_VARIANTS
 from secplan.verify.problem.problem import Problem, load_problem
 
-__all__ = ["problem_from_args", "max_states_option", "print_json", "write_atomic"]
+__all__ = ["MODEL_HELP", "add_model", "add_ids", "add_controller", "add_max_states", "problem_from_args", "max_states_option",
+           "print_json", "write_atomic"]
+
+MODEL_HELP = (
+    "a case-study name (surveillance, sequence), a grid spec file (.toml) "
+    "or a PRISM-games file (.prism, .smg)"
+)
+
+
+def add_model(p: argparse.ArgumentParser, ids: bool = True) -> None:
+    """MODEL, ``--ids`` (unless ``ids`` is false) and ``--controller``: what
+    :func:`problem_from_args` reads."""
+    p.add_argument("model", metavar="MODEL", help=MODEL_HELP)
+    if ids:
+        add_ids(p)
+    add_controller(p)
+
+
+def add_ids(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--ids", choices=IDS_VARIANTS, default=IDS_VARIANTS[0],
+                   help="which phi_ids variant of a case study (default: %(default)s)")
+
+
+def add_controller(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--controller", metavar="PLAYER", default=None,
+                   help="PRISM-games models: the player that is the controller (default: the first declared)")
+
+
+def add_max_states(p: argparse.ArgumentParser) -> None:
+    """``--max-states`` (read by :func:`max_states_option`)."""
+    p.add_argument("--max-states", type=int, metavar="N", default=None,
+                   help="refuse before building a product that may have more than N states "
+                        "(game states x automaton states; default 10,000,000, about 7 GB)")
 
 
 PRISM_SUFFIXES = (".prism", ".smg")

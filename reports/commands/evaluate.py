@@ -49,14 +49,29 @@ from typing import Any
 import numpy as np
 
 from secplan.learning.envs.policy import PolicyError, evaluate_policy
-from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.reports.commands._common import add_max_states, add_model, print_json, problem_from_args
 from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.problem.strategy_io import load_strategy
 from secplan.verify.solvers import solve_game
 
-__all__ = ["run", "evaluate_problem", "evaluate_policy_problem", "load_policy", "game_value"]
+__all__ = ["add_arguments", "run", "evaluate_problem", "evaluate_policy_problem", "load_policy", "game_value"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_model(p)
+    p.add_argument("--formula", metavar="LTL", default=None,
+                   help="objective the strategy was learned for (default: the model's phi_win)")
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--strategy", metavar="DIR", default=None,
+                   help="a strategy directory (strategy.npz + manifest.json), e.g. the --out of secplan learn")
+    g.add_argument("--policy", metavar="MODULE:CALLABLE", default=None,
+                   help="a Python callable from an observation to an action or a probability vector "
+                        "(MODULE is an importable module or a path to a .py file)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_max_states(p)
+
 
 
 

@@ -27,21 +27,64 @@ from typing import Any
 
 from tqdm import tqdm
 
-from secplan.learning.config import MinimaxQConfig
-from secplan.learning.sampler import Discounts
+from secplan.learning.config import INT64_MAX, OPTIONS, PRESETS, MinimaxQConfig, Option, option_changes, resolve_config
 from secplan.learning.run import learn
-from secplan.reports.commands._common import problem_from_args
+from secplan.reports.commands._common import add_max_states, add_model, problem_from_args
 from secplan.reports.outputs import LEARN_RUN_FILES, prepare_output_dir
 from secplan.reports.progress import phase
 
-__all__ = ["run", "config_from_args"]
+__all__ = ["add_arguments", "run", "config_from_args"]
 
-_FLOATS = ("alpha_start", "alpha_end", "alpha_decay", "alpha_floor_at", "epsilon_start", "epsilon_end",
-           "epsilon_decay", "epsilon_floor_at", "lex_tau", "average_from")
-_FLAGS = ("skip_attacker", "prune_marks", "counterfactual")
+DEFAULT_PRESET = "certified"
 
 
-INT64_MAX = 2**63 - 1
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``secplan learn``: the model's, the run's, and one per learning option
+    (``learning.config.OPTIONS``)."""
+    add_model(p)
+    p.add_argument("--formula", metavar="LTL", default=None,
+                   help="objective of the controller (default: the model's phi_win)")
+    p.add_argument("--preset", choices=tuple(PRESETS), default=DEFAULT_PRESET,
+                   help="certified (default): the recipe certified near-optimal by benchmarks/learner.py "
+                        "--quality; paper: the paper's recipe (the model's hyperparameters). Every option "
+                        "below overrides one field of it")
+    p.add_argument("--seed", type=int, default=None,
+                   help="the run's SeedSequence seed, 0 to 2^63-1 (default 0; resume: the stored one)")
+    p.add_argument("--resume", action="store_true", help="continue from the checkpoint in --out")
+    p.add_argument("--checkpoints", type=int, default=8,
+                   help="number of checkpoints (learning-curve points; default %(default)s)")
+    for option in OPTIONS:
+        _add_option(p, option)
+    p.add_argument("--no-average", action="store_true", help="the same as --average-from none")
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="the run folder (strategy, checkpoint, learning curve); refused if it holds another run")
+    p.add_argument("--force", action="store_true",
+                   help="replace the learning run already in --out (its files are removed first)")
+    add_max_states(p)
+
+
+def _add_option(p: argparse.ArgumentParser, option: Option) -> None:
+    """The flag of one learning option; its default None keeps the preset's value."""
+    none = f"; none: {option.none}" if option.none else ""
+    kw: dict[str, Any] = {"default": None, "help": f"{option.help} ({option.defaults()}{none})".replace("%", "%%")}
+    if option.metavar is not None:
+        kw["metavar"] = option.metavar
+    if option.kind == "int":
+        kw["type"] = int
+    elif option.kind == "float":
+        kw["type"] = _float_or_none if option.none else float
+    elif option.kind == "bool":
+        kw["action"] = argparse.BooleanOptionalAction
+    elif option.kind == "choice":
+        kw["choices"] = option.choices
+    p.add_argument(option.flag, **kw)
+
+
+def _float_or_none(text: str) -> float | str:
+    return "none" if text.strip() == "none" else float(text)
+
+
+_float_or_none.__name__ = "float"  # argparse's message: "invalid float value"
 
 
 def _int_option(value: int | None, flag: str, low: int) -> None:
@@ -69,78 +112,65 @@ def _stored_run(out: Path) -> tuple[dict, MinimaxQConfig]:
     return stored, old
 
 
-def _triple(text: str | None, flag: str) -> Discounts | None:
-    if text is None:
-        return None
+def _option_values(args: argparse.Namespace) -> dict[str, Any]:
+    """The learning options given on the command line: option name -> checked value
+    (``Option.check``); an error names the flag."""
+    values: dict[str, Any] = {}
+    for option in OPTIONS:
+        given = getattr(args, option.name)
+        if given is None:
+            continue
+        try:
+            values[option.name] = option.check(_from_text(option, given))
+        except ValueError as exc:
+            shown = (f"{given if abs(given) < 10**30 else f'{str(given)[:12]}...'}" if isinstance(given, int)
+                     else repr(given[:40]) if isinstance(given, str) else given)
+            raise ValueError(f"{option.flag} {shown}: {exc}") from None
+    if args.no_average:
+        values["average_from"] = None
+    return values
+
+
+def _from_text(option: Option, given: Any) -> Any:
+    """A ``discounts`` or ``floats`` option's comma-separated text as a list of numbers (the
+    other kinds come typed from argparse; ``none`` passes through)."""
+    if option.kind not in ("discounts", "floats") or (option.none and given.strip() == "none"):
+        return given
+    if option.kind == "floats":
+        if given.strip() in ("", "none"):
+            return []
+        try:
+            return [float(x) for x in given.split(",")]
+        except ValueError:
+            raise ValueError("expected comma-separated values of 1 - gamma") from None
     try:
-        g = [float(x) for x in text.split(",")]
+        g = [float(x) for x in given.split(",")]
     except ValueError:
         g = []
     if len(g) != 3:
-        raise ValueError(f"{flag} {text[:40]!r}: expected three comma-separated numbers G,GB,GC")
-    if not all(0.0 < x < 1.0 for x in g):
-        raise ValueError(f"{flag} {text!r}: each discount must lie strictly between 0 and 1 (Prop. 1)")
-    return Discounts(*g)
-
-
-def _snapshots(text: str | None) -> tuple[float, ...] | None:
-    if text is None:
-        return None
-    if text.strip() in ("", "none"):
-        return ()
-    try:
-        return tuple(float(x) for x in text.split(","))
-    except ValueError:
-        raise ValueError(f"--snapshots {text!r}: expected comma-separated values of 1 - gamma") from None
+        raise ValueError("expected three comma-separated numbers G,GB,GC")
+    return g
 
 
 def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[str, Any] | None = None,
                      multi_pair: bool = False) -> MinimaxQConfig:
-    """The configuration of ``secplan learn``: the stored one when resuming, else the preset
-    (``paper``: the model's hyperparameters), then every option given on top."""
-    changes: dict[str, Any] = {}
-    for name in ("episodes", "steps", "anneal_episodes", "anneal", "extract", "average_every"):
-        if getattr(args, name) is not None:
-            changes[name] = getattr(args, name)
-    for name in _FLOATS:
-        if getattr(args, name) is not None:
-            changes[name] = float(getattr(args, name))
-    for name in _FLAGS:
-        if getattr(args, name) is not None:
-            changes[name] = bool(getattr(args, name))
-    disc = _triple(args.discounts, "--discounts")
-    if disc is not None:
-        changes["final"] = disc
-    start = _triple(args.anneal_from, "--anneal-from")
-    if start is not None:
-        changes["anneal_from"] = start
-    if args.no_average:
-        changes["average_from"] = None
-    snaps = _snapshots(args.snapshots)
-    if snaps is not None:
-        changes["snapshots"] = snaps
+    """The configuration of ``secplan learn``: the stored one when resuming, else
+    :func:`learning.config.resolve_config` of the preset (``paper``: the model's
+    hyperparameters); every option given on top."""
+    changes = option_changes(_option_values(args))
     if stored is not None:
         return MinimaxQConfig.from_dict(stored).replace(**changes)
-    preset = args.preset
-    if preset == "paper" and args.anneal_episodes is not None and start is None:
+    if args.preset == "paper" and "anneal_episodes" in changes and changes.get("anneal_from") is None:
+        # resolve_config's rule, in the words of the command line
         raise ValueError("--anneal-episodes: the paper preset does not anneal; give --anneal-from G,GB,GC "
                          "(the discounts annealing starts from)")
-    if preset == "paper":
-        # exactly the configuration before presets: the model's hyperparameters
-        cfg = MinimaxQConfig.from_hyperparameters(model_hyper, preset_name="paper")
-        if start is not None and args.anneal_episodes is None:
-            changes["anneal_episodes"] = max(1, changes.get("episodes", cfg.episodes) // 2)
-    else:
-        cfg = MinimaxQConfig.preset(preset)
-    return cfg.replace(multi_pair=multi_pair, **changes)
+    return resolve_config(args.preset, model_hyper, multi_pair=multi_pair, **changes)
 
 
 def run(args: argparse.Namespace) -> int:
-    _int_option(args.episodes, "--episodes", 1)
-    _int_option(args.steps, "--steps", 1)
+    _option_values(args)  # every bad option is refused before any work
     _int_option(args.checkpoints, "--checkpoints", 1)
     _int_option(args.seed, "--seed", 0)
-    _int_option(args.anneal_episodes, "--anneal-episodes", 0)
     out = prepare_output_dir(args.out, LEARN_RUN_FILES, force=bool(getattr(args, "force", False)),
                              resume=bool(args.resume), what="a learning run",
                              allow="--resume to continue it or --force to replace it")

@@ -5,10 +5,30 @@ from __future__ import annotations
 import argparse
 import sys
 
-from secplan.reports.commands._common import max_states_option
-from secplan.reports.reproduce import reproduce
+from secplan.reports.commands._common import add_controller, add_ids, add_max_states, max_states_option
+from secplan.reports.reproduce import BUDGETS, reproduce
+from secplan.verify.automata.translate import BACKENDS
 
-__all__ = ["run"]
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("case", metavar="CASE", help="surveillance, sequence, or any MODEL that solve accepts")
+    add_ids(p)
+    p.add_argument("--formula", metavar="LTL", default=None,
+                   help="objective of the controller (default: the model's phi_win)")
+    add_controller(p)
+    p.add_argument("--budget", choices=tuple(BUDGETS), default="quick",
+                   help="learning budget: quick (the default, minutes) or the paper's 2^19 episodes x 2^10 steps")
+    p.add_argument("--seeds", type=int, default=None, help="learning seeds (default: by budget)")
+    p.add_argument("--backend", choices=BACKENDS, default=BACKENDS[0],
+                   help="LTL translator for phi_win (default: %(default)s)")
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="the report folder; refused if it holds another report")
+    p.add_argument("--force", action="store_true",
+                   help="replace the report already in --out (its files are removed first)")
+    add_max_states(p)
+
 
 
 def run(args: argparse.Namespace) -> int:

@@ -11,9 +11,16 @@ import numpy as np
 
 from secplan.files import write_atomic
 from secplan.models.model import load_model
+from secplan.reports.commands._common import add_model
 from secplan.reports.plots.grid import draw_grid
 
-__all__ = ["run", "summary_lines", "render_grid_png"]
+__all__ = ["add_arguments", "run", "summary_lines", "render_grid_png"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_model(p)
+    p.add_argument("--out", metavar="PNG", default=None, help="where to write the grid picture (default: MODEL.png here)")
+
 
 
 def _first(names, k: int = 5) -> str:

@@ -20,13 +20,23 @@ import sys
 import time
 from typing import Any
 
-from secplan.reports.commands._common import print_json, problem_from_args
+from secplan.reports.commands._common import add_max_states, add_model, print_json, problem_from_args
 from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.solvers import solve_game
 
-__all__ = ["run", "solve_problem", "MAX_PRINTED_CELLS"]
+__all__ = ["add_arguments", "run", "solve_problem", "MAX_PRINTED_CELLS"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_model(p)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--formula", metavar="LTL", default=None, help="objective of the controller (default: the model's phi_win)")
+    g.add_argument("--automaton", metavar="FILE.hoa", default=None, help="a deterministic automaton in HOA v1 instead of a formula")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_max_states(p)
+
 
 MAX_PRINTED_CELLS = 400
 """Larger per-cell matrices are not printed to the terminal (``--json`` has them)."""

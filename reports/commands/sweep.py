@@ -22,7 +22,17 @@ from secplan.reports.studies import SweepProgress, load_sweep_spec, plan_sweep, 
 from secplan.reports.render import format_cell
 from secplan.reports.sweep import SUMMARY_COLUMNS, summary_rows, write_sweep_report
 
-__all__ = ["run"]
+__all__ = ["add_arguments", "run"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (schema: reports/studies/spec.py)")
+    p.add_argument("--out", metavar="DIR", required=True, help="results.csv, the report, one run directory per task")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    p.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                   help="an existing Dask scheduler (tcp://HOST:PORT) instead of a local cluster")
+
 
 
 def _clock(seconds: float | None) -> str:

@@ -15,9 +15,21 @@ import sys
 from secplan.reports.commands._common import print_json
 from secplan.verify.automata.hoa import acceptance_string, guard_label, to_hoa
 from secplan.verify.automata.spot import SpotUnavailable
-from secplan.verify.automata.translate import translate
+from secplan.verify.automata.translate import BACKENDS, translate
 
-__all__ = ["run", "dra_json"]
+__all__ = ["add_arguments", "run", "dra_json", "FORMATS"]
+
+FORMATS = ("hoa", "json")
+"""``--format``: HOA v1 text or one JSON object."""
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("formula", metavar="FORMULA", help="an LTL formula in Spot's syntax, e.g. 'GF b & FG d'")
+    p.add_argument("--backend", choices=BACKENDS, default=BACKENDS[0],
+                   help="secplan's own translator (own, the default) or Spot (optional, PyPI spottl)")
+    p.add_argument("--format", choices=FORMATS, default=FORMATS[0],
+                   help="HOA v1 text (hoa, the default) or one JSON object")
+
 
 
 def dra_json(dra) -> dict:
