@@ -46,7 +46,7 @@ from secplan.models.spec import kind_name
 from secplan.learning.sampler import Discounts
 
 __all__ = ["MinimaxQConfig", "resolve_config", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS", "Option",
-           "OPTIONS", "OPTIONS_BY_NAME", "OPTION_KINDS", "option_changes"]
+           "OPTIONS", "OPTIONS_BY_NAME", "OPTION_KINDS", "option_changes", "DEFAULT_PRESET"]
 
 ANNEALS = ("linear", "geometric")
 EXTRACTIONS = ("greedy", "snapshot", "lex", "progress")
@@ -420,6 +420,9 @@ PRESETS: dict[str, dict[str, Any]] = {
 }
 """Preset name -> the fields it sets (everything else keeps the paper's default)."""
 
+DEFAULT_PRESET = "certified"
+"""The preset of ``secplan learn`` and of a sweep cell that names none."""
+
 
 # -- the options a user may set ---------------------------------------------------------------
 INT64_MAX = 2**63 - 1
@@ -516,12 +519,12 @@ class Option:
         return tuple(float(x) for x in value)
 
     def defaults(self) -> str:
-        """The option's value in each preset, for help texts: ``paper 2^19, certified 2^15``
-        (``both presets ...`` when they agree; ``paper`` takes the model's hyperparameters,
+        """The option's value in each preset, for help texts: ``paper 2^19, certified 2^15``,
+        or one value where the presets agree (``paper`` takes the model's hyperparameters;
         these are the paper's)."""
         shown = {name: _shown(getattr(MinimaxQConfig.preset(name), self.target)) for name in PRESETS}
         if len(set(shown.values())) == 1:
-            return f"{'both presets' if len(shown) == 2 else 'every preset'} {next(iter(shown.values()))}"
+            return next(iter(shown.values()))
         return ", ".join(f"{name} {v}" for name, v in shown.items())
 
 
@@ -573,7 +576,7 @@ OPTIONS: tuple[Option, ...] = (
            "(near-ties of the final table broken by the snapshot) or progress (loop-safe)", choices=EXTRACTIONS),
     Option("lex_tau", "float", "near-tie width of the lex extraction"),
     Option("average_from", "float", "extract from the running average of the table over the episodes after this "
-           "fraction (Polyak-Ruppert averaging)", none="no averaging: extract from the final table",
+           "fraction (Polyak-Ruppert averaging)", none="no averaging, extract from the final table",
            metavar=_FRACTION),
     Option("average_every", "int", "episodes between updates of the average", low=1),
 )

@@ -27,15 +27,22 @@ from typing import Any
 
 from tqdm import tqdm
 
-from secplan.learning.config import INT64_MAX, OPTIONS, PRESETS, MinimaxQConfig, Option, option_changes, resolve_config
+from secplan.learning.config import (
+    DEFAULT_PRESET,
+    INT64_MAX,
+    OPTIONS,
+    PRESETS,
+    MinimaxQConfig,
+    Option,
+    option_changes,
+    resolve_config,
+)
 from secplan.learning.run import learn
 from secplan.reports.commands._common import add_max_states, add_model, problem_from_args
 from secplan.reports.outputs import LEARN_RUN_FILES, prepare_output_dir
 from secplan.reports.progress import phase
 
 __all__ = ["add_arguments", "run", "config_from_args"]
-
-DEFAULT_PRESET = "certified"
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -66,7 +73,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _add_option(p: argparse.ArgumentParser, option: Option) -> None:
     """The flag of one learning option; its default None keeps the preset's value."""
     none = f"; none: {option.none}" if option.none else ""
-    kw: dict[str, Any] = {"default": None, "help": f"{option.help} ({option.defaults()}{none})".replace("%", "%%")}
+    kw: dict[str, Any] = {"default": None, "help": f"{option.help} [default: {option.defaults()}{none}]".replace("%", "%%")}
     if option.metavar is not None:
         kw["metavar"] = option.metavar
     if option.kind == "int":
@@ -90,8 +97,16 @@ _float_or_none.__name__ = "float"  # argparse's message: "invalid float value"
 def _int_option(value: int | None, flag: str, low: int) -> None:
     """An integer option within [low, 2^63 - 1] (the kernel counts in int64)."""
     if value is not None and not low <= value <= INT64_MAX:
-        raise ValueError(f"{flag} {value if abs(value) < 10**30 else f'{str(value)[:12]}...'}: "
-                         f"must be an integer from {low} to 2^63-1")
+        raise ValueError(f"{flag} {_shown(value)}: must be an integer from {low} to 2^63-1")
+
+
+def _shown(given: Any) -> str:
+    """An option's value in an error message (long ones cut)."""
+    if isinstance(given, str):
+        return repr(given[:40])
+    if isinstance(given, int) and abs(given) >= 10**30:
+        return f"{str(given)[:12]}..."
+    return str(given)
 
 
 def _stored_run(out: Path) -> tuple[dict, MinimaxQConfig]:
@@ -123,9 +138,7 @@ def _option_values(args: argparse.Namespace) -> dict[str, Any]:
         try:
             values[option.name] = option.check(_from_text(option, given))
         except ValueError as exc:
-            shown = (f"{given if abs(given) < 10**30 else f'{str(given)[:12]}...'}" if isinstance(given, int)
-                     else repr(given[:40]) if isinstance(given, str) else given)
-            raise ValueError(f"{option.flag} {shown}: {exc}") from None
+            raise ValueError(f"{option.flag} {_shown(given)}: {exc}") from None
     if args.no_average:
         values["average_from"] = None
     return values

@@ -62,7 +62,7 @@ from secplan.verify.automata.translate import BACKENDS
 from secplan.verify.problem.problem import Problem, load_problem
 
 from secplan.learning.config import OPTIONS as CONFIG_OPTIONS
-from secplan.learning.config import PRESETS, Option, option_changes, resolve_config
+from secplan.learning.config import DEFAULT_PRESET, PRESETS, Option, option_changes, resolve_config
 
 __all__ = ["OPTIONS", "ModelRef", "SweepSpec", "config_changes", "load_sweep_spec", "loads_sweep_spec"]
 
@@ -70,7 +70,6 @@ OPTIONS: dict[str, Option] = {o.name: o for o in CONFIG_OPTIONS}
 """Option key -> the option (``learning.config.OPTIONS``, the list ``secplan learn`` takes)."""
 _TOP_KEYS = {"name", "description", "seed", "seeds", "checkpoints", "models", "grid", "cells"}
 _MODEL_KEYS = {"model", "ids", "formula", "controller", "backend"}
-DEFAULT_PRESET = "certified"
 Cell = tuple[str, tuple[tuple[str, Any], ...], str]
 """A configuration of a sweep: (preset, options as sorted (key, value) pairs, spec key)."""
 

@@ -112,6 +112,7 @@ def test_every_option_is_a_flag_with_the_presets_defaults_in_its_help():
     assert {o.flag for o in OPTIONS} <= flags
     assert {"--direct-moves", "--no-direct-moves", "--random-ties", "--no-random-ties", "--no-average"} <= flags
     text = " ".join(learn.format_help().split())
-    assert "(paper 2^19, certified 2^15)" in text  # --episodes: the paper's 2^19, certified's 2^15
-    assert "(paper 0.05, certified 0.005)" in text  # --alpha-end
+    assert "episodes [default: paper 2^19, certified 2^15]" in text  # the paper's 2^19, certified's 2^15
+    assert "final learning rate [default: paper 0.05, certified 0.005]" in text
+    assert "steps per episode [default: 2^10]" in text
     assert MinimaxQConfig.preset("certified").episodes == 2**15 and MinimaxQConfig().episodes == 2**19
