@@ -44,13 +44,16 @@ class _CommandParser(argparse.ArgumentParser):
         return self
 
     def parse_known_args(self, args=None, namespace=None):  # type: ignore[override]
-        return super(_CommandParser, self.build()).parse_known_args(args, namespace)
+        self.build()
+        return super().parse_known_args(args, namespace)
 
     def format_usage(self) -> str:
-        return super(_CommandParser, self.build()).format_usage()
+        self.build()
+        return super().format_usage()
 
     def format_help(self) -> str:
-        return super(_CommandParser, self.build()).format_help()
+        self.build()
+        return super().format_help()
 
 
 def build_parser() -> argparse.ArgumentParser:
