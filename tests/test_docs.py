@@ -142,7 +142,7 @@ def test_max_states_help_states_the_memory_the_size_check_reports():
     from secplan.reports.cli import build_parser
     from secplan.verify.problem.problem import DEFAULT_MAX_STATES, ProductTooLarge, check_product_size
 
-    solve = next(a for a in build_parser()._subparsers._group_actions[0].choices["solve"]._actions
+    solve = next(a for a in build_parser()._subparsers._group_actions[0].choices["solve"].build()._actions
                  if "--max-states" in a.option_strings)
     help_text = " ".join(solve.help.split())
     assert f"default {DEFAULT_MAX_STATES:,}," in help_text
