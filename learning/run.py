@@ -31,6 +31,11 @@ the extractions other than ``greedy`` then read the average.
 as lists plus, for grids, ``cell_certified`` (K x rows x columns) and the values at the model's
 initial state.
 
+Each distinct controller is evaluated exactly once: the final curve point's evaluation of the
+extracted controller is the one its strategy file records. An evaluation whose status is not exact
+(``not_converged``, ``solver_error``) does not stop the run: its values are NaN, and the strategy
+files are still written, their manifest naming the status (``extra.evaluation_status``).
+
 Determinism: the stream state is part of the checkpoint and the kernel is deterministic, so a
 resumed run ends with exactly the table of an uninterrupted one (tested), and chunking does not
 change the result. With ``config.threads`` W > 1 the W workers draw from streams spawned from
@@ -62,6 +67,7 @@ from secplan.files import write_atomic
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategy_io import write_strategy
+from secplan.verify.status import Status
 
 from secplan.learning.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from secplan.learning.config import MinimaxQConfig
@@ -100,6 +106,9 @@ class LearningResult:
     snapshots : float64 (M, P, Q, R), the tables kept at ``config.snapshots``
     seen : uint8 (E_game,), the game entries sampled
     average : float64 (P, Q, R), the averaged table (None without ``config.average_from``)
+    evaluation_status : extraction name -> the status of its exact evaluation (empty without
+        ``evaluate``); where it is not exact (e.g. ``not_converged``) its ``certified`` values
+        are NaN and the strategy manifest records it as ``evaluation_status``
     """
 
     status: str
@@ -117,6 +126,7 @@ class LearningResult:
     snapshots: NDArray[np.float64] | None = None
     seen: NDArray[np.uint8] | None = None
     average: NDArray[np.float64] | None = None
+    evaluation_status: dict[str, Status] = dataclasses.field(default_factory=dict)
 
 
 def checkpoint_marks(episodes: int, checkpoints: int) -> NDArray[np.int64]:
@@ -134,9 +144,258 @@ def checkpoint_marks(episodes: int, checkpoints: int) -> NDArray[np.int64]:
     return m[m > 0]
 
 
-def _q0_states(product: Product) -> NDArray[np.int64]:
-    """Product state of (s, q0) for every game state s (-1 where not built)."""
-    return product.index.table[:, product.dra.initial].astype(np.int64)
+@dataclass(frozen=True, eq=False)
+class _Setting:
+    """What stays fixed during one :func:`learn` call: the product and its sampler, the
+    configuration, the run's identity and where its files go."""
+
+    product: Product
+    config: MinimaxQConfig
+    env: ProductEnvironment
+    out: Path
+    seed: int
+    checkpoints: int
+    model: str
+    formula: str | None
+    cell_state: NDArray[np.int64] | None
+    evaluate: bool
+    skip: NDArray[np.bool_] | None
+    forced: NDArray[np.int64] | None
+    q0s: NDArray[np.int64]
+    """Product state of (s, q0) for every game state s."""
+    controller_states: NDArray[np.int64]
+    """The controller's game states."""
+    snap_at: list[int]
+    """``config.snapshot_episodes()``."""
+    avg_at: list[int]
+    """``config.average_episodes()``."""
+
+    @property
+    def q0(self) -> NDArray[np.int64]:
+        """Product state of (s, q0) for each of ``controller_states``."""
+        return self.q0s[self.controller_states]
+
+    @property
+    def values_shape(self) -> tuple[int, int, int]:
+        return (self.env.num_pairs, self.env.num_aut_states, self.product.game.num_choices)
+
+
+@dataclass(eq=False)
+class _RunState:
+    """What a run has learned so far; the phases of :func:`learn` update it (the arrays in place)
+    and a checkpoint stores it."""
+
+    values: NDArray[np.float64]
+    stream: int | list[int]
+    episode: int
+    seconds: float
+    curve: dict[str, list[Any]]
+    snapshots: NDArray[np.float64]
+    taken: NDArray[np.int64]
+    """The episode each snapshot was taken at (-1: not yet)."""
+    seen: NDArray[np.uint8]
+    average: NDArray[np.float64]
+    averaged: NDArray[np.int64]
+    """Tables averaged so far (one entry, updated in place)."""
+
+    @classmethod
+    def fresh(cls, st: _Setting) -> _RunState:
+        """Episode 0: a new table and the streams of ``st.seed``."""
+        run = cls.empty(st)
+        run.values = new_values(st.env, st.config)
+        ss = np.random.SeedSequence(st.seed)
+        threads = st.config.threads
+        run.stream = stream_state(ss) if threads == 1 else [stream_state(c) for c in ss.spawn(threads)]
+        return run
+
+    @classmethod
+    def resume(cls, st: _Setting) -> _RunState:
+        """The checkpoint in ``st.out``, checked against this run (same configuration except the
+        episodes, same seed, no more episodes done than asked for)."""
+        out, config, seed = st.out, st.config, st.seed
+        ck = load_checkpoint(out, st.product)
+        stored = MinimaxQConfig.from_dict(ck.manifest["config"])
+        if stored.replace(episodes=config.episodes) != config:
+            raise CheckpointError(f"{out / 'checkpoint.json'}: config differs from this run's "
+                                  f"({stored.to_dict()} vs {config.to_dict()}); only episodes may change")
+        if int(ck.manifest.get("seed", -1)) != int(seed):
+            raise CheckpointError(f"{out / 'checkpoint.json'}: seed {ck.manifest.get('seed')} differs from {seed}")
+        if ck.episode > config.episodes:
+            raise CheckpointError(f"{out / 'checkpoint.json'}: already {ck.episode} episodes, more than {config.episodes}")
+        run = cls.empty(st)
+        run.values, run.episode, run.stream = ck.values.copy(), ck.episode, ck.stream
+        run.seconds = float(ck.manifest.get("seconds", 0.0))
+        if "snapshots" in ck.extras:
+            run.snapshots = np.ascontiguousarray(ck.extras["snapshots"], dtype=np.float64)
+            run.taken = np.asarray(ck.extras["snapshot_episodes"], dtype=np.int64)
+        if "seen" in ck.extras:
+            run.seen = np.ascontiguousarray(ck.extras["seen"], dtype=np.uint8)
+        if "average" in ck.extras:
+            run.average = np.ascontiguousarray(ck.extras["average"], dtype=np.float64)
+            run.averaged = np.asarray(ck.extras["average_count"], dtype=np.int64).reshape(1).copy()
+        run.curve = {
+            "episodes": list(ck.curve_episodes),
+            "certified": list(ck.curve_certified),
+            "estimate": list(ck.curve_estimate),
+            "seconds": list(ck.curve_seconds),
+        }
+        M = len(st.snap_at)
+        if run.snapshots.shape != (M, *st.values_shape) or run.taken.shape != (M,):
+            raise CheckpointError(f"{out / 'checkpoint.npz'}: snapshots do not fit config.snapshots")
+        return run
+
+    @classmethod
+    def empty(cls, st: _Setting) -> _RunState:
+        """Nothing learned, no stream yet: what :meth:`fresh` and :meth:`resume` fill in."""
+        M = len(st.snap_at)
+        return cls(
+            values=np.zeros(st.values_shape), stream=0, episode=0, seconds=0.0,
+            curve={"episodes": [], "certified": [], "estimate": [], "seconds": []},
+            snapshots=np.zeros((M, *st.values_shape)), taken=np.full(M, -1, dtype=np.int64),
+            seen=np.zeros(st.product.game.num_entries, dtype=np.uint8),
+            average=np.zeros(st.values_shape), averaged=np.zeros(1, dtype=np.int64),
+        )
+
+    def take_snapshots(self, snap_at: list[int]) -> None:
+        """Copy the table for every snapshot due at this episode and not taken yet."""
+        for i, at in enumerate(snap_at):
+            if self.taken[i] < 0 and at <= self.episode:
+                self.snapshots[i] = self.values
+                self.taken[i] = self.episode
+
+    def table(self) -> NDArray[np.float64]:
+        """The table the extractions read: the running average once there is one, else the table."""
+        return self.average if self.averaged[0] else self.values
+
+    def extras(self, st: _Setting) -> dict[str, NDArray[Any]]:
+        """The optional checkpoint arrays (``learning.checkpoint.EXTRAS``)."""
+        return {"snapshots": self.snapshots, "snapshot_episodes": self.taken, "seen": self.seen,
+                **({"average": self.average, "average_count": self.averaged} if st.avg_at else {})}
+
+
+@dataclass(frozen=True, eq=False)
+class _WorstCase:
+    """The exact worst-case value of one controller at (s, q0) for every game state s (NaN at
+    the attacker's and nature's states, and everywhere when the evaluation's status is not
+    exact), with that status (None: not evaluated)."""
+
+    controller: NDArray[np.int64]
+    values: NDArray[np.float64]
+    status: Status | None
+    exact: bool = False
+
+
+def _worst_case(st: _Setting, controller: NDArray[np.int64]) -> _WorstCase:
+    """Evaluate ``controller`` exactly (``verify.evaluation.evaluate_controller``); a status that
+    is not exact leaves the values NaN and is recorded instead of raised, so a run that learned
+    all its episodes still writes its strategies."""
+    row = np.full(st.product.game.num_states, np.nan)
+    if not st.evaluate:
+        return _WorstCase(controller, row, None)
+    ev = evaluate_controller(st.product, controller)
+    if ev.exact:
+        row[st.controller_states] = ev.values[st.q0]
+    return _WorstCase(controller, row, ev.status, ev.exact)
+
+
+def _learn_until(st: _Setting, run: _RunState, mark: int, chunk: int, progress: Progress | None) -> None:
+    """Learn up to episode ``mark`` in chunks of at most ``chunk`` episodes (``progress`` after
+    each), cut where a snapshot is due and where the average is updated."""
+    config = st.config
+    while run.episode < mark:
+        run.take_snapshots(st.snap_at)
+        nxt = [a for a in st.snap_at if a > run.episode] + [a for a in st.avg_at if a > run.episode][:1]
+        stop = min([mark, run.episode + chunk] + nxt)
+        t0 = time.perf_counter()
+        run.stream = run_fast(st.env, config, run.values, run.stream, run.episode, stop, run.seen)
+        dt = time.perf_counter() - t0
+        run.seconds += dt
+        if progress is not None:
+            progress(stop, config.episodes, (stop - run.episode) * config.steps, dt)
+        run.episode = stop
+        if run.episode in st.avg_at:  # Polyak-Ruppert: the running mean of the tables
+            run.averaged[0] += 1
+            run.average += (run.values - run.average) / run.averaged[0]
+    run.take_snapshots(st.snap_at)
+
+
+def _curve_point(st: _Setting, run: _RunState) -> _WorstCase:
+    """Append the learning-curve point of this episode (the exact worst-case value of the
+    extracted controller at (s, q0), and the table's estimate), write the checkpoint and the
+    curve files, and return the controller's evaluation."""
+    product, config = st.product, st.config
+    S = product.game.num_states
+    pair = best_pair(product, run.values, st.q0)
+    _, _, V = greedy_strategies(product, run.values, pair, st.skip, st.forced)
+    ctrl = extract_controller(config.extract, product, run.table(), config, run.snapshots[run.taken >= 0],
+                              run.seen, pair, st.skip, st.forced)
+    wc = _worst_case(st, ctrl)
+    est = np.full(S, np.nan)
+    est[st.controller_states] = V[st.q0]
+    run.curve["episodes"].append(run.episode)
+    run.curve["certified"].append(wc.values)
+    run.curve["estimate"].append(est)
+    run.curve["seconds"].append(run.seconds)
+    arrays = _curve_arrays(run.curve, S)
+    save_checkpoint(st.out, product, values=run.values, episode=run.episode, stream=run.stream, curve=arrays,
+                    config=config.to_dict(), seed=st.seed, checkpoints=st.checkpoints, seconds=run.seconds,
+                    model=st.model, formula=st.formula, extras=run.extras(st))
+    _write_curve(st.out, arrays, product, st.cell_state)
+    return wc
+
+
+def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
+            extractions: tuple[str, ...]) -> LearningResult:
+    """Extract the controllers, evaluate each once (``last``, the final curve point's evaluation,
+    is reused for the same controller) and, when the run is done, write the strategy files and
+    the snapshots."""
+    product, config, out = st.product, st.config, st.out
+    pair = best_pair(product, run.values, st.q0)
+    greedy_ctrl, att, V = greedy_strategies(product, run.values, pair, st.skip, st.forced)
+    have = run.snapshots[run.taken >= 0]
+    names = list(dict.fromkeys((config.extract, "greedy", *extractions)))
+    controllers = {n: (greedy_ctrl if n == "greedy" else
+                       extract_controller(n, product, run.table(), config, have, run.seen, pair, st.skip, st.forced))
+                   for n in names}
+    evaluations: dict[str, _WorstCase] = {}
+    if st.evaluate:
+        known = [last] if last is not None else []  # one exact evaluation per distinct controller
+        for n, c in controllers.items():
+            wc = next((w for w in known if np.array_equal(w.controller, c)), None) or _worst_case(st, c)
+            evaluations[n] = wc
+            known.append(wc)
+    certified = {n: w.values for n, w in evaluations.items()}
+    statuses = {n: w.status for n, w in evaluations.items() if w.status is not None}
+    inexact = {n for n, w in evaluations.items() if not w.exact}
+    S = product.game.num_states
+    arrays = _curve_arrays(run.curve, S)
+    if status == "done":
+        s0 = int(product.game.initial[0])
+        i0 = int(st.q0s[s0])
+        extra = {
+            "seed": int(st.seed),
+            "config": config.resolved(),
+            "episodes_done": int(run.episode),
+            "rabin_pair": int(pair),
+            "seconds_learning": float(run.seconds),
+            "estimate_at_initial": _num(V[i0]),
+        }
+        for n, d in ((config.extract, out), ("greedy", out / "greedy")):
+            more: dict[str, Any] = {"extraction": n,
+                                    "certified_at_initial": _num(certified[n][s0]) if n in certified else None}
+            if n in inexact:
+                more["evaluation_status"] = str(statuses[n])  # the value could not be certified
+            write_strategy(d, product, controllers[n], att, model=st.model, formula=st.formula,
+                           source="minimax-q", extra={**extra, **more})
+        if st.snap_at or st.avg_at:
+            buf = io.BytesIO()
+            np.savez(buf, snapshots=run.snapshots, snapshot_episodes=run.taken,
+                     one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64),
+                     **({"average": run.average, "average_count": run.averaged} if st.avg_at else {}))
+            write_atomic(out / "snapshots.npz", buf.getvalue())
+    return LearningResult(status, run.values, controllers[config.extract], att, V, pair, run.episode, arrays,
+                          run.seconds, out, controllers, certified, run.snapshots, run.seen,
+                          run.average if st.avg_at else None, statuses)
 
 
 def learn(
@@ -183,7 +442,8 @@ def learn(
         A product not built from every game state.
     """
     out = Path(out_dir)
-    q0s = _q0_states(product)
+    S = product.game.num_states
+    q0s = np.asarray(product.index.encode(np.arange(S), int(product.dra.initial)), dtype=np.int64)
     if np.any(q0s < 0):
         raise ValueError("learning needs the product built from every game state "
                          "(build_product(game, dra, initial=np.arange(game.num_states)))")
@@ -191,152 +451,19 @@ def learn(
     skip = forced = None
     if config.skip_attacker:
         skip, forced = env.attacker_skip(config.attack_ap)
-    controller_states = np.flatnonzero(product.game.owner == Owner.CONTROLLER)
-    S = product.game.num_states
-
-    # -- start or resume -----------------------------------------------------------------------
-    curve: dict[str, list[Any]] = {"episodes": [], "certified": [], "estimate": [], "seconds": []}
-    snap_at = config.snapshot_episodes()
-    M = len(snap_at)
-    seen = np.zeros(product.game.num_entries, dtype=np.uint8)
-    values_shape = (env.num_pairs, env.num_aut_states, product.game.num_choices)
-    snapshots = np.zeros((M, *values_shape))
-    taken = np.full(M, -1, dtype=np.int64)  # the episode each snapshot was taken at (-1: not yet)
-    avg_at = config.average_episodes()
-    average = np.zeros(values_shape)
-    averaged = np.zeros(1, dtype=np.int64)  # tables averaged so far
-    if resume:
-        ck = load_checkpoint(out, product)
-        stored = MinimaxQConfig.from_dict(ck.manifest["config"])
-        if stored.replace(episodes=config.episodes) != config:
-            raise CheckpointError(f"{out / 'checkpoint.json'}: config differs from this run's "
-                                  f"({stored.to_dict()} vs {config.to_dict()}); only episodes may change")
-        if int(ck.manifest.get("seed", -1)) != int(seed):
-            raise CheckpointError(f"{out / 'checkpoint.json'}: seed {ck.manifest.get('seed')} differs from {seed}")
-        if ck.episode > config.episodes:
-            raise CheckpointError(f"{out / 'checkpoint.json'}: already {ck.episode} episodes, more than {config.episodes}")
-        values, episode, state = ck.values.copy(), ck.episode, ck.stream
-        seconds = float(ck.manifest.get("seconds", 0.0))
-        if "snapshots" in ck.extras:
-            snapshots = np.ascontiguousarray(ck.extras["snapshots"], dtype=np.float64)
-            taken = np.asarray(ck.extras["snapshot_episodes"], dtype=np.int64)
-        if "seen" in ck.extras:
-            seen = np.ascontiguousarray(ck.extras["seen"], dtype=np.uint8)
-        if "average" in ck.extras:
-            average = np.ascontiguousarray(ck.extras["average"], dtype=np.float64)
-            averaged = np.asarray(ck.extras["average_count"], dtype=np.int64).reshape(1).copy()
-        curve = {
-            "episodes": list(ck.curve_episodes),
-            "certified": list(ck.curve_certified),
-            "estimate": list(ck.curve_estimate),
-            "seconds": list(ck.curve_seconds),
-        }
-    else:
-        values = new_values(env, config)
-        ss = np.random.SeedSequence(seed)
-        state: int | list[int] = (
-            stream_state(ss) if config.threads == 1 else [stream_state(c) for c in ss.spawn(config.threads)]
-        )
-        episode, seconds = 0, 0.0
-
-    if snapshots.shape != (M, *values_shape) or taken.shape != (M,):
-        raise CheckpointError(f"{out / 'checkpoint.npz'}: snapshots do not fit config.snapshots")
-
-    def take_snapshots() -> None:
-        for i in range(M):
-            if taken[i] < 0 and snap_at[i] <= episode:
-                snapshots[i] = values
-                taken[i] = episode
-
-    marks = [int(m) for m in checkpoint_marks(config.episodes, checkpoints) if m > episode]
+    st = _Setting(product, config, env, out, int(seed), checkpoints, model, formula, cell_state, evaluate,
+                  skip, forced, q0s, np.flatnonzero(product.game.owner == Owner.CONTROLLER),
+                  config.snapshot_episodes(), config.average_episodes())
+    run = _RunState.resume(st) if resume else _RunState.fresh(st)
     chunk = max(1, chunk_steps // config.steps)
-    status = "done"
-    pair = 0
-    for mark in marks:
-        # -- learn up to the next checkpoint, in chunks (progress bar), cut at snapshots -------------
-        while episode < mark:
-            take_snapshots()
-            nxt = [a for a in snap_at if a > episode] + [a for a in avg_at if a > episode][:1]
-            stop = min([mark, episode + chunk] + nxt)
-            t0 = time.perf_counter()
-            state = run_fast(env, config, values, state, episode, stop, seen)
-            dt = time.perf_counter() - t0
-            seconds += dt
-            if progress is not None:
-                progress(stop, config.episodes, (stop - episode) * config.steps, dt)
-            episode = stop
-            if episode in avg_at:  # Polyak-Ruppert: the running mean of the tables
-                averaged[0] += 1
-                average += (values - average) / averaged[0]
-        take_snapshots()
-
-        # -- learning-curve point: certified value of the extracted controller at (s, q0) --------
-        pair = best_pair(product, values, q0s[controller_states])
-        _, _, V = greedy_strategies(product, values, pair, skip, forced)
-        ctrl = extract_controller(config.extract, product, average if averaged[0] else values, config,
-                                  snapshots[taken >= 0], seen, pair, skip, forced)
-        cert = np.full(S, np.nan)
-        est = np.full(S, np.nan)
-        est[controller_states] = V[q0s[controller_states]]
-        if evaluate:
-            L = evaluate_controller(product, ctrl).require().values
-            cert[controller_states] = L[q0s[controller_states]]
-        curve["episodes"].append(episode)
-        curve["certified"].append(cert)
-        curve["estimate"].append(est)
-        curve["seconds"].append(seconds)
-        arrays = _curve_arrays(curve, S)
-        save_checkpoint(out, product, values=values, episode=episode, stream=state, curve=arrays,
-                        config=config.to_dict(), seed=seed, checkpoints=checkpoints, seconds=seconds,
-                        model=model, formula=formula,
-                        extras={"snapshots": snapshots, "snapshot_episodes": taken, "seen": seen,
-                                **({"average": average, "average_count": averaged} if avg_at else {})})
-        _write_curve(out, arrays, product, cell_state)
-        if until is not None and episode >= until and episode < config.episodes:
+    status, last = "done", None
+    for mark in [int(m) for m in checkpoint_marks(config.episodes, checkpoints) if m > run.episode]:
+        _learn_until(st, run, mark, chunk, progress)
+        last = _curve_point(st, run)
+        if until is not None and until <= run.episode < config.episodes:
             status = "stopped"
             break
-
-    # -- the learned strategies -------------------------------------------------------------------
-    pair = best_pair(product, values, q0s[controller_states])
-    greedy_ctrl, att, V = greedy_strategies(product, values, pair, skip, forced)
-    have = snapshots[taken >= 0]
-    names = list(dict.fromkeys((config.extract, "greedy", *extractions)))
-    table = average if averaged[0] else values
-    controllers = {n: (greedy_ctrl if n == "greedy" else
-                       extract_controller(n, product, table, config, have, seen, pair, skip, forced)) for n in names}
-    certified: dict[str, NDArray[np.float64]] = {}
-    if evaluate:
-        for n, c in controllers.items():
-            cert = np.full(S, np.nan)
-            cert[controller_states] = evaluate_controller(product, c).require().values[q0s[controller_states]]
-            certified[n] = cert
-    ctrl = controllers[config.extract]
-    arrays = _curve_arrays(curve, S)
-    if status == "done":
-        s0 = int(product.game.initial[0])
-        i0 = int(q0s[s0])
-        extra = {
-            "seed": int(seed),
-            "config": config.resolved(),
-            "episodes_done": int(episode),
-            "rabin_pair": int(pair),
-            "seconds_learning": float(seconds),
-            "estimate_at_initial": _num(V[i0]),
-        }
-        for n, d in ((config.extract, out), ("greedy", out / "greedy")):
-            write_strategy(
-                d, product, controllers[n], att, model=model, formula=formula, source="minimax-q",
-                extra={**extra, "extraction": n,
-                       "certified_at_initial": _num(certified[n][s0]) if n in certified else None},
-            )
-        if M or avg_at:
-            buf = io.BytesIO()
-            np.savez(buf, snapshots=snapshots, snapshot_episodes=taken,
-                     one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64),
-                     **({"average": average, "average_count": averaged} if avg_at else {}))
-            write_atomic(out / "snapshots.npz", buf.getvalue())
-    return LearningResult(status, values, ctrl, att, V, pair, episode, arrays, seconds, out,
-                          controllers, certified, snapshots, seen, average if avg_at else None)
+    return _finish(st, run, status, last, extractions)
 
 
 def _num(x: float) -> float | None:

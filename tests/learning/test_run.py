@@ -18,6 +18,7 @@ from secplan.verify.automata.dra import DRA, inf_bit
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.product import build_product
 from secplan.verify.problem.strategy_io import load_strategy
+from secplan.verify.status import Status
 
 
 def _problem():
@@ -60,6 +61,51 @@ def test_run_writes_strategy_curve_and_checkpoint(tmp_path):
     assert doc["certified_at_initial"][-1] == pytest.approx(0.0)
     with np.load(tmp_path / "run" / "curve.npz", allow_pickle=False) as z:
         assert z["certified"].shape == (4, P.game.num_states)
+
+
+def test_each_controller_is_evaluated_once(tmp_path, monkeypatch):
+    # 4 curve points evaluate the greedy controller; the final greedy controller is the last
+    # point's (the same table), so its evaluation is reused: 4 exact evaluations, not 5
+    import secplan.learning.run as run
+
+    _, P = _problem()
+    calls = []
+    real = run.evaluate_controller
+    monkeypatch.setattr(run, "evaluate_controller", lambda *a, **k: calls.append(1) or real(*a, **k))
+    res = learn(P, tmp_path / "run", CFG, seed=3, checkpoints=4)
+    assert len(calls) == 4
+    L = real(P, res.controller).values
+    ctl = np.flatnonzero(P.game.owner == Owner.CONTROLLER)
+    q0 = P.index.table[ctl, P.dra.initial]
+    assert np.array_equal(res.certified["greedy"][ctl], L[q0])
+    assert np.array_equal(res.curve["certified"][-1], res.certified["greedy"], equal_nan=True)
+
+
+def test_an_inexact_evaluation_is_recorded_not_raised(tmp_path, monkeypatch):
+    # an evaluation that did not converge (status not exact) used to raise StatusError after all
+    # the episodes, before the strategy files; now its values are NaN, its status is recorded and
+    # the strategies are written
+    import dataclasses
+
+    import secplan.learning.run as run
+
+    _, P = _problem()
+    real = run.evaluate_controller
+    monkeypatch.setattr(run, "evaluate_controller",
+                        lambda *a, **k: dataclasses.replace(real(*a, **k), status=Status.NOT_CONVERGED))
+    res = learn(P, tmp_path / "run", CFG, seed=3, checkpoints=2)
+    assert res.status == "done" and res.evaluation_status == {"greedy": Status.NOT_CONVERGED}
+    assert np.isnan(res.certified["greedy"]).all() and np.isnan(res.curve["certified"]).all()
+    sf = load_strategy(tmp_path / "run", P)
+    assert np.array_equal(sf.controller, res.controller)
+    assert sf.manifest["extra"]["evaluation_status"] == "not_converged"
+    assert sf.manifest["extra"]["certified_at_initial"] is None
+    doc = json.loads((tmp_path / "run" / "curve.json").read_text())
+    assert doc["certified_at_initial"] == [None, None]
+    # an exact evaluation leaves no evaluation_status in the manifest (the files are as before)
+    monkeypatch.setattr(run, "evaluate_controller", real)
+    learn(P, tmp_path / "ok", CFG, seed=3, checkpoints=2)
+    assert "evaluation_status" not in load_strategy(tmp_path / "ok", P).manifest["extra"]
 
 
 def test_resume_gives_the_uninterrupted_result(tmp_path):
