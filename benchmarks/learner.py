@@ -198,14 +198,14 @@ def quality(args: argparse.Namespace) -> int:
                    "steps": int(res.episode) * cfg.steps, "extractions": {}}
             parts = []
             for name in extractions:
-                cert = res.certified[name]
+                cert = res.worst_case[name]
                 gap = exact - cert[cells[ok]]
                 run["extractions"][name] = {
                     "certified_at_initial": float(cert[s0]), "gap_at_initial": float(e0 - cert[s0]),
                     "mean_gap": float(gap.mean()), "max_gap": float(gap.max()), "gap_per_cell": gap.tolist(),
                 }
                 parts.append(f"{name} {cert[s0]:.4f} (gap {e0 - cert[s0]:.4f}, mean gap {gap.mean():.4f})")
-            run["curve_certified_at_initial"] = res.curve["certified"][:, s0].tolist()
+            run["curve_certified_at_initial"] = res.curve["worst_case"][:, s0].tolist()
             runs.append(run)
             print(f"seed {seed}: certified at {(r0, c0)}: " + ", ".join(parts)
                   + f"; wall {wall:.1f} s (learning {res.seconds_learning:.1f} s), {run['steps']:,} steps", flush=True)

@@ -7,7 +7,8 @@ Format (schema ``secplan.learning-checkpoint`` version 1)::
         episode            int64 (1,)              episodes done
         stream             uint64 (W,)             SplitMix64 state(s) after them (W = threads)
         curve_episodes     int64 (K,)              learning-curve points so far (learning.run)
-        curve_certified    float64 (K, S)          certified value of the greedy controller at (s, q0)
+        curve_certified    float64 (K, S)          exact worst-case value of the extracted controller at (s, q0)
+                                                   (Checkpoint.curve_worst_case; LearningResult.curve["worst_case"])
         curve_estimate     float64 (K, S)          the table's own estimate V(s, q0)
         curve_seconds      float64 (K,)            learning seconds up to each point
         snapshots          float64 (M, P, Q, R)    optional: the tables kept at MinimaxQConfig.snapshots
@@ -74,7 +75,7 @@ class Checkpoint:
     stream: int | list[int]
     """One state (one thread) or one per worker thread."""
     curve_episodes: NDArray[np.int64]
-    curve_certified: NDArray[np.float64]
+    curve_worst_case: NDArray[np.float64]
     curve_estimate: NDArray[np.float64]
     curve_seconds: NDArray[np.float64]
     manifest: dict[str, Any]
@@ -117,7 +118,7 @@ def save_checkpoint(
         episode=np.array([episode], dtype=np.int64),
         stream=np.array([stream] if isinstance(stream, int) else list(stream), dtype=np.uint64),
         curve_episodes=np.asarray(curve["episodes"], dtype=np.int64),
-        curve_certified=np.asarray(curve["certified"], dtype=np.float64),
+        curve_certified=np.asarray(curve["worst_case"], dtype=np.float64),
         curve_estimate=np.asarray(curve["estimate"], dtype=np.float64),
         curve_seconds=np.asarray(curve["seconds"], dtype=np.float64),
         **{k: np.asarray(v) for k, v in extras.items()},
@@ -185,7 +186,7 @@ def load_checkpoint(directory: str | os.PathLike[str], product: Product) -> Chec
         episode=episode,
         stream=int(arrays["stream"][0]) if arrays["stream"].size == 1 else [int(x) for x in arrays["stream"]],
         curve_episodes=arrays["curve_episodes"].astype(np.int64),
-        curve_certified=arrays["curve_certified"].astype(np.float64),
+        curve_worst_case=arrays["curve_certified"].astype(np.float64),
         curve_estimate=arrays["curve_estimate"].astype(np.float64),
         curve_seconds=arrays["curve_seconds"].astype(np.float64),
         manifest=manifest,

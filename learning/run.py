@@ -1,7 +1,7 @@
 """A minimax-Q run you can trust: one seed, checkpoints, resume, learning curves, strategy files.
 
 :func:`learn` runs the fast kernel (:func:`learning.kernel.run_fast`) in chunks and, at
-``checkpoints`` evenly spaced episodes, records a learning-curve point -- the *certified*
+``checkpoints`` evenly spaced episodes, records a learning-curve point -- the exact
 worst-case value of the greedy controller (``verify.evaluation.evaluate_controller``, exact) at
 every game state with the automaton in its initial state, next to the table's own estimate --
 and writes a checkpoint (:mod:`learning.checkpoint`). At the end it writes the extracted controller
@@ -26,10 +26,12 @@ With ``config.average_from`` the chunks are also cut every ``average_every`` epi
 part of the run, where the running average of the table is updated (Polyak-Ruppert averaging);
 the extractions other than ``greedy`` then read the average.
 
-``curve.npz`` holds ``episodes`` (K,), ``certified`` and ``estimate`` (K, S) over game states
-(NaN at states that are not the controller's), ``seconds`` (K,); ``curve.json`` the same points
-as lists plus, for grids, ``cell_certified`` (K x rows x columns) and the values at the model's
-initial state.
+``LearningResult.curve`` holds ``episodes`` (K,), ``worst_case`` (the exact worst-case value L
+of the controller) and ``estimate`` (K, S) over game states (NaN at states that are not the
+controller's), ``seconds`` (K,). The files keep their keys: ``curve.npz`` holds the same arrays
+with ``worst_case`` stored as ``certified``; ``curve.json`` the same points as lists
+(``certified``, ``estimate``) plus, for grids, ``cell_certified`` (K x rows x columns) and the
+values at the model's initial state (``certified_at_initial``, ``estimate_at_initial``).
 
 Each distinct controller is evaluated exactly once: the final curve point's evaluation of the
 extracted controller is the one its strategy file records. An evaluation whose status is not exact
@@ -101,13 +103,13 @@ class LearningResult:
     directory : the run directory
     controllers : extraction name -> int64 (N,) controller (``config.extract`` and ``greedy``,
         plus those asked for with ``extractions``)
-    certified : extraction name -> float64 (S,), the certified value of that controller at
+    worst_case : extraction name -> float64 (S,), the exact worst-case value L of that controller at
         (s, q0) for every game state (NaN at non-controller states; empty without ``evaluate``)
     snapshots : float64 (M, P, Q, R), the tables kept at ``config.snapshots``
     seen : uint8 (E_game,), the game entries sampled
     average : float64 (P, Q, R), the averaged table (None without ``config.average_from``)
     evaluation_status : extraction name -> the status of its exact evaluation (empty without
-        ``evaluate``); where it is not exact (e.g. ``not_converged``) its ``certified`` values
+        ``evaluate``); where it is not exact (e.g. ``not_converged``) its ``worst_case`` values
         are NaN and the strategy manifest records it as ``evaluation_status``
     """
 
@@ -122,7 +124,7 @@ class LearningResult:
     seconds_learning: float
     directory: Path
     controllers: dict[str, NDArray[np.int64]] = dataclasses.field(default_factory=dict)
-    certified: dict[str, NDArray[np.float64]] = dataclasses.field(default_factory=dict)
+    worst_case: dict[str, NDArray[np.float64]] = dataclasses.field(default_factory=dict)
     snapshots: NDArray[np.float64] | None = None
     seen: NDArray[np.uint8] | None = None
     average: NDArray[np.float64] | None = None
@@ -235,7 +237,7 @@ class _RunState:
             run.averaged = np.asarray(ck.extras["average_count"], dtype=np.int64).reshape(1).copy()
         run.curve = {
             "episodes": list(ck.curve_episodes),
-            "certified": list(ck.curve_certified),
+            "worst_case": list(ck.curve_worst_case),
             "estimate": list(ck.curve_estimate),
             "seconds": list(ck.curve_seconds),
         }
@@ -250,7 +252,7 @@ class _RunState:
         M = len(st.snap_at)
         return cls(
             values=np.zeros(st.values_shape), stream=0, episode=0, seconds=0.0,
-            curve={"episodes": [], "certified": [], "estimate": [], "seconds": []},
+            curve={"episodes": [], "worst_case": [], "estimate": [], "seconds": []},
             snapshots=np.zeros((M, *st.values_shape)), taken=np.full(M, -1, dtype=np.int64),
             seen=np.zeros(st.product.game.num_entries, dtype=np.uint8),
             average=np.zeros(st.values_shape), averaged=np.zeros(1, dtype=np.int64),
@@ -333,7 +335,7 @@ def _curve_point(st: _Setting, run: _RunState) -> _WorstCase:
     est = np.full(S, np.nan)
     est[st.controller_states] = V[st.q0]
     run.curve["episodes"].append(run.episode)
-    run.curve["certified"].append(wc.values)
+    run.curve["worst_case"].append(wc.values)
     run.curve["estimate"].append(est)
     run.curve["seconds"].append(run.seconds)
     arrays = _curve_arrays(run.curve, S)
@@ -364,7 +366,7 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
             wc = next((w for w in known if np.array_equal(w.controller, c)), None) or _worst_case(st, c)
             evaluations[n] = wc
             known.append(wc)
-    certified = {n: w.values for n, w in evaluations.items()}
+    worst_case = {n: w.values for n, w in evaluations.items()}
     statuses = {n: w.status for n, w in evaluations.items() if w.status is not None}
     inexact = {n for n, w in evaluations.items() if not w.exact}
     S = product.game.num_states
@@ -382,9 +384,9 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
         }
         for n, d in ((config.extract, out), ("greedy", out / "greedy")):
             more: dict[str, Any] = {"extraction": n,
-                                    "certified_at_initial": _num(certified[n][s0]) if n in certified else None}
+                                    "certified_at_initial": _num(worst_case[n][s0]) if n in worst_case else None}
             if n in inexact:
-                more["evaluation_status"] = str(statuses[n])  # the value could not be certified
+                more["evaluation_status"] = str(statuses[n])  # no exact value
             write_strategy(d, product, controllers[n], att, model=st.model, formula=st.formula,
                            source="minimax-q", extra={**extra, **more})
         if st.snap_at or st.avg_at:
@@ -394,7 +396,7 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
                      **({"average": run.average, "average_count": run.averaged} if st.avg_at else {}))
             write_atomic(out / "snapshots.npz", buf.getvalue())
     return LearningResult(status, run.values, controllers[config.extract], att, V, pair, run.episode, arrays,
-                          run.seconds, out, controllers, certified, run.snapshots, run.seen,
+                          run.seconds, out, controllers, worst_case, run.snapshots, run.seen,
                           run.average if st.avg_at else None, statuses)
 
 
@@ -430,9 +432,9 @@ def learn(
     cell_state : a grid layout's ``cell_state`` (rows x columns) for per-cell curves
     progress : called after every chunk of about ``chunk_steps`` steps
     until : stop after the first checkpoint at or after this episode (status "stopped")
-    evaluate : compute certified values for the curve (exact; off only for benchmarks)
+    evaluate : compute the exact worst-case values for the curve (off only for benchmarks)
     extractions : further extractions to compute (and certify) at the end, besides
-        ``config.extract`` and ``greedy`` (``LearningResult.controllers`` / ``certified``)
+        ``config.extract`` and ``greedy`` (``LearningResult.controllers`` / ``worst_case``)
 
     Raises
     ------
@@ -474,7 +476,7 @@ def _curve_arrays(curve: dict[str, list[Any]], S: int) -> dict[str, NDArray[Any]
     K = len(curve["episodes"])
     return {
         "episodes": np.asarray(curve["episodes"], dtype=np.int64).reshape(K),
-        "certified": np.asarray(curve["certified"], dtype=np.float64).reshape(K, S),
+        "worst_case": np.asarray(curve["worst_case"], dtype=np.float64).reshape(K, S),
         "estimate": np.asarray(curve["estimate"], dtype=np.float64).reshape(K, S),
         "seconds": np.asarray(curve["seconds"], dtype=np.float64).reshape(K),
     }
@@ -482,7 +484,8 @@ def _curve_arrays(curve: dict[str, list[Any]], S: int) -> dict[str, NDArray[Any]
 
 def _write_curve(out: Path, arrays: dict[str, NDArray[Any]], product: Product, cell_state: NDArray[np.int64] | None) -> None:
     buf = io.BytesIO()
-    np.savez(buf, **arrays)
+    # the file keeps its keys (a user-facing format): worst_case is stored as "certified"
+    np.savez(buf, **{("certified" if k == "worst_case" else k): a for k, a in arrays.items()})
     write_atomic(out / "curve.npz", buf.getvalue())
     s0 = int(product.game.initial[0])
 
@@ -493,14 +496,14 @@ def _write_curve(out: Path, arrays: dict[str, NDArray[Any]], product: Product, c
         "episodes": arrays["episodes"].tolist(),
         "seconds": arrays["seconds"].tolist(),
         "initial_state": s0,
-        "certified_at_initial": [_num(x) for x in arrays["certified"][:, s0]],
+        "certified_at_initial": [_num(x) for x in arrays["worst_case"][:, s0]],
         "estimate_at_initial": [_num(x) for x in arrays["estimate"][:, s0]],
-        "certified": [lst(r) for r in arrays["certified"]],
+        "certified": [lst(r) for r in arrays["worst_case"]],
         "estimate": [lst(r) for r in arrays["estimate"]],
     }
     if cell_state is not None:
         cs = np.asarray(cell_state)
         doc["cell_certified"] = [
-            [[_num(row[s]) if s >= 0 else None for s in line] for line in cs] for row in arrays["certified"]
+            [[_num(row[s]) if s >= 0 else None for s in line] for line in cs] for row in arrays["worst_case"]
         ]
     write_atomic(out / "curve.json", json.dumps(doc) + "\n")

@@ -158,17 +158,17 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
     figs = []
     if outcome.curve is not None and outcome.curve.episodes.size:
         cv = outcome.curve
-        two = cv.mean_certified is not None
+        two = cv.mean_worst_case is not None
         fig, axes = plt.subplots(1, 2 if two else 1, figsize=(10.5 if two else 6, 4.2), squeeze=False,
                                  layout="constrained")
-        draw_learning_curve(axes[0, 0], cv.episodes, cv.certified, exact=float(outcome.exact.lower[initial_state(prob)]),
+        draw_learning_curve(axes[0, 0], cv.episodes, cv.worst_case, exact=float(outcome.exact.lower[initial_state(prob)]),
                             estimate=cv.estimate, title="at the initial state")
         if two:
             g = prob.model.game
             cs = np.flatnonzero(np.asarray(g.owner) == Owner.CONTROLLER)
             n = P.index.table[cs, int(P.dra.initial)]
             exact_mean = float(np.mean(outcome.exact.lower[n[n >= 0]]))
-            draw_learning_curve(axes[0, 1], cv.episodes, cv.mean_certified, exact=exact_mean, estimate=cv.mean_estimate,
+            draw_learning_curve(axes[0, 1], cv.episodes, cv.mean_worst_case, exact=exact_mean, estimate=cv.mean_estimate,
                                 title="mean over all starting states (cells), automaton initial",
                                 ylabel="mean certified value")
         save_figure(fig, figdir / "learning_curve.png")
@@ -202,7 +202,7 @@ def draw_presets_figure(outcome: Outcome, figdir: Path) -> Figure:
     plt = plt_agg()
     exact = float(outcome.exact.lower[initial_state(outcome.problem)])
     fig, ax = plt.subplots(figsize=(7, 3.8), layout="constrained")
-    draw_preset_curves(ax, [(r.preset, r.curve_episodes, r.curve_certified) for r in outcome.presets], exact=exact)
+    draw_preset_curves(ax, [(r.preset, r.curve_episodes, r.curve_worst_case) for r in outcome.presets], exact=exact)
     save_figure(fig, figdir / "learning_curves_presets.png")
     return Figure("figures/learning_curves_presets.png",
                   "Exact worst-case value at the initial state of each preset's extracted controller at every "

@@ -121,7 +121,7 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
         word = "exact" if outcome.certified else "not certified"
         sections.append(Section(
             "Learning presets side by side",
-            (f"Each preset learned {outcome.presets[0].certified.size} seeds; every number is the exact worst-case "
+            (f"Each preset learned {outcome.presets[0].worst_case.size} seeds; every number is the exact worst-case "
              f"value (L of the extracted controller against every attacker) at the initial state, next to the game "
              f"value {float(outcome.exact.lower[i0]):.6f} ({word}). paper: the paper's recipe "
              "(its discounts, greedy extraction; below the paper's budget alpha and epsilon reach their floor halfway "
@@ -135,8 +135,8 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
     line = (f"Exact game value at the initial state: {float(outcome.exact.lower[i0]):.6f} "
             f"({'exact: L = U' if outcome.certified else 'NOT exact: the solver did not reach L = U'}).")
     for r in outcome.presets:
-        line += (f" Learned with preset {r.preset} ({r.certified.size} seeds, {r.config['episodes']} x "
-                 f"{r.config['steps']}): exact worst-case value {float(np.median(r.certified)):.6f} (median) there.")
+        line += (f" Learned with preset {r.preset} ({r.worst_case.size} seeds, {r.config['episodes']} x "
+                 f"{r.config['steps']}): exact worst-case value {float(np.median(r.worst_case)):.6f} (median) there.")
     line += f" Storm cross-check: {outcome.storm.summary()}."
     if claims:
         by_key: dict[str, list[C.Claim]] = {}

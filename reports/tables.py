@@ -260,11 +260,11 @@ def presets_table(outcome: Outcome) -> Table:
     the median gap to the game value (when the solver certified it)."""
     i0 = initial_state(outcome.problem)
     exact = float(outcome.exact.lower[i0]) if outcome.certified else None
-    n = max((r.certified.size for r in outcome.presets), default=0)
+    n = max((r.worst_case.size for r in outcome.presets), default=0)
     rows = []
     for r in outcome.presets:
-        vals = [float(v) for v in r.certified] + [None] * (n - r.certified.size)
-        med = float(np.median(r.certified)) if r.certified.size else None
+        vals = [float(v) for v in r.worst_case] + [None] * (n - r.worst_case.size)
+        med = float(np.median(r.worst_case)) if r.worst_case.size else None
         gap = None if exact is None or med is None else exact - med
         rows.append((r.preset, f"{r.config['episodes']} x {r.config['steps']}", r.extraction, *vals, med, exact, gap))
     return Table(("preset", "episodes x steps", "extraction", *(f"seed {k}" for k in range(n)), "median",

@@ -185,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
     rate = f"{ran['steps'] / ran['seconds']:,.0f} steps/s" if ran["seconds"] > 0 else "no steps"
     print(f"learning: {ran['seconds']:.1f} s in the kernel in this call, {rate} (the progress bar's rate; "
           f"{res.seconds_learning:.1f} s with any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
-    for name, cert in res.certified.items():
+    for name, cert in res.worst_case.items():
         where = out if name == cfg.extract else out / "greedy"
         print(f"at the initial state: certified value of the {name} controller {cert[s0]:.6f} ({where})")
     print(f"at the initial state: Q estimate {float(res.estimate[n0]):.6f}")

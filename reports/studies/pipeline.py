@@ -116,16 +116,16 @@ class StrategyPair:
 
 @dataclass(frozen=True, eq=False)
 class LearningCurve:
-    """Certified value of the greedy controller at checkpoints.
+    """Exact worst-case value of the greedy controller at checkpoints.
 
-    ``certified`` and ``estimate`` (the learner's own V) are at the model's initial state,
-    ``mean_certified`` and ``mean_estimate`` are means over the controller's game states with the
+    ``worst_case`` and ``estimate`` (the learner's own V) are at the model's initial state,
+    ``mean_worst_case`` and ``mean_estimate`` are means over the controller's game states with the
     automaton initial (every cell of a grid); all have shape (seeds, checkpoints)."""
 
     episodes: NDArray[np.int64]
-    certified: NDArray[np.float64]
+    worst_case: NDArray[np.float64]
     estimate: NDArray[np.float64]
-    mean_certified: NDArray[np.float64] | None = None
+    mean_worst_case: NDArray[np.float64] | None = None
     mean_estimate: NDArray[np.float64] | None = None
 
 
@@ -172,19 +172,19 @@ class PresetResult:
     preset : "paper" or "certified"
     config : the fully resolved configuration every seed used (``MinimaxQConfig.resolved``)
     extraction : the controller extraction of the preset (``greedy`` for paper)
-    certified : float (seeds,), exact worst-case value at the initial state of each seed's
+    worst_case : float (seeds,), exact worst-case value at the initial state of each seed's
         extracted controller
     curve_episodes : int (K,), the checkpoints
-    curve_certified : float (seeds, K), the same value along the learning curve
+    curve_worst_case : float (seeds, K), the same value along the learning curve
     runs : the run directories (relative to the report), or () when none was kept
     """
 
     preset: str
     config: Mapping[str, Any]
     extraction: str
-    certified: NDArray[np.float64]
+    worst_case: NDArray[np.float64]
     curve_episodes: NDArray[np.int64]
-    curve_certified: NDArray[np.float64]
+    curve_worst_case: NDArray[np.float64]
     runs: tuple[str, ...] = ()
 
 
@@ -300,9 +300,9 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     t_learn = sum(r.seconds_learning for r in results + cresults)
     for k, res in enumerate(results):
         marks = np.asarray(res.curve["episodes"], dtype=np.int64)
-        cc = np.asarray(res.curve["certified"], dtype=float)[:, g0]
+        cc = np.asarray(res.curve["worst_case"], dtype=float)[:, g0]
         ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
-        mean_cert.append(np.nanmean(np.asarray(res.curve["certified"], dtype=float)[:, ctrl_states], axis=1))
+        mean_cert.append(np.nanmean(np.asarray(res.curve["worst_case"], dtype=float)[:, ctrl_states], axis=1))
         mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
         cert = certify(P, res.controller, res.attacker).require()
         pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
@@ -316,15 +316,15 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     kept = runs_dir is not None
     presets = (
         PresetResult("paper", cfg.resolved(), "greedy", np.array([p.lower[initial_state(problem)] for p in pairs]),
-                     marks, curve.certified, tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
+                     marks, curve.worst_case, tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
         PresetResult("certified", ccfg.resolved(), ccfg.extract,
-                     np.array([float(r.certified[ccfg.extract][g0]) for r in cresults]),
+                     np.array([float(r.worst_case[ccfg.extract][g0]) for r in cresults]),
                      np.asarray(cresults[0].curve["episodes"], dtype=np.int64) if cresults else np.zeros(0, np.int64),
-                     np.array([np.asarray(r.curve["certified"], dtype=float)[:, g0] for r in cresults]),
+                     np.array([np.asarray(r.curve["worst_case"], dtype=float)[:, g0] for r in cresults]),
                      tuple(f"runs/certified/seed-{k}" for k in range(seeds)) if kept else ()),
     )
     if progress:
-        for k, v in enumerate(presets[1].certified):
+        for k, v in enumerate(presets[1].worst_case):
             progress(f"learned (certified preset, {ccfg.extract} extraction), seed {k}: exact worst-case value {v:.4f} at the "
                      "initial state")
     info = {"config": cfg.to_dict(), "seeds": seed_list, "seconds_minimax_q": t_learn,

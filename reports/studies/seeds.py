@@ -4,8 +4,8 @@
 :func:`secplan.learning.run.learn` run per seed (its own directory ``OUT/seed-<k>``), one after
 the other here or as tasks of :func:`secplan.reports.studies.executor.run_tasks` on a local Dask
 cluster. :func:`learn_preset` resolves a preset's configuration (``paper`` from the model's
-hyperparameters, exactly as ``secplan learn --preset paper``) and returns the certified values
-(``verify.evaluation``, exact) of the extracted and the greedy controller at the initial state
+hyperparameters, exactly as ``secplan learn --preset paper``) and returns the exact worst-case
+values (``verify.evaluation``) of the extracted and the greedy controller at the initial state
 and along the learning curve.
 
 References
@@ -47,9 +47,9 @@ class PresetRuns:
     config : the resolved configuration every seed used
     seeds : the seeds
     results : one :class:`learning.run.LearningResult` per seed
-    certified : extraction name -> float64 (seeds,), certified value at the initial state
+    worst_case : extraction name -> float64 (seeds,), exact worst-case value at the initial state
     curve_episodes : int64 (K,), the learning-curve budgets
-    curve_certified : float64 (seeds, K), certified value of the extracted controller at the
+    curve_worst_case : float64 (seeds, K), exact worst-case value of the extracted controller at the
         initial state (the model's initial game state, automaton initial) along the curve
     """
 
@@ -57,9 +57,9 @@ class PresetRuns:
     config: MinimaxQConfig
     seeds: tuple[int, ...]
     results: tuple[LearningResult, ...]
-    certified: dict[str, NDArray[np.float64]]
+    worst_case: dict[str, NDArray[np.float64]]
     curve_episodes: NDArray[np.int64]
-    curve_certified: NDArray[np.float64]
+    curve_worst_case: NDArray[np.float64]
 
 
 def learn_preset(
@@ -81,7 +81,7 @@ def learn_preset(
     >>> prob = load_problem("surveillance")
     >>> with tempfile.TemporaryDirectory() as d:
     ...     runs = learn_preset(prob, "certified", [0, 1], d, checkpoints=2, episodes=4, steps=32)
-    >>> runs.certified["progress"].shape, runs.curve_certified.shape, runs.curve_episodes.tolist()
+    >>> runs.worst_case["progress"].shape, runs.curve_worst_case.shape, runs.curve_episodes.tolist()
     ((2,), (2, 2), [2, 4])
     """
     cfg = resolve_config(preset, problem.model.hyper, multi_pair=problem.product.num_pairs > 1, **changes)
@@ -95,11 +95,11 @@ def learn_preset(
             model=problem.model.name, formula=problem.objective.text,
             cell_state=grid.layout.cell_state if grid is not None else None, progress=progress,
         ))
-    names = list(results[0].certified) if results else []
-    certified = {n: np.array([float(r.certified[n][s0]) for r in results]) for n in names}
+    names = list(results[0].worst_case) if results else []
+    worst_case = {n: np.array([float(r.worst_case[n][s0]) for r in results]) for n in names}
     episodes = results[0].curve["episodes"] if results else np.zeros(0, dtype=np.int64)
-    curve = np.array([r.curve["certified"][:, s0] for r in results]).reshape(len(results), len(episodes))
-    return PresetRuns(preset, cfg, tuple(int(s) for s in seeds), tuple(results), certified, episodes, curve)
+    curve = np.array([r.curve["worst_case"][:, s0] for r in results]).reshape(len(results), len(episodes))
+    return PresetRuns(preset, cfg, tuple(int(s) for s in seeds), tuple(results), worst_case, episodes, curve)
 
 
 def run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequence[int], base: Path,

@@ -113,13 +113,13 @@ def run_learn_task(task: LearnTask) -> dict[str, Any] | tuple[dict[str, Any], Le
     cfg = task.config
     s0 = int(problem.model.game.initial[0])
     n0 = int(problem.product.index.encode(s0, int(problem.product.dra.initial)))
-    cert = res.certified[cfg.extract]
+    cert = res.worst_case[cfg.extract]
     doc = {
         "schema": SCHEMA, "digest": task.digest, "status": res.status, "model": task.model.name,
         "preset": task.preset, "seed_index": task.seed_index, "seed": task.seed,
         "episodes": int(res.episode), "steps": int(cfg.steps), "extraction": cfg.extract,
         "certified_at_initial": _num(cert[s0]),
-        "greedy_at_initial": _num(res.certified["greedy"][s0]),
+        "greedy_at_initial": _num(res.worst_case["greedy"][s0]),
         "estimate_at_initial": _num(res.estimate[n0]),
         "cells": [_num(x) for x in cert[cell_states(problem)]],
         "rabin_pair": int(res.pair), "resumed": resumed,

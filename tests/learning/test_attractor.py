@@ -46,10 +46,10 @@ def test_progress_extraction_learns_the_game_where_greedy_collapses(tmp_path):
     collapsed = 0
     for seed in range(3):
         res = learn(P, tmp_path / str(seed), cfg, seed=seed, checkpoints=1)
-        greedy = res.certified["greedy"][ring]
+        greedy = res.worst_case["greedy"][ring]
         collapsed += int(np.all(greedy == 0.0))
         # loop-safe: the exact value from every state of the ring, whatever the near-ties
-        assert np.allclose(res.certified["progress"][ring], exact, atol=1e-9), seed
+        assert np.allclose(res.worst_case["progress"][ring], exact, atol=1e-9), seed
         L = evaluate_controller(P, res.controllers["progress"]).values
         assert np.allclose(L[q0[ring]], exact, atol=1e-9)
     assert collapsed >= 2  # the collapse does happen: greedy swaps forever (certified 0)

@@ -52,15 +52,19 @@ def test_run_writes_strategy_curve_and_checkpoint(tmp_path):
     q0 = P.index.table[:, P.dra.initial]
     ctl = np.flatnonzero(P.game.owner == Owner.CONTROLLER)
     assert res.curve["episodes"].tolist() == [10, 20, 30, 40]
-    assert np.allclose(res.curve["certified"][-1][ctl], L[q0[ctl]])
+    assert np.allclose(res.curve["worst_case"][-1][ctl], L[q0[ctl]])
     # without an IDS the attacker keeps the robot away from b forever (it executes the move away
     # from b, whose slips are perpendicular): GF b has value 0 from every cell
     assert np.allclose(L[q0[ctl]], 0.0)
     doc = json.loads((tmp_path / "run" / "curve.json").read_text())
     assert len(doc["cell_certified"]) == 4 and len(doc["cell_certified"][0]) == 3
     assert doc["certified_at_initial"][-1] == pytest.approx(0.0)
+    # the files keep their keys (a file format): the worst-case values are stored as "certified"
     with np.load(tmp_path / "run" / "curve.npz", allow_pickle=False) as z:
-        assert z["certified"].shape == (4, P.game.num_states)
+        assert z.files == ["episodes", "certified", "estimate", "seconds"]
+        assert np.array_equal(z["certified"], res.curve["worst_case"], equal_nan=True)
+    assert np.allclose(np.array(doc["certified"], dtype=float), res.curve["worst_case"], equal_nan=True)
+    assert sf.manifest["extra"]["certified_at_initial"] == pytest.approx(res.worst_case["greedy"][gg.game.initial[0]])
 
 
 def test_each_controller_is_evaluated_once(tmp_path, monkeypatch):
@@ -77,8 +81,8 @@ def test_each_controller_is_evaluated_once(tmp_path, monkeypatch):
     L = real(P, res.controller).values
     ctl = np.flatnonzero(P.game.owner == Owner.CONTROLLER)
     q0 = P.index.table[ctl, P.dra.initial]
-    assert np.array_equal(res.certified["greedy"][ctl], L[q0])
-    assert np.array_equal(res.curve["certified"][-1], res.certified["greedy"], equal_nan=True)
+    assert np.array_equal(res.worst_case["greedy"][ctl], L[q0])
+    assert np.array_equal(res.curve["worst_case"][-1], res.worst_case["greedy"], equal_nan=True)
 
 
 def test_an_inexact_evaluation_is_recorded_not_raised(tmp_path, monkeypatch):
@@ -95,7 +99,7 @@ def test_an_inexact_evaluation_is_recorded_not_raised(tmp_path, monkeypatch):
                         lambda *a, **k: dataclasses.replace(real(*a, **k), status=Status.NOT_CONVERGED))
     res = learn(P, tmp_path / "run", CFG, seed=3, checkpoints=2)
     assert res.status == "done" and res.evaluation_status == {"greedy": Status.NOT_CONVERGED}
-    assert np.isnan(res.certified["greedy"]).all() and np.isnan(res.curve["certified"]).all()
+    assert np.isnan(res.worst_case["greedy"]).all() and np.isnan(res.curve["worst_case"]).all()
     sf = load_strategy(tmp_path / "run", P)
     assert np.array_equal(sf.controller, res.controller)
     assert sf.manifest["extra"]["evaluation_status"] == "not_converged"
@@ -119,7 +123,7 @@ def test_resume_gives_the_uninterrupted_result(tmp_path):
     rest = learn(P, tmp_path / "b", CFG, seed=5, checkpoints=4, resume=True)
     assert rest.status == "done" and rest.episode == 40
     assert np.array_equal(rest.values, full.values)
-    assert np.array_equal(rest.curve["certified"], full.curve["certified"], equal_nan=True)
+    assert np.array_equal(rest.curve["worst_case"], full.curve["worst_case"], equal_nan=True)
     assert np.array_equal(load_strategy(tmp_path / "b", P).controller, full.controller)
     # resuming to more episodes continues the same stream
     more = learn(P, tmp_path / "b", CFG.replace(episodes=50), seed=5, checkpoints=5, resume=True)
@@ -181,7 +185,7 @@ def test_snapshots_and_the_sampled_graph_survive_resume(tmp_path):
     assert np.allclose(full.average, np.mean(tables, axis=0), rtol=0, atol=1e-15)
     with np.load(tmp_path / "a" / "snapshots.npz") as z:
         assert z["snapshot_episodes"].tolist() == at and np.array_equal(z["snapshots"], full.snapshots)
-    assert set(full.certified) == {"lex", "greedy", "snapshot", "progress"}
+    assert set(full.worst_case) == {"lex", "greedy", "snapshot", "progress"}
     assert full.seen.sum() > 20
     # stopped before the first snapshot and resumed: the same snapshots, graph, table, strategies
     part = learn(P, tmp_path / "b", cfg, seed=2, checkpoints=4, until=1)

@@ -34,18 +34,18 @@ def test_both_presets_certified_by_re_evaluating_their_strategy_files(problem, t
     assert paper.config["counterfactual"] is False and paper.extraction == "greedy"
     n0 = initial_state(problem)
     for r in outcome.presets:
-        assert r.certified.shape == (2,) and r.curve_certified.shape == (2, 2)
+        assert r.worst_case.shape == (2,) and r.curve_worst_case.shape == (2, 2)
         for k, run in enumerate(r.runs):
             # the strategy file of the run, evaluated again from disk, gives the reported value
             sf = load_strategy(tmp_path / run, problem.product)  # named relative to the report folder
-            assert evaluate_controller(problem.product, sf.controller).values[n0] == pytest.approx(r.certified[k], abs=1e-12)
-            assert r.curve_certified[k, -1] == pytest.approx(r.certified[k], abs=1e-12)
+            assert evaluate_controller(problem.product, sf.controller).values[n0] == pytest.approx(r.worst_case[k], abs=1e-12)
+            assert r.curve_worst_case[k, -1] == pytest.approx(r.worst_case[k], abs=1e-12)
     # the game value bounds every learned controller; the table shows it with the median gap
     exact = float(outcome.exact.lower[n0])
-    assert exact > 0.1 and np.all(paper.certified <= exact + 1e-9) and np.all(cert.certified <= exact + 1e-9)
+    assert exact > 0.1 and np.all(paper.worst_case <= exact + 1e-9) and np.all(cert.worst_case <= exact + 1e-9)
     table = presets_table(outcome)
     assert [row[0] for row in table.rows] == ["paper", "certified"]
-    assert table.rows[1][-1] == pytest.approx(exact - float(np.median(cert.certified)), abs=1e-12)
+    assert table.rows[1][-1] == pytest.approx(exact - float(np.median(cert.worst_case)), abs=1e-12)
 
 
 def test_dask_executor_gives_the_same_results_as_inline(problem, tmp_path):
@@ -53,5 +53,5 @@ def test_dask_executor_gives_the_same_results_as_inline(problem, tmp_path):
     dask = _compute(problem, tmp_path / "dask", seeds=1, executor="dask")
     for a, b in zip(inline.presets, dask.presets):
         assert a.preset == b.preset
-        assert np.array_equal(a.certified, b.certified) and np.array_equal(a.curve_certified, b.curve_certified)
+        assert np.array_equal(a.worst_case, b.worst_case) and np.array_equal(a.curve_worst_case, b.curve_worst_case)
     assert (tmp_path / "dask" / "certified" / "seed-0" / "result.json").is_file()  # written by the sweep's task
