@@ -53,7 +53,7 @@ def main(argv=None) -> int:
     from secplan.models.model import load_model
     from secplan.verify.evaluation import certify, evaluate_attacker, evaluate_controller
     from secplan.verify.problem.product import build_product
-    from secplan.verify.problem.strategy_io import greedy_strategies
+    from secplan.verify.problem.strategy_io import greedy_from_values
     from secplan.verify.automata.translate import translate
 
     ok = True
@@ -69,7 +69,7 @@ def main(argv=None) -> int:
     t_cert, cert = median_time(lambda: certify(P, north), args.runs)
     ok &= line("2. surveillance certify(always North): L and U", t_cert, "s", 1.0)
     up = evaluate_attacker(P, cert.attacker)
-    greedy, _ = greedy_strategies(P, 0.5 * (cert.lower + up.values))
+    greedy, _ = greedy_from_values(P, 0.5 * (cert.lower + up.values))
     t_cert2, _ = median_time(lambda: certify(P, greedy), args.runs)
     line("   surveillance certify(greedy controller): L and U", t_cert2, "s", 1.0)
 
@@ -84,7 +84,7 @@ def main(argv=None) -> int:
             q0 = PP.index.aut_state == d.initial
             nn = np.where(PP.owner == Owner.CONTROLLER, 0, -1)
             low = evaluate_controller(PP, nn)
-            gc, _ = greedy_strategies(PP, 0.5 * (low.values + evaluate_attacker(PP, low.strategy).values))
+            gc, _ = greedy_from_values(PP, 0.5 * (low.values + evaluate_attacker(PP, low.strategy).values))
             for sname, sigma in (("always North", nn), ("greedy", gc)):
                 t_ours, ev = median_time(lambda: evaluate_controller(PP, sigma, states=q0), args.runs)
                 t_full, full = median_time(lambda: evaluate_controller(PP, sigma), args.runs)

@@ -39,6 +39,7 @@ __all__ = [
     "SparseMDP",
     "gather_ranges",
     "choice_dtype",
+    "index_dtype",
     "row_values",
     "row_sums",
     "row_matrix",
@@ -139,6 +140,16 @@ class SparseMDP(SparseLayout):
             np.asarray(prob, dtype=np.float64),
             np.asarray(marks, dtype=np.int64),
         )
+
+
+def index_dtype(largest: int) -> type[np.signedinteger]:
+    """int32 when every value (at most ``largest``, and -1) fits, else int64: the dtype of the
+    index arrays of products and MDPs (for indices below a count ``n``, ``index_dtype(n)`` is safe).
+
+    >>> index_dtype(2**31 - 1).__name__, index_dtype(2**31).__name__
+    ('int32', 'int64')
+    """
+    return np.int32 if largest <= np.iinfo(np.int32).max else np.int64
 
 
 def choice_dtype(model: SparseModel) -> np.dtype:

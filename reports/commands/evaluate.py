@@ -55,6 +55,7 @@ from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.problem.strategy_io import load_strategy
 from secplan.verify.solvers import solve_game
+from secplan.verify.status import Status
 
 __all__ = ["run", "evaluate_problem", "evaluate_policy_problem", "load_policy", "game_value"]
 
@@ -87,7 +88,7 @@ def _words(problem: Any, n0: int, lower: Any, upper: Any, equilibrium: Any, stat
     gap = None if optimal is None else optimal - low
     return {
         "value": low,
-        "exact": status == "optimal",
+        "exact": status == Status.OPTIMAL,
         "evaluation_status": status,
         "game_value": optimal,
         "optimality_gap": gap,

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 from secplan.models.game import Owner
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.solvers import solve_game, solve_surrogate
+from secplan.verify.status import Status
 from secplan.verify.storm import check_controller
 
 from secplan.learning.config import MinimaxQConfig, resolve_config
@@ -41,7 +42,7 @@ __all__ = [
     "BUDGETS",
     "StrategyPair",
     "LearningCurve",
-    "StormCheck",
+    "StormVerdict",
     "Outcome",
     "PresetResult",
     "compute",
@@ -130,7 +131,7 @@ class LearningCurve:
 
 
 @dataclass(frozen=True)
-class StormCheck:
+class StormVerdict:
     """Storm's check of the evaluations of some strategy pairs.
 
     ``status`` is "agrees" or "disagrees" (over the pairs in ``checked``), or, when no pair was
@@ -149,9 +150,9 @@ class StormCheck:
 
         Examples
         --------
-        >>> StormCheck("agrees", "", 0.0, ("learned",), ("exact optimal: timed out",)).summary()
+        >>> StormVerdict("agrees", "", 0.0, ("learned",), ("exact optimal: timed out",)).summary()
         'agrees for learned (max difference 0.00e+00); not checked: exact optimal: timed out'
-        >>> StormCheck("skipped", "stormpy is not installed").summary()
+        >>> StormVerdict("skipped", "stormpy is not installed").summary()
         'not checked (skipped): stormpy is not installed'
         """
         if self.status not in ("agrees", "disagrees"):
@@ -206,7 +207,7 @@ class Outcome:
     surrogate: StrategyPair | None
     learned: tuple[StrategyPair, ...]
     curve: LearningCurve | None
-    storm: StormCheck
+    storm: StormVerdict
     seconds: dict[str, float]
     seeds: tuple[int, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
@@ -247,7 +248,7 @@ def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tupl
                         np.asarray(sol.values), np.asarray(sol.upper), None, None)
     status = (f"{sol.status} ({sol.iterations} strategy evaluations, {sol.escapes} escapes; "
               f"{int(np.sum(sol.certified))} of {sol.certified.size} states certified, max gap {sol.max_gap:.2e})")
-    return pair, status, bool(sol.status == "certified"), time.perf_counter() - t0
+    return pair, status, sol.status is Status.CERTIFIED, time.perf_counter() - t0
 
 
 def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
@@ -255,7 +256,7 @@ def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
     t0 = time.perf_counter()
     s = solve_surrogate(problem.product, h.gamma, h.gamma_B, h.gamma_C)
     cert = certify(problem.product, s.controller, s.attacker).require()
-    name = "surrogate greedy" if s.status == "optimal" else f"surrogate greedy ({s.status})"
+    name = "surrogate greedy" if s.status is Status.OPTIMAL else f"surrogate greedy ({s.status})"
     return (StrategyPair(name, s.controller, s.attacker, cert.lower, cert.upper, s.values,
                          cert.upper_eval.strategy),
             time.perf_counter() - t0)
@@ -384,17 +385,17 @@ def _storm_values(product, controller, text, precision=STORM_PRECISION):
 
 
 def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
-                 timeout: float = STORM_TIMEOUT) -> StormCheck:
+                 timeout: float = STORM_TIMEOUT) -> StormVerdict:
     """Hand Storm the MDP induced by each controller with the original LTL formula and compare
     its Pmin with secplan's certified values at every state with the automaton initial. Each
     Storm call runs in a child process and gets ``timeout`` seconds."""
     text = getattr(problem.objective, "text", None)
     if not text:
-        return StormCheck("skipped", "the objective is a HOA automaton, not a formula Storm can read")
+        return StormVerdict("skipped", "the objective is a HOA automaton, not a formula Storm can read")
     import importlib.util
 
     if importlib.util.find_spec("stormpy") is None:
-        return StormCheck("skipped", "stormpy is not installed")
+        return StormVerdict("skipped", "stormpy is not installed")
     worst, names, secs, states, notes = 0.0, [], 0.0, 0, []
     for pair in pairs:
         status, res = _call_with_timeout(_storm_values, (problem.product, pair.controller, text), timeout)
@@ -412,14 +413,14 @@ def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
         states = int(chk.sum())
     if not names:
         timed_out = all("did not finish" in n for n in notes)
-        return StormCheck("timed out" if timed_out else "failed", "; ".join(notes), None, (), tuple(notes))
+        return StormVerdict("timed out" if timed_out else "failed", "; ".join(notes), None, (), tuple(notes))
     status = "agrees" if worst <= tol else "disagrees"
     detail = (f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
               f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
               f"(automaton initial): max difference {worst:.2e} (Storm check {secs:.1f} s)")
     if notes:
         detail += "; not checked: " + "; ".join(notes)
-    return StormCheck(status, detail, worst, tuple(names), tuple(notes))
+    return StormVerdict(status, detail, worst, tuple(names), tuple(notes))
 
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,

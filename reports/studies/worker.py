@@ -20,6 +20,7 @@ from secplan import __version__
 from secplan.files import write_atomic
 from secplan.verify.problem.problem import Problem
 from secplan.verify.solvers import solve_game
+from secplan.verify.status import Status
 
 from secplan.learning.checkpoint import CheckpointError
 from secplan.learning.run import LearningResult, learn
@@ -77,7 +78,7 @@ def run_solve_task(task: SolveTask) -> dict[str, Any]:
     sol = solve_game(problem.product)
     q0s = problem.product.index.table[:, problem.product.dra.initial].astype(np.int64)
     s0 = int(problem.model.game.initial[0])
-    certified = bool(sol.status == "certified")
+    certified = sol.status is Status.CERTIFIED
     doc = {
         "schema": SCHEMA, "problem": task.problem, "model": task.model.name, "status": str(sol.status),
         "certified": certified, "max_gap": float(sol.max_gap),

@@ -96,14 +96,14 @@ def test_file_attacker_is_used(tiny, tmp_path):
 
 def test_roundtrip_and_greedy(tiny, tmp_path):
     from secplan.verify.evaluation import evaluate_controller
-    from secplan.verify.problem.strategy_io import greedy_strategies, load_strategy, write_greedy
+    from secplan.verify.problem.strategy_io import greedy_from_values, load_strategy, write_greedy
 
     _, problem = tiny
     P = problem.product
     low = evaluate_controller(P, np.where(P.owner == Owner.CONTROLLER, 0, -1))
     d = write_greedy(tmp_path / "g", P, low.values, model="tiny", formula=problem.objective.text)
     sf = load_strategy(d, P)
-    c, a = greedy_strategies(P, low.values)
+    c, a = greedy_from_values(P, low.values)
     assert np.array_equal(sf.controller, c) and np.array_equal(sf.attacker, a)
     assert sf.manifest["schema"] == "secplan.strategy" and sf.manifest["source"] == "greedy"
     assert sf.manifest["product"]["states"] == P.num_states

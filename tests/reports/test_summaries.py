@@ -10,18 +10,18 @@ from secplan.models.grid import GridWorld
 from secplan.reports.studies import pipeline
 from secplan.reports.cases import judge_claims, learned_nothing, panel_modes
 from secplan.reports.claims import check_high_alert
-from secplan.reports.studies.pipeline import StormCheck, StrategyPair
+from secplan.reports.studies.pipeline import StormVerdict, StrategyPair
 from secplan.reports.plots.modes import follow_word
 from secplan.reports.reproduce import _tally
 from secplan.verify.problem.problem import load_problem
 
 
 def test_storm_summary_names_what_was_not_checked():
-    s = StormCheck("agrees", "...", 0.0, ("surrogate greedy",), ("exact optimal: Storm did not finish within 30 s",))
+    s = StormVerdict("agrees", "...", 0.0, ("surrogate greedy",), ("exact optimal: Storm did not finish within 30 s",))
     line = s.summary()
     assert line.startswith("agrees for surrogate greedy")
     assert "not checked: exact optimal: Storm did not finish within 30 s" in line
-    assert StormCheck("timed out", "exact optimal: Storm did not finish").summary().startswith("not checked")
+    assert StormVerdict("timed out", "exact optimal: Storm did not finish").summary().startswith("not checked")
 
 
 def test_storm_check_records_a_timed_out_pair(monkeypatch):

@@ -10,7 +10,7 @@ from tests.conftest import requires_stormpy
 from secplan.verify.automata.dra import DRA
 from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
 from secplan.verify.problem.product import build_product
-from secplan.verify.problem.strategy_io import greedy_strategies
+from secplan.verify.problem.strategy_io import greedy_from_values
 
 from .test_evaluation import random_products
 
@@ -47,7 +47,7 @@ def test_case_studies_fixed_strategies(name, ids):
     up = evaluate_attacker(P, low.strategy)
     _agree(up.values, check_attacker(P, low.strategy, m.formula))
     # a greedy controller of U (a different, less trivial strategy) and the greedy attacker
-    gc, ga = greedy_strategies(P, 0.5 * (low.values + up.values))
+    gc, ga = greedy_from_values(P, 0.5 * (low.values + up.values))
     low2 = evaluate_controller(P, gc)
     storm2 = check_controller(P, gc, m.formula)
     _agree(low2.values, storm2)

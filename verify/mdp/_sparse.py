@@ -21,18 +21,13 @@ import numpy as np
 from numpy.typing import NDArray
 from numba import njit
 
-from secplan.models.sparse import LayoutSizes
+from secplan.models.sparse import LayoutSizes, index_dtype
 
 
 def _index_array(x: Any) -> NDArray[np.integer]:
     """``x`` as an int32 or int64 array, without a copy when it already is one."""
     arr = np.asarray(x)
     return arr if arr.dtype in (np.int32, np.int64) else arr.astype(np.int64)
-
-
-def index_dtype(n: int) -> type:
-    """The smallest of int32/int64 that holds indices below ``n``."""
-    return np.int32 if n < 2**31 else np.int64
 
 
 @dataclass(frozen=True, eq=False)

@@ -29,24 +29,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.game import SILENT, Game
-from secplan.models.sparse import SparseLayout
+from secplan.models.sparse import SparseLayout, index_dtype
 
 from secplan.verify.automata.dra import DRA
 
 __all__ = ["ProductIndex", "Product", "build_product", "index_dtype", "marks_dtype"]
 
-_INT32_MAX = np.iinfo(np.int32).max
 # entries handled per chunk of product states by build_product (bounds its transient memory)
 CHUNK_ENTRIES = 1 << 18
-
-
-def index_dtype(largest: int) -> type[np.signedinteger]:
-    """int32 when every value (at most ``largest``, and -1) fits, else int64.
-
-    >>> index_dtype(2**31 - 1).__name__, index_dtype(2**31).__name__
-    ('int32', 'int64')
-    """
-    return np.int32 if largest <= _INT32_MAX else np.int64
 
 
 def marks_dtype(num_pairs: int) -> type[np.integer]:

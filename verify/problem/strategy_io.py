@@ -58,7 +58,7 @@ __all__ = [
     "SCHEMA_VERSION",
     "StrategyFileError",
     "StrategyFile",
-    "greedy_strategies",
+    "greedy_from_values",
     "write_strategy",
     "write_greedy",
     "load_strategy",
@@ -84,7 +84,7 @@ class StrategyFile:
     path: Path
 
 
-def greedy_strategies(product: Product, values: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+def greedy_from_values(product: Product, values: ArrayLike) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     """The greedy controller (argmax) and attacker (argmin) of ``values`` over product states:
     at each player state the choice with the best expected successor value (first on ties).
 
@@ -98,7 +98,7 @@ def greedy_strategies(product: Product, values: ArrayLike) -> tuple[NDArray[np.i
     >>> b.add_choice(x, "u", {c: 1.0}, letter=()); b.add_choice(x, "v", {x: 1.0}, letter={"p"})
     >>> true = DRA(("p",), 0, 0, ((Edge(((0, 0),), 0, 0),),))
     >>> P = build_product(b.build(), true)
-    >>> [s.tolist() for s in greedy_strategies(P, np.array([0.2, 0.7]))]
+    >>> [s.tolist() for s in greedy_from_values(P, np.array([0.2, 0.7]))]
     [[0, -1], [-1, 0]]
     """
     v = np.asarray(values, dtype=np.float64)
@@ -167,8 +167,8 @@ def write_strategy(
 def write_greedy(
     directory: str | os.PathLike[str], product: Product, values: ArrayLike, **manifest: Any
 ) -> Path:
-    """Write the two greedy strategies of ``values`` (:func:`greedy_strategies`) to a directory."""
-    c, a = greedy_strategies(product, values)
+    """Write the two greedy strategies of ``values`` (:func:`greedy_from_values`) to a directory."""
+    c, a = greedy_from_values(product, values)
     manifest.setdefault("source", "greedy")
     return write_strategy(directory, product, c, a, **manifest)
 
