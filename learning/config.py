@@ -40,6 +40,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.models.casestudies import PAPER_DISCOUNTS, PAPER_HYPERPARAMETERS
+
 from secplan.learning.sampler import Discounts
 
 __all__ = ["MinimaxQConfig", "resolve_config", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS"]
@@ -75,18 +77,19 @@ class MinimaxQConfig:
     (0.945, 0.99)
     """
 
-    episodes: int = 2**19
+    # the defaults are the paper's (models.casestudies.PAPER_HYPERPARAMETERS, written once there)
+    episodes: int = PAPER_HYPERPARAMETERS.episodes
     """Number of episodes K."""
-    steps: int = 2**10
+    steps: int = PAPER_HYPERPARAMETERS.steps
     """Time steps (lettered entries, i.e. rounds) per episode T."""
-    final: Discounts = Discounts(0.999, 0.99, 0.9)
+    final: Discounts = Discounts(*PAPER_DISCOUNTS)
     """gamma, gamma_B, gamma_C (Prop. 1)."""
-    alpha_start: float = 0.5
-    alpha_end: float = 0.05
-    alpha_decay: float = 2.0**-15
-    epsilon_start: float = 0.5
-    epsilon_end: float = 0.05
-    epsilon_decay: float = 2.0**-15
+    alpha_start: float = PAPER_HYPERPARAMETERS.alpha_start
+    alpha_end: float = PAPER_HYPERPARAMETERS.alpha_end
+    alpha_decay: float = PAPER_HYPERPARAMETERS.alpha_decay
+    epsilon_start: float = PAPER_HYPERPARAMETERS.epsilon_start
+    epsilon_end: float = PAPER_HYPERPARAMETERS.epsilon_end
+    epsilon_decay: float = PAPER_HYPERPARAMETERS.epsilon_decay
     direct_moves: bool = True
     """Back up player choices that move silently and surely to a player state
     (``ProductEnvironment.direct_rows``; the grid controller's) with learning rate 1: their
@@ -399,7 +402,7 @@ PRESETS: dict[str, dict[str, Any]] = {
         "episodes": 2**15,
         "steps": 2**10,
         "final": Discounts(1.0 - 2e-6, 0.99, 0.9),
-        "anneal_from": Discounts(0.999, 0.99, 0.9),
+        "anneal_from": Discounts(*PAPER_DISCOUNTS),
         "anneal_episodes": 0,
         "anneal": "geometric",
         "alpha_start": 0.5,

@@ -65,12 +65,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
-from secplan.files import write_atomic
+from secplan.files import json_number, write_atomic
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.product import Product
-from secplan.verify.problem.strategy_io import write_strategy
+from secplan.verify.problem.strategy_io import MANIFEST as STRATEGY_MANIFEST, NPZ as STRATEGY_NPZ, write_strategy
 from secplan.verify.status import Status
 
+from secplan.learning.checkpoint import MANIFEST as CHECKPOINT_MANIFEST, NPZ as CHECKPOINT_NPZ
 from secplan.learning.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from secplan.learning.config import MinimaxQConfig
 from secplan.learning.sampler import ProductEnvironment
@@ -80,7 +81,12 @@ from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values
 from secplan.learning.random_stream import stream_state
 
-__all__ = ["LearningResult", "learn", "checkpoint_marks"]
+__all__ = ["LearningResult", "learn", "checkpoint_marks", "RUN_FILES"]
+
+CURVE_NPZ, CURVE_JSON, SNAPSHOTS_NPZ, GREEDY_DIR = "curve.npz", "curve.json", "snapshots.npz", "greedy"
+RUN_FILES: tuple[str, ...] = (STRATEGY_NPZ, STRATEGY_MANIFEST, CHECKPOINT_NPZ, CHECKPOINT_MANIFEST,
+                              CURVE_NPZ, CURVE_JSON, SNAPSHOTS_NPZ, GREEDY_DIR)
+"""Every name :func:`learn` writes into its run directory (``greedy`` is a folder of strategy files)."""
 
 Progress = Callable[[int, int, int, float], None]
 """``progress(episodes_done, episodes_total, steps_since_last_call, seconds_of_that_chunk)``."""
@@ -218,12 +224,12 @@ class _RunState:
         ck = load_checkpoint(out, st.product)
         stored = MinimaxQConfig.from_dict(ck.manifest["config"])
         if stored.replace(episodes=config.episodes) != config:
-            raise CheckpointError(f"{out / 'checkpoint.json'}: config differs from this run's "
+            raise CheckpointError(f"{out / CHECKPOINT_MANIFEST}: config differs from this run's "
                                   f"({stored.to_dict()} vs {config.to_dict()}); only episodes may change")
         if int(ck.manifest.get("seed", -1)) != int(seed):
-            raise CheckpointError(f"{out / 'checkpoint.json'}: seed {ck.manifest.get('seed')} differs from {seed}")
+            raise CheckpointError(f"{out / CHECKPOINT_MANIFEST}: seed {ck.manifest.get('seed')} differs from {seed}")
         if ck.episode > config.episodes:
-            raise CheckpointError(f"{out / 'checkpoint.json'}: already {ck.episode} episodes, more than {config.episodes}")
+            raise CheckpointError(f"{out / CHECKPOINT_MANIFEST}: already {ck.episode} episodes, more than {config.episodes}")
         run = cls.empty(st)
         run.values, run.episode, run.stream = ck.values.copy(), ck.episode, ck.stream
         run.seconds = float(ck.manifest.get("seconds", 0.0))
@@ -243,7 +249,7 @@ class _RunState:
         }
         M = len(st.snap_at)
         if run.snapshots.shape != (M, *st.values_shape) or run.taken.shape != (M,):
-            raise CheckpointError(f"{out / 'checkpoint.npz'}: snapshots do not fit config.snapshots")
+            raise CheckpointError(f"{out / CHECKPOINT_NPZ}: snapshots do not fit config.snapshots")
         return run
 
     @classmethod
@@ -380,11 +386,11 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
             "episodes_done": int(run.episode),
             "rabin_pair": int(pair),
             "seconds_learning": float(run.seconds),
-            "estimate_at_initial": _num(V[i0]),
+            "estimate_at_initial": json_number(V[i0]),
         }
-        for n, d in ((config.extract, out), ("greedy", out / "greedy")):
+        for n, d in ((config.extract, out), ("greedy", out / GREEDY_DIR)):
             more: dict[str, Any] = {"extraction": n,
-                                    "certified_at_initial": _num(worst_case[n][s0]) if n in worst_case else None}
+                                    "certified_at_initial": json_number(worst_case[n][s0]) if n in worst_case else None}
             if n in inexact:
                 more["evaluation_status"] = str(statuses[n])  # no exact value
             write_strategy(d, product, controllers[n], att, model=st.model, formula=st.formula,
@@ -394,7 +400,7 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
             np.savez(buf, snapshots=run.snapshots, snapshot_episodes=run.taken,
                      one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64),
                      **({"average": run.average, "average_count": run.averaged} if st.avg_at else {}))
-            write_atomic(out / "snapshots.npz", buf.getvalue())
+            write_atomic(out / SNAPSHOTS_NPZ, buf.getvalue())
     return LearningResult(status, run.values, controllers[config.extract], att, V, pair, run.episode, arrays,
                           run.seconds, out, controllers, worst_case, run.snapshots, run.seen,
                           run.average if st.avg_at else None, statuses)
@@ -468,10 +474,6 @@ def learn(
     return _finish(st, run, status, last, extractions)
 
 
-def _num(x: float) -> float | None:
-    return None if not np.isfinite(x) else float(x)
-
-
 def _curve_arrays(curve: dict[str, list[Any]], S: int) -> dict[str, NDArray[Any]]:
     K = len(curve["episodes"])
     return {
@@ -486,24 +488,24 @@ def _write_curve(out: Path, arrays: dict[str, NDArray[Any]], product: Product, c
     buf = io.BytesIO()
     # the file keeps its keys (a user-facing format): worst_case is stored as "certified"
     np.savez(buf, **{("certified" if k == "worst_case" else k): a for k, a in arrays.items()})
-    write_atomic(out / "curve.npz", buf.getvalue())
+    write_atomic(out / CURVE_NPZ, buf.getvalue())
     s0 = int(product.game.initial[0])
 
     def lst(a: NDArray[np.float64]) -> list[float | None]:
-        return [_num(x) for x in a]
+        return [json_number(x) for x in a]
 
     doc: dict[str, Any] = {
         "episodes": arrays["episodes"].tolist(),
         "seconds": arrays["seconds"].tolist(),
         "initial_state": s0,
-        "certified_at_initial": [_num(x) for x in arrays["worst_case"][:, s0]],
-        "estimate_at_initial": [_num(x) for x in arrays["estimate"][:, s0]],
+        "certified_at_initial": [json_number(x) for x in arrays["worst_case"][:, s0]],
+        "estimate_at_initial": [json_number(x) for x in arrays["estimate"][:, s0]],
         "certified": [lst(r) for r in arrays["worst_case"]],
         "estimate": [lst(r) for r in arrays["estimate"]],
     }
     if cell_state is not None:
         cs = np.asarray(cell_state)
         doc["cell_certified"] = [
-            [[_num(row[s]) if s >= 0 else None for s in line] for line in cs] for row in arrays["worst_case"]
+            [[json_number(row[s]) if s >= 0 else None for s in line] for line in cs] for row in arrays["worst_case"]
         ]
-    write_atomic(out / "curve.json", json.dumps(doc) + "\n")
+    write_atomic(out / CURVE_JSON, json.dumps(doc) + "\n")

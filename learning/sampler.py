@@ -37,6 +37,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.models.casestudies import PAPER_DISCOUNTS
 from secplan.models.game import SILENT, Game, Owner
 from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
 from secplan.verify.automata.minimise import clear_dead_marks_tables
@@ -99,9 +100,9 @@ class Discounts:
     ([0.0, 0.010000000000000009, 0.0], [0.999, 0.99, 0.9])
     """
 
-    gamma: float = 0.999
-    gamma_B: float = 0.99
-    gamma_C: float = 0.9
+    gamma: float = PAPER_DISCOUNTS[0]
+    gamma_B: float = PAPER_DISCOUNTS[1]
+    gamma_C: float = PAPER_DISCOUNTS[2]
 
     def __post_init__(self) -> None:
         for name in ("gamma", "gamma_B", "gamma_C"):

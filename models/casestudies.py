@@ -24,7 +24,13 @@ from dataclasses import dataclass, field
 
 from secplan.models.grid import GridWorld
 
-__all__ = ["Hyperparameters", "CaseStudy", "CASE_STUDIES", "case_study", "IDS_VARIANTS", "PAPER_CASES"]
+__all__ = ["Hyperparameters", "PAPER_DISCOUNTS", "PAPER_HYPERPARAMETERS", "CaseStudy", "CASE_STUDIES", "case_study",
+           "IDS_VARIANTS", "PAPER_CASES"]
+
+PAPER_DISCOUNTS: tuple[float, float, float] = (0.999, 0.99, 0.9)
+"""The paper's discounts (gamma, gamma_B, gamma_C) of Prop. 1: the one place they are written
+(``Hyperparameters``, ``learning.sampler.Discounts``, ``learning.config.MinimaxQConfig`` and
+``verify.solvers.surrogate`` read them here)."""
 
 IDS_VARIANTS: tuple[str, ...] = ("paper", "reference")
 """The phi_ids variant names every case study offers."""
@@ -61,9 +67,9 @@ class Hyperparameters:
     (0.5, 0.25, 0.05)
     """
 
-    gamma: float = 0.999
-    gamma_B: float = 0.99
-    gamma_C: float = 0.9
+    gamma: float = PAPER_DISCOUNTS[0]
+    gamma_B: float = PAPER_DISCOUNTS[1]
+    gamma_C: float = PAPER_DISCOUNTS[2]
     alpha_start: float = 0.5
     alpha_end: float = 0.05
     alpha_decay: float = 2.0**-15
@@ -98,6 +104,11 @@ class Hyperparameters:
     def epsilon(self, episode: int) -> float:
         """Exploration rate of ``episode`` (0-based)."""
         return max(self.epsilon_start - episode * self.epsilon_decay, self.epsilon_end)
+
+
+PAPER_HYPERPARAMETERS = Hyperparameters()
+"""The paper's learning parameters (the defaults of :class:`Hyperparameters`), which the defaults of
+``learning.config.MinimaxQConfig`` read."""
 
 
 @dataclass(frozen=True)

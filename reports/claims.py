@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 
 from secplan.models.game import Owner
 from secplan.models.grid import ACTIONS, GridLayout, GridWorld, expected_cell
+from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.reports.plots.modes import IntendedPath, attack_effect, row_values
 
 __all__ = [
@@ -88,7 +89,7 @@ def _fmt_cells(cells) -> str:
 
 
 def attacker_acts_along(product, layout: GridLayout, path: IntendedPath, attacker: NDArray[np.int64],
-                        values: NDArray[np.float64] | None = None, tol: float = 1e-9) -> list[bool]:
+                        values: NDArray[np.float64] | None = None, tol: float = CERTIFICATE_TOL) -> list[bool]:
     """For every move of ``path``, whether the attacker's strategy deviates from the
     controller's intended action there (attacker state (cell, action) in the cell's mode).
 
@@ -211,7 +212,7 @@ def _manhattan(a: Cell, cells) -> int:
 
 def check_high_alert(world: GridWorld, controller: NDArray[np.int64], attacker: NDArray[np.int64],
                      danger, goal, strategy: str, mode: str, effect: NDArray[np.float64] | None = None,
-                     tol: float = 1e-9) -> Claim:
+                     tol: float = CERTIFICATE_TOL) -> Claim:
     """Claim 4: in high-alert mode the attacker deviates in at most :data:`FEW_CELLS_FRACTION`
     of the cells, and at least :data:`NEAR_FRACTION` of those are next to the danger zone or
     where the controller is about to win (see :data:`NEAR_FRACTION`).

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from secplan.models.game import Owner
+from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.reports.cases import PanelMode, b_to_c_path, paper_case
 from secplan.reports.studies.pipeline import Outcome, StrategyPair, initial_state
 from secplan.reports.plots.curves import draw_learning_curve, draw_preset_curves, draw_surrogate_vs_exact
@@ -65,7 +66,7 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
         gc = grid_controller(P, layout, pair.controller, q)
         ga = grid_attacker(P, layout, gc, pair.attacker, q)
         tv = outcome.tie_values(pair)
-        idle = grid_attack_effect(P, layout, gc, pair.attacker, tv, q) <= 1e-9 if tv is not None else None
+        idle = grid_attack_effect(P, layout, gc, pair.attacker, tv, q) <= CERTIFICATE_TOL if tv is not None else None
         title = f"{m.title} (q={q})"
         if values:
             draw_values(ax, grid_values(P, layout, pair.lower, q), world=world, colorbar_label="certified value",

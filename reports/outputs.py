@@ -14,11 +14,12 @@ import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
+from secplan.learning.run import RUN_FILES
+
 __all__ = ["LEARN_RUN_FILES", "REPORT_FILES", "prepare_output_dir"]
 
-LEARN_RUN_FILES: tuple[str, ...] = ("strategy.npz", "manifest.json", "checkpoint.npz", "checkpoint.json",
-                                    "curve.npz", "curve.json", "snapshots.npz", "greedy")
-"""What ``secplan learn`` writes into its ``--out`` folder."""
+LEARN_RUN_FILES: tuple[str, ...] = RUN_FILES
+"""What ``secplan learn`` writes into its ``--out`` folder (``learning.run.RUN_FILES``)."""
 
 REPORT_FILES: tuple[str, ...] = ("index.html", "index.md", "results.csv", "manifest.json", "figures", "runs")
 """What ``secplan reproduce`` writes into its ``--out`` folder (``figures`` and ``runs`` are folders)."""

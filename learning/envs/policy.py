@@ -34,7 +34,7 @@ from numpy.typing import NDArray
 
 from secplan.learning.envs.observation import ObservationLayout
 from secplan.models.game import Owner
-from secplan.verify.evaluation import Evaluation, evaluate_attacker
+from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, evaluate_attacker
 from secplan.verify.problem.problem import Problem
 from secplan.verify.evaluation.randomised import evaluate_randomised_controller, pure_strategy
 
@@ -164,7 +164,7 @@ def query_policy(problem: Problem, policy: Policy) -> NDArray[np.float64]:
     return pi
 
 
-def evaluate_policy(problem: Problem, policy: Policy, tol: float = 1e-9, method: str = "auto") -> PolicyEvaluation:
+def evaluate_policy(problem: Problem, policy: Policy, tol: float = CERTIFICATE_TOL, method: str = "auto") -> PolicyEvaluation:
     """The exact worst-case value of ``policy`` at every product state (see the module docstring).
 
     Examples

@@ -27,6 +27,8 @@ from typing import Any
 
 from tqdm import tqdm
 
+from secplan.verify.problem.problem import initial_product_state
+
 from secplan.learning.config import MinimaxQConfig
 from secplan.learning.sampler import Discounts
 from secplan.learning.run import learn
@@ -179,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     s0 = int(model.game.initial[0])
-    n0 = int(P.index.encode(s0, int(P.dra.initial)))
+    n0 = initial_product_state(problem)
     print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed}, "
           f"preset {cfg.preset_name or 'custom'}, extraction {cfg.extract})")
     rate = f"{ran['steps'] / ran['seconds']:,.0f} steps/s" if ran["seconds"] > 0 else "no steps"

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from secplan.verify.problem.problem import initial_product_state
+
 from secplan.reports.commands._common import max_states_option
 from secplan.reports.reproduce import reproduce
 
@@ -31,7 +33,7 @@ def run(args: argparse.Namespace) -> int:
         max_states=max_states_option(args),
     )
     o = res.outcome
-    i0 = int(o.problem.product.index.encode(int(o.problem.model.game.initial[0]), int(o.problem.product.dra.initial)))
+    i0 = initial_product_state(o.problem)
     print(f"report: {res.paths['html']}")
     print(f"exact game value at the initial state: {float(o.exact.lower[i0]):.6f} "
           f"({'exact: L = U' if o.certified else 'NOT exact: the solver did not reach L = U'})")

@@ -28,6 +28,7 @@ from numpy.typing import NDArray
 
 from secplan.models.game import Owner
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
+from secplan.verify.problem.problem import initial_product_state
 from secplan.verify.solvers import solve_game, solve_surrogate
 from secplan.verify.status import Status
 from secplan.verify.storm import check_controller
@@ -229,9 +230,9 @@ class Outcome:
 
 
 
-def initial_state(problem) -> int:
-    """The product state of the model's initial game state with the automaton initial."""
-    return int(problem.product.index.encode(int(problem.model.game.initial[0]), int(problem.product.dra.initial)))
+initial_state = initial_product_state
+"""The product state of the model's initial game state with the automaton initial
+(:func:`secplan.verify.problem.problem.initial_product_state`, under the name the report modules use)."""
 
 
 def _seed_states(seed: int, n: int) -> list[int]:

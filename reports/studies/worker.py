@@ -9,7 +9,6 @@ leaves nothing half-written.
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 from typing import Any
@@ -17,12 +16,12 @@ from typing import Any
 import numpy as np
 
 from secplan import __version__
-from secplan.files import write_atomic
-from secplan.verify.problem.problem import Problem
+from secplan.files import json_number, write_atomic
+from secplan.verify.problem.problem import Problem, initial_product_state
 from secplan.verify.solvers import solve_game
 from secplan.verify.status import Status
 
-from secplan.learning.checkpoint import CheckpointError
+from secplan.learning.checkpoint import MANIFEST as CHECKPOINT_MANIFEST, NPZ as CHECKPOINT_NPZ, CheckpointError
 from secplan.learning.run import LearningResult, learn
 
 from secplan.reports.studies.plan import SCHEMA, LearnTask, SolveTask, cell_states, problem_digest
@@ -53,10 +52,6 @@ def _problem(ref: ModelRef, digest: str) -> Problem:
     return p
 
 
-def _num(x: float) -> float | None:
-    return float(x) if math.isfinite(float(x)) else None
-
-
 def _read_json(path: Path) -> dict[str, Any] | None:
     try:
         doc = json.loads(path.read_text())
@@ -76,14 +71,14 @@ def run_solve_task(task: SolveTask) -> dict[str, Any]:
     problem = _problem(task.model, task.problem)
     t0 = time.perf_counter()
     sol = solve_game(problem.product)
-    q0s = problem.product.index.table[:, problem.product.dra.initial].astype(np.int64)
-    s0 = int(problem.model.game.initial[0])
+    n0 = initial_product_state(problem)
+    cells = problem.product.index.encode(cell_states(problem), int(problem.product.dra.initial))
     certified = sol.status is Status.CERTIFIED
     doc = {
         "schema": SCHEMA, "problem": task.problem, "model": task.model.name, "status": str(sol.status),
         "certified": certified, "max_gap": float(sol.max_gap),
-        "value_at_initial": _num(sol.values[q0s[s0]]),
-        "cells": [_num(x) for x in np.asarray(sol.values)[q0s[cell_states(problem)]]],
+        "value_at_initial": json_number(sol.values[n0]),
+        "cells": [json_number(x) for x in np.asarray(sol.values)[cells]],
         "seconds": time.perf_counter() - t0,
     }
     write_atomic(path, json.dumps(doc) + "\n")
@@ -103,26 +98,26 @@ def run_learn_task(task: LearnTask) -> dict[str, Any] | tuple[dict[str, Any], Le
         checkpoints=task.checkpoints, model=problem.model.name, formula=problem.objective.text,
         cell_state=problem.model.grid.layout.cell_state if problem.model.grid is not None else None,
     )
-    resumed = (run / "checkpoint.json").is_file()
+    resumed = (run / CHECKPOINT_MANIFEST).is_file()
     try:
         res = learn(problem.product, run, task.config, seed=task.seed, resume=resumed, **kw)
     except CheckpointError:
         resumed = False  # a checkpoint of another configuration: start again (learn overwrites every file)
-        for name in ("checkpoint.json", "checkpoint.npz"):
+        for name in (CHECKPOINT_MANIFEST, CHECKPOINT_NPZ):
             (run / name).unlink(missing_ok=True)
         res = learn(problem.product, run, task.config, seed=task.seed, **kw)
     cfg = task.config
     s0 = int(problem.model.game.initial[0])
-    n0 = int(problem.product.index.encode(s0, int(problem.product.dra.initial)))
+    n0 = initial_product_state(problem)
     cert = res.worst_case[cfg.extract]
     doc = {
         "schema": SCHEMA, "digest": task.digest, "status": res.status, "model": task.model.name,
         "preset": task.preset, "seed_index": task.seed_index, "seed": task.seed,
         "episodes": int(res.episode), "steps": int(cfg.steps), "extraction": cfg.extract,
-        "certified_at_initial": _num(cert[s0]),
-        "greedy_at_initial": _num(res.worst_case["greedy"][s0]),
-        "estimate_at_initial": _num(res.estimate[n0]),
-        "cells": [_num(x) for x in cert[cell_states(problem)]],
+        "certified_at_initial": json_number(cert[s0]),
+        "greedy_at_initial": json_number(res.worst_case["greedy"][s0]),
+        "estimate_at_initial": json_number(res.estimate[n0]),
+        "cells": [json_number(x) for x in cert[cell_states(problem)]],
         "rabin_pair": int(res.pair), "resumed": resumed,
         "learn_s": float(res.seconds_learning), "wall_s": time.perf_counter() - t0,
         "cpu_s": time.process_time() - c0,  # of the worker process: below wall_s when it waited for a core

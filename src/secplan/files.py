@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import errno
+import math
 import os
 import tempfile
 
-__all__ = ["write_atomic", "package_versions"]
+__all__ = ["write_atomic", "package_versions", "json_number"]
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
@@ -87,3 +88,13 @@ def package_versions(*names: str) -> dict[str, str | None]:
         except metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+def json_number(x: float) -> float | None:
+    """``x`` as a float for a JSON document, or None where it is NaN or infinite (JSON has neither).
+
+    >>> json_number(0.25), json_number(float("nan")), json_number(float("inf"))
+    (0.25, None, None)
+    """
+    x = float(x)
+    return x if math.isfinite(x) else None

@@ -38,14 +38,12 @@ from numpy.typing import NDArray
 from scipy.sparse import identity
 from scipy.sparse.linalg import splu
 
+from secplan.models.casestudies import PAPER_DISCOUNTS  # re-exported (verify.solvers.PAPER_DISCOUNTS)
 from secplan.models.game import SILENT, Owner
 from secplan.models.sparse import best_per_state, row_matrix
 from secplan.verify.status import Result, Status
 
 __all__ = ["SurrogateSolution", "surrogate_rewards", "solve_surrogate", "PAPER_DISCOUNTS"]
-
-PAPER_DISCOUNTS = (0.999, 0.99, 0.9)
-"""The paper's (gamma, gamma_B, gamma_C)."""
 
 
 @dataclass(frozen=True, eq=False)
