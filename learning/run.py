@@ -373,7 +373,7 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
             evaluations[n] = wc
             known.append(wc)
     worst_case = {n: w.values for n, w in evaluations.items()}
-    statuses = {n: w.status for n, w in evaluations.items() if w.status is not None}
+    statuses = {n: w.status for n, w in evaluations.items()}
     inexact = {n for n, w in evaluations.items() if not w.exact}
     S = product.game.num_states
     arrays = _curve_arrays(run.curve, S)

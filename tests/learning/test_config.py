@@ -17,6 +17,19 @@ def test_paper_defaults_and_linear_schedules():
     assert c.alpha(2**19 - 1) == 0.05
 
 
+def test_the_papers_numbers_have_one_source():
+    # the paper's discounts and hyperparameters are written once (models.casestudies); every
+    # default reads them there
+    from secplan.models.casestudies import PAPER_DISCOUNTS, PAPER_HYPERPARAMETERS, Hyperparameters
+    from secplan.verify import solvers
+
+    assert PAPER_DISCOUNTS == (0.999, 0.99, 0.9) and solvers.PAPER_DISCOUNTS is PAPER_DISCOUNTS
+    assert Discounts() == Discounts(0.999, 0.99, 0.9) == MinimaxQConfig().final
+    assert PAPER_HYPERPARAMETERS == Hyperparameters()
+    assert MinimaxQConfig.from_hyperparameters(PAPER_HYPERPARAMETERS) == MinimaxQConfig()
+    assert MinimaxQConfig.preset("certified").anneal_from == Discounts(0.999, 0.99, 0.9)
+
+
 def test_discount_annealing_rises_linearly_then_stays():
     c = MinimaxQConfig(anneal_from=Discounts(0.9, 0.8, 0.5), anneal_episodes=1000)
     assert c.discounts(0) == Discounts(0.9, 0.8, 0.5)

@@ -11,7 +11,7 @@ from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values
 from secplan.learning.random_stream import stream_state
-from secplan.learning.run import checkpoint_marks, learn
+from secplan.learning.run import RUN_FILES, checkpoint_marks, learn
 from secplan.models.game import Owner
 from tests.learning.helpers_learning import small_grid
 from secplan.verify.automata.dra import DRA, inf_bit
@@ -197,3 +197,5 @@ def test_snapshots_and_the_sampled_graph_survive_resume(tmp_path):
         assert np.array_equal(rest.controllers[name], full.controllers[name]), name
     assert np.array_equal(load_strategy(tmp_path / "b", P).controller, full.controllers["lex"])
     assert np.array_equal(load_strategy(tmp_path / "b" / "greedy", P).controller, full.controllers["greedy"])
+    # RUN_FILES names every file a run with snapshots writes (secplan learn --force removes them)
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == sorted(RUN_FILES)
