@@ -109,15 +109,15 @@ def run_learn_task(task: LearnTask) -> dict[str, Any] | tuple[dict[str, Any], Le
     cfg = task.config
     s0 = int(problem.model.game.initial[0])
     n0 = initial_product_state(problem)
-    cert = res.worst_case[cfg.extract]
+    wc = res.worst_case[cfg.extract]
     doc = {
         "schema": SCHEMA, "digest": task.digest, "status": res.status, "model": task.model.name,
         "preset": task.preset, "seed_index": task.seed_index, "seed": task.seed,
         "episodes": int(res.episode), "steps": int(cfg.steps), "extraction": cfg.extract,
-        "certified_at_initial": json_number(cert[s0]),
+        "certified_at_initial": json_number(wc[s0]),
         "greedy_at_initial": json_number(res.worst_case["greedy"][s0]),
         "estimate_at_initial": json_number(res.estimate[n0]),
-        "cells": [json_number(x) for x in cert[cell_states(problem)]],
+        "cells": [json_number(x) for x in wc[cell_states(problem)]],
         "rabin_pair": int(res.pair), "resumed": resumed,
         "learn_s": float(res.seconds_learning), "wall_s": time.perf_counter() - t0,
         "cpu_s": time.process_time() - c0,  # of the worker process: below wall_s when it waited for a core
