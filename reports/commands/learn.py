@@ -27,6 +27,8 @@ from typing import Any
 
 from tqdm import tqdm
 
+from secplan.verify.problem.problem import initial_product_state
+
 from secplan.learning.config import (
     DEFAULT_PRESET,
     INT64_MAX,
@@ -222,13 +224,13 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     s0 = int(model.game.initial[0])
-    n0 = int(P.index.encode(s0, int(P.dra.initial)))
+    n0 = initial_product_state(problem)
     print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed}, "
           f"preset {cfg.preset_name or 'custom'}, extraction {cfg.extract})")
     rate = f"{ran['steps'] / ran['seconds']:,.0f} steps/s" if ran["seconds"] > 0 else "no steps"
     print(f"learning: {ran['seconds']:.1f} s in the kernel in this call, {rate} (the progress bar's rate; "
           f"{res.seconds_learning:.1f} s with any resumed part; wall {time.perf_counter() - t0:.1f} s with evaluations)")
-    for name, cert in res.certified.items():
+    for name, cert in res.worst_case.items():
         where = out if name == cfg.extract else out / "greedy"
         print(f"at the initial state: certified value of the {name} controller {cert[s0]:.6f} ({where})")
     print(f"at the initial state: Q estimate {float(res.estimate[n0]):.6f}")

@@ -28,7 +28,9 @@ from numpy.typing import NDArray
 
 from secplan.models.game import Owner
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
+from secplan.verify.problem.problem import initial_product_state
 from secplan.verify.solvers import solve_game, solve_surrogate
+from secplan.verify.status import Status
 from secplan.verify.storm import check_controller
 
 from secplan.learning.config import MinimaxQConfig, resolve_config
@@ -41,7 +43,7 @@ __all__ = [
     "BUDGETS",
     "StrategyPair",
     "LearningCurve",
-    "StormCheck",
+    "StormVerdict",
     "Outcome",
     "PresetResult",
     "compute",
@@ -116,21 +118,21 @@ class StrategyPair:
 
 @dataclass(frozen=True, eq=False)
 class LearningCurve:
-    """Certified value of the greedy controller at checkpoints.
+    """Exact worst-case value of the greedy controller at checkpoints.
 
-    ``certified`` and ``estimate`` (the learner's own V) are at the model's initial state,
-    ``mean_certified`` and ``mean_estimate`` are means over the controller's game states with the
+    ``worst_case`` and ``estimate`` (the learner's own V) are at the model's initial state,
+    ``mean_worst_case`` and ``mean_estimate`` are means over the controller's game states with the
     automaton initial (every cell of a grid); all have shape (seeds, checkpoints)."""
 
     episodes: NDArray[np.int64]
-    certified: NDArray[np.float64]
+    worst_case: NDArray[np.float64]
     estimate: NDArray[np.float64]
-    mean_certified: NDArray[np.float64] | None = None
+    mean_worst_case: NDArray[np.float64] | None = None
     mean_estimate: NDArray[np.float64] | None = None
 
 
 @dataclass(frozen=True)
-class StormCheck:
+class StormVerdict:
     """Storm's check of the evaluations of some strategy pairs.
 
     ``status`` is "agrees" or "disagrees" (over the pairs in ``checked``), or, when no pair was
@@ -149,9 +151,9 @@ class StormCheck:
 
         Examples
         --------
-        >>> StormCheck("agrees", "", 0.0, ("learned",), ("exact optimal: timed out",)).summary()
+        >>> StormVerdict("agrees", "", 0.0, ("learned",), ("exact optimal: timed out",)).summary()
         'agrees for learned (max difference 0.00e+00); not checked: exact optimal: timed out'
-        >>> StormCheck("skipped", "stormpy is not installed").summary()
+        >>> StormVerdict("skipped", "stormpy is not installed").summary()
         'not checked (skipped): stormpy is not installed'
         """
         if self.status not in ("agrees", "disagrees"):
@@ -172,19 +174,19 @@ class PresetResult:
     preset : "paper" or "certified"
     config : the fully resolved configuration every seed used (``MinimaxQConfig.resolved``)
     extraction : the controller extraction of the preset (``greedy`` for paper)
-    certified : float (seeds,), exact worst-case value at the initial state of each seed's
+    worst_case : float (seeds,), exact worst-case value at the initial state of each seed's
         extracted controller
     curve_episodes : int (K,), the checkpoints
-    curve_certified : float (seeds, K), the same value along the learning curve
+    curve_worst_case : float (seeds, K), the same value along the learning curve
     runs : the run directories (relative to the report), or () when none was kept
     """
 
     preset: str
     config: Mapping[str, Any]
     extraction: str
-    certified: NDArray[np.float64]
+    worst_case: NDArray[np.float64]
     curve_episodes: NDArray[np.int64]
-    curve_certified: NDArray[np.float64]
+    curve_worst_case: NDArray[np.float64]
     runs: tuple[str, ...] = ()
 
 
@@ -206,7 +208,7 @@ class Outcome:
     surrogate: StrategyPair | None
     learned: tuple[StrategyPair, ...]
     curve: LearningCurve | None
-    storm: StormCheck
+    storm: StormVerdict
     seconds: dict[str, float]
     seeds: tuple[int, ...] = ()
     extra: Mapping[str, Any] = field(default_factory=dict)
@@ -228,9 +230,9 @@ class Outcome:
 
 
 
-def initial_state(problem) -> int:
-    """The product state of the model's initial game state with the automaton initial."""
-    return int(problem.product.index.encode(int(problem.model.game.initial[0]), int(problem.product.dra.initial)))
+initial_state = initial_product_state
+"""The product state of the model's initial game state with the automaton initial
+(:func:`secplan.verify.problem.problem.initial_product_state`, under the name the report modules use)."""
 
 
 def _seed_states(seed: int, n: int) -> list[int]:
@@ -247,7 +249,7 @@ def _solve_exact(problem, progress: Callable[[str], None] | None = None) -> tupl
                         np.asarray(sol.values), np.asarray(sol.upper), None, None)
     status = (f"{sol.status} ({sol.iterations} strategy evaluations, {sol.escapes} escapes; "
               f"{int(np.sum(sol.certified))} of {sol.certified.size} states certified, max gap {sol.max_gap:.2e})")
-    return pair, status, bool(sol.status == "certified"), time.perf_counter() - t0
+    return pair, status, sol.status is Status.CERTIFIED, time.perf_counter() - t0
 
 
 def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
@@ -255,7 +257,7 @@ def _solve_surrogate(problem) -> tuple[StrategyPair, float]:
     t0 = time.perf_counter()
     s = solve_surrogate(problem.product, h.gamma, h.gamma_B, h.gamma_C)
     cert = certify(problem.product, s.controller, s.attacker).require()
-    name = "surrogate greedy" if s.status == "optimal" else f"surrogate greedy ({s.status})"
+    name = "surrogate greedy" if s.status is Status.OPTIMAL else f"surrogate greedy ({s.status})"
     return (StrategyPair(name, s.controller, s.attacker, cert.lower, cert.upper, s.values,
                          cert.upper_eval.strategy),
             time.perf_counter() - t0)
@@ -300,9 +302,9 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     t_learn = sum(r.seconds_learning for r in results + cresults)
     for k, res in enumerate(results):
         marks = np.asarray(res.curve["episodes"], dtype=np.int64)
-        cc = np.asarray(res.curve["certified"], dtype=float)[:, g0]
+        cc = np.asarray(res.curve["worst_case"], dtype=float)[:, g0]
         ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
-        mean_cert.append(np.nanmean(np.asarray(res.curve["certified"], dtype=float)[:, ctrl_states], axis=1))
+        mean_cert.append(np.nanmean(np.asarray(res.curve["worst_case"], dtype=float)[:, ctrl_states], axis=1))
         mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
         cert = certify(P, res.controller, res.attacker).require()
         pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
@@ -316,15 +318,15 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
     kept = runs_dir is not None
     presets = (
         PresetResult("paper", cfg.resolved(), "greedy", np.array([p.lower[initial_state(problem)] for p in pairs]),
-                     marks, curve.certified, tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
+                     marks, curve.worst_case, tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
         PresetResult("certified", ccfg.resolved(), ccfg.extract,
-                     np.array([float(r.certified[ccfg.extract][g0]) for r in cresults]),
+                     np.array([float(r.worst_case[ccfg.extract][g0]) for r in cresults]),
                      np.asarray(cresults[0].curve["episodes"], dtype=np.int64) if cresults else np.zeros(0, np.int64),
-                     np.array([np.asarray(r.curve["certified"], dtype=float)[:, g0] for r in cresults]),
+                     np.array([np.asarray(r.curve["worst_case"], dtype=float)[:, g0] for r in cresults]),
                      tuple(f"runs/certified/seed-{k}" for k in range(seeds)) if kept else ()),
     )
     if progress:
-        for k, v in enumerate(presets[1].certified):
+        for k, v in enumerate(presets[1].worst_case):
             progress(f"learned (certified preset, {ccfg.extract} extraction), seed {k}: exact worst-case value {v:.4f} at the "
                      "initial state")
     info = {"config": cfg.to_dict(), "seeds": seed_list, "seconds_minimax_q": t_learn,
@@ -384,17 +386,17 @@ def _storm_values(product, controller, text, precision=STORM_PRECISION):
 
 
 def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
-                 timeout: float = STORM_TIMEOUT) -> StormCheck:
+                 timeout: float = STORM_TIMEOUT) -> StormVerdict:
     """Hand Storm the MDP induced by each controller with the original LTL formula and compare
     its Pmin with secplan's certified values at every state with the automaton initial. Each
     Storm call runs in a child process and gets ``timeout`` seconds."""
     text = getattr(problem.objective, "text", None)
     if not text:
-        return StormCheck("skipped", "the objective is a HOA automaton, not a formula Storm can read")
+        return StormVerdict("skipped", "the objective is a HOA automaton, not a formula Storm can read")
     import importlib.util
 
     if importlib.util.find_spec("stormpy") is None:
-        return StormCheck("skipped", "stormpy is not installed")
+        return StormVerdict("skipped", "stormpy is not installed")
     worst, names, secs, states, notes = 0.0, [], 0.0, 0, []
     for pair in pairs:
         status, res = _call_with_timeout(_storm_values, (problem.product, pair.controller, text), timeout)
@@ -412,14 +414,14 @@ def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
         states = int(chk.sum())
     if not names:
         timed_out = all("did not finish" in n for n in notes)
-        return StormCheck("timed out" if timed_out else "failed", "; ".join(notes), None, (), tuple(notes))
+        return StormVerdict("timed out" if timed_out else "failed", "; ".join(notes), None, (), tuple(notes))
     status = "agrees" if worst <= tol else "disagrees"
     detail = (f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
               f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
               f"(automaton initial): max difference {worst:.2e} (Storm check {secs:.1f} s)")
     if notes:
         detail += "; not checked: " + "; ".join(notes)
-    return StormCheck(status, detail, worst, tuple(names), tuple(notes))
+    return StormVerdict(status, detail, worst, tuple(names), tuple(notes))
 
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
