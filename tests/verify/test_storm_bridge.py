@@ -333,3 +333,54 @@ def test_vectorised_induced_mdp_random_silent_games(game, fixed, seed, marks):
     else:
         _same_mdp(loop, vec)
     _same_mdp(loop, induced_mdp(P, sigma, fixed, mark_labels=marks))
+
+
+# -- the phases of the vectorised exploration, one at a time --------------------------------------
+
+
+def _tiny_flat():
+    """Four states, one row each: 0 -silent .5-> 1, 0 -lettered .5-> 2; 1 -silent-> 2;
+    2 -lettered-> 2 and -silent, p = 0-> 3; 3 -silent-> 0 (3 is unreachable)."""
+    from secplan.verify.storm import induced
+
+    return induced._Flat(
+        es=np.array([0, 2, 3, 5, 6]),
+        succ=np.array([1, 2, 2, 2, 3, 0]),
+        prob=np.array([0.5, 0.5, 1.0, 1.0, 0.0, 1.0]),
+        letter=np.array([-1, 0, -1, 0, -1, -1]),
+        rel_first=np.arange(4),
+        rel_cnt=np.ones(4, dtype=np.int64),
+    )
+
+
+def test_vectorised_phase_needed_states_and_heights():
+    from secplan.verify.storm import induced
+
+    need, height = induced._needed_states_and_heights(_tiny_flat(), np.array([0]))
+    assert need.tolist() == [True, True, True, False]  # the p = 0 entry does not reach 3
+    assert height.tolist() == [2, 1, 0, 3]
+
+
+def test_vectorised_phase_options_by_height():
+    from secplan.verify.storm import induced
+
+    flat = _tiny_flat()
+    need, height = induced._needed_states_and_heights(flat, np.array([0]))
+    table = induced._options_by_height(flat, need, height, induced._NodeKey(1, 1), None, 8)
+    assert table.count.tolist() == [1, 1, 1, 0]
+    # one decision each, all to the node (state 2, letter 0): 0's is .5 lettered + .5 * 1 silent
+    for n in range(3):
+        o = table.first[n]
+        assert table.key[table.start[o]:table.start[o + 1]].tolist() == [2]
+        assert table.val[table.start[o]:table.start[o + 1]].tolist() == [1.0]
+
+
+def test_vectorised_phase_first_distinct_keeps_first_of_equal_decisions():
+    from secplan.verify.storm import induced
+
+    # candidates: state 0 {1: .5, 2: .5}, state 0 the same, state 1 the same, state 0 {1: 1}, state 0 {1: .5, 2: .5}
+    c_state = np.array([0, 0, 1, 0, 0])
+    c_start = np.array([0, 2, 4, 6, 7, 9])
+    c_key = np.array([1, 2, 1, 2, 1, 2, 1, 1, 2])
+    c_val = np.array([0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 1.0, 0.5, 0.5])
+    assert induced._first_distinct(c_state, c_start, c_key, c_val).tolist() == [0, 2, 3]

@@ -246,45 +246,79 @@ def _explore_vectorised(product: Product, strat: NDArray[np.int64], fixed: Owner
     controller silent -> attacker silent -> nature lettered). Same arrays as the loop, bit for
     bit: every distribution is summed in the loop's order (``np.bincount`` adds in input order),
     decisions are deduplicated exactly, node ids follow the loop's BFS order level by level.
-    Raises :class:`_NotSimple` where it does not apply (the caller falls back to the loop)."""
+    Raises :class:`_NotSimple` where it does not apply (the caller falls back to the loop).
+
+    Four phases, each a function: the states the loop visits and their silent heights
+    (:func:`_needed_states_and_heights`), their decisions height by height
+    (:func:`_options_by_height`), the BFS numbering of the post-letter nodes
+    (:func:`_bfs_numbering`) and the sparse arrays (:func:`_assemble`)."""
+    flat = _Flat.of(product, strat, fixed)
+    need, height = _needed_states_and_heights(flat, pre)
+    marks = np.asarray(product.marks, dtype=np.int64) if mark_labels else None
+    table = _options_by_height(flat, need, height, key, marks, max_options)
+    nodes, entry_node = _bfs_numbering(table, pre, key)
+    return _assemble(table, pre, key, nodes, entry_node)
+
+
+@dataclass(frozen=True, eq=False)
+class _Flat:
+    """The product's arrays as int64/float64, and the rows the exploration follows: per state
+    ``rel_cnt`` rows from ``rel_first`` (all rows of the deciding player, the fixed player's
+    chosen row, nature's one row)."""
+
+    es: NDArray[np.int64]
+    succ: NDArray[np.int64]
+    prob: NDArray[np.float64]
+    letter: NDArray[np.int64]
+    rel_first: NDArray[np.int64]
+    rel_cnt: NDArray[np.int64]
+
+    @classmethod
+    def of(cls, product: Product, strat: NDArray[np.int64], fixed: Owner) -> _Flat:
+        decider = Owner.ATTACKER if fixed == Owner.CONTROLLER else Owner.CONTROLLER
+        rs = np.asarray(product.row_start, dtype=np.int64)
+        owner = np.asarray(product.owner)
+        return cls(
+            es=np.asarray(product.entry_start, dtype=np.int64),
+            succ=np.asarray(product.successor, dtype=np.int64),
+            prob=np.asarray(product.probability, dtype=np.float64),
+            letter=np.asarray(product.letter, dtype=np.int64),
+            rel_first=rs[:-1] + np.where(owner == fixed, strat, 0),
+            rel_cnt=np.where(owner == decider, np.diff(rs), 1),
+        )
+
+    @property
+    def num_states(self) -> int:
+        return self.rel_first.size
+
+    def entries_of(self, rows: NDArray[np.int64]) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """The entries with p > 0 of ``rows``, and the position (in ``rows``) of their row."""
+        cnt = self.es[rows + 1] - self.es[rows]
+        e = _ranges(self.es[rows], cnt)
+        pos = np.repeat(np.arange(rows.size, dtype=np.int64), cnt)
+        keep = self.prob[e] > 0
+        return e[keep], pos[keep]
+
+
+def _needed_states_and_heights(flat: _Flat, pre: NDArray[np.int64]) -> tuple[NDArray[np.bool_], NDArray[np.int64]]:
+    """The states the loop visits (reachable from the pre-states ``pre`` through the rows that
+    count), and the silent height of every state: 0 without silent entries, else one more than
+    its highest silent successor. Raises :class:`_NotSimple` on a silent cycle."""
     from scipy.sparse import csr_matrix
     from scipy.sparse.csgraph import breadth_first_order
 
-    decider = Owner.ATTACKER if fixed == Owner.CONTROLLER else Owner.CONTROLLER
-    N = product.num_states
-    rs = np.asarray(product.row_start, dtype=np.int64)
-    es = np.asarray(product.entry_start, dtype=np.int64)
-    succ = np.asarray(product.successor, dtype=np.int64)
-    prob = np.asarray(product.probability, dtype=np.float64)
-    letter = np.asarray(product.letter, dtype=np.int64)
-    owner = np.asarray(product.owner)
-    is_dec = owner == decider
-    rel_first = rs[:-1] + np.where(owner == fixed, strat, 0)
-    rel_cnt = np.where(is_dec, np.diff(rs), 1)
-
-    def entries_of(rows):  # entries (p > 0) of rows, and the position of their row
-        cnt = es[rows + 1] - es[rows]
-        e = _ranges(es[rows], cnt)
-        pos = np.repeat(np.arange(rows.size, dtype=np.int64), cnt)
-        keep = prob[e] > 0
-        return e[keep], pos[keep]
-
-    # the states the loop visits: reachable from the pre-states through the rows that count
-    rows_all = _ranges(rel_first, rel_cnt)
-    e_all, pos_all = entries_of(rows_all)
-    src = np.repeat(np.arange(N, dtype=np.int64), rel_cnt)[pos_all]
-    src = np.concatenate([src, np.full(pre.size, N, dtype=np.int64)])
-    dst = np.concatenate([succ[e_all], pre])
+    N = flat.num_states
+    rows_all = _ranges(flat.rel_first, flat.rel_cnt)
+    e_all, pos_all = flat.entries_of(rows_all)
+    row_state = np.repeat(np.arange(N, dtype=np.int64), flat.rel_cnt)[pos_all]
+    src = np.concatenate([row_state, np.full(pre.size, N, dtype=np.int64)])
+    dst = np.concatenate([flat.succ[e_all], pre])
     g = csr_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(N + 1, N + 1))
     need = np.zeros(N + 1, dtype=bool)
     need[breadth_first_order(g, N, directed=True, return_predecessors=False)] = True
-    need = need[:N]
-    del g, src, dst
-    # silent height of every needed state (the game has no silent cycle)
-    sil = letter[e_all] == SILENT
-    s_from = np.repeat(np.arange(N, dtype=np.int64), rel_cnt)[pos_all[sil]]
-    s_to = succ[e_all[sil]]
-    del rows_all, e_all, pos_all, sil
+    sil = flat.letter[e_all] == SILENT
+    s_from = row_state[sil]
+    s_to = flat.succ[e_all[sil]]
     height = np.zeros(N, dtype=np.int64)
     for _ in range(N + 1):
         h2 = np.zeros(N, dtype=np.int64)
@@ -294,131 +328,171 @@ def _explore_vectorised(product: Product, strat: NDArray[np.int64], fixed: Owner
         height = h2
     else:  # pragma: no cover - a silent cycle
         raise _NotSimple("silent cycle")
-    del s_from, s_to, h2
+    return need[:N], height
 
-    mk = np.asarray(product.marks, dtype=np.int64) if mark_labels else None
-    opt_first = np.full(N, -1, dtype=np.int64)
-    nopt = np.zeros(N, dtype=np.int64)
-    O_start = [np.zeros(1, dtype=np.int64)]
-    O_key: list[NDArray[np.int64]] = []
-    O_val: list[NDArray[np.float64]] = []
-    n_opts = 0
-    n_ents = 0
-    o_start = O_start[0]
-    o_key = np.zeros(0, dtype=np.int64)
-    o_val = np.zeros(0, dtype=np.float64)
+
+@dataclass(eq=False)
+class _OptionTable:
+    """The distinct decisions of the explored states, flat: state ``n`` has the options
+    ``first[n] : first[n] + count[n]`` (``first`` is -1 where not explored yet); option ``o``
+    is the distribution ``key[start[o]:start[o + 1]]`` (node keys, sorted) with probabilities
+    ``val[start[o]:start[o + 1]]``."""
+
+    first: NDArray[np.int64]
+    count: NDArray[np.int64]
+    start: NDArray[np.int64]
+    key: NDArray[np.int64]
+    val: NDArray[np.float64]
+
+    @classmethod
+    def empty(cls, num_states: int) -> _OptionTable:
+        return cls(np.full(num_states, -1, dtype=np.int64), np.zeros(num_states, dtype=np.int64),
+                   np.zeros(1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.float64))
+
+    def add(self, states: NDArray[np.int64], count: NDArray[np.int64], lengths: NDArray[np.int64],
+            key: NDArray[np.int64], val: NDArray[np.float64]) -> None:
+        """Append the options of ``states`` (``count`` each, in state order; ``lengths`` entries
+        each, concatenated in ``key``/``val``)."""
+        self.count[states] = count
+        self.first[states] = (self.start.size - 1) + np.cumsum(count) - count
+        self.start = np.concatenate([self.start, self.start[-1] + np.cumsum(lengths)])
+        self.key = np.concatenate([self.key, key])
+        self.val = np.concatenate([self.val, val])
+
+
+def _options_by_height(flat: _Flat, need: NDArray[np.bool_], height: NDArray[np.int64], key: _NodeKey,
+                       marks: NDArray[np.int64] | None, max_options: int) -> _OptionTable:
+    """The distinct decisions of every needed state, in order of silent height (a state's
+    silent successors are lower, so their decisions are known when it comes). Raises
+    :class:`_NotSimple` where a row reaches two states with several decisions, on a hash clash
+    and beyond ``max_options`` decisions (the loop then raises its own error)."""
+    table = _OptionTable.empty(flat.num_states)
     for h in range(int(height[need].max(initial=0)) + 1):
         L = np.flatnonzero(need & (height == h))
         if L.size == 0:
             continue
-        rows = _ranges(rel_first[L], rel_cnt[L])
-        row_state = np.repeat(L, rel_cnt[L])
-        e, pos = entries_of(rows)
-        sil = letter[e] == SILENT
-        le, lpos = e[~sil], pos[~sil]
-        se, spos = e[sil], pos[sil]
-        kid = succ[se]
-        multi = nopt[kid] > 1
-        per_row_multi = np.bincount(spos[multi], minlength=rows.size)
-        if per_row_multi.max(initial=0) > 1:
-            raise _NotSimple("a row reaches two decisions")
-        combos = np.ones(rows.size, dtype=np.int64)
-        combos[spos[multi]] = nopt[kid[multi]]
-        C = int(combos.sum())
-        cand_row = np.repeat(np.arange(rows.size, dtype=np.int64), combos)
-        cand_first = np.cumsum(combos) - combos  # first candidate of every row
-        cand_j = np.arange(C, dtype=np.int64) - cand_first[cand_row]
-        # lettered terms: every candidate of a row gets the row's lettered entries
-        lcnt = np.bincount(lpos, minlength=rows.size)
-        lstart = np.cumsum(lcnt) - lcnt
-        t_cand_l = np.repeat(np.arange(C, dtype=np.int64), lcnt[cand_row])
-        li = _ranges(lstart[cand_row], lcnt[cand_row])
-        le_c = le[li]
-        key_l = (succ[le_c] * key.letters + letter[le_c]) * key.marks + (mk[le_c] if mk is not None else 0)
-        val_l = prob[le_c]
-        # silent terms: for every candidate and silent entry of its row, the kid's decision
-        scnt = np.bincount(spos, minlength=rows.size)
-        sstart = np.cumsum(scnt) - scnt
-        sc_cand = np.repeat(np.arange(C, dtype=np.int64), scnt[cand_row])
-        si = _ranges(sstart[cand_row], scnt[cand_row])
-        opt = opt_first[kid[si]] + np.where(multi[si], cand_j[sc_cand], 0)
-        olen = o_start[opt + 1] - o_start[opt]
-        oi = _ranges(o_start[opt], olen)
-        t_cand_s = np.repeat(sc_cand, olen)
-        key_s = o_key[oi]
-        val_s = np.repeat(prob[se[si]], olen) * o_val[oi]
-        # in the loop's order: a candidate's lettered terms (entry order), then its silent kids
-        # (entry order), each kid's decision in its (sorted) key order -- already so per block
-        t_cand = np.concatenate([t_cand_l, t_cand_s])
-        phase = np.concatenate([np.zeros(t_cand_l.size, dtype=np.int8), np.ones(t_cand_s.size, dtype=np.int8)])
-        order = np.lexsort((phase, t_cand))  # stable: keeps the in-block order
-        t_cand, t_key = t_cand[order], np.concatenate([key_l, key_s])[order]
-        t_val = np.concatenate([val_l, val_s])[order]
-        del key_l, val_l, key_s, val_s, phase, order, li, si, oi
-        g_order = np.lexsort((t_key, t_cand))
-        gc, gk = t_cand[g_order], t_key[g_order]
-        new_group = np.ones(gc.size, dtype=bool)
-        new_group[1:] = (gc[1:] != gc[:-1]) | (gk[1:] != gk[:-1])
-        gid = np.cumsum(new_group) - 1
-        inverse = np.empty_like(gid)
-        inverse[g_order] = gid
-        G = int(gid[-1]) + 1 if gid.size else 0
-        c_val = np.bincount(inverse, weights=t_val, minlength=G)  # sequential, in term order
-        c_key = gk[new_group]
-        c_cand = gc[new_group]
-        c_len = np.bincount(c_cand, minlength=C)
-        c_start = np.concatenate([[0], np.cumsum(c_len)])
-        # exact deduplication of the candidates of every state (first occurrence kept)
-        c_state = row_state[cand_row]
-        mix = (c_key.astype(np.uint64) * _H1) ^ (c_val.view(np.uint64) * _H2)
-        with np.errstate(over="ignore"):
-            mix = mix * (np.arange(G, dtype=np.uint64) - np.repeat(c_start[:-1], c_len).astype(np.uint64) + _H3)
-        cs = np.concatenate([np.zeros(1, dtype=np.uint64), np.cumsum(mix, dtype=np.uint64)])
-        c_hash = cs[c_start[1:]] - cs[c_start[:-1]]
-        so = np.lexsort((np.arange(C), c_hash, c_len, c_state))
-        same = np.zeros(C, dtype=bool)
-        same[1:] = (c_state[so][1:] == c_state[so][:-1]) & (c_len[so][1:] == c_len[so][:-1]) & (c_hash[so][1:] == c_hash[so][:-1])
-        run_first = so[np.maximum.accumulate(np.where(~same, np.arange(C), 0))]
-        dup = np.zeros(C, dtype=bool)
-        dup[so[same]] = True
-        d_idx = np.flatnonzero(dup)
-        if d_idx.size:
-            a = _ranges(c_start[d_idx], c_len[d_idx])
-            inv_so = np.empty(C, dtype=np.int64)
-            inv_so[so] = np.arange(C)
-            f = run_first[inv_so[d_idx]]
-            b = _ranges(c_start[f], c_len[f])
-            if not (np.array_equal(c_key[a], c_key[b]) and np.array_equal(c_val[a], c_val[b])):
-                raise _NotSimple("hash clash")
-        keep = np.flatnonzero(~dup)
-        k_state = c_state[keep]
-        cnt = np.bincount(k_state, minlength=N)[L]
+        c_state, c_start, c_key, c_val = _level_candidates(flat, L, table, key, marks)
+        keep = _first_distinct(c_state, c_start, c_key, c_val)
+        c_len = np.diff(c_start)
+        cnt = np.bincount(c_state[keep], minlength=flat.num_states)[L]
         if cnt.max(initial=0) > max_options:
             raise _NotSimple("too many decisions")  # the loop raises its own error
-        nopt[L] = cnt
-        opt_first[L] = n_opts + np.cumsum(cnt) - cnt
         ki = _ranges(c_start[keep], c_len[keep])
-        O_key.append(c_key[ki])
-        O_val.append(c_val[ki])
-        O_start.append(n_ents + np.cumsum(c_len[keep]))
-        n_opts += keep.size
-        n_ents += ki.size
-        o_start = np.concatenate(O_start)
-        o_key = np.concatenate(O_key)
-        o_val = np.concatenate(O_val)
-        O_start, O_key, O_val = [o_start], [o_key], [o_val]
+        table.add(L, cnt, c_len[keep], c_key[ki], c_val[ki])
+    return table
 
-    # BFS over post-letter nodes, level by level (= the loop's FIFO order)
-    o_len = np.diff(o_start)
-    ukeys, o_c = np.unique(o_key, return_inverse=True)
+
+def _level_candidates(flat: _Flat, L: NDArray[np.int64], table: _OptionTable, key: _NodeKey,
+                      marks: NDArray[np.int64] | None):
+    """The candidate decisions of the states ``L`` (of one silent height; the decisions of their
+    silent successors are in ``table``): one per row, times the decisions of the row's silent
+    successor with several. Returns the state of every candidate and the candidates'
+    distributions, CSR (``start``, node ``key`` sorted per candidate, ``val``), each summed in
+    the loop's order."""
+    rows = _ranges(flat.rel_first[L], flat.rel_cnt[L])
+    row_state = np.repeat(L, flat.rel_cnt[L])
+    e, pos = flat.entries_of(rows)
+    sil = flat.letter[e] == SILENT
+    le, lpos = e[~sil], pos[~sil]
+    se, spos = e[sil], pos[sil]
+    kid = flat.succ[se]
+    multi = table.count[kid] > 1
+    per_row_multi = np.bincount(spos[multi], minlength=rows.size)
+    if per_row_multi.max(initial=0) > 1:
+        raise _NotSimple("a row reaches two decisions")
+    combos = np.ones(rows.size, dtype=np.int64)
+    combos[spos[multi]] = table.count[kid[multi]]
+    C = int(combos.sum())
+    cand_row = np.repeat(np.arange(rows.size, dtype=np.int64), combos)
+    cand_first = np.cumsum(combos) - combos  # first candidate of every row
+    cand_j = np.arange(C, dtype=np.int64) - cand_first[cand_row]
+    # lettered terms: every candidate of a row gets the row's lettered entries
+    lcnt = np.bincount(lpos, minlength=rows.size)
+    lstart = np.cumsum(lcnt) - lcnt
+    t_cand_l = np.repeat(np.arange(C, dtype=np.int64), lcnt[cand_row])
+    le_c = le[_ranges(lstart[cand_row], lcnt[cand_row])]
+    key_l = (flat.succ[le_c] * key.letters + flat.letter[le_c]) * key.marks + (marks[le_c] if marks is not None else 0)
+    val_l = flat.prob[le_c]
+    # silent terms: for every candidate and silent entry of its row, the kid's decision
+    scnt = np.bincount(spos, minlength=rows.size)
+    sstart = np.cumsum(scnt) - scnt
+    sc_cand = np.repeat(np.arange(C, dtype=np.int64), scnt[cand_row])
+    si = _ranges(sstart[cand_row], scnt[cand_row])
+    opt = table.first[kid[si]] + np.where(multi[si], cand_j[sc_cand], 0)
+    olen = table.start[opt + 1] - table.start[opt]
+    oi = _ranges(table.start[opt], olen)
+    t_cand_s = np.repeat(sc_cand, olen)
+    key_s = table.key[oi]
+    val_s = np.repeat(flat.prob[se[si]], olen) * table.val[oi]
+    # in the loop's order: a candidate's lettered terms (entry order), then its silent kids
+    # (entry order), each kid's decision in its (sorted) key order -- already so per block
+    t_cand = np.concatenate([t_cand_l, t_cand_s])
+    phase = np.concatenate([np.zeros(t_cand_l.size, dtype=np.int8), np.ones(t_cand_s.size, dtype=np.int8)])
+    order = np.lexsort((phase, t_cand))  # stable: keeps the in-block order
+    t_cand, t_key = t_cand[order], np.concatenate([key_l, key_s])[order]
+    t_val = np.concatenate([val_l, val_s])[order]
+    # sum the terms of equal (candidate, key), in term order
+    g_order = np.lexsort((t_key, t_cand))
+    gc, gk = t_cand[g_order], t_key[g_order]
+    new_group = np.ones(gc.size, dtype=bool)
+    new_group[1:] = (gc[1:] != gc[:-1]) | (gk[1:] != gk[:-1])
+    gid = np.cumsum(new_group) - 1
+    inverse = np.empty_like(gid)
+    inverse[g_order] = gid
+    G = int(gid[-1]) + 1 if gid.size else 0
+    c_val = np.bincount(inverse, weights=t_val, minlength=G)  # sequential, in term order
+    c_key = gk[new_group]
+    c_len = np.bincount(gc[new_group], minlength=C)
+    c_start = np.concatenate([[0], np.cumsum(c_len)])
+    return row_state[cand_row], c_start, c_key, c_val
+
+
+def _first_distinct(c_state: NDArray[np.int64], c_start: NDArray[np.int64], c_key: NDArray[np.int64],
+                    c_val: NDArray[np.float64]) -> NDArray[np.int64]:
+    """The candidates (CSR ``c_start``, ``c_key``, ``c_val``) that are not an exact repeat of an
+    earlier candidate of the same state ``c_state``, in order. Candidates are grouped by a hash
+    of their keys and values; equal hashes are then compared exactly, and a clash raises
+    :class:`_NotSimple`."""
+    C = c_state.size
+    c_len = np.diff(c_start)
+    G = c_key.size
+    mix = (c_key.astype(np.uint64) * _H1) ^ (c_val.view(np.uint64) * _H2)
+    with np.errstate(over="ignore"):
+        mix = mix * (np.arange(G, dtype=np.uint64) - np.repeat(c_start[:-1], c_len).astype(np.uint64) + _H3)
+    cs = np.concatenate([np.zeros(1, dtype=np.uint64), np.cumsum(mix, dtype=np.uint64)])
+    c_hash = cs[c_start[1:]] - cs[c_start[:-1]]
+    so = np.lexsort((np.arange(C), c_hash, c_len, c_state))
+    same = np.zeros(C, dtype=bool)
+    same[1:] = (c_state[so][1:] == c_state[so][:-1]) & (c_len[so][1:] == c_len[so][:-1]) & (c_hash[so][1:] == c_hash[so][:-1])
+    run_first = so[np.maximum.accumulate(np.where(~same, np.arange(C), 0))]
+    dup = np.zeros(C, dtype=bool)
+    dup[so[same]] = True
+    d_idx = np.flatnonzero(dup)
+    if d_idx.size:
+        a = _ranges(c_start[d_idx], c_len[d_idx])
+        inv_so = np.empty(C, dtype=np.int64)
+        inv_so[so] = np.arange(C)
+        f = run_first[inv_so[d_idx]]
+        b = _ranges(c_start[f], c_len[f])
+        if not (np.array_equal(c_key[a], c_key[b]) and np.array_equal(c_val[a], c_val[b])):
+            raise _NotSimple("hash clash")
+    return np.flatnonzero(~dup)
+
+
+def _bfs_numbering(table: _OptionTable, pre: NDArray[np.int64], key: _NodeKey) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """The loop's BFS over post-letter nodes, level by level (= its FIFO order): the nodes'
+    keys in id order (ids ``pre.size, pre.size + 1, ...``), and the node id of every entry of
+    ``table`` (-1 for entries of states the BFS does not reach)."""
+    o_len = np.diff(table.start)
+    ukeys, o_c = np.unique(table.key, return_inverse=True)
     node_of = np.full(ukeys.size, -1, dtype=np.int64)
     per_state = key.letters * key.marks
     levels = []
     frontier = pre
     next_id = pre.size
     while frontier.size:
-        oi = _ranges(opt_first[frontier], nopt[frontier])
-        c = o_c[_ranges(o_start[oi], o_len[oi])]
+        oi = _ranges(table.first[frontier], table.count[frontier])
+        c = o_c[_ranges(table.start[oi], o_len[oi])]
         c = c[node_of[c] < 0]
         if c.size == 0:
             break
@@ -429,20 +503,29 @@ def _explore_vectorised(product: Product, strat: NDArray[np.int64], fixed: Owner
         levels.append(new)
         frontier = ukeys[new] // per_state
     nodes = ukeys[np.concatenate(levels)] if levels else np.zeros(0, dtype=np.int64)
+    return nodes, node_of[o_c]
+
+
+def _assemble(table: _OptionTable, pre: NDArray[np.int64], key: _NodeKey, nodes: NDArray[np.int64],
+              entry_node: NDArray[np.int64]):
+    """:func:`_explore`'s arrays: one Storm state per pre-state and per node (``nodes``' keys, in
+    id order), with their decisions as rows and the entries' columns from ``entry_node``,
+    sorted per row."""
+    o_len = np.diff(table.start)
     rest, node_marks = np.divmod(nodes, key.marks)
     n_state, n_letter = np.divmod(rest, key.letters)
     node_state = np.concatenate([pre, n_state])
     node_letter = np.concatenate([np.full(pre.size, -1, dtype=np.int64), n_letter])
     node_marks = np.concatenate([np.zeros(pre.size, dtype=np.int64), node_marks])
-    k = nopt[node_state]
+    k = table.count[node_state]
     rows_start = np.concatenate([[0], np.cumsum(k)])
-    oi = _ranges(opt_first[node_state], k)
+    oi = _ranges(table.first[node_state], k)
     ent_start = np.concatenate([[0], np.cumsum(o_len[oi])])
-    ei = _ranges(o_start[oi], o_len[oi])
-    cols = node_of[o_c[ei]]
+    ei = _ranges(table.start[oi], o_len[oi])
+    cols = entry_node[ei]
     choice = np.repeat(np.arange(oi.size, dtype=np.int64), o_len[oi])
     srt = np.lexsort((cols, choice))
-    return rows_start, ent_start, cols[srt], o_val[ei][srt], node_state, node_letter, node_marks
+    return rows_start, ent_start, cols[srt], table.val[ei][srt], node_state, node_letter, node_marks
 
 
 def _node_labels(product: Product, nl: NDArray[np.int64], nm: NDArray[np.int64] | None) -> dict[str, NDArray[np.bool_]]:
