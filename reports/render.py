@@ -20,7 +20,6 @@ import io
 import json
 import math
 import os
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -40,7 +39,6 @@ __all__ = [
     "render_csv",
     "save_figure",
     "write_report",
-    "table_from_columns",
 ]
 
 MANIFEST_SCHEMA = 1
@@ -311,8 +309,3 @@ def write_report(out: str | os.PathLike[str], report: Report) -> dict[str, Path]
                                 | {f.path for s in report.sections for f in s.figures})}
     write_atomic(paths["manifest"], json.dumps(_clean(manifest), indent=2, default=_json_default, allow_nan=False) + "\n")
     return paths
-
-
-def table_from_columns(columns: Sequence[str], *cols: Sequence[Any], title: str = "", ident: str = "") -> Table:
-    """A :class:`Table` from column-wise data."""
-    return Table(tuple(columns), tuple(zip(*cols)), title=title, ident=ident)

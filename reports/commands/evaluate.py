@@ -56,18 +56,13 @@ from secplan.verify.problem.problem import cell_values, initial_product_state
 from secplan.verify.problem.strategy_io import load_strategy
 from secplan.verify.solvers import solve_game
 
-__all__ = ["run", "evaluate_problem", "evaluate_policy_problem", "load_policy", "game_value"]
+__all__ = ["run", "evaluate_problem", "evaluate_policy_problem", "load_policy"]
 
-
-
-def game_value(product: Any) -> Any:
-    """The exact game solution (:func:`secplan.verify.solvers.solve_game`)."""
-    return solve_game(product)
 
 
 def _game_value_at(problem: Any, n0: int) -> float | None:
     """The game value at product state ``n0`` where the exact solver certified it, else None."""
-    sol = game_value(problem.product)
+    sol = solve_game(problem.product)
     return float(np.asarray(sol.values)[n0]) if bool(np.asarray(sol.certified)[n0]) else None
 
 

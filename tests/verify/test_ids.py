@@ -8,6 +8,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from tests.conftest import requires_spot
+from secplan.models.casestudies import case_study
 from secplan.verify.ltl.ast import And, Atom, Or, Until, atoms
 from secplan.verify.ltl.ids import (
     after_detection, alarm, combine, detect, ids_formula, paper_ids, win,
@@ -20,10 +21,10 @@ from secplan.verify.ltl.lasso import holds
 from secplan.verify.ltl.parser import parse
 from secplan.verify.ltl.printer import to_spot
 
-PAPER = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"
-REF_SURV = "F(anomaly & X anomaly & (X X attack | X X X attack))"
-REF_SEQ = ("F(anomaly & X anomaly & ((X X attack & X X X F attack) | "
-           "(X X X attack & X X X X F attack)))")
+# the case studies' formula strings (DESIGN §3, models/casestudies.py), checked against the builders
+PAPER = case_study("surveillance").phi_ids["paper"]
+REF_SURV = case_study("surveillance").phi_ids["reference"]
+REF_SEQ = case_study("sequence").phi_ids["reference"]
 
 IDS_APS = ("anomaly", "attack")
 ids_letters = st.frozensets(st.sampled_from(IDS_APS))
@@ -34,6 +35,7 @@ def test_paper_ids_is_the_design_formula():
     assert paper_ids() == parse(PAPER)
     assert ids_formula("paper", "surveillance") == parse(PAPER)
     assert ids_formula("paper", "sequence") == parse(PAPER)
+    assert parse(case_study("sequence").phi_ids["paper"]) == paper_ids()
 
 
 @given(ids_lassos)

@@ -23,35 +23,21 @@ from secplan.verify.automata.hoa import HoaError, from_hoa
 from secplan.verify.ltl import parse, to_spot
 from secplan.verify.ltl.parser import excerpt
 
-__all__ = ["SpotUnavailable", "have_spot", "spot_module", "to_spot_syntax", "spot_translate", "spot_automaton"]
+__all__ = ["SpotUnavailable", "spot_module", "to_spot_syntax", "spot_translate"]
 
 
 class SpotUnavailable(RuntimeError):
     """Spot is not installed (``pip install spottl``)."""
 
 
-_SPOT: Any = None
-
-
 def spot_module() -> Any:
-    """The ``spot`` module, imported on first use; :class:`SpotUnavailable` when missing."""
-    global _SPOT
-    if _SPOT is None:
-        try:
-            import spot  # noqa: PLC0415 - the one place that imports Spot (STYLE 10)
-        except ImportError as exc:
-            raise SpotUnavailable("the Spot backend needs Spot: pip install spottl") from exc
-        _SPOT = spot
-    return _SPOT
-
-
-def have_spot() -> bool:
-    """Whether Spot can be imported."""
+    """The ``spot`` module, imported on first use (``sys.modules`` caches it);
+    :class:`SpotUnavailable` when missing."""
     try:
-        spot_module()
-    except SpotUnavailable:
-        return False
-    return True
+        import spot  # noqa: PLC0415 - the one place that imports Spot (STYLE 10)
+    except ImportError as exc:
+        raise SpotUnavailable("the Spot backend needs Spot: pip install spottl") from exc
+    return spot
 
 
 def to_spot_syntax(formula: Any) -> str:
@@ -74,24 +60,19 @@ def _parse(text: str) -> Any:
         raise ValueError(f"Spot cannot parse the formula {excerpt(text)}: {exc}") from exc
 
 
-def spot_automaton(formula: Any) -> Any:
-    """Spot's best deterministic Rabin-like automaton (a ``spot.twa_graph``) for ``formula``,
-    before conversion; used by tests and benchmarks."""
-    return _candidates(formula)[0][1]
-
-
-def _candidates(formula: Any) -> list[tuple[DRA, Any]]:
+def _candidates(formula: Any) -> list[DRA]:
+    """Spot's deterministic Rabin-like automata for ``formula``, smallest first."""
     spot = spot_module()
     f = _parse(to_spot_syntax(formula))
-    out: list[tuple[DRA, Any]] = []
+    out: list[DRA] = []
     dpa = spot.reduce_parity(spot.translate(f, "parity min odd", "deterministic"))
-    out.append((from_hoa(dpa.to_str("hoa")), dpa))
+    out.append(from_hoa(dpa.to_str("hoa")))
     gen = spot.translate(f, "generic", "deterministic")
     try:
-        out.append((from_hoa(gen.to_str("hoa")), gen))
+        out.append(from_hoa(gen.to_str("hoa")))
     except HoaError:
         pass  # generalized Rabin (several Inf in one clause): not a Rabin-like candidate
-    out.sort(key=lambda c: (c[0].num_states, c[0].num_pairs))
+    out.sort(key=lambda a: (a.num_states, a.num_pairs))
     return out
 
 
@@ -122,5 +103,4 @@ def spot_translate(formula: Any) -> DRA:
     >>> a.num_states, a.num_pairs  # doctest: +SKIP
     (2, 1)
     """
-    dra = _candidates(formula)[0][0]
-    return dra
+    return _candidates(formula)[0]

@@ -46,7 +46,7 @@ __all__ = [
     "Next", "NextN", "Finally", "Globally", "Until", "Release", "WeakUntil", "StrongRelease",
     "BoundedFinally", "BoundedGlobally", "FormulaError", "FormulaLimitError",
     "TRUE", "FALSE", "conj", "disj", "atoms", "size", "children", "with_children",
-    "subformulas", "expanded_size", "expand_bounded", "is_bounded_free", "DEFAULT_SIZE_LIMIT",
+    "subformulas", "expanded_size", "expand_bounded", "DEFAULT_SIZE_LIMIT",
 ]
 
 #: Largest formula size that :func:`expand_bounded` produces before it refuses.
@@ -529,11 +529,6 @@ def expand_bounded(f: Formula, limit: int = DEFAULT_SIZE_LIMIT) -> Formula:
             new = tuple(memo[c] for c in cs)
             memo[g] = g if new == cs else with_children(g, new)
     return memo[f]
-
-
-def is_bounded_free(f: Formula) -> bool:
-    """True iff ``f`` has no ``X[n]``, ``F[i..j]`` or ``G[i..j]`` node."""
-    return not any(isinstance(g, (NextN, BoundedFinally, BoundedGlobally)) for g in subformulas(f))
 
 
 def map_formula(f: Formula, fn: Callable[[Formula, tuple[Formula, ...]], Formula]) -> Formula:

@@ -62,10 +62,6 @@ class EndComponents(Result):
         """(N,) whether each state lies in some end component."""
         return self.labels >= 0
 
-    def states_of(self, k: int) -> NDArray[np.int64]:
-        """The states of MEC ``k``."""
-        return np.flatnonzero(self.labels == k)
-
     def members(self) -> list[NDArray[np.int64]]:
         """The states of every MEC, in label order."""
         order = np.argsort(self.labels, kind="stable")

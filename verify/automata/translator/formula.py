@@ -366,12 +366,6 @@ class Store:
             self._cache[key] = r
         return r
 
-    def is_mu(self, n: int) -> bool:
-        return self.kind[n] in _MU
-
-    def is_nu(self, n: int) -> bool:
-        return self.kind[n] in _NU
-
     # -- Master Theorem rewrites (EKS, Definitions 11 and 12) -------------------------------------
     def nu_rewrite(self, n: int, xs: frozenset[int]) -> int:
         """``n[X]ν``: F g -> tt if F g ∈ X else ff; a U b -> a' W b' if ∈ X else ff;
