@@ -10,6 +10,7 @@ Any other model gets the initial mode and no claims.
 
 from __future__ import annotations
 
+import types
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
@@ -131,11 +132,11 @@ def _sequence_claims(outcome: Outcome, modes: Mapping[str, int]) -> list[C.Claim
     return out
 
 
-PAPER_CASE_REPORTS: Mapping[str, PaperCase] = {
+PAPER_CASE_REPORTS: Mapping[str, PaperCase] = types.MappingProxyType({
     "surveillance": PaperCase("surveillance", "fig1", _surveillance_modes, _surveillance_claims),
     "sequence": PaperCase("sequence", "fig2", _sequence_modes, _sequence_claims),
-}
-"""Per ``CaseStudy.paper_case`` key: the figure layout, the modes and the claims."""
+})
+"""Per ``CaseStudy.paper_case`` key: the figure layout, the modes and the claims (read-only)."""
 
 
 def paper_case(model) -> PaperCase | None:

@@ -19,19 +19,9 @@ from secplan.reports.plots.curves import draw_learning_curve, draw_preset_curves
 from secplan.reports.plots.modes import grid_attack_effect, grid_attacker, grid_controller, grid_values
 from secplan.reports.plots.strategy import arrow_legend, draw_path, draw_strategy
 from secplan.reports.plots.values import draw_difference, draw_values, light_cmap
-from secplan.reports.render import Figure, Section, save_figure
+from secplan.reports.render import Figure, Section, agg_figure, save_figure
 
-__all__ = ["plt_agg", "draw_figures", "draw_why_value"]
-
-
-def plt_agg():
-    """matplotlib.pyplot on the Agg backend (imported here: matplotlib is optional)."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+__all__ = ["draw_figures", "draw_why_value"]
 
 
 PANEL_SIZE = (5.4, 4.6)
@@ -39,12 +29,13 @@ PANEL_SIZE = (5.4, 4.6)
 report's page (``reports.plots.values.PAGE_WIDTH_IN``) and its text is shown at its own size."""
 
 
-def panels(plt, n: int, size: tuple[float, float] = PANEL_SIZE):
-    """A figure with ``n`` panels, two per row; returns ``(fig, axes)`` (a list of ``n`` axes)."""
+def panels(n: int, size: tuple[float, float] = PANEL_SIZE):
+    """A figure (:func:`reports.render.agg_figure`: pyplot is left alone) with ``n`` panels, two
+    per row; returns ``(fig, axes)`` (a list of ``n`` axes)."""
     cols = min(n, 2)
     rows = (n + cols - 1) // cols
-    fig, grid = plt.subplots(rows, cols, figsize=(size[0] * cols, size[1] * rows), squeeze=False,
-                             layout="constrained")
+    fig, grid = agg_figure(rows, cols, figsize=(size[0] * cols, size[1] * rows), squeeze=False,
+                           layout="constrained")
     axes = list(grid.ravel())
     for ax in axes[n:]:
         ax.set_visible(False)
@@ -55,11 +46,10 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
                      path_for: dict[str, Any], fname: Path, values: bool) -> None:
     """One panel per mode: arrows (controller black, attacker red where it deviates), on the
     value map of the pair's certified value (``values``) or on the labelled grid."""
-    plt = plt_agg()
     P = outcome.problem.product
     world, layout = outcome.problem.model.grid.world, outcome.problem.model.grid.layout
     n = len(modes)
-    fig, axes = panels(plt, n)
+    fig, axes = panels(n)
     for i, (ax, m) in enumerate(zip(axes, modes)):
         q = qs[m.key]
         gc = grid_controller(P, layout, pair.controller, q)
@@ -82,7 +72,6 @@ def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode
 
 def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mapping[str, int]) -> list[Section]:
     """Write every figure under ``out/figures`` and return the report sections that show them."""
-    plt = plt_agg()
     figdir = out / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
     prob = outcome.problem
@@ -139,7 +128,7 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
         figs = []
         if outcome.learned:
             lc = np.nanmean([grid_values(P, layout, p.lower, q0) for p in outcome.learned], axis=0)
-            fig, axes = panels(plt, 3)
+            fig, axes = panels(3)
             draw_values(axes[0], ex, title="exact game value", world=world, annotate=True)
             draw_values(axes[1], lc, title=f"learned controller, certified (mean of {len(outcome.learned)} seeds)",
                         world=world, annotate=True)
@@ -149,7 +138,7 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
                                "exact game value, the certified (worst-case) value of the learned greedy controller, "
                                "and their difference (the learned controller's optimality gap)."))
         else:
-            fig, ax = plt.subplots(figsize=PANEL_SIZE, layout="constrained")
+            fig, ax = agg_figure(figsize=PANEL_SIZE, layout="constrained")
             draw_values(ax, ex, title="exact game value", world=world, annotate=True)
             save_figure(fig, figdir / "values_exact.png")
             figs.append(Figure("figures/values_exact.png", "Exact game value per cell (initial mode)."))
@@ -159,8 +148,8 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
     if outcome.curve is not None and outcome.curve.episodes.size:
         cv = outcome.curve
         two = cv.mean_certified is not None
-        fig, axes = plt.subplots(1, 2 if two else 1, figsize=(10.5 if two else 6, 4.2), squeeze=False,
-                                 layout="constrained")
+        fig, axes = agg_figure(1, 2 if two else 1, figsize=(10.5 if two else 6, 4.2), squeeze=False,
+                               layout="constrained")
         draw_learning_curve(axes[0, 0], cv.episodes, cv.certified, exact=float(outcome.exact.lower[initial_state(prob)]),
                             estimate=cv.estimate, title="at the initial state")
         if two:
@@ -177,7 +166,7 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
                            "starting state (cell): mean over seeds with the min-max band; dashed: the exact game "
                            "value; dotted: the learner's own Q estimate."))
     if outcome.surrogate is not None and outcome.surrogate.estimate is not None:
-        fig, ax = plt.subplots(figsize=(4.5, 4.2))
+        fig, ax = agg_figure(figsize=(4.5, 4.2))
         draw_surrogate_vs_exact(ax, outcome.surrogate.estimate[ctrl_states], outcome.exact.lower[ctrl_states],
                                 title="discounted surrogate vs exact value")
         save_figure(fig, figdir / "surrogate_vs_exact.png")
@@ -199,9 +188,8 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
 def draw_presets_figure(outcome: Outcome, figdir: Path) -> Figure:
     """Each learning preset's curve of the exact worst-case value at the initial state of its
     extracted controller, with the exact game value (``figures/learning_curves_presets.png``)."""
-    plt = plt_agg()
     exact = float(outcome.exact.lower[initial_state(outcome.problem)])
-    fig, ax = plt.subplots(figsize=(7, 3.8), layout="constrained")
+    fig, ax = agg_figure(figsize=(7, 3.8), layout="constrained")
     draw_preset_curves(ax, [(r.preset, r.curve_episodes, r.curve_certified) for r in outcome.presets], exact=exact)
     save_figure(fig, figdir / "learning_curves_presets.png")
     return Figure("figures/learning_curves_presets.png",
@@ -219,9 +207,8 @@ def draw_why_value(outcome: Outcome, out: Path, stats: dict[str, Any], sigma, ta
     figs = []
     if model.grid is not None and "grid_occupancy" in st:
         world, layout = model.grid.world, model.grid.layout
-        plt = plt_agg()
         shown = modes[:2]
-        fig, flat = panels(plt, 1 + len(shown))
+        fig, flat = panels(1 + len(shown))
         axes = np.array([flat], dtype=object)
         occ = st["grid_occupancy"]
         draw_values(axes[0, 0], np.where(np.asarray([[world.kind((r, c)) != 1 for c in range(world.shape[1])]

@@ -37,6 +37,7 @@ __all__ = [
     "render_html",
     "render_markdown",
     "render_csv",
+    "agg_figure",
     "save_figure",
     "write_report",
 ]
@@ -272,13 +273,28 @@ def _clean(o: Any) -> Any:
     return o
 
 
-def save_figure(fig, path: str | os.PathLike[str], dpi: int = 110) -> Path:
-    """Save a matplotlib figure as PNG atomically and close it; returns the path."""
-    import matplotlib.pyplot as plt
+def agg_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] | None = None,
+               layout: str | None = None, squeeze: bool = True):
+    """``(fig, axes)`` like ``pyplot.subplots``, but a :class:`matplotlib.figure.Figure` on its
+    own Agg canvas: pyplot is not involved, so the caller's backend (a notebook's) and pyplot's
+    list of open figures are left alone."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure as MplFigure
 
+    fig = MplFigure(figsize=figsize, layout=layout)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, ncols, squeeze=squeeze)
+
+
+def save_figure(fig, path: str | os.PathLike[str], dpi: int = 110) -> Path:
+    """Save a matplotlib figure as PNG atomically (and close it if pyplot holds it); returns the
+    path."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
+    if fig.canvas.manager is not None:  # made by pyplot (only then is pyplot imported)
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     write_atomic(path, buf.getvalue())
     return Path(path)
 

@@ -21,7 +21,7 @@ import numpy as np
 from secplan.reports.studies import SweepPlan, TaskOutcome, plan_document, result_rows
 from secplan.files import package_versions
 from secplan.reports.plots.sweep import draw_gap_distribution, draw_time_per_run, draw_value_vs_budget
-from secplan.reports.render import Figure, Report, Section, Table, save_figure, write_report
+from secplan.reports.render import Figure, Report, Section, Table, agg_figure, save_figure, write_report
 
 __all__ = ["variant_label", "build_sweep_report", "write_sweep_report", "summary_rows", "SUMMARY_COLUMNS"]
 
@@ -90,11 +90,6 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
                        workers: str = "") -> Report:
     """The :class:`reports.render.Report` of a finished sweep; draws its figures into
     ``out/figures``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     out = Path(out)
     spec = plan.spec
     columns, rows = result_rows(plan, outcomes, exact)
@@ -114,7 +109,7 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
     fig_dir = out / "figures"
     figs = []
     if outcomes:
-        fig, axes = plt.subplots(1, len(models), figsize=(5.2 * len(models), 3.8), squeeze=False)
+        fig, axes = agg_figure(1, len(models), figsize=(5.2 * len(models), 3.8), squeeze=False)
         for ax, model in zip(axes[0], models):
             mine = [o for o in outcomes if o.task.model.name == model]
             series = {}
@@ -133,8 +128,8 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
                            "Certified worst-case value of the learned controller at the start against the budget "
                            "(episodes x steps): mean over seeds, min-max band; dashed: the exact game value."))
 
-        fig, ax = plt.subplots(figsize=(max(5.0, 1.2 * len({(o.task.model.name, variant_label(o), _budget(o))
-                                                             for o in outcomes})), 3.8))
+        fig, ax = agg_figure(figsize=(max(5.0, 1.2 * len({(o.task.model.name, variant_label(o), _budget(o))
+                                                           for o in outcomes})), 3.8))
         samples: dict[str, list[float]] = defaultdict(list)
         for o in outcomes:
             label = f"{variant_label(o)}, {_budget_text(o)}"
@@ -145,7 +140,7 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
         figs.append(Figure("figures/gaps.png", "Distribution over seeds of the mean gap over cells "
                                                "(exact value minus certified value of the learned controller)."))
 
-        fig, ax = plt.subplots(figsize=(5.2, 3.8))
+        fig, ax = agg_figure(figsize=(5.2, 3.8))
         times: dict[str, tuple[list[int], list[float]]] = {}
         for o in outcomes:
             if o.result is None:

@@ -64,10 +64,7 @@ def summary_lines(model) -> list[str]:
 
 def render_grid_png(world, title: str | None = None) -> bytes:
     """The PNG bytes of :func:`reports.plots.grid.draw_grid` for ``world``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
+    from matplotlib.figure import Figure  # not pyplot: the caller's backend is left alone
 
     rows, cols = world.shape
     fig = Figure(figsize=(0.55 * cols + 2.2, 0.55 * rows + 0.9), dpi=120)

@@ -92,20 +92,20 @@ def draw_strategy(
     """Controller arrows (black) and, where the attacker's executed action differs from the
     controller's, attacker arrows (red, drawn from the cell centre, shorter). With a ``world``
     the cells and labels are drawn underneath (``reports.plots.grid.draw_grid``, with its legend
-    when ``legend``). Returns ``ax``.
+    when ``legend``).
 
     ``indifferent`` (rows x columns, bool) marks deviations that do not change the value; they
     are drawn pale (``INDIFFERENT_COLOUR``) in a layer of their own.
 
-    ``ax.secplan_quivers`` holds the quivers as ``{"controller": Q, "attacker": Q,
-    "indifferent": Q}`` so that tests can read the arrows back.
+    Returns the quivers drawn, ``{"controller": Q, "attacker": Q, "indifferent": Q}`` (those
+    present), so that the arrows can be read back.
 
     Examples
     --------
     >>> import matplotlib; matplotlib.use("Agg"); import matplotlib.pyplot as plt
     >>> fig, ax = plt.subplots()
-    >>> ax = draw_strategy(ax, np.array([[2, 1]]), np.array([[2, 3]]))
-    >>> ax.secplan_quivers["attacker"].U.tolist()      # only the deviating cell (0, 1): W
+    >>> quivers = draw_strategy(ax, np.array([[2, 1]]), np.array([[2, 3]]))
+    >>> quivers["attacker"].U.tolist()      # only the deviating cell (0, 1): W
     [-1.0]
     >>> plt.close(fig)
     """
@@ -126,10 +126,9 @@ def draw_strategy(
                                                  label="attacker (no effect on the value)")
         quivers["attacker"] = draw_arrows(ax, att, ATTACKER_COLOUR, length=0.45, pivot="tail",
                                           label="attacker (where it deviates)")
-    ax.secplan_quivers = quivers
     if title:
         ax.set_title(title, fontsize=9)
-    return ax
+    return quivers
 
 
 def arrow_legend(ax, indifferent: bool = False, path: bool = False, loc: str = "upper center"):

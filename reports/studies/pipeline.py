@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import tempfile
 import time
+import types
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -78,7 +79,7 @@ class Budget:
     executor: str = "inline"
 
 
-BUDGETS: dict[str, Budget] = {
+BUDGETS: Mapping[str, Budget] = types.MappingProxyType({
     # quick: the whole `reproduce surveillance` in well under 3 minutes on a 2-core machine; the
     # certified preset at the same number of steps
     "quick": Budget("quick", episodes=2**14, steps=2**9, seeds=3, checkpoints=8, storm_timeout=30.0,
@@ -87,7 +88,7 @@ BUDGETS: dict[str, Budget] = {
     # budget (2^15 x 2^10); the seeds on a local Dask cluster
     "paper": Budget("paper", episodes=2**19, steps=2**10, seeds=3, checkpoints=12, storm_timeout=120.0,
                     executor="dask"),
-}
+})  # read-only, like every public registry
 
 
 @dataclass(frozen=True, eq=False)

@@ -20,7 +20,7 @@ def _shown_pt(fig, text):
 
 @pytest.mark.parametrize("n", [1, 2, 3, 4])
 def test_numbers_in_cells_are_at_least_8_pt_at_page_width(n):
-    fig, axes = panels(plt, n)
+    fig, axes = panels(n)
     v = np.random.default_rng(0).random((7, 9))
     for ax in axes:
         draw_values(ax, v, annotate=True, title="t")
@@ -50,8 +50,8 @@ def test_attacker_arrows_never_coincide_with_the_controllers_and_have_a_legend()
     ctrl = np.array([[0, 1, 2, 3]])
     att = np.array([[1, 0, 3, 3]])  # opposite directions in the first three cells, none in the last
     fig, ax = plt.subplots()
-    draw_strategy(ax, ctrl, att)
-    qc, qa = ax.secplan_quivers["controller"], ax.secplan_quivers["attacker"]
+    quivers = draw_strategy(ax, ctrl, att)
+    qc, qa = quivers["controller"], quivers["attacker"]
     assert qc.pivot == qa.pivot == "tail"  # both start at the centre ...
     seg_c = {(x, y): (u, v) for x, y, u, v in zip(qc.X, qc.Y, qc.U, qc.V)}
     for x, y, u, v in zip(qa.X, qa.Y, qa.U, qa.V):

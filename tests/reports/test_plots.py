@@ -52,8 +52,8 @@ def test_arrows_equal_strategy(setting, q):
     gc = grid_controller(P, layout, ctrl, q)
     ga = grid_attacker(P, layout, gc, att, q)
     fig, ax = plt.subplots()
-    ax = draw_strategy(ax, gc, ga)
-    qc, qa = ax.secplan_quivers["controller"], ax.secplan_quivers["attacker"]
+    quivers = draw_strategy(ax, gc, ga)
+    qc, qa = quivers["controller"], quivers["attacker"]
     # independent expectation, cell by cell through the product index
     want_c, want_a = {}, {}
     for (r, c) in world.cells():
@@ -117,8 +117,42 @@ def test_indifferent_deviations_get_their_own_pale_layer():
     att = np.array([[3, 2, 0]])  # deviations at (0,0) and (0,2); (0,1) is no attack
     idle = np.array([[False, False, True]])
     fig, ax = plt.subplots()
-    draw_strategy(ax, ctrl, att, indifferent=idle)
-    qa, qi = ax.secplan_quivers["attacker"], ax.secplan_quivers["indifferent"]
+    quivers = draw_strategy(ax, ctrl, att, indifferent=idle)
+    qa, qi = quivers["attacker"], quivers["indifferent"]
     assert list(zip(qa.X, qa.Y, qa.U, qa.V)) == [(0.0, 0.0, -1.0, 0.0)]
     assert list(zip(qi.X, qi.Y, qi.U, qi.V)) == [(2.0, 0.0, 0.0, -1.0)]
     plt.close(fig)
+
+
+# -- library code leaves global state alone (F17, F20) ------------------------------------------
+
+
+def test_report_figures_leave_pyplot_and_the_backend_alone(tmp_path):
+    from secplan.reports.figures import panels
+    from secplan.reports.render import agg_figure, save_figure
+
+    backend, open_figures = matplotlib.get_backend(), plt.get_fignums()
+    fig, axes = panels(3)
+    assert len(axes) == 3 and fig.canvas.manager is None
+    draw_values(axes[0], np.eye(2))
+    path = save_figure(fig, tmp_path / "panels.png")
+    fig, ax = agg_figure(figsize=(2, 1))
+    assert fig.get_size_inches().tolist() == [2.0, 1.0]
+    assert plt.get_fignums() == open_figures and matplotlib.get_backend() == backend
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    # and no library module switches the backend or makes figures through pyplot (doctests aside)
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    for f in sorted(p for d in ("models", "verify", "learning", "reports", "src") for p in (root / d).rglob("*.py")):
+        code = [line for line in f.read_text().splitlines() if not line.lstrip().startswith(">>>")]
+        assert not any(s in line for line in code for s in ("matplotlib.use(", "plt.subplots(", "plt.figure(")), f
+
+
+def test_public_registries_are_read_only():
+    from secplan.reports.cases import PAPER_CASE_REPORTS
+    from secplan.reports.studies.pipeline import BUDGETS
+
+    assert sorted(BUDGETS) == ["paper", "quick"] and sorted(PAPER_CASE_REPORTS) == ["sequence", "surveillance"]
+    for registry in (BUDGETS, PAPER_CASE_REPORTS):
+        with pytest.raises(TypeError):
+            registry["new"] = None
