@@ -137,8 +137,10 @@ def query_policy(problem: Problem, policy: Policy) -> NDArray[np.float64]:
 
     Examples
     --------
+    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> p = load_problem("examples/robot_intruder.smg", formula='F "goal"')
+    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> p = load_problem(smg, formula='F "goal"')
     >>> query_policy(p, lambda obs: 0)[:3].tolist()          # state 0: always north
     [1.0, 0.0, 0.0]
     >>> try:
@@ -172,8 +174,10 @@ def evaluate_policy(problem: Problem, policy: Policy, tol: float = 1e-9, method:
     The robot of ``examples/robot_intruder.smg`` moving north is worth 3/4 (the intruder blocks
     when it can); a fair coin between north and south is worth 3/8:
 
+    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> p = load_problem("examples/robot_intruder.smg", formula='F "goal"')
+    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> p = load_problem(smg, formula='F "goal"')
     >>> n0 = p.product.index.encode(0, p.product.dra.initial)
     >>> north = evaluate_policy(p, lambda obs: 0)
     >>> float(north.values[n0]), bool(north.certified[n0]), north.randomised, north.queries

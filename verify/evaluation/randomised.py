@@ -49,8 +49,10 @@ def validate_distribution(product: Product, distribution: ArrayLike, tol: float 
 
     Examples
     --------
+    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> P = load_problem("examples/robot_intruder.smg", formula='F "goal"').product
+    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> P = load_problem(smg, formula='F "goal"').product
     >>> pi = np.zeros(P.num_choices); pi[P.row_start[:-1][P.owner == Owner.CONTROLLER]] = 1.0
     >>> pi[:3] = [1.0, 1.0, 0.0]                           # state 0: sums to 2
     >>> try:
@@ -109,8 +111,10 @@ def mix_controller(product: Product, distribution: ArrayLike) -> Product:
 
     Examples
     --------
+    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> P = load_problem("examples/robot_intruder.smg", formula='F "goal"').product
+    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> P = load_problem(smg, formula='F "goal"').product
     >>> pi = np.zeros(P.num_choices); pi[P.row_start[:-1][P.owner == Owner.CONTROLLER]] = 1.0
     >>> pi[:3] = [0.5, 0.5, 0.0]                          # state 0: north or south
     >>> M = mix_controller(P, pi)
@@ -167,8 +171,10 @@ def evaluate_randomised_controller(product: Product, distribution: ArrayLike, me
     and otherwise meets the intruder, who blocks it (a trap); south is a trap. Moving north with
     probability x and south otherwise is worth 3x/4 against the blocking intruder:
 
+    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> P = load_problem("examples/robot_intruder.smg", formula='F "goal"').product
+    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> P = load_problem(smg, formula='F "goal"').product
     >>> n0 = P.index.encode(0, P.dra.initial)
     >>> pi = np.zeros(P.num_choices); pi[P.row_start[:-1][P.owner == Owner.CONTROLLER]] = 1.0
     >>> r = P.row_start[n0]; pi[r:r + 3] = [0.4, 0.6, 0.0]
