@@ -327,20 +327,10 @@ def certify(
     Examples
     --------
     One controller state that may stay on a B_0 loop (win) or leave to an attacker state that
-    may move to a losing sink or go back:
+    may move to a losing sink or go back (:func:`verify.problem.example.stay_or_leave`):
 
-    >>> from secplan.models.game import GameBuilder, Owner
-    >>> from secplan.verify.automata.dra import DRA, Edge, inf_bit
-    >>> from secplan.verify.problem.product import build_product
-    >>> b = GameBuilder(ap=["p"])
-    >>> c = b.add_state(Owner.CONTROLLER); n = b.add_state(Owner.NATURE)
-    >>> x = b.add_state(Owner.ATTACKER); z = b.add_state(Owner.NATURE)
-    >>> b.add_choice(c, "stay", {n: 1.0}); b.add_choice(c, "leave", {x: 1.0})
-    >>> b.add_choice(n, "tick", {c: 1.0}, letter={"p"})
-    >>> b.add_choice(x, "back", {n: 1.0}); b.add_choice(x, "kill", {z: 1.0})
-    >>> b.add_choice(z, "sink", {z: 1.0}, letter=())
-    >>> gfp = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
-    >>> P = build_product(b.build(initial=c), gfp)
+    >>> from secplan.verify.problem.example import stay_or_leave
+    >>> P = stay_or_leave()
     >>> stay = np.where(P.owner == Owner.CONTROLLER, 0, -1)
     >>> cert = certify(P, stay)
     >>> cert.status, float(cert.lower[P.initial[0]]), cert.max_gap
