@@ -1,9 +1,10 @@
 """How a computation ended: the :class:`Status` of every solver and evaluation result, and the
 :class:`Result` base that all of them derive from.
 
-``Status`` is a :class:`enum.StrEnum`, so a status prints, formats and serialises to JSON as
-its plain string (``"certified"``, ``"optimal"``, ...), exactly as before it was an enum;
-comparisons with those strings still hold. Code in the library compares with the members.
+``Status`` is a :class:`enum.StrEnum`, so a status prints (``str``), formats and serialises to
+JSON as its plain string (``"certified"``, ``"optimal"``, ...); comparisons with those strings
+still hold. Its ``repr`` is the enum's (``<Status.OK: 'ok'>``), so debugging output shows that
+it is a member. Code in the library compares with the members.
 
 Examples
 --------
@@ -11,7 +12,7 @@ Examples
 >>> Status.CERTIFIED == "certified", str(Status.NOT_CONVERGED), json.dumps({"status": Status.GAP})
 (True, 'not_converged', '{"status": "gap"}')
 >>> f"{Status.OPTIMAL}", Status("solved") is Status.SOLVED, [Status.OK]
-('optimal', True, ['ok'])
+('optimal', True, [<Status.OK: 'ok'>])
 """
 
 from __future__ import annotations
@@ -46,10 +47,6 @@ class Status(enum.StrEnum):
     """An exact analysis without failure mode (end components, acceptance, Storm checks)."""
     NEVER = "never"
     """IDS analysis: no alarm is possible."""
-
-    def __repr__(self) -> str:
-        # the plain string's repr, so tuples, lists and dicts of results print as before
-        return repr(self.value)
 
 
 #: statuses whose values are exact (the values may be read as they are)

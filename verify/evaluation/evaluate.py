@@ -334,7 +334,7 @@ def certify(
     >>> stay = np.where(P.owner == Owner.CONTROLLER, 0, -1)
     >>> cert = certify(P, stay)
     >>> cert.status, float(cert.lower[P.initial[0]]), cert.max_gap
-    ('certified', 1.0, 0.0)
+    (<Status.CERTIFIED: 'certified'>, 1.0, 0.0)
     >>> evaluate_controller(P, np.where(P.owner == Owner.CONTROLLER, 1, -1)).values.tolist()
     [0.0, 0.0, 0.0, 0.0]
     """

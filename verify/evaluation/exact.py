@@ -86,9 +86,9 @@ def certify_exact(product, controller: ArrayLike, attacker: ArrayLike,
     >>> tau = np.where(P.owner == Owner.ATTACKER, 1, -1)
     >>> ex = certify_exact(P, sigma, tau)
     >>> ex.status, [str(v) for v in ex.values]
-    ('certified', ['1', '1', '0', '0'])
+    (<Status.CERTIFIED: 'certified'>, ['1', '1', '0', '0'])
     >>> certify_exact(P, np.where(P.owner == Owner.CONTROLLER, 1, -1), tau).status   # leaving is not optimal
-    'gap'
+    <Status.GAP: 'gap'>
     """
     t0 = time.perf_counter()
     N = int(product.num_states)

@@ -23,7 +23,7 @@ Examples
 --------
 >>> r = analyse_window_ids(window=4, max_anomalies=1, p=0.1)
 >>> round(r.false_alarm_probability, 4), round(r.expected_steps_to_alarm, 2), r.status
-(0.0523, 46.9, 'ok')
+(0.0523, 46.9, <Status.OK: 'ok'>)
 """
 
 from __future__ import annotations

@@ -146,7 +146,7 @@ def max_reachability(
     >>> m = SparseMDP.from_rows([[{1: 0.5, 2: 0.5}, {3: 1.0}], [{1: 1.0}], [{2: 1.0}], [{1: 0.75, 2: 0.25}]])
     >>> r = max_reachability(m, np.array([False, True, False, False]), method="lp")
     >>> r.status, r.values.round(12).tolist(), r.strategy.tolist()
-    ('optimal', [0.75, 1.0, 0.0, 0.75], [1, 0, 0, 0])
+    (<Status.OPTIMAL: 'optimal'>, [0.75, 1.0, 0.0, 0.75], [1, 0, 0, 0])
     >>> float(max_reachability(m, np.array([False, True, False, False]), method="iterative").values[0])
     0.75
     >>> max_reachability(m, np.array([False, True, False, False]), method="iterative", initial=np.array([0, 0, 0, 0])).strategy.tolist()

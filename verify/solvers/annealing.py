@@ -162,7 +162,7 @@ def anneal(
     >>> gfp = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
     >>> res = anneal(build_product(b.build(initial=s), gfp))
     >>> res.status, res.certified_at, len(res.steps)
-    ('certified', (0.999, 0.99, 0.9), 1)
+    (<Status.CERTIFIED: 'certified'>, (0.999, 0.99, 0.9), 1)
     """
     t0 = time.perf_counter()
     sched = [tuple(float(g) for g in t) for t in (schedule if schedule is not None else default_schedule())]

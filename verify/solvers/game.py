@@ -78,7 +78,7 @@ def solve_game(
     >>> P = build_product(b.build(initial=s), gfp)
     >>> sol = solve_game(P, controller=np.array([0, -1]))
     >>> sol.status, sol.values.tolist(), sol.controller.tolist(), sol.escapes
-    ('certified', [1.0, 1.0], [1, -1], 1)
+    (<Status.CERTIFIED: 'certified'>, [1.0, 1.0], [1, -1], 1)
     """
     if product.num_pairs > 1:
         return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)

@@ -174,7 +174,7 @@ def solve_reachability(model: Any, target: ArrayLike, *, controller: ArrayLike |
     >>> b.add_choice(4, "c", {1: 0.75, 2: 0.25}, letter=()); b.add_choice(5, "d", {1: 0.25, 2: 0.75}, letter=())
     >>> sol = solve_reachability(b.build(), [1])
     >>> sol.status, sol.values.round(12).tolist(), int(sol.controller[0]), int(sol.attacker[3])
-    ('certified', [0.5, 1.0, 0.0, 0.25, 0.75, 0.25], 0, 1)
+    (<Status.CERTIFIED: 'certified'>, [0.5, 1.0, 0.0, 0.25, 0.75, 0.25], 0, 1)
     """
     t = _mask(model, target, "target")
     return _solve(model, t, 2, 0, "reach", controller, tol, method)

@@ -214,7 +214,7 @@ def solve_surrogate(
     >>> a = DRA(("p",), 0, 1, ((Edge(((1, 0),), 0, inf_bit(0)), Edge(((0, 1),), 0, 0)),))
     >>> sol = solve_surrogate(build_product(b.build(), a))
     >>> sol.status, round(float(sol.values[0]), 12)
-    ('optimal', 1.0)
+    (<Status.OPTIMAL: 'optimal'>, 1.0)
     """
     t0 = time.perf_counter()
     if method not in ("policy", "value"):
