@@ -35,10 +35,7 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import hashlib
-import io
-import json
 import os
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -46,7 +43,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from secplan.files import package_versions, write_atomic
+from secplan.files import package_versions, read_arrays, read_manifest, write_archive
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
 
@@ -108,11 +105,7 @@ def save_checkpoint(
     unknown = set(extras) - set(EXTRAS)
     if unknown:
         raise ValueError(f"unknown checkpoint arrays {sorted(unknown)}; allowed: {EXTRAS}")
-    d = Path(directory)
-    d.mkdir(parents=True, exist_ok=True)
-    buf = io.BytesIO()
-    np.savez(
-        buf,
+    arrays = dict(
         values=np.asarray(values, dtype=np.float64),
         episode=np.array([episode], dtype=np.int64),
         stream=np.array([stream] if isinstance(stream, int) else list(stream), dtype=np.uint64),
@@ -139,9 +132,7 @@ def save_checkpoint(
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "packages": package_versions("secplan", "numpy", "numba"),
     }
-    write_atomic(d / NPZ, buf.getvalue())
-    write_atomic(d / MANIFEST, json.dumps(manifest, indent=2) + "\n")
-    return d
+    return write_archive(directory, NPZ, arrays, MANIFEST, manifest)
 
 
 def load_checkpoint(directory: str | os.PathLike[str], product: Product) -> Checkpoint:
@@ -150,25 +141,12 @@ def load_checkpoint(directory: str | os.PathLike[str], product: Product) -> Chec
     mpath, npath = d / MANIFEST, d / NPZ
     if not mpath.is_file() or not npath.is_file():
         raise CheckpointError(f"{d}: no checkpoint to resume from ({MANIFEST} and {NPZ} are needed)")
-    try:
-        manifest = json.loads(mpath.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise CheckpointError(f"{mpath}: not JSON ({exc})") from None
-    if not isinstance(manifest, dict):
-        raise CheckpointError(f"{mpath}: not a checkpoint manifest (a JSON {type(manifest).__name__}, not an object)")
-    if manifest.get("schema") != SCHEMA or manifest.get("schema_version") != SCHEMA_VERSION:
-        raise CheckpointError(f"{mpath}: schema {manifest.get('schema')!r} version "
-                              f"{manifest.get('schema_version')!r}, expected {SCHEMA!r} version {SCHEMA_VERSION}")
+    manifest = read_manifest(mpath, SCHEMA, SCHEMA_VERSION, CheckpointError)
     if manifest.get("game_digest") != product.game.digest():
         raise CheckpointError(f"{mpath}: game_digest differs: the checkpoint was learned on another game")
     if manifest.get("product_digest") != product.digest():
         raise CheckpointError(f"{mpath}: product_digest differs: the checkpoint belongs to another objective or product")
-    try:
-        with np.load(npath, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
-        # a truncated or corrupted file (np.load raises BadZipFile, EOFError, ... for those)
-        raise CheckpointError(f"{npath}: unreadable, truncated or corrupted ({type(exc).__name__}: {exc})") from None
+    arrays = read_arrays(npath, CheckpointError)
     need = ("values", "episode", "stream", "curve_episodes", "curve_certified", "curve_estimate", "curve_seconds")
     for k in need:
         if k not in arrays:

@@ -1,12 +1,20 @@
-"""Atomic file writes: an interrupted run never leaves a half-written file behind."""
+"""Atomic file writes: an interrupted run never leaves a half-written file behind; and the
+versioned artefact of arrays plus manifest (``.npz`` and JSON, STYLE 14) that strategy files
+and learning checkpoints share."""
 
 from __future__ import annotations
 
 import errno
+import io
+import json
 import os
 import tempfile
+import zipfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
 
-__all__ = ["write_atomic", "package_versions"]
+__all__ = ["write_atomic", "package_versions", "write_archive", "read_manifest", "read_arrays"]
 
 
 def write_atomic(path: str | os.PathLike[str], data: bytes | str) -> None:
@@ -87,3 +95,58 @@ def package_versions(*names: str) -> dict[str, str | None]:
         except metadata.PackageNotFoundError:
             out[name] = None
     return out
+
+
+def write_archive(directory: str | os.PathLike[str], npz: str, arrays: Mapping[str, Any], manifest_name: str,
+                  manifest: Mapping[str, Any]) -> Path:
+    """Write ``arrays`` as the numpy archive ``directory/npz``, then ``manifest`` as the JSON
+    file ``directory/manifest_name``, each atomically (the manifest last, so that a run killed
+    in between leaves a manifest that does not describe the arrays); returns the directory.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> d = write_archive(pathlib.Path(tempfile.mkdtemp()) / "a", "a.npz", {"x": [1, 2]}, "a.json",
+    ...                   {"schema": "demo", "schema_version": 1})
+    >>> read_manifest(d / "a.json", "demo", 1, ValueError), read_arrays(d / "a.npz", ValueError)["x"].tolist()
+    ({'schema': 'demo', 'schema_version': 1}, [1, 2])
+    """
+    import numpy as np
+
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    write_atomic(d / npz, buf.getvalue())
+    write_atomic(d / manifest_name, json.dumps(manifest, indent=2) + "\n")
+    return d
+
+
+def read_manifest(path: Path, schema: str, version: int, error: type[Exception]) -> dict[str, Any]:
+    """The JSON object in ``path``, checked to carry ``schema`` and ``schema_version``
+    ``version``; anything else raises ``error`` naming the file and the field."""
+    try:
+        manifest = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise error(f"{path}: not valid JSON: line {exc.lineno} column {exc.colno}: {exc.msg}") from None
+    except UnicodeDecodeError as exc:
+        raise error(f"{path}: not valid JSON: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
+    if not isinstance(manifest, dict):
+        raise error(f"{path}: must hold one JSON object")
+    if manifest.get("schema") != schema:
+        raise error(f"{path}: field 'schema' is {manifest.get('schema')!r}, expected {schema!r}")
+    if manifest.get("schema_version") != version:
+        raise error(f"{path}: field 'schema_version' is {manifest.get('schema_version')!r}; this secplan reads {version}")
+    return manifest
+
+
+def read_arrays(path: Path, error: type[Exception]) -> dict[str, Any]:
+    """The arrays of the numpy archive ``path`` (``allow_pickle=False``); a truncated or
+    corrupted archive raises ``error`` naming the file."""
+    import numpy as np
+
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return {k: np.asarray(z[k]) for k in z.files}
+    except (ValueError, OSError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+        raise error(f"{path}: not a readable numpy archive ({exc or type(exc).__name__})") from None

@@ -35,10 +35,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import hashlib
-import io
-import json
 import os
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -47,7 +44,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.files import package_versions, write_atomic
+from secplan.files import package_versions, read_arrays, read_manifest, write_archive
 from secplan.models.sparse import best_per_state, row_values
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
@@ -135,8 +132,6 @@ def write_strategy(
     if attacker is not None:
         arrays["attacker"] = validate_strategy(product, attacker, Owner.ATTACKER)
     hoa = _hoa(product)
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
     manifest = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
@@ -158,10 +153,7 @@ def write_strategy(
         "packages": package_versions("secplan", "numpy", "scipy", "cvxpy", "highspy"),
         "extra": extra or {},
     }
-    d.mkdir(parents=True, exist_ok=True)
-    write_atomic(d / NPZ, buf.getvalue())
-    write_atomic(d / MANIFEST, json.dumps(manifest, indent=2) + "\n")
-    return d
+    return write_archive(d, NPZ, arrays, MANIFEST, manifest)
 
 
 def write_greedy(
@@ -189,23 +181,8 @@ def load_strategy(directory: str | os.PathLike[str], product: Product | None = N
     for p in (mpath, npath):
         if not p.is_file():
             raise StrategyFileError(f"{d}: missing {p.name} (a strategy directory holds {NPZ} and {MANIFEST})")
-    try:
-        manifest = json.loads(mpath.read_text())
-    except json.JSONDecodeError as exc:
-        raise StrategyFileError(f"{mpath}: not valid JSON: line {exc.lineno} column {exc.colno}: {exc.msg}") from None
-    if not isinstance(manifest, dict):
-        raise StrategyFileError(f"{mpath}: must hold one JSON object")
-    if manifest.get("schema") != SCHEMA:
-        raise StrategyFileError(f"{mpath}: field 'schema' is {manifest.get('schema')!r}, expected {SCHEMA!r}")
-    if manifest.get("schema_version") != SCHEMA_VERSION:
-        raise StrategyFileError(
-            f"{mpath}: field 'schema_version' is {manifest.get('schema_version')!r}; this secplan reads {SCHEMA_VERSION}"
-        )
-    try:
-        with np.load(npath, allow_pickle=False) as z:
-            arrays = {k: np.asarray(z[k]) for k in z.files}
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        raise StrategyFileError(f"{npath}: not a readable numpy archive ({exc or type(exc).__name__})") from None
+    manifest = read_manifest(mpath, SCHEMA, SCHEMA_VERSION, StrategyFileError)
+    arrays = read_arrays(npath, StrategyFileError)
     if "controller" not in arrays:
         raise StrategyFileError(f"{npath}: no array 'controller' (has {sorted(arrays)})")
     ctrl, att = arrays["controller"], arrays.get("attacker")
