@@ -31,11 +31,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.verify.automata.translator.afstate import AfSpace
+from secplan.verify.automata.translator.interned import InternedAutomaton
 
 __all__ = ["BreakpointDCA"]
 
 
-class BreakpointDCA:
+class BreakpointDCA(InternedAutomaton):
     """DCA for ``formula`` (see the module docstring); mark 1 on an edge means "rejecting".
 
     Parameters
@@ -50,17 +51,15 @@ class BreakpointDCA:
     """
 
     def __init__(self, space: AfSpace, formula: int, proj: Callable[[int], int] | None = None, sigma2: bool = True):
+        super().__init__()
         self.space = space
         s = space.s
         empty: frozenset[int] = frozenset()
         self.proj_fn = proj if proj is not None else (lambda p: s.nu_rewrite(p, empty))
         self.sigma2 = sigma2
         self._proj_memo: dict[int, int] = {}
-        self.states: list[tuple[int, int]] = []
-        self._index: dict[tuple[int, int], int] = {}
-        self._table: dict[int, tuple[NDArray[np.int64], NDArray[np.int64]]] = {}
         all0 = space.of_formula(formula)
-        self.init = self._id(self._settle(all0, None))
+        self.init = self._id(self._settle(all0, None)[0])
 
     def _proj(self, q: int) -> int:
         return self.space.rewrite(q, self.proj_fn, self._proj_memo)
@@ -80,23 +79,8 @@ class BreakpointDCA:
             return (all_, self._proj(all_)), 1
         return (all_, acc), 0
 
-    def _id(self, sm: tuple[tuple[int, int], int]) -> int:
-        st = sm[0]
-        i = self._index.get(st)
-        if i is None:
-            i = len(self.states)
-            self.states.append(st)
-            self._index[st] = i
-        return i
-
-    def initial(self) -> int:
-        return self.init
-
-    def table(self, i: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    def _row(self, i: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         """Successor ids and marks (0/1) for every letter code."""
-        r = self._table.get(i)
-        if r is not None:
-            return r
         all_, acc = self.states[i]
         sa = self.space.successors(all_)
         sc = self.space.successors(acc)
@@ -107,13 +91,11 @@ class BreakpointDCA:
             v = memo.get(key)
             if v is None:
                 st, m = self._settle(key[0], key[1])
-                v = (self._id((st, m)), m)
+                v = (self._id(st), m)
                 memo[key] = v
             dst.append(v[0])
             mk.append(v[1])
-        r = (np.array(dst, dtype=np.int64), np.array(mk, dtype=np.int64))
-        self._table[i] = r
-        return r
+        return np.array(dst, dtype=np.int64), np.array(mk, dtype=np.int64)
 
     def universal(self, i: int) -> bool:
         """No mark can occur any more (all = tt)."""

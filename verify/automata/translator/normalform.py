@@ -44,6 +44,7 @@ from secplan.verify.automata.minimise import graph_scc, minimise_tables
 from secplan.verify.automata.translator.afstate import AfSpace
 from secplan.verify.automata.translator.breakpoint import BreakpointDCA
 from secplan.verify.automata.translator.formula import AND, OR, F, G, Store, TranslationLimit
+from secplan.verify.automata.translator.interned import InternedAutomaton
 from secplan.verify.automata.translator.roundrobin import RoundRobinDBA
 
 __all__ = ["build_dra", "build_tables", "fast_path", "Limits"]
@@ -70,35 +71,18 @@ class Limits:
 # ---------------------------------------------------------------------------------------------
 # components: uniform interface initial() / table(i) -> (dst, marks) / universal(i) / dead(i)
 # ---------------------------------------------------------------------------------------------
-class _DFA:
+class _DFA(InternedAutomaton):
     """The co-safety disjunct D: af-states; tt is the accepting sink, ff the rejecting one."""
 
     def __init__(self, space: AfSpace, formula: int) -> None:
+        super().__init__()
         self.space = space
-        self.states: list[int] = []
-        self._index: dict[int, int] = {}
-        self._table: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.init = self._id(space.of_formula(formula))
 
-    def _id(self, q: int) -> int:
-        i = self._index.get(q)
-        if i is None:
-            i = len(self.states)
-            self.states.append(q)
-            self._index[q] = i
-        return i
-
-    def initial(self) -> int:
-        return self.init
-
-    def table(self, i: int) -> tuple[np.ndarray, np.ndarray]:
-        r = self._table.get(i)
-        if r is None:
-            succ = self.space.successors(self.states[i])
-            ids = np.array([self._id(q) for q in succ.tolist()], dtype=np.int64)
-            r = (ids, np.zeros(succ.shape[0], dtype=np.int64))
-            self._table[i] = r
-        return r
+    def _row(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        succ = self.space.successors(self.states[i])
+        ids = np.array([self._id(q) for q in succ.tolist()], dtype=np.int64)
+        return ids, np.zeros(succ.shape[0], dtype=np.int64)
 
     def universal(self, i: int) -> bool:
         return self.states[i] == 1

@@ -19,11 +19,12 @@ from numpy.typing import NDArray
 
 from secplan.verify.automata.translator.afstate import AfSpace
 from secplan.verify.automata.translator.formula import F
+from secplan.verify.automata.translator.interned import InternedAutomaton
 
 __all__ = ["RoundRobinDBA"]
 
 
-class RoundRobinDBA:
+class RoundRobinDBA(InternedAutomaton):
     """DBA for ``GF ψ_1 & ... & GF ψ_n``; mark 1 on an edge means "accepting".
 
     Examples
@@ -40,29 +41,13 @@ class RoundRobinDBA:
     def __init__(self, space: AfSpace, psis: list[int]) -> None:
         if not psis:
             raise ValueError("a round robin needs at least one GF condition")
+        super().__init__()
         self.space = space
         self.start = [space.of_formula(space.s.mk(F, p)) for p in psis]
         self.n = len(psis)
-        self.states: list[tuple[int, int]] = []
-        self._index: dict[tuple[int, int], int] = {}
-        self._table: dict[int, tuple[NDArray[np.int64], NDArray[np.int64]]] = {}
         self.init = self._id((0, self.start[0]))
 
-    def _id(self, st: tuple[int, int]) -> int:
-        i = self._index.get(st)
-        if i is None:
-            i = len(self.states)
-            self.states.append(st)
-            self._index[st] = i
-        return i
-
-    def initial(self) -> int:
-        return self.init
-
-    def table(self, q: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
-        r = self._table.get(q)
-        if r is not None:
-            return r
+    def _row(self, q: int) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
         i, t = self.states[q]
         sp = self.space
         succ = sp.successors(t)
@@ -79,9 +64,7 @@ class RoundRobinDBA:
                     break
                 t2 = int(sp.successors(self.start[j])[c])
             dst[c] = self._id((j, t2))
-        r = (dst, mk)
-        self._table[q] = r
-        return r
+        return dst, mk
 
     def universal(self, q: int) -> bool:
         return False
