@@ -37,7 +37,7 @@ from __future__ import annotations
 from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula,
     Globally, Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil,
-    Xor, children, conj, disj, subformulas,
+    Xor, conj, disj, map_formula,
 )
 
 __all__ = ["simplify"]
@@ -173,8 +173,5 @@ def simplify(f: Formula) -> Formula:
         Never larger than ``f`` (:func:`verify.ltl.ast.size`), except that ``true U b`` /
         ``false R b`` become the same-size ``F b`` / ``G b``.
     """
-    memo: dict[Formula, Formula] = {}
-    for g in subformulas(f):
-        memo[g] = _rule(g, tuple(memo[c] for c in children(g)))
-    return memo[f]
+    return map_formula(f, _rule)
 
