@@ -159,34 +159,43 @@ class Atom(Formula):
         Formula.__post_init__(self)
 
 
-def _unary(cls: type) -> type:
-    """Give a one-argument node its validation and child metadata."""
+@dataclass(frozen=True, eq=False)
+class _Unary(Formula):
+    """A node with one sub-formula, ``arg`` (checked)."""
 
-    def post_init(self: Formula) -> None:
-        _check_formula(self.arg, cls.__name__)  # type: ignore[attr-defined]
+    arg: Formula
+    _child_fields: ClassVar[tuple[str, ...]] = ("arg",)
+
+    def __post_init__(self) -> None:
+        _check_formula(self.arg, type(self).__name__)
         Formula.__post_init__(self)
 
-    cls.__post_init__ = post_init  # type: ignore[attr-defined]
-    cls._child_fields = ("arg",)
-    return cls
 
+@dataclass(frozen=True, eq=False)
+class _Binary(Formula):
+    """A node with two sub-formulas, ``left`` and ``right`` (checked)."""
 
-def _binary(cls: type) -> type:
-    def post_init(self: Formula) -> None:
-        _check_formula(self.left, cls.__name__)  # type: ignore[attr-defined]
-        _check_formula(self.right, cls.__name__)  # type: ignore[attr-defined]
+    left: Formula
+    right: Formula
+    _child_fields: ClassVar[tuple[str, ...]] = ("left", "right")
+
+    def __post_init__(self) -> None:
+        _check_formula(self.left, type(self).__name__)
+        _check_formula(self.right, type(self).__name__)
         Formula.__post_init__(self)
 
-    cls.__post_init__ = post_init  # type: ignore[attr-defined]
-    cls._child_fields = ("left", "right")
-    return cls
 
+@dataclass(frozen=True, eq=False)
+class _Nary(Formula):
+    """A node with at least two sub-formulas ``args``, flattened (``And`` inside ``And``)."""
 
-def _nary(cls: type) -> type:
-    def post_init(self: Formula) -> None:
-        args = tuple(self.args)  # type: ignore[attr-defined]
+    args: tuple[Formula, ...]
+    _child_fields: ClassVar[tuple[str, ...]] = ("args",)
+
+    def __post_init__(self) -> None:
+        cls = type(self)
         flat: list[Formula] = []
-        for g in args:
+        for g in tuple(self.args):
             _check_formula(g, cls.__name__)
             if type(g) is cls:
                 flat.extend(g.args)  # type: ignore[attr-defined]
@@ -198,68 +207,40 @@ def _nary(cls: type) -> type:
         object.__setattr__(self, "args", tuple(flat))
         Formula.__post_init__(self)
 
-    cls.__post_init__ = post_init  # type: ignore[attr-defined]
-    cls._child_fields = ("args",)
-    return cls
 
-
-@_unary
 @dataclass(frozen=True, eq=False)
-class Not(Formula):
+class Not(_Unary):
     """``! arg``."""
 
-    arg: Formula
 
-
-@_nary
 @dataclass(frozen=True, eq=False)
-class And(Formula):
+class And(_Nary):
     """``args[0] & args[1] & ...`` (at least two arguments, flattened)."""
 
-    args: tuple[Formula, ...]
 
-
-@_nary
 @dataclass(frozen=True, eq=False)
-class Or(Formula):
+class Or(_Nary):
     """``args[0] | args[1] | ...`` (at least two arguments, flattened)."""
 
-    args: tuple[Formula, ...]
 
-
-@_binary
 @dataclass(frozen=True, eq=False)
-class Implies(Formula):
+class Implies(_Binary):
     """``left -> right``."""
 
-    left: Formula
-    right: Formula
 
-
-@_binary
 @dataclass(frozen=True, eq=False)
-class Equiv(Formula):
+class Equiv(_Binary):
     """``left <-> right``."""
 
-    left: Formula
-    right: Formula
 
-
-@_binary
 @dataclass(frozen=True, eq=False)
-class Xor(Formula):
+class Xor(_Binary):
     """``left xor right``."""
 
-    left: Formula
-    right: Formula
 
-
-@_unary
 @dataclass(frozen=True, eq=False)
-class Next(Formula):
+class Next(_Unary):
     """``X arg``: arg holds at the next position."""
-
-    arg: Formula
 
 
 @dataclass(frozen=True, eq=False)
@@ -276,56 +257,34 @@ class NextN(Formula):
         Formula.__post_init__(self)
 
 
-@_unary
 @dataclass(frozen=True, eq=False)
-class Finally(Formula):
+class Finally(_Unary):
     """``F arg``: eventually."""
 
-    arg: Formula
 
-
-@_unary
 @dataclass(frozen=True, eq=False)
-class Globally(Formula):
+class Globally(_Unary):
     """``G arg``: always."""
 
-    arg: Formula
 
-
-@_binary
 @dataclass(frozen=True, eq=False)
-class Until(Formula):
+class Until(_Binary):
     """``left U right`` (strong until)."""
 
-    left: Formula
-    right: Formula
 
-
-@_binary
 @dataclass(frozen=True, eq=False)
-class Release(Formula):
+class Release(_Binary):
     """``left R right`` (weak release, the dual of U)."""
 
-    left: Formula
-    right: Formula
 
-
-@_binary
 @dataclass(frozen=True, eq=False)
-class WeakUntil(Formula):
+class WeakUntil(_Binary):
     """``left W right`` = ``(left U right) | G left``."""
 
-    left: Formula
-    right: Formula
 
-
-@_binary
 @dataclass(frozen=True, eq=False)
-class StrongRelease(Formula):
+class StrongRelease(_Binary):
     """``left M right`` = ``right U (left & right)`` (the dual of W)."""
-
-    left: Formula
-    right: Formula
 
 
 def _bounded_post_init(self: Formula, name: str) -> None:
