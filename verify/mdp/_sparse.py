@@ -249,17 +249,26 @@ def forward_reach(a: Arrays, start: NDArray[np.bool_], choices: NDArray[np.bool_
 
 
 @njit(cache=True)
-def _bfs_backward(ptr, pred, goal):
-    N = goal.shape[0]
-    reached = np.zeros(N, dtype=np.bool_)
-    toward = np.full(N, -1, dtype=pred.dtype)
-    queue = np.empty(N, dtype=pred.dtype)
-    head = tail = 0
-    for s in range(N):
-        if goal[s]:
+def _bfs_seeds(seeds, queue):
+    """The BFS start shared by both directions: the ``seeds`` marked reached and queued in
+    increasing order; returns ``(reached, tail)``."""
+    reached = np.zeros(seeds.shape[0], dtype=np.bool_)
+    tail = 0
+    for s in range(seeds.shape[0]):
+        if seeds[s]:
             reached[s] = True
             queue[tail] = s
             tail += 1
+    return reached, tail
+
+
+@njit(cache=True)
+def _bfs_backward(ptr, pred, goal):
+    N = goal.shape[0]
+    toward = np.full(N, -1, dtype=pred.dtype)
+    queue = np.empty(N, dtype=pred.dtype)
+    reached, tail = _bfs_seeds(goal, queue)
+    head = 0
     while head < tail:
         u = queue[head]
         head += 1
@@ -275,15 +284,9 @@ def _bfs_backward(ptr, pred, goal):
 
 @njit(cache=True)
 def _bfs_forward(rs, es, succ, prob, choices, start):
-    N = start.shape[0]
-    reached = np.zeros(N, dtype=np.bool_)
-    queue = np.empty(N, dtype=succ.dtype)
-    head = tail = 0
-    for s in range(N):
-        if start[s]:
-            reached[s] = True
-            queue[tail] = s
-            tail += 1
+    queue = np.empty(start.shape[0], dtype=succ.dtype)
+    reached, tail = _bfs_seeds(start, queue)
+    head = 0
     while head < tail:
         u = queue[head]
         head += 1
