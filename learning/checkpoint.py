@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime as _dt
-import hashlib
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,8 +43,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.files import package_versions, read_arrays, read_manifest, write_archive
-from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
+from secplan.verify.problem.strategy_io import product_identity
 
 __all__ = ["SCHEMA", "SCHEMA_VERSION", "CheckpointError", "Checkpoint", "save_checkpoint", "load_checkpoint", "EXTRAS"]
 
@@ -77,10 +76,6 @@ class Checkpoint:
     manifest: dict[str, Any]
     extras: dict[str, NDArray[Any]] = dataclasses.field(default_factory=dict)
     """The optional arrays (``snapshots``, ``snapshot_episodes``, ``seen``) that are present."""
-
-
-def _hoa(product: Product) -> str:
-    return to_hoa(product.dra)
 
 
 def save_checkpoint(
@@ -115,15 +110,12 @@ def save_checkpoint(
         curve_seconds=np.asarray(curve["seconds"], dtype=np.float64),
         **{k: np.asarray(v) for k, v in extras.items()},
     )
-    hoa = _hoa(product)
     manifest = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
         "model": model,
         "formula": formula,
-        "game_digest": product.game.digest(),
-        "product_digest": product.digest(),
-        "automaton": {"hoa": hoa, "digest": hashlib.sha256(hoa.encode()).hexdigest()},
+        **product_identity(product),
         "config": config,
         "seed": int(seed),
         "episode": int(episode),

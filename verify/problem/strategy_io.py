@@ -56,6 +56,7 @@ __all__ = [
     "StrategyFileError",
     "StrategyFile",
     "greedy_strategies",
+    "product_identity",
     "write_strategy",
     "write_greedy",
     "load_strategy",
@@ -111,8 +112,15 @@ def greedy_strategies(product: Product, values: ArrayLike) -> tuple[NDArray[np.i
     return out[0], out[1]
 
 
-def _hoa(product: Product) -> str:
-    return to_hoa(product.dra)
+def product_identity(product: Product) -> dict[str, Any]:
+    """The manifest fields that tie an artefact to ``product`` (strategy files and learning
+    checkpoints): ``game_digest``, ``product_digest`` and ``automaton`` (HOA text and digest)."""
+    hoa = to_hoa(product.dra)
+    return {
+        "game_digest": product.game.digest(),
+        "product_digest": product.digest(),
+        "automaton": {"hoa": hoa, "digest": hashlib.sha256(hoa.encode()).hexdigest()},
+    }
 
 
 def write_strategy(
@@ -131,15 +139,12 @@ def write_strategy(
     arrays = {"controller": validate_strategy(product, controller, Owner.CONTROLLER)}
     if attacker is not None:
         arrays["attacker"] = validate_strategy(product, attacker, Owner.ATTACKER)
-    hoa = _hoa(product)
     manifest = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,
         "model": model,
         "formula": formula,
-        "game_digest": product.game.digest(),
-        "product_digest": product.digest(),
-        "automaton": {"hoa": hoa, "digest": hashlib.sha256(hoa.encode()).hexdigest()},
+        **product_identity(product),
         "product": {
             "states": product.num_states,
             "choices": product.num_choices,
