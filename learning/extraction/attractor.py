@@ -97,7 +97,6 @@ def progress_controller(
     owner = np.asarray(product.owner)
     N = product.num_states
     rs = np.asarray(product.row_start, dtype=np.int64)
-    es = np.asarray(product.entry_start, dtype=np.int64)
     cs = np.asarray(product.choice_state, dtype=np.int64)
     ec = np.asarray(product.entry_choice, dtype=np.int64)
     succ = np.asarray(product.successor, dtype=np.int64)

@@ -51,7 +51,11 @@ _API = {
     "MinimaxQConfig": "secplan.learning.config",
 }
 
-__all__ = ["__version__", *_API]
+__all__ = [
+    "__version__", "load_model", "load_problem", "initial_product_state", "translate", "solve_game",
+    "evaluate_controller", "evaluate_attacker", "certify", "load_strategy", "Status", "learn", "resolve_config",
+    "MinimaxQConfig",
+]
 
 if TYPE_CHECKING:  # what type checkers and IDEs read; at run time __getattr__ loads them
     from secplan.learning.config import MinimaxQConfig, resolve_config
