@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.files import package_versions, write_atomic
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.problem.product import Product
@@ -61,7 +62,7 @@ NPZ = "checkpoint.npz"
 MANIFEST = "checkpoint.json"
 
 
-class CheckpointError(ValueError):
+class CheckpointError(InputError):
     """A checkpoint is missing, malformed, or does not belong to this run."""
 
 

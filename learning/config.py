@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.learning.sampler import Discounts
 
 __all__ = ["MinimaxQConfig", "resolve_config", "linear_decay", "PRESETS", "ANNEALS", "EXTRACTIONS"]
@@ -147,39 +148,39 @@ class MinimaxQConfig:
 
     def __post_init__(self) -> None:
         if self.episodes < 0 or self.steps < 1:
-            raise ValueError(f"episodes ({self.episodes}) must be >= 0 and steps ({self.steps}) >= 1")
+            raise InputError(f"episodes ({self.episodes}) must be >= 0 and steps ({self.steps}) >= 1")
         for name in ("alpha_start", "alpha_end", "epsilon_start", "epsilon_end"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
-                raise ValueError(f"{name} = {v!r} must lie in [0, 1]")
+                raise InputError(f"{name} = {v!r} must lie in [0, 1]")
         if self.threads < 1:
-            raise ValueError(f"threads = {self.threads} must be at least 1")
+            raise InputError(f"threads = {self.threads} must be at least 1")
         if self.anneal_episodes < 0:
-            raise ValueError(f"anneal_episodes = {self.anneal_episodes} must be >= 0 (0: all episodes)")
+            raise InputError(f"anneal_episodes = {self.anneal_episodes} must be >= 0 (0: all episodes)")
         if self.anneal_from is not None and self.anneal_episodes < 1 and self.episodes < 1:
-            raise ValueError("discount annealing needs anneal_episodes >= 1 or episodes >= 1")
+            raise InputError("discount annealing needs anneal_episodes >= 1 or episodes >= 1")
         if self.anneal not in ANNEALS:
-            raise ValueError(f"anneal = {self.anneal!r}: one of {', '.join(ANNEALS)}")
+            raise InputError(f"anneal = {self.anneal!r}: one of {', '.join(ANNEALS)}")
         if self.anneal == "geometric" and self.anneal_from is not None:
             for name in ("gamma", "gamma_B", "gamma_C"):
                 if getattr(self.anneal_from, name) >= 1.0 or getattr(self.final, name) >= 1.0:
-                    raise ValueError(f"geometric annealing needs {name} < 1 at both ends")
+                    raise InputError(f"geometric annealing needs {name} < 1 at both ends")
         for name in ("alpha_floor_at", "epsilon_floor_at"):
             v = getattr(self, name)
             if v is not None and not 0.0 < v <= 1.0:
-                raise ValueError(f"{name} = {v!r} must lie in (0, 1]")
+                raise InputError(f"{name} = {v!r} must lie in (0, 1]")
         if any(not 0.0 < x < 1.0 for x in self.snapshots):
-            raise ValueError(f"snapshots = {self.snapshots!r}: values of 1 - gamma in (0, 1)")
+            raise InputError(f"snapshots = {self.snapshots!r}: values of 1 - gamma in (0, 1)")
         if self.extract not in EXTRACTIONS:
-            raise ValueError(f"extract = {self.extract!r}: one of {', '.join(EXTRACTIONS)}")
+            raise InputError(f"extract = {self.extract!r}: one of {', '.join(EXTRACTIONS)}")
         if self.extract in ("snapshot", "lex") and not self.snapshots:
-            raise ValueError(f"extract = {self.extract!r} needs at least one snapshot")
+            raise InputError(f"extract = {self.extract!r} needs at least one snapshot")
         if self.average_from is not None and not 0.0 <= self.average_from < 1.0:
-            raise ValueError(f"average_from = {self.average_from!r} must lie in [0, 1)")
+            raise InputError(f"average_from = {self.average_from!r} must lie in [0, 1)")
         if self.average_every < 1:
-            raise ValueError(f"average_every = {self.average_every} must be at least 1")
+            raise InputError(f"average_every = {self.average_every} must be at least 1")
         if not self.lex_tau >= 0.0:
-            raise ValueError(f"lex_tau = {self.lex_tau!r} must be >= 0")
+            raise InputError(f"lex_tau = {self.lex_tau!r} must be >= 0")
 
     # -- presets ------------------------------------------------------------------------------
     @staticmethod
@@ -198,7 +199,7 @@ class MinimaxQConfig:
         (True, 'geometric', 'progress', 100, 0)
         """
         if name not in PRESETS:
-            raise ValueError(f"unknown preset {name!r}: one of {', '.join(PRESETS)}")
+            raise InputError(f"unknown preset {name!r}: one of {', '.join(PRESETS)}")
         return MinimaxQConfig(**{**PRESETS[name], "preset_name": name, **changes})
 
     # -- schedules ------------------------------------------------------------------------------
@@ -373,11 +374,11 @@ def resolve_config(preset: str, hyper: Any = None, *, multi_pair: bool = False, 
     (50, 0)
     """
     if preset not in PRESETS:
-        raise ValueError(f"unknown preset {preset!r}: one of {', '.join(PRESETS)}")
+        raise InputError(f"unknown preset {preset!r}: one of {', '.join(PRESETS)}")
     if preset != "paper":
         return MinimaxQConfig.preset(preset).replace(multi_pair=multi_pair, **changes)
     if "anneal_episodes" in changes and changes.get("anneal_from") is None:
-        raise ValueError("anneal_episodes: the paper preset does not anneal; give anneal_from "
+        raise InputError("anneal_episodes: the paper preset does not anneal; give anneal_from "
                          "(the discounts annealing starts from)")
     base = (MinimaxQConfig.preset("paper") if hyper is None
             else MinimaxQConfig.from_hyperparameters(hyper, preset_name="paper"))

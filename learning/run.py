@@ -57,6 +57,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.models.game import Owner
 from secplan.files import write_atomic
 from secplan.verify.evaluation import evaluate_controller
@@ -129,7 +130,7 @@ def checkpoint_marks(episodes: int, checkpoints: int) -> NDArray[np.int64]:
     ([25, 50, 75, 100], [1, 2, 3])
     """
     if checkpoints < 1:
-        raise ValueError(f"checkpoints = {checkpoints} must be at least 1")
+        raise InputError(f"checkpoints = {checkpoints} must be at least 1")
     m = np.unique(np.linspace(0, episodes, checkpoints + 1).round().astype(np.int64))
     return m[m > 0]
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.models.sparse import SparseLayout
 
 __all__ = [
@@ -52,7 +53,7 @@ class Owner(enum.IntEnum):
     NATURE = 2
 
 
-class GameValidationError(ValueError):
+class GameValidationError(InputError):
     """A game violates one of the rules of DESIGN §2; the message names the state (and choice)."""
 
 

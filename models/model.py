@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.models.casestudies import CASE_STUDIES, IDS_VARIANTS, CaseStudy, Hyperparameters
 from secplan.models.game import Game
 from secplan.models.grid import GridGame, compile_grid
@@ -35,7 +36,7 @@ GRID_SUFFIXES = (".toml",)
 PRISM_SUFFIXES = (".prism", ".smg", ".nm")
 
 
-class ModelError(ValueError):
+class ModelError(InputError):
     """A MODEL argument names nothing secplan can load."""
 
 

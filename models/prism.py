@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from secplan.errors import InputError
 from secplan.models.game import Game, GameValidationError, Owner, validate
 
 __all__ = ["PrismError", "PrismGame", "load_prism"]
@@ -44,7 +45,7 @@ _SUPPORTED = {"smg": "smg", "mdp": "mdp", "nondeterministic": "mdp", "dtmc": "dt
 _NO_PLAYER = 2**64 - 1  # Storm's invalid player index
 
 
-class PrismError(ValueError):
+class PrismError(InputError):
     """A PRISM file cannot be imported; the message names the file."""
 
 

@@ -56,6 +56,7 @@ from typing import Any
 
 import tomli_w
 
+from secplan.errors import InputError
 from secplan.models.casestudies import IDS_VARIANTS, PAPER_CASES, CaseStudy, Hyperparameters
 from secplan.models.game import GameValidationError
 from secplan.models.grid import ANOMALY, ATTACK, GridWorld
@@ -78,7 +79,7 @@ _HYPER_FIELDS = {f.name: f.type for f in fields(Hyperparameters)}
 _INT_HYPER = {"episodes", "steps"}
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """A grid spec is malformed; ``file``, ``key`` and ``line`` say where (when known)."""
 
     def __init__(self, file: str, key: str | None, line: int | None, message: str) -> None:

@@ -1,17 +1,21 @@
 """The ``secplan`` command line (DESIGN §9).
 
 Each subcommand lives in ``reports/commands/<name>.py`` as ``run(args) -> int``. Exit codes:
-0 success, 2 bad input (a message on stderr), 1 internal failure.
+0 success, 2 bad input (a message on stderr), 1 a failure or a bug (its traceback on stderr),
+130 interrupted; :func:`main` says which exceptions are which.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
+import traceback
 from collections.abc import Sequence
 
 from secplan import __version__
+from secplan.errors import InputError, MissingDependency, SecplanError
 
 __all__ = ["main", "build_parser"]
 
@@ -165,24 +169,36 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    """Run one subcommand; the exit code is 0, 2 for bad input, 1 for a failure, 130 if interrupted.
+
+    Bad input is an :class:`~secplan.errors.InputError` (a user's model, formula, file, option),
+    an :class:`OSError` (a missing or unreadable file) or a missing optional dependency
+    (:class:`~secplan.errors.MissingDependency`): its message, no traceback. Anything else is a
+    failure with its traceback on stderr: a :class:`~secplan.errors.SecplanError` reported on
+    purpose (a result that did not converge), or a bug (a plain ``ValueError`` from numpy
+    included). ``--debug`` or ``SECPLAN_DEBUG=1`` prints the traceback in every case.
+    """
+    parser = build_parser()
+    parser.add_argument("--debug", action="store_true",
+                        help="print the traceback of every error, bad input included (or set SECPLAN_DEBUG=1)")
+    args = parser.parse_args(argv)
+    debug = args.debug or os.environ.get("SECPLAN_DEBUG", "") not in ("", "0")
     name = args.command.replace("-", "_")
     try:
         module = importlib.import_module(f"secplan.reports.commands.{name}")
         return int(module.run(args) or 0)
-    except (ValueError, OSError) as exc:
-        # every input error of secplan is a ValueError subclass (parse, spec, validation);
-        # OSError covers missing or unreadable files
+    except (InputError, MissingDependency, OSError) as exc:
+        if debug:
+            traceback.print_exc()
         print(f"secplan {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"secplan {args.command}: interrupted", file=sys.stderr)
         return 130
-    except Exception as exc:  # pragma: no cover - internal failure
-        import traceback
-
+    except Exception as exc:
         traceback.print_exc()
-        print(f"secplan {args.command}: internal error: {exc!r}", file=sys.stderr)
+        what = "failed" if isinstance(exc, SecplanError) else "internal error (a bug)"
+        print(f"secplan {args.command}: {what}: {type(exc).__name__}: {exc} (the traceback is above)", file=sys.stderr)
         return 1
 
 

@@ -14,6 +14,8 @@ import shutil
 from collections.abc import Sequence
 from pathlib import Path
 
+from secplan.errors import InputError
+
 __all__ = ["LEARN_RUN_FILES", "REPORT_FILES", "prepare_output_dir"]
 
 LEARN_RUN_FILES: tuple[str, ...] = ("strategy.npz", "manifest.json", "checkpoint.npz", "checkpoint.json",
@@ -48,7 +50,7 @@ def prepare_output_dir(out: str | os.PathLike[str], run_files: Sequence[str], *,
     block = _blocking_file(out)
     if block is not None:
         where = "is" if block == Path(os.path.abspath(out)) else f"is inside {block}, which is"
-        raise ValueError(f"{option} {out}: {where} a file, not a folder")
+        raise InputError(f"{option} {out}: {where} a file, not a folder")
     if resume or not out.is_dir():
         return out
     present = sorted(n for n in run_files if (out / n).exists())
@@ -56,7 +58,7 @@ def prepare_output_dir(out: str | os.PathLike[str], run_files: Sequence[str], *,
         return out
     if not force:
         shown = ", ".join(present)
-        raise ValueError(f"{option} {out}: holds {what} ({shown}); use {allow}, or choose an empty folder")
+        raise InputError(f"{option} {out}: holds {what} ({shown}); use {allow}, or choose an empty folder")
     for name in present:
         p = out / name
         if p.is_dir() and not p.is_symlink():

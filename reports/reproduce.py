@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from secplan.errors import InputError
 from secplan.reports.studies import ModelRef
 from secplan.files import package_versions
 from secplan.reports import claims as C
@@ -178,14 +179,14 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
     """
 
     if budget not in BUDGETS:
-        raise ValueError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
+        raise InputError(f"budget {budget!r}: expected one of {', '.join(BUDGETS)}")
     if seeds is not None and not 0 <= seeds <= MAX_SEEDS:
-        raise ValueError(f"--seeds {seeds if abs(seeds) < 10**30 else str(seeds)[:12] + '...'}: "
+        raise InputError(f"--seeds {seeds if abs(seeds) < 10**30 else str(seeds)[:12] + '...'}: "
                          f"must be an integer from 0 to {MAX_SEEDS}")
     t0 = time.perf_counter()
     out = prepare_output_dir(out, REPORT_FILES, force=force, what="a report")
     if formula is None and str(model).endswith((".prism", ".smg")):  # reproduce has no --automaton
-        raise ValueError(f"{model}: a PRISM-games model has no objective formula; give one with --formula")
+        raise InputError(f"{model}: a PRISM-games model has no objective formula; give one with --formula")
     say = progress or (lambda m: None)
     say(f"loading {model}, translating the objective, building the product")
     problem = load_problem(model, ids=ids, formula=formula, controller=controller, backend=backend,

@@ -183,7 +183,7 @@ def test_only_studies_run_dask():
 
 def test_generic_utilities_import_no_layer():
     top = [m for m in MODULES if m.count(".") == 1 and _layer(m) not in (*LAYERS, "__main__")]
-    assert {"secplan.files"} <= set(top)
+    assert {"secplan.files", "secplan.errors"} <= set(top)
     bad = [f"{i.where()}: {i.target}" for i in PROJECT if i.module in top and _layer(i.target) in LAYERS]
     assert not bad, "\n".join(bad)
 

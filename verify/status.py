@@ -19,6 +19,8 @@ from __future__ import annotations
 import enum
 from dataclasses import dataclass, field
 
+from secplan.errors import SecplanError
+
 __all__ = ["Status", "Result", "StatusError"]
 
 
@@ -56,8 +58,9 @@ class Status(enum.StrEnum):
 EXACT = frozenset({Status.OPTIMAL, Status.CERTIFIED, Status.GAP, Status.MEMORY, Status.SOLVED, Status.OK})
 
 
-class StatusError(RuntimeError):
-    """A result was asked for values that its status does not vouch for."""
+class StatusError(SecplanError, RuntimeError):
+    """A result was asked for values that its status does not vouch for (it did not converge, or
+    was not certified): neither bad input nor, by itself, a bug (the CLI exits with code 1)."""
 
 
 @dataclass(frozen=True, eq=False)

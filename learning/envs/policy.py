@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.learning.envs.observation import ObservationLayout
 from secplan.models.game import Owner
 from secplan.verify.evaluation import Evaluation, evaluate_attacker
@@ -46,7 +47,7 @@ Policy = Callable[[NDArray[np.int64]], Any]
 PROBABILITY_TOLERANCE = 1e-6
 
 
-class PolicyError(ValueError):
+class PolicyError(InputError):
     """A policy raised, or returned something that is not a legal action or distribution; the
     message names the observation."""
 

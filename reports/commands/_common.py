@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from secplan.errors import InputError
 from secplan.files import write_atomic
 from secplan.verify.problem.problem import Problem, load_problem
 
@@ -26,7 +27,7 @@ def problem_from_args(args: argparse.Namespace, backend: str = "own") -> Problem
     so naming only ``--formula`` (the library's message offers both)."""
     if (not hasattr(args, "automaton") and getattr(args, "formula", None) is None
             and str(args.model).endswith(PRISM_SUFFIXES)):
-        raise ValueError(f"{args.model}: a PRISM-games model has no objective formula; give one with --formula")
+        raise InputError(f"{args.model}: a PRISM-games model has no objective formula; give one with --formula")
     return load_problem(args.model, ids=getattr(args, "ids", "paper"), controller=getattr(args, "controller", None),
                         formula=getattr(args, "formula", None), automaton=getattr(args, "automaton", None),
                         backend=backend, max_states=max_states_option(args))
@@ -36,7 +37,7 @@ def max_states_option(args: argparse.Namespace) -> int | None:
     """``--max-states`` (None: the default limit), checked to be a positive integer."""
     n = getattr(args, "max_states", None)
     if n is not None and not 1 <= n <= 2**63 - 1:
-        raise ValueError(f"--max-states {n if abs(n) < 10**30 else str(n)[:12] + '...'}: "
+        raise InputError(f"--max-states {n if abs(n) < 10**30 else str(n)[:12] + '...'}: "
                          "must be an integer from 1 to 2^63-1")
     return n
 

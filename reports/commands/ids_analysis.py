@@ -14,7 +14,7 @@ __all__ = ["run"]
 def run(args: argparse.Namespace) -> int:
     """Print the per-window false-alarm probability and the expected steps to the first alarm.
 
-    Bad W, K or p raise ``ValueError`` (exit code 2 through the CLI).
+    Bad W, K or p raise ``InputError`` (exit code 2 through the CLI).
     """
     r = analyse_window_ids(args.window, args.max_anomalies, args.p)
     steps = None if math.isinf(r.expected_steps_to_alarm) else r.expected_steps_to_alarm

@@ -27,6 +27,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from secplan.errors import InputError
 from secplan.learning.config import MinimaxQConfig
 from secplan.learning.sampler import Discounts
 from secplan.learning.run import learn
@@ -47,7 +48,7 @@ INT64_MAX = 2**63 - 1
 def _int_option(value: int | None, flag: str, low: int) -> None:
     """An integer option within [low, 2^63 - 1] (the kernel counts in int64)."""
     if value is not None and not low <= value <= INT64_MAX:
-        raise ValueError(f"{flag} {value if abs(value) < 10**30 else f'{str(value)[:12]}...'}: "
+        raise InputError(f"{flag} {value if abs(value) < 10**30 else f'{str(value)[:12]}...'}: "
                          f"must be an integer from {low} to 2^63-1")
 
 
@@ -55,16 +56,16 @@ def _stored_run(out: Path) -> tuple[dict, MinimaxQConfig]:
     """The manifest of the checkpoint in ``out`` and its configuration (``--resume``)."""
     mpath = out / "checkpoint.json"
     if not mpath.is_file():
-        raise ValueError(f"--resume: {mpath} does not exist (nothing to resume)")
+        raise InputError(f"--resume: {mpath} does not exist (nothing to resume)")
     try:
         stored = json.loads(mpath.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"--resume: {mpath} is not a secplan checkpoint (not JSON: {exc})") from None
+        raise InputError(f"--resume: {mpath} is not a secplan checkpoint (not JSON: {exc})") from None
     try:
         old = MinimaxQConfig.from_dict(stored["config"])
         int(stored["episode"]), int(stored.get("seed", 0))
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise ValueError(f"--resume: {mpath} is not a secplan checkpoint (truncated or corrupted: "
+        raise InputError(f"--resume: {mpath} is not a secplan checkpoint (truncated or corrupted: "
                          f"{type(exc).__name__} {exc})") from None
     return stored, old
 
@@ -77,9 +78,9 @@ def _triple(text: str | None, flag: str) -> Discounts | None:
     except ValueError:
         g = []
     if len(g) != 3:
-        raise ValueError(f"{flag} {text[:40]!r}: expected three comma-separated numbers G,GB,GC")
+        raise InputError(f"{flag} {text[:40]!r}: expected three comma-separated numbers G,GB,GC")
     if not all(0.0 < x < 1.0 for x in g):
-        raise ValueError(f"{flag} {text!r}: each discount must lie strictly between 0 and 1 (Prop. 1)")
+        raise InputError(f"{flag} {text!r}: each discount must lie strictly between 0 and 1 (Prop. 1)")
     return Discounts(*g)
 
 
@@ -91,7 +92,7 @@ def _snapshots(text: str | None) -> tuple[float, ...] | None:
     try:
         return tuple(float(x) for x in text.split(","))
     except ValueError:
-        raise ValueError(f"--snapshots {text!r}: expected comma-separated values of 1 - gamma") from None
+        raise InputError(f"--snapshots {text!r}: expected comma-separated values of 1 - gamma") from None
 
 
 def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[str, Any] | None = None,
@@ -123,7 +124,7 @@ def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[st
         return MinimaxQConfig.from_dict(stored).replace(**changes)
     preset = args.preset
     if preset == "paper" and args.anneal_episodes is not None and start is None:
-        raise ValueError("--anneal-episodes: the paper preset does not anneal; give --anneal-from G,GB,GC "
+        raise InputError("--anneal-episodes: the paper preset does not anneal; give --anneal-from G,GB,GC "
                          "(the discounts annealing starts from)")
     if preset == "paper":
         # exactly the configuration before presets: the model's hyperparameters

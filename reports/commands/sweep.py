@@ -18,6 +18,7 @@ import sys
 import time
 from pathlib import Path
 
+from secplan.errors import InputError
 from secplan.reports.studies import SweepProgress, load_sweep_spec, plan_sweep, run_tasks, write_plan
 from secplan.reports.render import format_cell
 from secplan.reports.sweep import SUMMARY_COLUMNS, summary_rows, write_sweep_report
@@ -56,9 +57,9 @@ def _table(columns, rows) -> str:
 
 def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers {args.workers}: must be at least 1")
+        raise InputError(f"--workers {args.workers}: must be at least 1")
     if args.workers is not None and args.scheduler is not None:
-        raise ValueError("--workers starts a local cluster; with --scheduler the scheduler's workers run the tasks")
+        raise InputError("--workers starts a local cluster; with --scheduler the scheduler's workers run the tasks")
     spec = load_sweep_spec(args.spec)
     out = Path(args.out)
     plan = plan_sweep(spec, out)

@@ -12,9 +12,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from secplan.errors import InputError
 from secplan.reports.commands._common import print_json
 from secplan.verify.automata.hoa import acceptance_string, guard_label, to_hoa
-from secplan.verify.automata.spot import SpotUnavailable
 from secplan.verify.automata.translate import translate
 
 __all__ = ["run", "dra_json"]
@@ -47,12 +47,8 @@ def dra_json(dra) -> dict:
 def run(args: argparse.Namespace) -> int:
     """Translate ``args.formula`` with ``args.backend`` and print it in ``args.format``."""
     if not args.formula.strip():
-        raise ValueError("FORMULA: empty formula")
-    try:
-        dra = translate(args.formula, backend=args.backend)
-    except SpotUnavailable as exc:
-        print(f"secplan translate: error: {exc}", file=sys.stderr)
-        return 2
+        raise InputError("FORMULA: empty formula")
+    dra = translate(args.formula, backend=args.backend)  # no Spot: SpotUnavailable, exit 2 in the CLI
     if args.format == "hoa":
         sys.stdout.write(to_hoa(dra))
     else:

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.models.game import Owner
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.solvers import solve_game, solve_surrogate
@@ -433,7 +434,7 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
     how a worker of the Dask executor loads the model (default: by its name)."""
     seeds = budget.seeds if seeds is None else int(seeds)
     if seeds < 0:
-        raise ValueError(f"--seeds {seeds}: must be >= 0")
+        raise InputError(f"--seeds {seeds}: must be >= 0")
     secs: dict[str, float] = dict(seconds or {})
     say = progress or (lambda m: None)
     exact, status, certified, secs["exact solve and certificate"] = _solve_exact(problem)

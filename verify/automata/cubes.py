@@ -17,6 +17,8 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
+
 __all__ = [
     "Cube",
     "Edge",
@@ -36,7 +38,7 @@ MAX_ENUM_AP = 20
 Cube = tuple[int, int]
 
 
-class AutomatonError(ValueError):
+class AutomatonError(InputError):
     """An automaton is malformed (not deterministic, not complete, bad marks)."""
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from secplan.errors import InputError
 from secplan.files import write_atomic
 from secplan.verify.automata.dra import (
     DRA,
@@ -47,7 +48,7 @@ __all__ = ["HoaError", "guard_label", "to_hoa", "from_hoa", "load_hoa", "save_ho
 MAX_PAIRS = 31
 
 
-class HoaError(ValueError):
+class HoaError(InputError):
     """A HOA text is malformed or describes an automaton that is not a DRA we can represent."""
 
 

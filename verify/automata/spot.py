@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from secplan.errors import InputError, MissingDependency
 from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.hoa import HoaError, from_hoa
 from secplan.verify.ltl import parse, to_spot
@@ -26,8 +27,9 @@ from secplan.verify.ltl.parser import excerpt
 __all__ = ["SpotUnavailable", "have_spot", "spot_module", "to_spot_syntax", "spot_translate", "spot_automaton"]
 
 
-class SpotUnavailable(RuntimeError):
-    """Spot is not installed (``pip install spottl``)."""
+class SpotUnavailable(MissingDependency, RuntimeError):
+    """Spot is not installed (``pip install spottl``): a missing optional dependency, not bad
+    input and not a bug (the CLI reports it with exit code 2)."""
 
 
 _SPOT: Any = None
@@ -71,7 +73,7 @@ def _parse(text: str) -> Any:
     try:
         return spot.formula(text)
     except SyntaxError as exc:
-        raise ValueError(f"Spot cannot parse the formula {excerpt(text)}: {exc}") from exc
+        raise InputError(f"Spot cannot parse the formula {excerpt(text)}: {exc}") from exc
 
 
 def spot_automaton(formula: Any) -> Any:

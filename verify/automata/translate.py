@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from secplan.errors import InputError
 from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.spot import spot_translate
 from secplan.verify.automata.translator import translate_own
@@ -24,7 +25,7 @@ __all__ = ["translate", "BACKENDS", "TranslationError"]
 BACKENDS = ("own", "spot")
 
 
-class TranslationError(ValueError):
+class TranslationError(InputError):
     """A formula cannot be translated within the configured limits."""
 
 

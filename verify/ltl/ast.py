@@ -41,6 +41,8 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, fields
 from typing import ClassVar
 
+from secplan.errors import InputError
+
 __all__ = [
     "Formula", "TrueF", "FalseF", "Atom", "Not", "And", "Or", "Implies", "Equiv", "Xor",
     "Next", "NextN", "Finally", "Globally", "Until", "Release", "WeakUntil", "StrongRelease",
@@ -53,7 +55,7 @@ __all__ = [
 DEFAULT_SIZE_LIMIT = 100_000
 
 
-class FormulaError(ValueError):
+class FormulaError(InputError):
     """A formula node is built with bad arguments (a bad bound, an empty conjunction, ...)."""
 
 

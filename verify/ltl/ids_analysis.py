@@ -39,6 +39,7 @@ import scipy.sparse.linalg as spla
 from numpy.typing import NDArray
 from scipy.stats import binom
 
+from secplan.errors import InputError
 from secplan.verify.status import Result, Status
 
 __all__ = ["WindowIDSAnalysis", "analyse_window_ids", "window_false_alarm_probability",
@@ -82,17 +83,17 @@ def _short(v: object) -> str:
 def _check(window: int, max_anomalies: int, p: float) -> tuple[int, int, float]:
     if (isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 1
             or window > MAX_WINDOW):
-        raise ValueError(f"the window W (--window) must be an integer from 1 to {MAX_WINDOW}, got {_short(window)}")
+        raise InputError(f"the window W (--window) must be an integer from 1 to {MAX_WINDOW}, got {_short(window)}")
     if (isinstance(max_anomalies, bool) or not isinstance(max_anomalies, (int, np.integer)) or max_anomalies < 0
             or max_anomalies > MAX_WINDOW):
-        raise ValueError(f"the maximum number of anomalies K (--max-anomalies) must be an integer from 0 to "
+        raise InputError(f"the maximum number of anomalies K (--max-anomalies) must be an integer from 0 to "
                          f"{MAX_WINDOW}, got {_short(max_anomalies)}")
     try:
         pf = float(p)
     except (TypeError, ValueError):
-        raise ValueError(f"the anomaly probability p (--p) must be a number in [0, 1], got {_short(p)}") from None
+        raise InputError(f"the anomaly probability p (--p) must be a number in [0, 1], got {_short(p)}") from None
     if not (0.0 <= pf <= 1.0):  # also rejects NaN
-        raise ValueError(f"the anomaly probability p (--p) must be in [0, 1], got {_short(p)}")
+        raise InputError(f"the anomaly probability p (--p) must be in [0, 1], got {_short(p)}")
     return int(window), int(max_anomalies), pf
 
 
@@ -153,7 +154,7 @@ def _solve(w: int, k: int, p: float) -> tuple[float, int]:
     bits = w - 1
     n = _chain_size(bits, k, MAX_CHAIN_STATES)
     if n > MAX_CHAIN_STATES:
-        raise ValueError(f"the Markov chain of a window IDS with W = {w} (--window), K = {k} (--max-anomalies) has "
+        raise InputError(f"the Markov chain of a window IDS with W = {w} (--window), K = {k} (--max-anomalies) has "
                          f"more than {MAX_CHAIN_STATES} states, over the limit")
     states = _patterns(bits, k)
     index = {s: i for i, s in enumerate(states)}

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
+from secplan.errors import InputError
 from secplan.verify.ltl.ast import (
     And, Atom, BoundedFinally, BoundedGlobally, Equiv, FalseF, Finally, Formula, Globally,
     Implies, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
@@ -46,7 +47,7 @@ from secplan.verify.ltl.ast import (
 __all__ = ["holds", "evaluate", "LassoError"]
 
 
-class LassoError(ValueError):
+class LassoError(InputError):
     """The lasso word is malformed (an empty cycle, a letter that is not a set of names)."""
 
 

@@ -68,6 +68,7 @@ import re
 import sys
 from dataclasses import dataclass
 
+from secplan.errors import InputError
 from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, Finally, Formula,
     FormulaError, Globally, Implies, Next, NextN, Not, Or, Release, StrongRelease, Until,
@@ -93,7 +94,7 @@ KEYWORDS = frozenset({"true", "false", "True", "False", "TRUE", "FALSE", "xor",
 _CONST = {"true": True, "True": True, "TRUE": True, "false": False, "False": False, "FALSE": False}
 
 
-class ParseError(ValueError):
+class ParseError(InputError):
     """A formula text is not well formed.
 
     Attributes

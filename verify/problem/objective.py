@@ -16,6 +16,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from secplan.errors import InputError
 from secplan.verify.automata.dra import DRA
 from secplan.verify.automata.hoa import load_hoa
 from secplan.verify.automata.translate import translate
@@ -25,7 +26,7 @@ from secplan.verify.ltl.parser import DEFAULT_MAX_LENGTH, DEFAULT_MAX_NESTING, P
 __all__ = ["Objective", "ObjectiveError", "resolve_objective", "parse_for_model"]
 
 
-class ObjectiveError(ValueError):
+class ObjectiveError(InputError):
     """No usable objective: a formula that does not parse, an unknown label, nothing given."""
 
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.models.model import Model, load_model
 from secplan.verify.problem.objective import Objective, resolve_objective
 from secplan.verify.problem.product import Product, build_product
@@ -42,7 +43,7 @@ surveillance-style grid, 335 B with the evaluations: its largest SCC level holds
 states and dominates the solver's work space), rounded up."""
 
 
-class ProductTooLarge(ValueError):
+class ProductTooLarge(InputError):
     """The product would have more states than the limit; nothing was built."""
 
 

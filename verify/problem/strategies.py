@@ -20,13 +20,14 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from secplan.errors import InputError
 from secplan.models.game import Owner
 from secplan.verify.problem.product import Product
 
 __all__ = ["StrategyError", "describe_state", "validate_strategy", "allowed_choices", "lift_game_strategy"]
 
 
-class StrategyError(ValueError):
+class StrategyError(InputError):
     """A strategy array does not fit the product (length, range, owner)."""
 
 

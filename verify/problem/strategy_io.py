@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from secplan.errors import InputError
 from secplan.models.game import Owner
 from secplan.files import package_versions, write_atomic
 from secplan.models.sparse import best_per_state, row_values
@@ -70,7 +71,7 @@ NPZ = "strategy.npz"
 MANIFEST = "manifest.json"
 
 
-class StrategyFileError(ValueError):
+class StrategyFileError(InputError):
     """A strategy directory is missing, malformed, or does not belong to the given product."""
 
 

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from secplan.errors import InputError
 from secplan.models.game import SILENT, Owner
 from secplan.models.sparse import SparseLayout
 from secplan.verify.problem.product import Product
@@ -44,7 +45,7 @@ from secplan.verify.problem.strategies import validate_strategy
 __all__ = ["StormBridgeError", "InducedMDP", "induced_mdp"]
 
 
-class StormBridgeError(ValueError):
+class StormBridgeError(InputError):
     """The induced MDP cannot be handed to Storm faithfully (or Storm refused it)."""
 
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from secplan.errors import InputError
 from secplan.verify.ltl import ast as A
 
 __all__ = ["Store", "TT", "FF", "LIT", "AND", "OR", "X", "F", "G", "U", "R", "W", "M", "TranslationLimit"]
@@ -47,7 +48,7 @@ _MU = (F, U, M)
 _NU = (G, R, W)
 
 
-class TranslationLimit(ValueError):
+class TranslationLimit(InputError):
     """A formula exceeds a configured limit of the translator."""
 
 
