@@ -13,13 +13,13 @@ names the file, the key and its line), 1 when a task failed, 0 otherwise.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import time
 from pathlib import Path
 
 from secplan.errors import InputError
 from secplan.reports.studies import SweepProgress, load_sweep_spec, plan_sweep, run_tasks, write_plan
+from secplan.reports.studies.executor import ERROR_FILE, local_workers
 from secplan.reports.render import format_cell
 from secplan.reports.sweep import SUMMARY_COLUMNS, summary_rows, write_sweep_report
 
@@ -64,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     plan = plan_sweep(spec, out)
     write_plan(plan)
-    workers = args.scheduler or f"LocalCluster, {args.workers or os.cpu_count() or 1} single-threaded processes"
+    workers = args.scheduler or f"LocalCluster, {local_workers(args.workers)} single-threaded processes"
     print(f"secplan sweep: {len(plan.tasks)} tasks ({len(spec.models)} models x {len(spec.cells)} configurations "
           f"x {len(spec.seeds)} seeds), {len(plan.solves)} exact solves; {workers}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
@@ -76,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
     failed = [o for o in outcomes if o.outcome == "failed"]
     for o in failed:
         print(f"failed: task {o.task.key} ({o.task.model.name}, {o.task.preset}, seed index {o.task.seed_index}): "
-              f"{o.error}")
+              f"{o.error} (traceback: {Path(o.task.run_dir) / ERROR_FILE})")
     n = {k: sum(o.outcome == k for o in outcomes) for k in ("ran", "skipped", "failed")}
     print(f"tasks: {n['ran']} ran, {n['skipped']} skipped (finished before), {n['failed']} failed; "
           f"{seconds:.1f} s")

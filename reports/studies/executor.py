@@ -3,7 +3,8 @@
 :func:`run_tasks` skips finished tasks (their ``result.json`` is read from disk) and submits the
 others with their digest as key. A worker that dies mid-task is retried by the Dask scheduler
 (``distributed.scheduler.allowed-failures``); a failing task does not stop the others: its
-outcome is ``failed`` with the error.
+outcome is ``failed`` with the error (``type: first line``), and the full traceback, formatted
+where the task ran, goes to ``RUN_DIR/error.txt`` (:data:`ERROR_FILE`).
 
 References
 ----------
@@ -14,21 +15,27 @@ failure handling.
 from __future__ import annotations
 
 import logging
-import os
 import time
+import traceback
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from dask.distributed import Client, LocalCluster, wait
+from dask.system import CPU_COUNT
 
+from secplan.files import write_atomic
 from secplan.learning.run import LearningResult
 
 from secplan.reports.studies.plan import LearnTask, SolveTask
 from secplan.reports.studies.worker import finished, run_learn_task, run_solve_task, stored_solution
 
-__all__ = ["TaskOutcome", "SweepProgress", "run_tasks"]
+__all__ = ["TaskOutcome", "SweepProgress", "run_tasks", "local_workers", "ERROR_FILE"]
+
+ERROR_FILE = "error.txt"
+"""The file in a failed task's run directory that holds the task's full traceback."""
 
 @dataclass(frozen=True)
 class TaskOutcome:
@@ -40,6 +47,10 @@ class TaskOutcome:
     error: str | None = None
     learning: LearningResult | None = None
     """The whole learning result, for tasks made with ``full=True``."""
+    exception: BaseException | None = None
+    """A failed task's exception (without its traceback; a lost worker: None)."""
+    traceback: str | None = None
+    """A failed task's full traceback, formatted where it ran (also in ``RUN_DIR/error.txt``)."""
 
 
 @dataclass(frozen=True)
@@ -55,11 +66,25 @@ class SweepProgress:
     left: float | None  # estimated seconds left (None: no estimate yet)
 
 
+def local_workers(workers: int | None = None) -> int:
+    """The worker processes of a local cluster: ``workers``, else one per core that this process
+    may use (``dask.system.CPU_COUNT`` respects CPU affinity and cgroup quotas; ``os.cpu_count()``
+    counts the machine's cores)."""
+    return workers or CPU_COUNT
+
+
 def _error_text(exc: BaseException | None) -> str:
     if exc is None:
         return "unknown error"
     msg = str(exc).strip().splitlines()
     return f"{type(exc).__name__}: {msg[0] if msg else ''}".rstrip(": ")
+
+
+def _traceback_text(exc: BaseException | None, tb: Any) -> str:
+    """The full traceback of a task's exception (``tb``: the traceback where it ran)."""
+    if exc is None:
+        return "unknown error (the task ended without an exception: a lost worker or a cancelled task)\n"
+    return "".join(traceback.format_exception(type(exc), exc, tb))
 
 
 def run_tasks(
@@ -119,43 +144,50 @@ def run_tasks(
     if inline:
         for kind, item in [*(("solve", s) for s in solve_todo), *(("learn", t) for t in todo.values())]:
             try:
-                value, err = (run_solve_task(item) if kind == "solve" else run_learn_task(item)), None
+                value, failure = (run_solve_task(item) if kind == "solve" else run_learn_task(item)), None
             except Exception as exc:  # one failing task does not stop the others
-                value, err = None, _error_text(exc)
-            _record(kind, item, value, err, outcomes, exact)
+                value, failure = None, (exc, _traceback_text(exc, exc.__traceback__))
+            _record(kind, item, value, failure, outcomes, exact)
             report(0)
     elif todo or solve_todo:
-        own: list[Any] = []
-        try:
-            if client is None:
-                if scheduler is not None:
-                    client = Client(scheduler)
-                else:
-                    with warnings.catch_warnings():  # no dashboard; its HTTP port may be taken: harmless
-                        warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
-                        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                                               processes=True, dashboard_address=None,
-                                               silence_logs=logging.CRITICAL)
-                    own.append(cluster)
-                    client = Client(cluster)
-                own.insert(0, client)
+        if client is not None:  # the caller's: not closed here
             _execute(client, list(todo.values()), solve_todo, outcomes, exact, report, interval)
-        finally:
-            for x in own:
-                x.close()
+        elif scheduler is not None:
+            with Client(scheduler) as own:
+                _execute(own, list(todo.values()), solve_todo, outcomes, exact, report, interval)
+        else:
+            with warnings.catch_warnings():  # no dashboard; its HTTP port may be taken: harmless
+                warnings.filterwarnings("ignore", "Port .* is already in use", UserWarning)
+                cluster = LocalCluster(n_workers=local_workers(workers), threads_per_worker=1, processes=True,
+                                       dashboard_address=None, silence_logs=logging.CRITICAL)
+            with cluster, Client(cluster) as own:
+                _execute(own, list(todo.values()), solve_todo, outcomes, exact, report, interval)
     report(0)
     return [outcomes[t.digest] for t in tasks], exact
 
 
-def _record(kind: str, item: Any, value: Any, err: str | None, outcomes: dict[str, TaskOutcome],
-            exact: dict[str, dict[str, Any]]) -> None:
+def _record(kind: str, item: Any, value: Any, failure: tuple[BaseException | None, str] | None,
+            outcomes: dict[str, TaskOutcome], exact: dict[str, dict[str, Any]]) -> None:
+    """Keep a task's result, or its failure: ``(exception, full traceback text)``."""
+    exc, text = failure if failure is not None else (None, None)
+    err = _error_text(exc) if failure is not None else None
     if kind == "solve":
         exact[item.problem] = value if value is not None else {"error": err}
         return
+    if failure is not None:
+        try:
+            write_atomic(Path(item.run_dir) / ERROR_FILE, text)
+        except OSError:  # an unwritable run directory: the outcome keeps the traceback still
+            pass
+        if exc is not None:
+            exc = exc.with_traceback(None)  # the text has it; the frames need not stay alive
+    else:
+        (Path(item.run_dir) / ERROR_FILE).unlink(missing_ok=True)  # of an earlier failed attempt
     learning = None
     if isinstance(value, tuple):
         value, learning = value
-    outcomes[item.digest] = TaskOutcome(item, "ran" if err is None else "failed", value, err, learning)
+    outcomes[item.digest] = TaskOutcome(item, "ran" if failure is None else "failed", value, err, learning,
+                                        exc, text)
 
 
 def _execute(client: Client, todo: list[LearnTask], solve_todo: list[SolveTask], outcomes: dict[str, TaskOutcome],
@@ -178,11 +210,13 @@ def _execute(client: Client, todo: list[LearnTask], solve_todo: list[SolveTask],
         for f in done:
             kind, item = futures[f]
             if f.status == "finished":
-                value, err = f.result(), None
+                value, failure = f.result(), None
             else:
-                value, err = None, _error_text(f.exception() if f.status == "error" else None)
+                exc = f.exception() if f.status == "error" else None
+                tb = f.traceback() if f.status == "error" else None  # the worker's, through tblib
+                value, failure = None, (exc, _traceback_text(exc, tb))
             f.release()
-            _record(kind, item, value, err, outcomes, exact)
+            _record(kind, item, value, failure, outcomes, exact)
         now = time.perf_counter()
         if done or now - last >= interval:
             last = now

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.files import write_atomic
 from secplan.models.game import Owner
 from secplan.verify.problem.problem import Problem
@@ -173,14 +174,14 @@ def plan_sweep(spec: SweepSpec, out: str | os.PathLike[str]) -> SweepPlan:
     for ref in spec.models:
         try:
             problem = ref.load()
-        except (ValueError, OSError) as exc:
+        except (InputError, OSError) as exc:
             raise spec.error(ref.key, f"model {ref.label!r} (ids {ref.ids}): {exc}") from None
         pd = problem_digest(problem)
         solves.setdefault(pd, SolveTask(ref, pd, str(out / "exact" / f"{pd[:16]}.json")))
         for preset, opts, key in spec.cells:
             try:
                 cfg = config_for(problem, preset, opts)
-            except (ValueError, TypeError) as exc:
+            except (InputError, TypeError) as exc:
                 raise spec.error(key, f"configuration {preset} {dict(opts)} for {ref.name}: {exc}") from None
             cell = _sha({"schema": SCHEMA, "problem": pd, "config": cfg.resolved(), "checkpoints": spec.checkpoints})
             for k in spec.seeds:

@@ -25,12 +25,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError, MissingDependency
 from secplan.verify.problem.problem import Problem
 
 from secplan.learning.config import MinimaxQConfig, resolve_config
 from secplan.learning.run import LearningResult, Progress, learn
 
-from secplan.reports.studies.executor import run_tasks
+from secplan.reports.studies.executor import ERROR_FILE, run_tasks
 from secplan.reports.studies.plan import make_learn_task, problem_digest
 from secplan.reports.studies.spec import ModelRef
 
@@ -114,10 +115,14 @@ def run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequenc
         digest = problem_digest(problem)
         tasks = [make_learn_task(ref, problem, cfg, s, base, checkpoints=checkpoints, seed_index=k,
                                  run_dir=base / f"seed-{k}", full=True, digest=digest) for k, s in enumerate(seeds)]
-        outcomes, _ = run_tasks(tasks, workers=os.cpu_count())
+        outcomes, _ = run_tasks(tasks)  # one worker per core (local_workers)
         failed = [o for o in outcomes if o.learning is None]
         if failed:
-            raise RuntimeError(f"learning run {failed[0].task.run_dir} failed: {failed[0].error}")
+            o = failed[0]
+            if isinstance(o.exception, (InputError, MissingDependency)):
+                raise o.exception  # bad input (a model that changed, say), reported as such
+            raise RuntimeError(f"learning run {o.task.run_dir} failed: {o.error}; the worker's traceback "
+                               f"({Path(o.task.run_dir) / ERROR_FILE}):\n{o.traceback}")
         return [o.learning for o in outcomes]
     grid = problem.model.grid
     return [learn(problem.product, base / f"seed-{k}", cfg, seed=s, checkpoints=checkpoints,

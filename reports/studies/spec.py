@@ -55,6 +55,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from secplan.errors import InputError
 from secplan.models.spec import SpecError, key_lines
 from secplan.verify.problem.problem import Problem, load_problem
 
@@ -209,7 +210,7 @@ def config_changes(options: Sequence[tuple[str, Any]]) -> dict[str, Any]:
 def _check_cell(ctx: _Ctx, key: str, preset: str, opts: tuple[tuple[str, Any], ...]) -> None:
     try:
         MinimaxQConfig.preset(preset, **config_changes(opts))
-    except (ValueError, TypeError) as exc:
+    except (InputError, TypeError) as exc:
         raise ctx.error(key, f"configuration {preset} {dict(opts)}: {exc}") from None
 
 

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from secplan import __version__
+from secplan.errors import InputError
 from secplan.files import write_atomic
 from secplan.verify.problem.problem import Problem
 from secplan.verify.solvers import solve_game
@@ -47,7 +48,7 @@ def _problem(ref: ModelRef, digest: str) -> Problem:
         _PROBLEMS[k] = (p, problem_digest(p))
     p, d = _PROBLEMS[k]
     if d != digest:
-        raise ValueError(f"model {ref.label or ref.model!r} changed since the sweep was planned "
+        raise InputError(f"model {ref.label or ref.model!r} changed since the sweep was planned "
                          f"(problem digest {d[:16]}, expected {digest[:16]})")
     return p
 
