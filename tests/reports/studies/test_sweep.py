@@ -29,7 +29,10 @@ from secplan.reports.studies import (
     run_tasks,
 )
 from secplan.learning.run import LearningResult, learn
+from secplan.models.model import ModelError
 from secplan.models.spec import SpecError
+from secplan.reports.commands import sweep as sweep_command
+from secplan.reports.studies import executor, worker
 from secplan.reports.cli import main
 from secplan.reports.render import render_csv, Table
 
@@ -192,6 +195,51 @@ def test_a_failing_task_does_not_stop_the_others(study, client):
     st, er = cols.index("status"), cols.index("error")
     assert rows[0][st] == "ok" and rows[0][er] is None
     assert rows[1][st] == "failed" and "no such file" in rows[1][er]
+    # the short form in the outcome; the whole traceback, with the worker's frames, in RUN_DIR/error.txt
+    assert outcomes[1].error.startswith("ModelError: ") and "\n" not in outcomes[1].error
+    text = (Path(outcomes[1].task.run_dir) / "error.txt").read_text()
+    assert text == outcomes[1].traceback and text.startswith("Traceback (most recent call last)")
+    assert "in run_learn_task" in text and "in _problem" in text and "gone.toml: no such file" in text
+    assert isinstance(outcomes[1].exception, ModelError)
+    assert not (Path(outcomes[0].task.run_dir) / "error.txt").exists()
+
+
+def test_an_inline_failing_task_writes_its_traceback_and_a_later_success_removes_it(study):
+    d = study / "failing-inline"
+    d.mkdir()
+    (d / "tiny.toml").write_text(TINY)
+    spec = loads_sweep_spec('seeds = 1\nmodels = ["tiny.toml"]\n[grid]\npreset = "paper"\nepisodes = 4\nsteps = 16\n',
+                            file="failing.toml", base=d)
+    plan = plan_sweep(spec, d / "out")
+    (d / "tiny.toml").write_text(TINY.replace("slip = 0.2", "slip = 0.3"))  # changed since planning
+    outcomes, _ = run_tasks(plan.tasks, inline=True)
+    error_file = Path(outcomes[0].task.run_dir) / "error.txt"
+    assert outcomes[0].outcome == "failed" and outcomes[0].error.startswith("InputError: model 'tiny.toml' changed")
+    text = error_file.read_text()
+    assert text.startswith("Traceback (most recent call last)") and "in _problem" in text and "changed since" in text
+    (d / "tiny.toml").write_text(TINY)  # as planned again: the task runs and its old error file goes
+    outcomes, _ = run_tasks(plan.tasks, inline=True)
+    assert outcomes[0].outcome == "ran" and not error_file.exists()
+
+
+def test_a_failed_task_names_its_traceback_file_in_the_sweep_output(study, monkeypatch):
+    d = study / "failing-cli"
+    d.mkdir()
+    (d / "tiny.toml").write_text(TINY)
+    (d / "s.toml").write_text('seeds = 1\nmodels = ["tiny.toml"]\n[grid]\npreset = "paper"\nepisodes = 4\nsteps = 16\n')
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("a bug in a task")
+
+    monkeypatch.setattr(worker, "learn", broken)
+    real = executor.run_tasks  # inline: in this process, where `learn` is replaced
+    monkeypatch.setattr(sweep_command, "run_tasks", lambda tasks, **kw: real(tasks, solves=kw["solves"], inline=True))
+    rc, out, err = _sweep(str(d / "s.toml"), "--out", str(d / "out"), "--workers", "1")
+    assert rc == 1, out + err
+    line = next(x for x in out.splitlines() if x.startswith("failed: task"))
+    run_dir = next((d / "out" / "runs").iterdir())
+    assert line.endswith(f": ZeroDivisionError: a bug in a task (traceback: {run_dir / 'error.txt'})")
+    assert "in broken" in (run_dir / "error.txt").read_text()
 
 
 def test_seeds_come_from_one_seed_sequence_per_cell(study):
