@@ -343,27 +343,30 @@ STORM_TIMEOUT = 60.0
 
 
 def _call_with_timeout(fn: Callable[..., Any], args: tuple[Any, ...], seconds: float) -> tuple[str, Any]:
-    """Run ``fn(*args)`` in a forked child process; ``("ok", result)``, ``("error", message)``
-    or ``("timeout", None)``. The child is killed on timeout (Storm's model checking cannot be
-    interrupted from Python)."""
+    """Run ``fn(*args)`` in a child process; ``("ok", result)``, ``("error", message)`` or
+    ``("timeout", None)``. The child is killed on timeout (Storm's model checking cannot be
+    interrupted from Python).
+
+    The child comes from a fork server, not a fork of this process: this process may run threads
+    by now (a Dask client of the learning runs, numba's pool) that a fork would copy mid-lock. The
+    server is a fresh interpreter that imports this module and stormpy once, on the first call
+    (3.5 to 4 s, before the timeout starts), and forks each child from there: 0.2 to 0.4 s per
+    call on the surveillance product, as a fork of this process (0.3 to 0.45 s); a spawned child
+    took 2.5 to 3 s per call. ``fn`` and ``args`` travel pickled (1.3 MB for the 14,553-state
+    surveillance product). As with the Dask executor, a script that calls this needs the usual
+    ``if __name__ == "__main__":`` guard (the child imports the script's main module)."""
     import multiprocessing as mp
 
     try:
-        ctx = mp.get_context("fork")
-    except ValueError:  # pragma: no cover - no fork (not Linux): run inline
+        ctx = mp.get_context("forkserver")
+    except ValueError:  # pragma: no cover - no fork server (not POSIX): run inline
         try:
             return "ok", fn(*args)
         except Exception as exc:
             return "error", f"{type(exc).__name__}: {exc}"
+    ctx.set_forkserver_preload([__name__, "stormpy"])  # read when the server starts (once per process)
     recv, send = ctx.Pipe(duplex=False)
-
-    def child() -> None:
-        try:
-            send.send(("ok", fn(*args)))
-        except BaseException as exc:  # reported to the parent
-            send.send(("error", f"{type(exc).__name__}: {exc}"))
-
-    proc = ctx.Process(target=child, daemon=True)
+    proc = ctx.Process(target=_child, args=(send, fn, args), daemon=True)
     proc.start()
     send.close()
     try:
@@ -377,6 +380,14 @@ def _call_with_timeout(fn: Callable[..., Any], args: tuple[Any, ...], seconds: f
             proc.kill()
         proc.join(5)
         recv.close()
+
+
+def _child(send: Any, fn: Callable[..., Any], args: tuple[Any, ...]) -> None:
+    """The child of :func:`_call_with_timeout`: ``fn(*args)``, or its error, sent to the parent."""
+    try:
+        send.send(("ok", fn(*args)))
+    except BaseException as exc:  # reported to the parent
+        send.send(("error", f"{type(exc).__name__}: {exc}"))
 
 
 def _storm_values(product, controller, text, precision=STORM_PRECISION):
