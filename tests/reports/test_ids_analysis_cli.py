@@ -29,15 +29,16 @@ def test_never_is_null_in_json(capsys):
     assert d["expected_steps_to_first_alarm"] is None and d["status"] == "never"
 
 
-@pytest.mark.parametrize("argv", [
-    ["--window", "0", "--max-anomalies", "1", "--p", "0.1"],
-    ["--window", "4", "--max-anomalies", "-1", "--p", "0.1"],
-    ["--window", "4", "--max-anomalies", "1", "--p", "1.2"],
-    ["--window", "4", "--max-anomalies", "1", "--p", "-0.5"],
+@pytest.mark.parametrize("argv, message", [
+    (["--window", "0", "--max-anomalies", "1", "--p", "0.1"], "the window W (--window) must be an integer from 1"),
+    (["--window", "4", "--max-anomalies", "-1", "--p", "0.1"], "K (--max-anomalies) must be an integer from 0"),
+    (["--window", "4", "--max-anomalies", "1", "--p", "1.2"], "p (--p) must be in [0, 1], got 1.2"),
+    (["--window", "4", "--max-anomalies", "1", "--p", "-0.5"], "p (--p) must be in [0, 1], got -0.5"),
 ])
-def test_bad_input_exits_2(argv, capsys):
+def test_bad_input_exits_2(argv, message, capsys):
     assert main(["ids-analysis", *argv]) == 2
-    assert "error" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert err.startswith("secplan ids-analysis: error: ") and message in err
 
 
 def test_subprocess_smoke():

@@ -68,4 +68,4 @@ def test_learn_bad_input_exits_2(tmp_path):
     r = _secplan("learn", "surveillance", "--discounts", "0.9,0.8", "--episodes", "2", "--out", str(tmp_path / "y"), check=False)
     assert r.returncode == 2 and "--discounts" in r.stderr
     r = _secplan("learn", "no-such-model", "--out", str(tmp_path / "z"), check=False)
-    assert r.returncode == 2
+    assert r.returncode == 2 and "unknown model 'no-such-model'" in r.stderr

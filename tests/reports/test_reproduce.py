@@ -172,7 +172,7 @@ def test_prism_model_gets_the_same_report_without_grid_figures(tmp_path):
 
 def test_unknown_model_is_bad_input(tmp_path):
     r = _secplan("reproduce", "no-such-model", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "error" in r.stderr
+    assert r.returncode == 2 and "secplan reproduce: error: unknown model 'no-such-model'" in r.stderr
 
 
 TINY = (Path(__file__).resolve().parents[1] / "models" / "data" / "tiny_3x4.toml").read_text()

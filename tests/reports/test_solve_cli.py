@@ -71,7 +71,8 @@ def test_text_summary(tiny):
 def test_bad_formula_exits_2(tiny):
     r = _cli("solve", str(tiny), "--formula", "G (g &", "--json")
     assert r.returncode == 2
-    assert "error" in r.stderr
+    assert "secplan solve: error: formula (--formula): column 7: expected a formula" in r.stderr
+    assert "Traceback" not in r.stderr
 
 
 def test_solve_problem_in_process_matches_the_case_study_value():

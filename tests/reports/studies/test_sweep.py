@@ -279,6 +279,7 @@ def test_bad_input_exits_2_with_the_spec_line(study, capsys):
     err = capsys.readouterr().err
     assert "bad.toml line 2 (models[1])" in err and "nosuchmodel" in err
     assert main(["sweep", str(study / "sweep.toml"), "--out", str(study / "bad"), "--workers", "0"]) == 2
+    assert capsys.readouterr().err == "secplan sweep: error: --workers 0: must be at least 1\n"
 
 
 def test_inline_full_tasks_give_the_same_rows_and_the_learning_results(study, reference):
