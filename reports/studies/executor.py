@@ -48,7 +48,7 @@ class TaskOutcome:
     learning: LearningResult | None = None
     """The whole learning result, for tasks made with ``full=True``."""
     exception: BaseException | None = None
-    """A failed task's exception (without its traceback; a lost worker: None)."""
+    """A failed task's exception (without its traceback; a cancelled task: None)."""
     traceback: str | None = None
     """A failed task's full traceback, formatted where it ran (also in ``RUN_DIR/error.txt``)."""
 
