@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from secplan.errors import InputError
 from secplan.files import package_versions, read_arrays, read_manifest, write_archive
 from secplan.verify.problem.product import Product
 from secplan.verify.problem.strategy_io import product_identity
@@ -58,7 +59,7 @@ NPZ = "checkpoint.npz"
 MANIFEST = "checkpoint.json"
 
 
-class CheckpointError(ValueError):
+class CheckpointError(InputError):
     """A checkpoint is missing, malformed, or does not belong to this run."""
 
 

@@ -27,6 +27,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from secplan.errors import InputError
 from secplan.verify.problem.problem import initial_product_state
 
 from secplan.learning.config import (
@@ -99,7 +100,7 @@ _float_or_none.__name__ = "float"  # argparse's message: "invalid float value"
 def _int_option(value: int | None, flag: str, low: int) -> None:
     """An integer option within [low, 2^63 - 1] (the kernel counts in int64)."""
     if value is not None and not low <= value <= INT64_MAX:
-        raise ValueError(f"{flag} {_shown(value)}: must be an integer from {low} to 2^63-1")
+        raise InputError(f"{flag} {_shown(value)}: must be an integer from {low} to 2^63-1")
 
 
 def _shown(given: Any) -> str:
@@ -115,16 +116,16 @@ def _stored_run(out: Path) -> tuple[dict, MinimaxQConfig]:
     """The manifest of the checkpoint in ``out`` and its configuration (``--resume``)."""
     mpath = out / "checkpoint.json"
     if not mpath.is_file():
-        raise ValueError(f"--resume: {mpath} does not exist (nothing to resume)")
+        raise InputError(f"--resume: {mpath} does not exist (nothing to resume)")
     try:
         stored = json.loads(mpath.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise ValueError(f"--resume: {mpath} is not a secplan checkpoint (not JSON: {exc})") from None
+        raise InputError(f"--resume: {mpath} is not a secplan checkpoint (not JSON: {exc})") from None
     try:
         old = MinimaxQConfig.from_dict(stored["config"])
         int(stored["episode"]), int(stored.get("seed", 0))
     except (KeyError, TypeError, ValueError, AttributeError) as exc:
-        raise ValueError(f"--resume: {mpath} is not a secplan checkpoint (truncated or corrupted: "
+        raise InputError(f"--resume: {mpath} is not a secplan checkpoint (truncated or corrupted: "
                          f"{type(exc).__name__} {exc})") from None
     return stored, old
 
@@ -140,7 +141,7 @@ def _option_values(args: argparse.Namespace) -> dict[str, Any]:
         try:
             values[option.name] = option.check(_from_text(option, given))
         except ValueError as exc:
-            raise ValueError(f"{option.flag} {_shown(given)}: {exc}") from None
+            raise InputError(f"{option.flag} {_shown(given)}: {exc}") from None
     if args.no_average:
         values["average_from"] = None
     return values
@@ -157,13 +158,13 @@ def _from_text(option: Option, given: Any) -> Any:
         try:
             return [float(x) for x in given.split(",")]
         except ValueError:
-            raise ValueError("expected comma-separated values of 1 - gamma") from None
+            raise InputError("expected comma-separated values of 1 - gamma") from None
     try:
         g = [float(x) for x in given.split(",")]
     except ValueError:
         g = []
     if len(g) != 3:
-        raise ValueError("expected three comma-separated numbers G,GB,GC")
+        raise InputError("expected three comma-separated numbers G,GB,GC")
     return g
 
 
@@ -177,7 +178,7 @@ def config_from_args(args: argparse.Namespace, model_hyper: Any, stored: dict[st
         return MinimaxQConfig.from_dict(stored).replace(**changes)
     if args.preset == "paper" and "anneal_episodes" in changes and changes.get("anneal_from") is None:
         # resolve_config's rule, in the words of the command line
-        raise ValueError("--anneal-episodes: the paper preset does not anneal; give --anneal-from G,GB,GC "
+        raise InputError("--anneal-episodes: the paper preset does not anneal; give --anneal-from G,GB,GC "
                          "(the discounts annealing starts from)")
     return resolve_config(args.preset, model_hyper, multi_pair=multi_pair, **changes)
 

@@ -56,6 +56,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from secplan.errors import InputError
 from secplan.models.casestudies import IDS_VARIANTS
 from secplan.models.spec import SpecContext, SpecError, kind_name
 from secplan.verify.automata.translate import BACKENDS
@@ -152,7 +153,7 @@ def config_changes(options: Sequence[tuple[str, Any]]) -> dict[str, Any]:
 def _check_cell(ctx: SpecContext, key: str, preset: str, opts: tuple[tuple[str, Any], ...]) -> None:
     try:
         resolve_config(preset, **config_changes(opts))
-    except (ValueError, TypeError) as exc:
+    except (InputError, TypeError) as exc:
         raise ctx.error(key, f"configuration {preset} {dict(opts)}: {exc}") from None
 
 

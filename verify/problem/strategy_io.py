@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from secplan.errors import InputError
 from secplan.models.game import Owner
 from secplan.files import package_versions, read_arrays, read_manifest, write_archive
 from secplan.models.sparse import best_per_state, row_values
@@ -68,7 +69,7 @@ NPZ = "strategy.npz"
 MANIFEST = "manifest.json"
 
 
-class StrategyFileError(ValueError):
+class StrategyFileError(InputError):
     """A strategy directory is missing, malformed, or does not belong to the given product."""
 
 
