@@ -1,13 +1,16 @@
 """``python benchmarks/solver.py --scale``: one small size end to end in a subprocess (fresh
 processes per size, the JSON table, Storm's value against L)."""
 
+import importlib.util
 import json
 import pathlib
 import subprocess
 import sys
 
-from tests.conftest import HAS_STORMPY
+import pytest
 
+pytestmark = pytest.mark.slow
+HAS_STORMPY = importlib.util.find_spec("stormpy") is not None
 SCRIPT = pathlib.Path(__file__).resolve().parents[1] / "benchmarks" / "solver.py"
 
 

@@ -4,6 +4,7 @@ annealing, floored schedules and counterfactual updates) the kernel and the refe
 the same table and the same sampled graph from the same stream."""
 
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -12,7 +13,9 @@ from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values, run_reference
 from secplan.models.game import GameBuilder, Owner
-from tests.learning.helpers_learning import random_dra
+from secplan_testkit.learning import random_dra
+
+pytestmark = pytest.mark.slow
 
 
 @st.composite

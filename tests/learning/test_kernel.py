@@ -10,7 +10,7 @@ from secplan.learning.kernel import run_fast, splitmix_stream
 from secplan.learning.minimax_q import new_values, run_reference
 from secplan.learning.random_stream import SplitMix64, stream_state
 from secplan.models.game import Owner
-from tests.learning.helpers_learning import nature_cycle_game, random_dra, small_grid, surrogate_values
+from secplan_testkit.learning import nature_cycle_game, random_dra, small_grid, surrogate_values
 
 
 def test_stream_identical_in_python_and_numba():

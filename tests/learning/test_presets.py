@@ -12,7 +12,7 @@ from secplan.learning.kernel import run_fast
 from secplan.learning.minimax_q import new_values, run_reference
 from secplan.learning.random_stream import stream_state
 from secplan.verify.problem.problem import load_problem
-from tests.learning.helpers_learning import nature_cycle_game, random_dra, small_grid
+from secplan_testkit.learning import nature_cycle_game, random_dra, small_grid
 
 # sha256 prefixes of the tables of the code before presets existed (commit f9751fc, run with
 # the same calls): the paper preset must reproduce them bit for bit

@@ -5,7 +5,7 @@ import numpy as np
 from secplan.learning.config import MinimaxQConfig
 from secplan.learning.sampler import IN_C, ProductEnvironment, prune_marks
 from secplan.learning.minimax_q import new_values, run_reference
-from tests.learning.helpers_learning import small_grid
+from secplan_testkit.learning import small_grid
 from secplan.verify.automata.dra import fin_bit, inf_bit
 
 

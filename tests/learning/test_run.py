@@ -13,7 +13,7 @@ from secplan.learning.minimax_q import new_values
 from secplan.learning.random_stream import stream_state
 from secplan.learning.run import checkpoint_marks, learn
 from secplan.models.game import Owner
-from tests.learning.helpers_learning import small_grid
+from secplan_testkit.learning import small_grid
 from secplan.verify.automata.dra import DRA, inf_bit
 from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.product import build_product

@@ -9,7 +9,7 @@ from secplan.learning.random_stream import SplitMix64
 from secplan.models.game import Owner
 from secplan.models.grid import GridWorld, compile_grid
 from secplan.verify.automata.dra import DRA, fin_bit, inf_bit
-from tests.learning.helpers_learning import random_dra, small_grid
+from secplan_testkit.learning import random_dra, small_grid
 
 
 def _one_state_dra(ap, marks_of):

@@ -4,7 +4,6 @@ import pytest
 
 from secplan.models.casestudies import CASE_STUDIES, Hyperparameters, case_study
 from secplan.models.grid import compile_grid
-from tests.conftest import requires_spot
 
 PAPER = "F(anomaly & X(anomaly & X F[0..1](attack & X F attack)))"
 
@@ -70,7 +69,7 @@ def test_state_counts(name):
     assert (c["controller"], c["attacker"], c["nature"]) == (63, 252, 1008)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_ids_variants_by_spot():
     import spot
 

@@ -5,7 +5,6 @@ from pathlib import Path
 import pytest
 
 from secplan.models.model import ModelError, load_model
-from tests.conftest import requires_stormpy
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -38,7 +37,7 @@ def test_spec_without_ids(tmp_path):
     assert m.game.counts()["controller"] == 4
 
 
-@requires_stormpy
+@pytest.mark.requires_stormpy
 def test_prism_model():
     m = load_model(str(ROOT / "tests/models/data/two_players.smg"), controller="intruder")
     assert m.kind == "prism" and m.grid is None and m.formula is None and m.players == ("robot", "intruder")

@@ -9,9 +9,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from secplan.models.game import Owner
-from tests.conftest import requires_stormpy
 
-pytestmark = requires_stormpy
+pytestmark = pytest.mark.requires_stormpy
 DATA = Path(__file__).resolve().parent / "data"
 
 

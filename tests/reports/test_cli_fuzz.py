@@ -26,6 +26,8 @@ from hypothesis import strategies as st
 
 from secplan.reports.cli import main
 
+pytestmark = pytest.mark.slow
+
 TINY = (Path(__file__).resolve().parents[1] / "models" / "data" / "tiny_3x4.toml").read_text()
 
 HUGE = [str(2**63), str(10**40), "-" + str(10**30), "99999999999999999999999999999999999999"]

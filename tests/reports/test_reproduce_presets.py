@@ -13,6 +13,8 @@ from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.problem import load_problem
 from secplan.verify.problem.strategy_io import load_strategy
 
+pytestmark = pytest.mark.slow
+
 GRID = Path(__file__).resolve().parents[2] / "examples" / "goal_trap.toml"
 TINY = dict(episodes=256, steps=64, seeds=2, checkpoints=2, storm_timeout=1.0, certified_budget=(256, 64))
 

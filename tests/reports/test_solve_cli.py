@@ -86,7 +86,7 @@ def test_solve_problem_in_process_matches_the_case_study_value():
     assert np.all(np.asarray(out["cell_values"]) == 0.0)
 
 
-@pytest.mark.skipif(not __import__("tests.conftest", fromlist=["HAS_STORMPY"]).HAS_STORMPY, reason="stormpy is not installed")
+@pytest.mark.requires_stormpy
 def test_surveillance_attacker_strategy_holds_every_controller_to_zero_in_storm():
     """Independent of our solver's arithmetic: Storm's Pmax of the original LTL formula in the
     MDP left by the solver's attacker strategy is 0 from every cell (automaton initial)."""

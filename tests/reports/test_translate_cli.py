@@ -7,7 +7,6 @@ import sys
 import pytest
 
 from secplan.reports.cli import main
-from tests.conftest import requires_spot
 from secplan.verify.automata.hoa import from_hoa
 
 TASK1 = "GF b & GF c & FG d"
@@ -37,7 +36,7 @@ def test_json_output(capsys):
         assert sorted(covered) == [0, 1, 2, 3]
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_spot_backend(capsys):
     assert main(["translate", TASK1, "--backend", "spot"]) == 0
     assert from_hoa(capsys.readouterr().out).num_states == 2

@@ -2,7 +2,6 @@
 
 import pytest
 
-from tests.conftest import requires_spot
 from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
 from secplan.verify.automata.hoa import HoaError, from_hoa, load_hoa, save_hoa, to_hoa
 
@@ -87,7 +86,7 @@ def test_save_and_load(tmp_path):
         load_hoa(p)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("formula", ["GF a | FG b", "(GF a & FG b) | (GF c & FG !a)", "G(a -> X(b U c))",
                                      "F(b & F(c & F(d & F e))) & G !a", "GF b & GF c & FG d"])
 @pytest.mark.parametrize("acc", ["parity min odd", "parity max even", "generic", "colored parity min even"])

@@ -7,7 +7,6 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from tests.conftest import requires_spot
 from secplan.verify.ltl.ast import And, Atom, Or, Until, atoms
 from secplan.verify.ltl.ids import (
     after_detection, alarm, combine, detect, ids_formula, paper_ids, win,
@@ -43,7 +42,7 @@ def test_variants_agree_with_design_strings_on_lassos(word):
     assert holds(paper_ids(), *word) == holds(parse(REF_SEQ), *word)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("ours, text", [
     (lambda: paper_ids(), PAPER), (lambda: paper_ids(), REF_SEQ),
     (lambda: ids_formula("reference", "surveillance"), REF_SURV),
@@ -54,7 +53,7 @@ def test_variants_equivalent_by_spot(ours, text):
     assert spot.are_equivalent(spot.formula(to_spot(ours())), spot.formula(text))
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_paper_and_reference_surveillance_differ():
     """Without the after-detection clause the formula is strictly weaker (a single attack suffices)."""
     import spot
@@ -191,7 +190,7 @@ def test_window_alarm_k1_is_nested_alarm(word, w):
     assert holds(window_alarm(w, 1), *word) == holds(alarm([w - 2]), *word)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("w", [2, 3, 4, 5])
 def test_window_alarm_k1_equivalent_by_spot(w):
     import spot

@@ -14,7 +14,7 @@ from secplan.verify import mdp as M
 from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
 from secplan.verify.mdp._sparse import arrays
 from secplan.verify.mdp.topological import level_model, scc_levels
-from tests.verify.test_qualitative import random_product
+from secplan_testkit.qualitative_oracle import random_product
 
 
 def _int32(m: SparseMDP) -> SparseMDP:

@@ -3,8 +3,7 @@
 import pytest
 from hypothesis import given, settings
 
-from tests.conftest import requires_spot
-from tests.verify.ltl_strategies import APS, formulas, lassos
+from secplan_testkit.ltl_strategies import APS, formulas, lassos
 from secplan.verify.ltl.ast import expand_bounded
 from secplan.verify.ltl.lasso import LassoError, evaluate, holds
 from secplan.verify.ltl.parser import parse
@@ -85,7 +84,7 @@ def _spot_word(u, v):
     return "; ".join([letter(s) for s in u] + [cyc])
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @settings(max_examples=300)
 @given(formulas(), lassos())
 def test_agrees_with_spot_word_check(f, word):
@@ -96,7 +95,7 @@ def test_agrees_with_spot_word_check(f, word):
     assert holds(f, u, v) == aut.intersects(w.as_automaton())
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_agrees_with_spot_on_spot_random_formulas():
     """Spot's own random formulas (its default operator mix) on a fixed set of lassos."""
     import random

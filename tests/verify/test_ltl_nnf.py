@@ -3,8 +3,7 @@
 import pytest
 from hypothesis import given, settings
 
-from tests.conftest import requires_spot
-from tests.verify.ltl_strategies import formulas, lassos
+from secplan_testkit.ltl_strategies import formulas, lassos
 from secplan.verify.ltl.ast import FALSE, TRUE, size
 from secplan.verify.ltl.lasso import holds
 from secplan.verify.ltl.nnf import is_nnf, nnf
@@ -38,7 +37,7 @@ def _all(f):
     return list(subformulas(f))
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @settings(max_examples=200)
 @given(formulas())
 def test_nnf_and_simplify_equivalent_by_spot(f):

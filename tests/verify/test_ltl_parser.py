@@ -4,7 +4,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import requires_spot
 from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, Finally, Globally, Implies,
     FalseF, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
@@ -75,7 +74,7 @@ SPOT_TEXTS = [t for t, _ in CASES if "<=" not in t.replace("<=>", "")] + [
 ]
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("text", SPOT_TEXTS)
 def test_parse_agrees_with_spot(text):
     import spot
@@ -120,7 +119,7 @@ def canon(f):
     return map_formula(f, fn)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_parse_spot_random_formulas():
     """Spot prints random formulas with its minimal parentheses; we must read the same tree."""
     import spot

@@ -3,8 +3,7 @@
 import pytest
 from hypothesis import given
 
-from tests.conftest import requires_spot, requires_stormpy
-from tests.verify.ltl_strategies import formulas
+from secplan_testkit.ltl_strategies import formulas
 from secplan.verify.ltl.ast import And, Atom, Next, Until, expand_bounded
 from secplan.verify.ltl.parser import parse
 from secplan.verify.ltl.printer import quote_atom, to_spot, to_storm, to_string
@@ -39,7 +38,7 @@ def test_to_string_minimal_parentheses(text, expected):
     assert to_string(parse(text)) == expected
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @given(formulas(max_leaves=10))
 def test_spot_reads_the_same_formula(f):
     """Spot parses to_spot(f) and to_string(f) into the same formula as its own parse of the expansion."""
@@ -55,7 +54,7 @@ def test_to_storm_parenthesises_every_operand():
     assert to_storm(Until(Atom("a"), Atom("b"))) == '("a") U ("b")'
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @given(formulas(max_leaves=8))
 def test_to_storm_is_equivalent(f):
     """Storm's text, read by Spot (fully parenthesised, so precedence does not matter), is equivalent."""
@@ -65,7 +64,7 @@ def test_to_storm_is_equivalent(f):
     assert spot.are_equivalent(spot.formula(storm_text), spot.formula(to_spot(f)))
 
 
-@requires_stormpy
+@pytest.mark.requires_stormpy
 @pytest.mark.parametrize("text", ["X u & p", "G(a -> F b) & (a W b)", "F<=2 a | a M b"])
 def test_storm_parses_to_storm_output(text):
     import stormpy

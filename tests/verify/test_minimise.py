@@ -4,10 +4,10 @@ DRAs (all short lassos; Spot equivalence when installed)."""
 import itertools
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import requires_spot
 from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.automata.minimise import drop_useless_pairs, minimise, strip_transient_marks, trim
@@ -81,7 +81,7 @@ def test_minimise_preserves_the_language_on_all_short_lassos(a):
         assert m.accepts_lasso(u, v) == a.accepts_lasso(u, v), (u, v)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @settings(max_examples=60)
 @given(dras(max_states=5, max_pairs=3))
 def test_minimise_is_equivalent_for_spot(a):

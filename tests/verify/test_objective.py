@@ -4,7 +4,6 @@ from types import SimpleNamespace
 
 import pytest
 
-from tests.conftest import requires_spot
 from secplan.verify.automata.dra import DRA, Edge, inf_bit
 from secplan.verify.ltl.parser import parse
 from secplan.verify.problem.objective import ObjectiveError, resolve_objective
@@ -87,7 +86,7 @@ def test_missing_automaton_file(tmp_path):
         resolve_objective(stand_in(), automaton_path=str(tmp_path / "none.hoa"))
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_real_case_study_with_spot_backend():
     """DESIGN §5: the paper phi_ids (equivalent to ids2) | surveillance task: 11 states, one pair."""
     from secplan.models.model import load_model

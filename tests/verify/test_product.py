@@ -14,7 +14,7 @@ from secplan.models.grid import GridWorld, compile_grid
 from secplan.verify.automata.dra import DRA, Edge, fin_bit, inf_bit
 from secplan.verify.problem.product import build_product
 
-from .product_reference import reference_arrays
+from secplan_testkit.product_reference import reference_arrays
 
 AP = ("x", "y")
 LETTERS = [frozenset(), frozenset({"x"}), frozenset({"y"}), frozenset({"x", "y"})]

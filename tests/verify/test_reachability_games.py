@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from secplan.models.game import GameBuilder, Owner
 from secplan.verify.solvers.reachability import solve_reachability, solve_safety
-from tests.verify.drawing import drawn_rng
+from secplan_testkit.drawing import drawn_rng
 
 
 def random_game(rng, n, max_choices=2):

@@ -22,9 +22,8 @@ import pytest
 
 from secplan.verify.problem.problem import initial_product_state, load_problem
 from secplan.verify.solvers import solve_game
-from tests.conftest import requires_stormpy
 
-pytestmark = [requires_stormpy, pytest.mark.slow]
+pytestmark = [pytest.mark.requires_stormpy, pytest.mark.slow]
 
 
 def test_sequence_value_is_confirmed_by_storm_from_both_sides():

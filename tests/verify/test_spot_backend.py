@@ -2,7 +2,6 @@
 
 import pytest
 
-from tests.conftest import requires_spot
 from secplan.verify.automata.hoa import to_hoa
 from secplan.verify.automata.translate import translate
 
@@ -17,7 +16,7 @@ CASES = [(TASK1, 2), (TASK2, 6), (IDS1, 5), (IDS2, 6), (IDS2_REF, 6), (f"({IDS1}
          (f"({IDS1}) | ({TASK2})", 25), (f"({IDS2}) | ({TASK1})", 11), (f"({IDS2}) | ({TASK2})", 31)]
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("formula, states", CASES)
 def test_case_study_sizes(formula, states):
     import spot
@@ -29,7 +28,7 @@ def test_case_study_sizes(formula, states):
     assert spot.are_equivalent(spot.automaton(to_hoa(a)), f)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_two_pairs_when_needed_and_bad_formula():
     a = translate("GF a | FG b", backend="spot")
     assert (a.num_states, a.num_pairs) == (1, 2)

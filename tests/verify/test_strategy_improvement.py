@@ -1,6 +1,6 @@
 """Strategy improvement: the two pitfalls of DESIGN §7 and brute force over all pure memoryless
-strategies on random games (the brute force lives in test_qualitative.py and does not use the
-solvers)."""
+strategies on random games (the brute force lives in secplan_testkit/qualitative_oracle.py and
+does not use the solvers)."""
 
 from __future__ import annotations
 
@@ -9,20 +9,22 @@ import pytest
 from hypothesis import given, settings
 
 from secplan.models.game import GameBuilder, Owner
-from tests.verify.test_qualitative import (
-    _pitfall_game,
-    best_case,
-    brute_force,
-    mark_dra,
-    rabin_acceptor,
-    random_games,
-    random_product,
-    worst_case,
-)
+from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.problem.product import build_product
 from secplan.verify.solvers.game import solve_game
 from secplan.verify.solvers.strategy_improvement import improve_once
-from tests.verify.drawing import drawn_rng
+from secplan_testkit.drawing import drawn_rng
+from secplan_testkit.qualitative_oracle import (
+    best_case,
+    brute_force,
+    mark_dra,
+    pitfall_game,
+    rabin_acceptor,
+    random_games,
+    random_product,
+    strategies_of,
+    worst_case,
+)
 
 
 def test_pitfall_reach_almost_sure_region_is_not_the_value():
@@ -30,7 +32,7 @@ def test_pitfall_reach_almost_sure_region_is_not_the_value():
     but m is outside the controller's almost-sure region {w} and the attacker can avoid that
     region forever (by staying), so "maximise the probability of reaching the almost-sure
     region" would give 0."""
-    P = _pitfall_game()
+    P = pitfall_game()
     sol = solve_game(P)
     assert sol.status == "certified"
     assert np.allclose(sol.values, [0.5, 0.5, 1.0, 0.0], atol=1e-12)
@@ -110,9 +112,6 @@ def test_bad_warm_start_is_a_value_error():
 
 
 def _max_over_controllers(P):
-    from tests.verify.test_qualitative import strategies_of
-    from secplan.verify.evaluation import evaluate_controller
-
     best = np.full(P.num_states, -np.inf)
     arg = None
     for sigma in strategies_of(P, Owner.CONTROLLER):
@@ -167,7 +166,7 @@ def test_iar_priorities_decide_rabin_acceptance_on_lassos():
             assert (max(cycle) % 2 == 0) == rabin, (loop, cycle)
 
 
-@pytest.mark.skipif(not __import__("tests.conftest", fromlist=["HAS_STORMPY"]).HAS_STORMPY, reason="stormpy is not installed")
+@pytest.mark.requires_stormpy
 def test_two_pairs_evaluation_agrees_with_storm():
     """The optimal controller's exact evaluation equals Storm's Pmin of the Rabin condition on
     the induced MDP (through the mark labels of verify.storm_bridge)."""

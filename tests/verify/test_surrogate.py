@@ -11,8 +11,8 @@ from hypothesis import strategies as st
 from secplan.models.game import SILENT, GameBuilder, Owner
 from secplan.verify.problem.product import build_product
 from secplan.verify.solvers.surrogate import solve_surrogate, surrogate_rewards
-from tests.verify.drawing import drawn_rng
-from tests.verify.test_qualitative import mark_dra
+from secplan_testkit.drawing import drawn_rng
+from secplan_testkit.qualitative_oracle import mark_dra
 
 
 def round_game(rng: np.random.Generator, cells: int):

@@ -19,7 +19,7 @@ from secplan.verify.mdp import linsolve
 from secplan.verify.mdp.linsolve import SingularSystem, solve_blocks
 from secplan.verify.mdp.topological import scc_levels
 from secplan.verify.problem.problem import load_problem
-from tests.verify.test_qualitative import random_product
+from secplan_testkit.qualitative_oracle import random_product
 
 
 def _longest_path_levels(m):

@@ -7,8 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import requires_spot
-from tests.verify.ltl_strategies import formulas, lassos
+from secplan_testkit.ltl_strategies import formulas, lassos
 from secplan.verify.automata.dra import DRA, Edge
 from secplan.verify.automata.hoa import from_hoa, to_hoa
 from secplan.verify.ltl import parse, to_spot
@@ -70,7 +69,8 @@ def test_translator_agrees_with_lasso_evaluator(f, words):
         assert a.accepts_lasso(u, v) == holds(f, u, v), (str(f), u, v)
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @settings(max_examples=200)
 @given(formulas(max_leaves=10))
 def test_translator_equivalent_to_spot(f):
@@ -85,7 +85,8 @@ def test_translator_equivalent_to_spot(f):
         pytest.fail(f"{f}: not equivalent to Spot; a word in exactly one language: {w}")
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("formula", [
     "GF a & FG b", "G(a -> F b)", "(F a & G b) | (GF c & FG !a)",
     "a U (b & G F c)", "G(a | X F b) & F G(c -> X c)", "FG a | FG b", "GF a | GF b",
@@ -129,7 +130,8 @@ def test_state_limit_raises_instead_of_hanging():
         translate_own(" & ".join(f"F p{i}" for i in range(17)))
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @settings(max_examples=80)
 @given(formulas(max_leaves=10))
 def test_internal_nnf_and_rewrites_are_equivalences(f):
@@ -169,7 +171,8 @@ def test_master_theorem_fallback_on_lassos(formula):
     assert fast_path_applies(f) is (formula not in FALLBACK)
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("formula", NON_DELTA2)
 def test_master_theorem_fallback_equivalent_to_spot(formula):
     import spot

@@ -33,6 +33,8 @@ from secplan.models.spec import SpecError
 from secplan.reports.cli import main
 from secplan.reports.render import render_csv, Table
 
+pytestmark = pytest.mark.slow
+
 TINY = """\
 name = "tiny"
 [grid]

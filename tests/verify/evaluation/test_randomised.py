@@ -2,7 +2,6 @@
 on random tiny products, against Storm on the induced MDP of a case study, and Dirac
 distributions against the pure evaluation."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,8 +15,8 @@ from secplan.verify.problem.strategies import StrategyError
 from secplan.verify.evaluation.randomised import evaluate_randomised_controller, mix_controller, validate_distribution
 from secplan.verify.solvers import solve_game
 from secplan.verify.storm import check_controller
-from tests.conftest import requires_stormpy
-from tests.verify.test_evaluation import all_strategies, chain_rabin, random_products
+from secplan_testkit.data import data_file
+from secplan_testkit.evaluation_oracle import all_strategies, chain_rabin, random_products
 
 
 def _dirichlet(P, rng, alpha=1.0):
@@ -99,10 +98,10 @@ def test_distribution_validation_names_the_state():
         validate_distribution(P, pi)
 
 
-SPEC = (Path(__file__).resolve().parents[1] / "models" / "data" / "small_3x3.toml").read_text()
+SPEC = data_file("small_3x3.toml").read_text()
 
 
-@requires_stormpy
+@pytest.mark.requires_stormpy
 @pytest.mark.parametrize("noise", [0.1, 0.5])
 def test_randomised_controller_matches_storm_on_the_induced_mdp(tmp_path, noise):
     """Storm checks the ORIGINAL LTL formula on the MDP induced by a randomised controller (the
@@ -128,7 +127,7 @@ def test_randomised_controller_matches_storm_on_the_induced_mdp(tmp_path, noise)
     assert np.all(ours[chk] <= evaluate_controller(P, sigma).values[chk] + 1e-9)
 
 
-@requires_stormpy
+@pytest.mark.requires_stormpy
 def test_coin_policy_matches_storm_on_a_prism_game():
     problem = load_problem("examples/robot_intruder.smg", formula='F "goal"')
     P = problem.product

@@ -6,15 +6,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from secplan.models.game import GameBuilder, Owner
-from tests.conftest import requires_stormpy
 from secplan.verify.automata.dra import DRA
 from secplan.verify.evaluation import evaluate_attacker, evaluate_controller
 from secplan.verify.problem.product import build_product
 from secplan.verify.problem.strategy_io import greedy_strategies
 
-from .test_evaluation import random_products
+from secplan_testkit.evaluation_oracle import random_products
 
-pytestmark = requires_stormpy
+pytestmark = pytest.mark.requires_stormpy
 
 TOL = 1e-6
 

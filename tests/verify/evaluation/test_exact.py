@@ -12,7 +12,7 @@ from secplan.verify.evaluation import evaluate_controller
 from secplan.verify.evaluation.exact import certify_exact
 from secplan.verify.problem.problem import load_problem
 from secplan.verify.solvers.game import solve_game
-from tests.verify.test_qualitative import random_product
+from secplan_testkit.qualitative_oracle import random_product
 
 
 @pytest.mark.parametrize("seed", range(30))
