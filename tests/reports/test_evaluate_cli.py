@@ -1,31 +1,17 @@
 """``secplan evaluate``: numbers on a hand-solved grid, strategy files and their errors."""
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from secplan.models.game import Owner
+from secplan_testkit.cli import secplan
+from secplan_testkit.data import data_file
 
-# 1 x 2 grid, g on the absorbing right cell; phi_win = F attack | X g. From (0,0) the second
-# letter holds g iff the first move reached (0,1); attacking makes phi_win true, so the attacker
-# never attacks: always-E is worth 0.8 (slip 0.2 into the walls), always-N 0.1 (the E slip).
-SPEC = """\
-name = "tiny"
-[grid]
-shape = [1, 2]
-slip = 0.2
-initial = [0, 0]
-absorbing = [[0, 1]]
-[labels]
-g = [[0, 1]]
-[formulas]
-task = "X g"
-ids = "F attack"
-"""
+# the hand-solved 1 x 2 grid tests/models/data/tiny_1x2.toml (fixture tiny_spec): always-E is worth
+# 0.8, always-N 0.1.
 
 
 def _problem(spec: Path):
@@ -34,15 +20,9 @@ def _problem(spec: Path):
     return load_problem(spec)
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], capture_output=True, text=True, timeout=120)
-
-
 @pytest.fixture()
-def tiny(tmp_path):
-    spec = tmp_path / "tiny.toml"
-    spec.write_text(SPEC)
-    return spec, _problem(spec)
+def tiny(tiny_spec):
+    return tiny_spec, _problem(tiny_spec)
 
 
 def _write(problem, d, action, attacker=None):
@@ -56,7 +36,7 @@ def _write(problem, d, action, attacker=None):
 def test_always_east_is_optimal(tiny, tmp_path):
     spec, problem = tiny
     d = _write(problem, tmp_path / "east", 2)
-    r = _cli("evaluate", str(spec), "--strategy", str(d), "--json")
+    r = secplan("evaluate", str(spec), "--strategy", str(d), "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["value"] == pytest.approx(0.8, abs=1e-9)
@@ -70,13 +50,13 @@ def test_always_east_is_optimal(tiny, tmp_path):
 def test_always_north_has_a_gap(tiny, tmp_path):
     spec, problem = tiny
     d = _write(problem, tmp_path / "north", 0)
-    r = _cli("evaluate", str(spec), "--strategy", str(d), "--json")
+    r = secplan("evaluate", str(spec), "--strategy", str(d), "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["value"] == pytest.approx(0.1, abs=1e-9)
     assert out["upper"] == pytest.approx(0.8, abs=1e-9)  # the controller's best reply to "never attack"
     assert out["certified"] is False and out["gap"] == pytest.approx(0.7, abs=1e-9)
-    text = _cli("evaluate", str(spec), "--strategy", str(d))
+    text = secplan("evaluate", str(spec), "--strategy", str(d))
     assert text.returncode == 0 and "0.100000" in text.stdout and "(exact:" in text.stdout
     assert "optimality gap 0.700000" in text.stdout and "certified" not in text.stdout
     assert out["exact"] is True and out["optimality_gap"] == pytest.approx(0.7, abs=1e-9)
@@ -89,7 +69,7 @@ def test_file_attacker_is_used(tiny, tmp_path):
     # an attacker that always substitutes W: every attack makes phi_win true, so U = 1
     att = np.where(P.owner == Owner.ATTACKER, 3, -1)
     d = _write(problem, tmp_path / "eastw", 2, att)
-    out = json.loads(_cli("evaluate", str(spec), "--strategy", str(d), "--json").stdout)
+    out = json.loads(secplan("evaluate", str(spec), "--strategy", str(d), "--json").stdout)
     assert out["attacker"] == "file"
     assert out["lower"] == pytest.approx(0.8, abs=1e-9) and out["upper"] == pytest.approx(1.0, abs=1e-9)
 
@@ -113,29 +93,29 @@ def test_roundtrip_and_greedy(tiny, tmp_path):
 
 def test_errors_exit_2(tiny, tmp_path):
     spec, problem = tiny
-    r = _cli("evaluate", str(spec), "--strategy", str(tmp_path / "nowhere"), "--json")
+    r = secplan("evaluate", str(spec), "--strategy", str(tmp_path / "nowhere"), "--json")
     assert r.returncode == 2 and "no such strategy directory" in r.stderr
     # a strategy for another model: the case study
     d = _write(problem, tmp_path / "east", 2)
-    r = _cli("evaluate", "surveillance", "--strategy", str(d), "--json")
+    r = secplan("evaluate", "surveillance", "--strategy", str(d), "--json")
     assert r.returncode == 2 and "game_digest" in r.stderr
     # a different objective on the same grid: the product differs
-    r = _cli("evaluate", str(spec), "--formula", "GF g", "--strategy", str(d), "--json")
+    r = secplan("evaluate", str(spec), "--formula", "GF g", "--strategy", str(d), "--json")
     assert r.returncode == 2 and "product_digest" in r.stderr
     # broken manifest
     bad = tmp_path / "bad"
     bad.mkdir()
     (bad / "manifest.json").write_text("{not json")
     (bad / "strategy.npz").write_bytes(b"")
-    r = _cli("evaluate", str(spec), "--strategy", str(bad))
+    r = secplan("evaluate", str(spec), "--strategy", str(bad))
     assert r.returncode == 2 and "manifest.json: not valid JSON: line 1" in r.stderr
     # a manifest without its archive, then a broken archive
     good = _write(problem, tmp_path / "good", 2)
     (good / "strategy.npz").unlink()
-    r = _cli("evaluate", str(spec), "--strategy", str(good))
+    r = secplan("evaluate", str(spec), "--strategy", str(good))
     assert r.returncode == 2 and "missing strategy.npz" in r.stderr
     (good / "strategy.npz").write_bytes(b"PK\x03\x04 not really a zip")
-    r = _cli("evaluate", str(spec), "--strategy", str(good))
+    r = secplan("evaluate", str(spec), "--strategy", str(good))
     assert r.returncode == 2 and "strategy.npz: not a readable numpy archive" in r.stderr
     # out-of-range choice inside the archive
     from secplan.verify.problem.strategy_io import load_strategy
@@ -151,12 +131,12 @@ def test_prism_model_without_cells(tmp_path):
     from secplan.verify.problem.problem import load_problem
     from secplan.verify.problem.strategy_io import write_strategy
 
-    smg = Path(__file__).parents[1] / "models" / "data" / "two_players.smg"
+    smg = data_file("two_players.smg")
     problem = load_problem(smg, formula="GF goal")
     P = problem.product
     north = np.where(P.owner == Owner.CONTROLLER, 0, -1)
     d = write_strategy(tmp_path / "n", P, north, model="two_players", formula="GF goal")
-    r = _cli("evaluate", smg, "--formula", "GF goal", "--strategy", str(d), "--json")
+    r = secplan("evaluate", smg, "--formula", "GF goal", "--strategy", str(d), "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["value"] == pytest.approx(0.75, abs=1e-9) and out["certified"] is True

@@ -2,21 +2,15 @@
 run's strategy file; randomised policies; errors that name the observation."""
 
 import json
-import subprocess
-import sys
 import textwrap
-from pathlib import Path
 
 import pytest
 
 from secplan.reports.cli import build_parser
+from secplan_testkit.cli import secplan
+from secplan_testkit.data import data_file
 
-SPEC = (Path(__file__).resolve().parents[1] / "models" / "data" / "small_3x3.toml").read_text()
-
-
-def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], capture_output=True, text=True,
-                          timeout=300, cwd=cwd)
+SPEC = data_file("small_3x3.toml").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -25,8 +19,8 @@ def learned(tmp_path_factory):
     spec = d / "small.toml"
     spec.write_text(SPEC)
     run = d / "run"
-    r = _cli("learn", str(spec), "--episodes", "3000", "--steps", "64", "--seed", "3", "--checkpoints", "1",
-             "--out", str(run))
+    r = secplan("learn", str(spec), "--episodes", "3000", "--steps", "64", "--seed", "3", "--checkpoints", "1",
+                "--out", str(run))
     assert r.returncode == 0, r.stderr
     return spec, run
 
@@ -51,8 +45,8 @@ def test_greedy_policy_of_the_q_table_equals_the_strategy_file(learned, tmp_path
             row = VALUES[PAIR, q, GAME.row_start[s]:GAME.row_start[s + 1]]
             return int(np.argmax(row))          # first maximum, as the learner breaks ties
         """))
-    by_policy = _cli("evaluate", str(spec), "--policy", f"{policy}:greedy", "--json")
-    by_file = _cli("evaluate", str(spec), "--strategy", str(run), "--json")
+    by_policy = secplan("evaluate", str(spec), "--policy", f"{policy}:greedy", "--json")
+    by_file = secplan("evaluate", str(spec), "--strategy", str(run), "--json")
     assert by_policy.returncode == 0, by_policy.stderr
     assert by_file.returncode == 0, by_file.stderr
     a, b = json.loads(by_policy.stdout), json.loads(by_file.stdout)
@@ -72,7 +66,7 @@ def test_randomised_policy_through_the_cli(tmp_path):
         def coin(obs):                 # state 0: north 0.2, south 0.3, wait 0.5
             return np.array([0.2, 0.3, 0.5]) if obs[0] == 0 else 0
         """))
-    r = _cli("evaluate", "examples/robot_intruder.smg", "--formula", 'F "goal"', "--policy", f"{policy}:coin", "--json")
+    r = secplan("evaluate", "examples/robot_intruder.smg", "--formula", 'F "goal"', "--policy", f"{policy}:coin", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["randomised"] is True and out["cell_values"] is None
@@ -86,7 +80,7 @@ def test_module_policy_from_the_current_directory(tmp_path):
     (tmp_path / "northpolicy.py").write_text("def north(obs):\n    return 0\n")
     spec = tmp_path / "small.toml"
     spec.write_text(SPEC)
-    r = _cli("evaluate", str(spec), "--policy", "northpolicy:north", cwd=tmp_path)
+    r = secplan("evaluate", str(spec), "--policy", "northpolicy:north", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "policy: northpolicy:north (deterministic, queried at" in r.stdout
 
@@ -104,7 +98,7 @@ def test_bad_policies_exit_2_naming_the_observation(tmp_path, body, message):
     policy.write_text(f"import numpy as np\n\ndef bad(obs):\n    {body}\n")
     spec = tmp_path / "small.toml"
     spec.write_text(SPEC)
-    r = _cli("evaluate", str(spec), "--policy", f"{policy}:bad")
+    r = secplan("evaluate", str(spec), "--policy", f"{policy}:bad")
     assert r.returncode == 2
     assert message in r.stderr and "Traceback" not in r.stderr
 
@@ -112,7 +106,7 @@ def test_bad_policies_exit_2_naming_the_observation(tmp_path, body, message):
 def test_policy_spec_errors_and_exclusive_options(tmp_path, capsys):
     for spec, message in (("nosuchmodule_xyz:f", "cannot import nosuchmodule_xyz"), ("math", "expected MODULE:CALLABLE"),
                           ("math:pi", "pi is not callable"), (f"{tmp_path}/missing.py:f", "no such file")):
-        r = _cli("evaluate", "surveillance", "--policy", spec)
+        r = secplan("evaluate", "surveillance", "--policy", spec)
         assert r.returncode == 2 and message in r.stderr, r.stderr
     with pytest.raises(SystemExit) as exc:
         build_parser().parse_args(["evaluate", "surveillance", "--policy", "m:f", "--strategy", "d"])

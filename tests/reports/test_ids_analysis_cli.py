@@ -1,12 +1,11 @@
 """``secplan ids-analysis``: the paper's numbers, JSON output, exit code 2 on bad input."""
 
 import json
-import subprocess
-import sys
 
 import pytest
 
 from secplan.reports.cli import main
+from secplan_testkit.cli import secplan
 
 
 def test_paper_numbers_text(capsys):
@@ -29,18 +28,18 @@ def test_never_is_null_in_json(capsys):
     assert d["expected_steps_to_first_alarm"] is None and d["status"] == "never"
 
 
-@pytest.mark.parametrize("argv", [
-    ["--window", "0", "--max-anomalies", "1", "--p", "0.1"],
-    ["--window", "4", "--max-anomalies", "-1", "--p", "0.1"],
-    ["--window", "4", "--max-anomalies", "1", "--p", "1.2"],
-    ["--window", "4", "--max-anomalies", "1", "--p", "-0.5"],
+@pytest.mark.parametrize("argv, message", [
+    (["--window", "0", "--max-anomalies", "1", "--p", "0.1"], "the window W (--window) must be an integer from 1 to"),
+    (["--window", "4", "--max-anomalies", "-1", "--p", "0.1"],
+     "the maximum number of anomalies K (--max-anomalies) must be an integer from 0 to"),
+    (["--window", "4", "--max-anomalies", "1", "--p", "1.2"], "the anomaly probability p (--p) must be in [0, 1], got 1.2"),
+    (["--window", "4", "--max-anomalies", "1", "--p", "-0.5"], "the anomaly probability p (--p) must be in [0, 1], got -0.5"),
 ])
-def test_bad_input_exits_2(argv, capsys):
+def test_bad_input_exits_2(argv, message, capsys):
     assert main(["ids-analysis", *argv]) == 2
-    assert "error" in capsys.readouterr().err
+    assert f"secplan ids-analysis: error: {message}" in capsys.readouterr().err
 
 
 def test_subprocess_smoke():
-    r = subprocess.run([sys.executable, "-m", "secplan.reports.cli", "ids-analysis", "--window", "4",
-                        "--max-anomalies", "1", "--p", "2"], capture_output=True, text=True, timeout=120)
+    r = secplan("ids-analysis", "--window", "4", "--max-anomalies", "1", "--p", "2")
     assert r.returncode == 2 and "[0, 1]" in r.stderr

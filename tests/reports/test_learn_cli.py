@@ -1,31 +1,24 @@
 """Subprocess smoke tests of ``secplan learn`` with tiny budgets (plus exit codes)."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-
-def _secplan(*args, check=True):
-    r = subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], capture_output=True, text=True, timeout=300)
-    if check and r.returncode != 0:
-        raise AssertionError(f"exit {r.returncode}\nstdout:\n{r.stdout}\nstderr:\n{r.stderr}")
-    return r
+from secplan_testkit.cli import secplan
 
 
 def test_learn_writes_a_strategy_that_evaluate_reads_and_resume_continues(tmp_path):
     out = tmp_path / "run"
-    r = _secplan("learn", "surveillance", "--preset", "paper", "--episodes", "30", "--steps", "64", "--checkpoints", "2",
-                 "--seed", "4", "--out", str(out))
+    r = secplan("learn", "surveillance", "--preset", "paper", "--episodes", "30", "--steps", "64", "--checkpoints", "2",
+                "--seed", "4", "--out", str(out), check=True)
     assert "30 episodes x 64 steps, seed 4" in r.stdout
     for name in ("strategy.npz", "manifest.json", "checkpoint.npz", "checkpoint.json", "curve.npz", "curve.json"):
         assert (out / name).is_file(), name
     curve = json.loads((out / "curve.json").read_text())
     assert curve["episodes"] == [15, 30]
     assert len(curve["cell_certified"][0]) == 7 and len(curve["cell_certified"][0][0]) == 9
-    ev = json.loads(_secplan("evaluate", "surveillance", "--strategy", str(out), "--json").stdout)
+    ev = json.loads(secplan("evaluate", "surveillance", "--strategy", str(out), "--json", check=True).stdout)
     # the curve's last point is the certified value of the very strategy that was written
     assert ev["value"] == pytest.approx(curve["certified_at_initial"][-1], abs=1e-9)
     assert np.allclose(np.array(ev["cell_values"], dtype=float), np.array(curve["cell_certified"][-1], dtype=float))
@@ -33,22 +26,22 @@ def test_learn_writes_a_strategy_that_evaluate_reads_and_resume_continues(tmp_pa
     assert man["seed"] == 4 and man["episode"] == 30 and man["config"]["steps"] == 64
     assert man["automaton"]["hoa"].startswith("HOA: v1")
     # resume to 40 episodes: same table as a fresh 40-episode run
-    _secplan("learn", "surveillance", "--episodes", "40", "--resume", "--checkpoints", "2", "--seed", "4", "--out", str(out))
+    secplan("learn", "surveillance", "--episodes", "40", "--resume", "--checkpoints", "2", "--seed", "4", "--out", str(out), check=True)
     fresh = tmp_path / "fresh"
-    _secplan("learn", "surveillance", "--preset", "paper", "--episodes", "40", "--steps", "64", "--checkpoints", "2",
-             "--seed", "4", "--out", str(fresh))
+    secplan("learn", "surveillance", "--preset", "paper", "--episodes", "40", "--steps", "64", "--checkpoints", "2",
+            "--seed", "4", "--out", str(fresh), check=True)
     with np.load(out / "checkpoint.npz") as a, np.load(fresh / "checkpoint.npz") as b:
         assert int(a["episode"][0]) == 40 and np.array_equal(a["values"], b["values"])
 
 
 def test_learn_certified_preset_writes_both_strategies_and_overrides_one_by_one(tmp_path):
     out = tmp_path / "cert"
-    r = _secplan("learn", "surveillance", "--episodes", "16", "--steps", "64", "--checkpoints", "1",
-                 "--alpha-end", "0.01", "--no-counterfactual", "--extract", "lex", "--lex-tau", "0.01",
-                 "--average-every", "2", "--out", str(out))
+    r = secplan("learn", "surveillance", "--episodes", "16", "--steps", "64", "--checkpoints", "1",
+                "--alpha-end", "0.01", "--no-counterfactual", "--extract", "lex", "--lex-tau", "0.01",
+                "--average-every", "2", "--out", str(out), check=True)
     assert "preset certified, extraction lex" in r.stdout
     for d in (out, out / "greedy"):
-        ev = json.loads(_secplan("evaluate", "surveillance", "--strategy", str(d), "--json").stdout)
+        ev = json.loads(secplan("evaluate", "surveillance", "--strategy", str(d), "--json", check=True).stdout)
         assert 0.0 <= ev["value"] <= 1.0
     assert (out / "snapshots.npz").is_file()
     cfg = json.loads((out / "manifest.json").read_text())["extra"]["config"]
@@ -61,11 +54,11 @@ def test_learn_certified_preset_writes_both_strategies_and_overrides_one_by_one(
 
 
 def test_learn_bad_input_exits_2(tmp_path):
-    r = _secplan("learn", "surveillance", "--episodes", "0", "--out", str(tmp_path / "x"), check=False)
+    r = secplan("learn", "surveillance", "--episodes", "0", "--out", str(tmp_path / "x"))
     assert r.returncode == 2 and "--episodes" in r.stderr
-    r = _secplan("learn", "surveillance", "--resume", "--out", str(tmp_path / "none"), check=False)
+    r = secplan("learn", "surveillance", "--resume", "--out", str(tmp_path / "none"))
     assert r.returncode == 2 and "nothing to resume" in r.stderr
-    r = _secplan("learn", "surveillance", "--discounts", "0.9,0.8", "--episodes", "2", "--out", str(tmp_path / "y"), check=False)
+    r = secplan("learn", "surveillance", "--discounts", "0.9,0.8", "--episodes", "2", "--out", str(tmp_path / "y"))
     assert r.returncode == 2 and "--discounts" in r.stderr
-    r = _secplan("learn", "no-such-model", "--out", str(tmp_path / "z"), check=False)
+    r = secplan("learn", "no-such-model", "--out", str(tmp_path / "z"))
     assert r.returncode == 2

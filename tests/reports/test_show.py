@@ -1,20 +1,13 @@
 """``secplan show``: subprocess smoke tests with checked numbers, and the grid picture."""
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from secplan_testkit.cli import secplan
+
 ROOT = Path(__file__).resolve().parents[2]
-
-
-def secplan(*args, cwd):
-    env = dict(os.environ, MPLBACKEND="Agg")
-    return subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=120)
 
 
 def test_show_surveillance(tmp_path):

@@ -1,43 +1,18 @@
 """``secplan solve``: hand-solved grids through the command line, fields, text output, errors."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 
-# 1 x 2 grid, g on the absorbing right cell; phi_win = F attack | X g. Attacking makes phi_win
-# true, so the attacker never attacks; the controller's best is E: reach g in one round with
-# 0.8 (the slips go into the walls and stay). From the right cell X g holds surely.
-SPEC = """\
-name = "tiny"
-[grid]
-shape = [1, 2]
-slip = 0.2
-initial = [0, 0]
-absorbing = [[0, 1]]
-[labels]
-g = [[0, 1]]
-[formulas]
-task = "X g"
-ids = "F attack"
-"""
+from secplan_testkit.cli import secplan
+
+# tiny_spec (tests/conftest.py): the hand-solved 1 x 2 grid tests/models/data/tiny_1x2.toml; the
+# controller's best is E, worth 0.8.
 
 
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "secplan.reports.cli", *args], capture_output=True, text=True, timeout=300)
-
-
-@pytest.fixture()
-def tiny(tmp_path):
-    spec = tmp_path / "tiny.toml"
-    spec.write_text(SPEC)
-    return spec
-
-
-def test_json_fields_and_values(tiny):
-    r = _cli("solve", str(tiny), "--json")
+def test_json_fields_and_values(tiny_spec):
+    r = secplan("solve", str(tiny_spec), "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     for key in ("value", "lower", "upper", "certified", "game_states", "product_states", "automaton_states",
@@ -52,26 +27,28 @@ def test_json_fields_and_values(tiny):
     assert "secplan solve:" in r.stderr  # progress goes to stderr
 
 
-def test_formula_override(tiny):
+def test_formula_override(tiny_spec):
     """GF g: the attacker substitutes W at the left cell forever (blocked, no slip can help:
     both perpendicular moves are blocked too), so the value there is 0; the right cell is 1."""
-    out = json.loads(_cli("solve", str(tiny), "--formula", "GF g", "--json").stdout)
+    out = json.loads(secplan("solve", str(tiny_spec), "--formula", "GF g", "--json").stdout)
     assert np.allclose(out["cell_values"], [[0.0, 1.0]], atol=1e-12)
     assert out["certified"] is True and out["automaton_states"] >= 1
 
 
-def test_text_summary(tiny):
-    r = _cli("solve", str(tiny))
+def test_text_summary(tiny_spec):
+    r = secplan("solve", str(tiny_spec))
     assert r.returncode == 0, r.stderr
     assert "value at the initial state: 0.800000" in r.stdout
     assert "0.8000 1.0000" in r.stdout
     assert "certified" in r.stdout
 
 
-def test_bad_formula_exits_2(tiny):
-    r = _cli("solve", str(tiny), "--formula", "G (g &", "--json")
+def test_bad_formula_exits_2(tiny_spec):
+    r = secplan("solve", str(tiny_spec), "--formula", "G (g &", "--json")
     assert r.returncode == 2
-    assert "error" in r.stderr
+    # the message names the option, the column and the formula
+    assert "error: formula (--formula): column 7: expected a formula" in r.stderr and "'G (g &'" in r.stderr
+    assert "Traceback" not in r.stderr
 
 
 def test_solve_problem_in_process_matches_the_case_study_value():
@@ -101,9 +78,9 @@ def test_surveillance_attacker_strategy_holds_every_controller_to_zero_in_storm(
     assert np.max(st.values[st.checked]) <= 1e-9
 
 
-def test_truncated_automaton_exits_2_naming_the_line(tiny, tmp_path):
+def test_truncated_automaton_exits_2_naming_the_line(tiny_spec, tmp_path):
     hoa = tmp_path / "cut.hoa"
     hoa.write_text('HOA: v1\nStates: 1\nStart: 0\nAP: 1 "g"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[0] 0 {0}\n')
-    r = _cli("solve", str(tiny), "--automaton", str(hoa))
+    r = secplan("solve", str(tiny_spec), "--automaton", str(hoa))
     assert r.returncode == 2, r.stderr
     assert "HOA line 8: unexpected end of input" in r.stderr and "Traceback" not in r.stderr
