@@ -84,24 +84,42 @@ def test_kernel_converges_to_the_surrogate_values():
     assert err.max() < 0.03, err.max()
 
 
-def test_two_worker_threads_share_the_table_and_still_converge():
-    """Hogwild! workers (not bit-reproducible): the same convergence check as above."""
+def test_two_worker_threads_deal_the_episodes_round_robin_on_their_own_streams():
+    """Hogwild! workers share the table without locks, so the table itself depends on thread
+    timing (not bit-reproducible: no convergence bound is asserted here). What is deterministic:
+    under uniform exploration (epsilon 1) a worker's samples never read the table, so worker w
+    runs episodes w, w + 2, ... on its own stream exactly as one worker runs its share alone: the
+    same final stream state and, together, the same sampled entries. And every write is a convex
+    combination of the old value and a target R + D * v with R + D <= 1 (rewards 1 - gamma_B with
+    discount gamma_B), so whatever the interleaving the shared table stays in [0, 1]."""
     gg = small_grid((2, 2))
     dra = random_dra(gg.game.ap, 3, 1, seed=8)
-    disc = Discounts(0.9, 0.8, 0.7)
-    P, V, Qr = surrogate_values(gg.game, dra, disc.gamma, disc.gamma_B, disc.gamma_C)
     env = ProductEnvironment.build(gg.game, dra)
-    cfg = MinimaxQConfig(
-        episodes=3000, steps=256, final=disc, alpha_start=0.3, alpha_end=0.005, alpha_decay=1e-4,
-        epsilon_start=1.0, epsilon_end=1.0, threads=2,
-    )
+    common = dict(steps=256, final=Discounts(0.9, 0.8, 0.7), alpha_start=0.3, alpha_end=0.005, alpha_decay=1e-4,
+                  epsilon_start=1.0, epsilon_end=1.0)
+    cfg = MinimaxQConfig(episodes=301, threads=2, **common)
     values = new_values(env, cfg)
+    seen = np.zeros(env.game.num_entries, dtype=np.uint8)
     states = [stream_state(c) for c in np.random.SeedSequence(1).spawn(2)]
-    out = run_fast(env, cfg, values, states)
+    out = run_fast(env, cfg, values, states, seen=seen)
     assert isinstance(out, list) and len(out) == 2 and out != states
-    player = np.isin(P.owner[P.choice_state], [Owner.CONTROLLER, Owner.ATTACKER])
-    learned = values[0, P.index.aut_state[P.choice_state], P.base_row]
-    assert np.abs(learned - Qr)[player].max() < 0.03
+    alone_seen = np.zeros_like(seen)
+    for w, share in enumerate((151, 150)):  # episodes 0, 2, ..., 300 and 1, 3, ..., 299
+        alone = MinimaxQConfig(episodes=share, **common)
+        assert run_fast(env, alone, new_values(env, alone), states[w], seen=alone_seen) == out[w]
+    assert np.array_equal(seen, alone_seen) and seen.sum() > 10
+    assert np.count_nonzero(values) > 20 and values.min() >= 0.0 and values.max() <= 1.0
+
+
+def test_one_worker_thread_is_the_single_stream_kernel():
+    """``threads=1`` with a list of one stream state: the same table and stream as the plain call."""
+    gg = small_grid((2, 2))
+    dra = random_dra(gg.game.ap, 3, 1, seed=8)
+    env = ProductEnvironment.build(gg.game, dra)
+    cfg = MinimaxQConfig(episodes=200, steps=128, threads=1)
+    v1, v2 = new_values(env, cfg), new_values(env, cfg)
+    assert run_fast(env, cfg, v1, [stream_state(5)]) == [run_fast(env, cfg, v2, stream_state(5))]
+    assert np.count_nonzero(v1) > 20 and np.array_equal(v1, v2)
 
 
 def test_counterfactual_updates_converge_faster():

@@ -1,6 +1,7 @@
 """Issue 12: the documented options work, bad numbers and damaged files give exit 2 naming the
 option or file, and no command writes over another run (in-process, ``secplan.reports.cli.main``)."""
 
+import importlib
 import json
 import os
 import stat
@@ -8,6 +9,8 @@ import stat
 import pytest
 
 from secplan.reports.cli import main
+
+REPRODUCE = importlib.import_module("secplan.reports.reproduce")
 
 TINY = ["--episodes", "4", "--steps", "8", "--checkpoints", "1"]
 
@@ -17,6 +20,14 @@ def _run(capsys, *argv):
     out, err = capsys.readouterr()
     assert "Traceback" not in err
     return code, out, err
+
+
+def _no_model_loading(monkeypatch):
+    """Make ``reproduce`` fail the test if it loads (translates, builds, solves) anything."""
+    def load_problem(*args, **kwargs):
+        raise AssertionError("reproduce loaded the model before refusing --out")
+
+    monkeypatch.setattr(REPRODUCE, "load_problem", load_problem)
 
 
 def test_anneal_from_with_anneal_episodes_learns(tmp_path, capsys):
@@ -167,33 +178,31 @@ task = "GF g"
 """
 
 
-def test_reproduce_refuses_another_report_before_any_work_and_force_replaces_it(tmp_path, capsys):
+def test_reproduce_refuses_another_report_before_any_work_and_force_replaces_it(tmp_path, capsys, monkeypatch):
     """Item 5: an interrupted reproduce into an existing report left the old index.html beside
-    runs of another formula; item 10: --out was checked only after solving."""
-    import time
-
+    runs of another formula; item 10: --out was checked only after solving (the refusal comes
+    before the model is loaded)."""
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY_SPEC)
     out = tmp_path / "report"
     (out / "runs" / "seed-0").mkdir(parents=True)
     (out / "index.html").write_text("old report")
     (out / "runs" / "seed-0" / "strategy.npz").write_bytes(b"old")
-    t0 = time.perf_counter()
-    code, _, err = _run(capsys, "reproduce", str(spec), "--seeds", "0", "--out", str(out))
+    with monkeypatch.context() as patch:
+        _no_model_loading(patch)
+        code, _, err = _run(capsys, "reproduce", str(spec), "--seeds", "0", "--out", str(out))
     assert code == 2 and "holds a report" in err and "index.html" in err and "--force" in err
-    assert time.perf_counter() - t0 < 2.0 and (out / "index.html").read_text() == "old report"
+    assert (out / "index.html").read_text() == "old report"
     code, _, err = _run(capsys, "reproduce", str(spec), "--seeds", "0", "--force", "--out", str(out))
     assert code == 0, err
     assert "old report" not in (out / "index.html").read_text() and not (out / "runs").exists()
 
 
-def test_reproduce_out_below_a_file_is_refused_before_solving(tmp_path, capsys):
-    import time
-
+def test_reproduce_out_below_a_file_is_refused_before_solving(tmp_path, capsys, monkeypatch):
     (tmp_path / "f").write_text("x")
-    t0 = time.perf_counter()
+    _no_model_loading(monkeypatch)
     code, _, err = _run(capsys, "reproduce", "sequence", "--out", str(tmp_path / "f" / "r"))
-    assert code == 2 and "is a file, not a folder" in err and time.perf_counter() - t0 < 2.0
+    assert code == 2 and "is a file, not a folder" in err
 
 
 def test_write_errors_name_the_file_not_the_temporary_one(tmp_path, monkeypatch):

@@ -17,11 +17,11 @@ from secplan.verify.problem.problem import initial_product_state, load_problem
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "train_sb3.py"
 
-pytestmark = pytest.mark.skipif(
+pytestmark = [pytest.mark.slow, pytest.mark.skipif(
     importlib.util.find_spec("stable_baselines3") is None,
     reason="the rl extra is not installed (pip install -e '.[rl]': stable-baselines3 and PyTorch train the "
            "example's agent)",
-)
+)]
 
 
 def test_train_save_and_certify(tmp_path):
@@ -41,7 +41,10 @@ def test_train_save_and_certify(tmp_path):
     greedy = json.loads(r.stdout)
     problem = load_problem(ROOT / "examples" / "goal_trap.toml")
     assert greedy["randomised"] is False and greedy["queries"] == int((problem.product.owner == 0).sum())
-    assert 0.0 <= greedy["value"] <= greedy["optimal"] + 1e-9
+    # the game value of goal_trap (the README's table) and the gap of this controller to it
+    assert greedy["game_value"] == pytest.approx(0.138216, abs=1e-6)
+    assert 0.0 <= greedy["value"] <= greedy["game_value"] + 1e-9
+    assert greedy["optimality_gap"] == pytest.approx(greedy["game_value"] - greedy["value"], abs=1e-12)
     cells = np.array([[np.nan if v is None else v for v in row] for row in greedy["cell_values"]])
     assert cells.shape == (5, 5) and np.nanmax(cells) <= 1.0
 
@@ -51,11 +54,13 @@ def test_train_save_and_certify(tmp_path):
     try:
         import train_sb3
 
-        ev = evaluate_policy(problem, train_sb3.softmax)
         n0 = initial_product_state(problem)
+        # the command line's number is the library's evaluation of the same greedy policy
+        assert evaluate_policy(problem, train_sb3.greedy).values[n0] == pytest.approx(greedy["value"], abs=1e-9)
+        ev = evaluate_policy(problem, train_sb3.softmax)
         assert ev.randomised
-        assert 0.0 <= ev.values[n0] <= greedy["optimal"] + 1e-9
-        assert ev.upper[n0] >= greedy["optimal"] - 1e-9
+        assert 0.0 <= ev.values[n0] <= greedy["game_value"] + 1e-9
+        assert ev.upper[n0] >= greedy["game_value"] - 1e-9
     finally:
         sys.path.remove(str(ROOT / "examples"))
         os.environ.pop("SECPLAN_SB3_MODEL", None)

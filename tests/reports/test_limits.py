@@ -2,9 +2,9 @@
 refusal says how to raise the limit, long steps show progress on stderr, and large matrices are
 not printed to the terminal."""
 
+import importlib
 import json
 import time
-
 
 from secplan.reports.cli import main
 from secplan.reports.progress import phase
@@ -33,12 +33,15 @@ def _run(capsys, *argv):
     return code, out, err
 
 
-def test_mistyped_huge_shape_is_refused_at_once(tmp_path, capsys):
-    """A 100000 x 100000 shape took all memory until the kernel killed the process."""
-    t0 = time.perf_counter()
+def test_mistyped_huge_shape_is_refused_at_once(tmp_path, capsys, monkeypatch):
+    """A 100000 x 100000 shape took all memory until the kernel killed the process: the spec is
+    refused before the grid is compiled."""
+    def compile_grid(*args, **kwargs):
+        raise AssertionError("compiled the 10^10-cell grid")
+
+    monkeypatch.setattr(importlib.import_module("secplan.models.model"), "compile_grid", compile_grid)
     code, out, err = _run(capsys, "solve", _spec(tmp_path, 100000, 100000))
     assert code == 2 and "grid.shape" in err and "cells" in err and out == ""
-    assert time.perf_counter() - t0 < 5
 
 
 def test_large_product_is_refused_before_it_is_built_with_the_way_to_raise_the_limit(tmp_path, capsys):

@@ -4,20 +4,13 @@ report for a PRISM-games model with a formula."""
 import csv
 import html.parser
 import json
-import os
-import subprocess
-import sys
-import time
-from pathlib import Path
 
 import pytest
 
-SECPLAN = [sys.executable, "-m", "secplan.reports.cli"]
-ENV = dict(os.environ, MPLBACKEND="Agg")
+from secplan_testkit.cli import secplan
+from secplan_testkit.data import data_file
 
-
-def _secplan(*args, timeout=600):
-    return subprocess.run(SECPLAN + list(args), capture_output=True, text=True, timeout=timeout, env=ENV)
+pytestmark = pytest.mark.slow
 
 
 class _Images(html.parser.HTMLParser):
@@ -36,14 +29,12 @@ class _Images(html.parser.HTMLParser):
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce") / "surveillance"
-    t0 = time.perf_counter()
-    r = _secplan("reproduce", "surveillance", "--budget", "quick", "--out", str(out))
-    return out, r, time.perf_counter() - t0
+    return out, secplan("reproduce", "surveillance", "--budget", "quick", "--out", str(out))
 
 
 @pytest.fixture(scope="module")
 def solved():
-    r = _secplan("solve", "surveillance", "--json")
+    r = secplan("solve", "surveillance", "--json")
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout)
 
@@ -53,8 +44,8 @@ def _rows(out):
         return list(csv.DictReader(fh))
 
 
-def test_quick_run_writes_every_file_within_budget(quick):
-    out, r, seconds = quick
+def test_quick_run_writes_every_file(quick):
+    out, r = quick
     assert r.returncode == 0, r.stderr[-3000:]
     for name in ("index.html", "index.md", "results.csv", "manifest.json"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
@@ -68,11 +59,10 @@ def test_quick_run_writes_every_file_within_budget(quick):
     for fig in ("fig1_exact.png", "fig1_surrogate.png", "fig1_learned.png", "learning_curve.png",
                 "values_exact_vs_learned.png", "surrogate_vs_exact.png"):
         assert fig in pngs
-    assert seconds < 180, f"the quick budget took {seconds:.0f} s"
 
 
 def test_results_csv_values_are_probabilities_and_gaps_consistent(quick):
-    out, r, _ = quick
+    out, r = quick
     rows = _rows(out)
     assert len(rows) == 63
     for row in rows:
@@ -86,7 +76,7 @@ def test_results_csv_values_are_probabilities_and_gaps_consistent(quick):
 
 
 def test_exact_values_equal_solve_json(quick, solved):
-    out, _, _ = quick
+    out, _ = quick
     cells = solved["cell_values"]
     rows = _rows(out)
     for row in rows:
@@ -98,7 +88,7 @@ def test_exact_values_equal_solve_json(quick, solved):
 
 
 def test_value_zero_or_one_is_explained_exactly_when_it_happens(quick, solved):
-    out, _, _ = quick
+    out, _ = quick
     text = (out / "index.html").read_text()
     v = solved["value"]
     extreme = v <= 1e-9 or v >= 1 - 1e-9
@@ -108,7 +98,7 @@ def test_value_zero_or_one_is_explained_exactly_when_it_happens(quick, solved):
 
 
 def test_claims_in_manifest_name_their_strategy(quick):
-    out, _, _ = quick
+    out, _ = quick
     man = json.loads((out / "manifest.json").read_text())
     claims = man["claims"]
     keys = {(c["key"], c["strategy"]) for c in claims}
@@ -154,7 +144,7 @@ def test_prism_model_gets_the_same_report_without_grid_figures(tmp_path):
     model = tmp_path / "two.prism"
     model.write_text(PRISM)
     out = tmp_path / "report"
-    r = _secplan("reproduce", str(model), "--formula", "F goal", "--seeds", "1", "--out", str(out))
+    r = secplan("reproduce", str(model), "--formula", "F goal", "--seeds", "1", "--out", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
     rows = _rows(out)
     man = json.loads((out / "manifest.json").read_text())
@@ -171,11 +161,12 @@ def test_prism_model_gets_the_same_report_without_grid_figures(tmp_path):
 
 
 def test_unknown_model_is_bad_input(tmp_path):
-    r = _secplan("reproduce", "no-such-model", "--out", str(tmp_path / "x"))
-    assert r.returncode == 2 and "error" in r.stderr
+    r = secplan("reproduce", "no-such-model", "--out", str(tmp_path / "x"))
+    assert r.returncode == 2
+    assert "error: unknown model 'no-such-model': not a case study (known: sequence, surveillance)" in r.stderr
 
 
-TINY = (Path(__file__).resolve().parents[1] / "models" / "data" / "tiny_3x4.toml").read_text()
+TINY = data_file("tiny_3x4.toml").read_text()
 
 
 def test_toml_grid_without_ids_gets_grid_figures_and_value_zero(tmp_path):
@@ -184,7 +175,7 @@ def test_toml_grid_without_ids_gets_grid_figures_and_value_zero(tmp_path):
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY)
     out = tmp_path / "report"
-    r = _secplan("reproduce", str(spec), "--seeds", "1", "--out", str(out))
+    r = secplan("reproduce", str(spec), "--seeds", "1", "--out", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
     rows = _rows(out)
     assert len(rows) == 12

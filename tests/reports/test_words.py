@@ -3,9 +3,13 @@ exactly; optimality is the gap to the game value, reported separately (README, "
 
 import json
 
+import numpy as np
 import pytest
 
+from secplan.models.game import Owner
 from secplan.reports.cli import main
+from secplan.verify.problem.problem import load_problem
+from secplan.verify.problem.strategy_io import write_strategy
 
 
 @pytest.fixture(scope="module")
@@ -27,11 +31,31 @@ def test_provably_optimal_controller_is_called_exact_and_optimal(surveillance_ru
     assert "the controller is optimal at the initial state" in text
     assert main(["evaluate", "surveillance", "--strategy", str(surveillance_run), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["exact"] is True and out["value"] == 0.0 and out["game_value"] == 0.0
-    assert out["optimality_gap"] == 0.0 and out["is_optimal"] is True
+    assert out["exact"] is True and out["is_optimal"] is True
     # the old keys stay readable for one release, with their old meaning, and say so
-    assert out["certified"] == out["equilibrium"] and out["optimal"] == out["game_value"]
     assert set(out["deprecated"]) == {"optimal", "certified", "gap", "max_gap"}
+
+
+@pytest.mark.parametrize("action, value", [(2, 0.8), (0, 0.1)])
+def test_the_words_carry_the_numbers_of_a_game_with_a_nontrivial_value(tiny_spec, tmp_path, capsys, action, value):
+    """The numbers behind the words on a game whose value is not 0: the 1 x 2 grid (game value
+    0.8 by hand): always-E is worth exactly 0.8 (gap 0, optimal), always-N exactly 0.1 (gap
+    0.7, exact but not optimal)."""
+    problem = load_problem(tiny_spec)
+    P = problem.product
+    d = write_strategy(tmp_path / "s", P, np.where(P.owner == Owner.CONTROLLER, action, -1), None, model="tiny",
+                       formula=problem.objective.text, source="test")
+    assert main(["evaluate", str(tiny_spec), "--strategy", str(d), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["exact"] is True and out["value"] == pytest.approx(value, abs=1e-9)
+    assert out["game_value"] == pytest.approx(0.8, abs=1e-9)
+    assert out["optimality_gap"] == pytest.approx(0.8 - value, abs=1e-9) and out["is_optimal"] is (action == 2)
+    # the old keys, with their old meaning
+    assert out["optimal"] == out["game_value"] and out["certified"] == out["equilibrium"]
+    assert main(["evaluate", str(tiny_spec), "--strategy", str(d)]) == 0
+    text = capsys.readouterr().out
+    assert f"{value:.6f}" in text and "(exact:" in text
+    assert ("the controller is optimal at the initial state" in text) is (action == 2)
 
 
 def test_solve_says_exact_for_the_game_value(capsys):

@@ -10,7 +10,7 @@ from secplan.verify.ltl.ast import (
     expand_bounded, subformulas,
 )
 from secplan.verify.ltl.parser import ParseError, parse
-from secplan.verify.ltl.printer import to_spot
+from secplan.verify.ltl.printer import to_spot, to_string
 
 a, b, c, d = (Atom(x) for x in "abcd")
 
@@ -187,7 +187,9 @@ def test_long_chains_parse_without_recursion():
 @settings(max_examples=50)
 @given(st.text(alphabet="ab&|!()XFGU[]0123.<=->\" ", max_size=20))
 def test_parse_never_crashes(text):
+    """Any text parses or raises ParseError; what parses prints back to the same formula."""
     try:
-        parse(text)
+        f = parse(text)
     except ParseError:
-        pass
+        return
+    assert parse(to_string(f)) == f

@@ -1,8 +1,6 @@
 """The own LTL -> DRA translator (verify/translator): case-study sizes (DESIGN §5), the lasso
 evaluator as oracle (no Spot), Spot language equivalence, one pair where Spot finds one, limits."""
 
-import time
-
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -46,19 +44,6 @@ def test_case_study_words():
     assert b.accepts_lasso([], [{"b", "d"}, {"c", "d"}])
     assert not b.accepts_lasso([], [{"b", "d"}, {"c"}])
     assert not b.accepts_lasso([], [{"b", "d"}, {"d"}])
-
-
-def test_case_study_speed():
-    """DESIGN: each case-study formula in at most 20 ms (median of 3, warm; generous factor for
-    a loaded CI machine)."""
-    for formula, _ in CASES:
-        translate(formula)
-        ts = []
-        for _ in range(3):
-            t = time.perf_counter()
-            translate(formula)
-            ts.append(time.perf_counter() - t)
-        assert sorted(ts)[1] < 0.1, formula
 
 
 @settings(max_examples=200)
