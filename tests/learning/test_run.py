@@ -83,6 +83,28 @@ def test_resume_gives_the_uninterrupted_result(tmp_path):
     assert more.episode == 50 and np.array_equal(more.values, v)
 
 
+def test_resume_with_two_threads_continues_every_worker_stream(tmp_path):
+    """``resume=True`` with ``config.threads = 2``: the checkpoint holds one stream state per
+    worker and the resumed run continues each. The Hogwild! table depends on thread timing, but
+    under uniform exploration (epsilon 1) the workers' samples never read it, so the streams of a
+    stopped and resumed run equal those of an uninterrupted one, which equal each worker's share
+    (episodes w, w + 2, ...) run alone on its spawned stream."""
+    _, P = _problem()
+    cfg = CFG.replace(threads=2, epsilon_start=1.0, epsilon_end=1.0)
+    learn(P, tmp_path / "a", cfg, seed=5, checkpoints=4)
+    part = learn(P, tmp_path / "b", cfg, seed=5, checkpoints=4, until=15)
+    assert part.status == "stopped" and part.episode == 20 and len(load_checkpoint(tmp_path / "b", P).stream) == 2
+    rest = learn(P, tmp_path / "b", cfg, seed=5, checkpoints=4, resume=True)
+    assert rest.status == "done" and rest.episode == 40
+    full_ck, rest_ck = load_checkpoint(tmp_path / "a", P), load_checkpoint(tmp_path / "b", P)
+    assert list(rest_ck.stream) == list(full_ck.stream)
+    env = ProductEnvironment.build(P.game, P.dra)
+    one = CFG.replace(episodes=20, epsilon_start=1.0, epsilon_end=1.0)
+    alone = [run_fast(env, one, new_values(env, one), stream_state(c)) for c in np.random.SeedSequence(5).spawn(2)]
+    assert list(rest_ck.stream) == alone
+    assert 0.0 <= rest.values.min() and rest.values.max() <= 1.0
+
+
 def test_resume_refuses_a_foreign_checkpoint(tmp_path):
     _, P = _problem()
     learn(P, tmp_path / "r", CFG, seed=1, checkpoints=2, until=1)
