@@ -182,9 +182,15 @@ def load_policy(spec: str) -> Callable[..., Any]:
             sys.modules[name] = module
             sp.loader.exec_module(module)
         else:
-            if os.getcwd() not in sys.path:
+            # a module in the working directory, as `python -m` finds it; sys.path is restored after
+            added = os.getcwd() not in sys.path
+            if added:
                 sys.path.insert(0, os.getcwd())
-            module = importlib.import_module(module_name)
+            try:
+                module = importlib.import_module(module_name)
+            finally:
+                if added:
+                    sys.path.remove(os.getcwd())
     except PolicyError:
         raise
     except Exception as exc:  # noqa: BLE001 - any import failure is bad input

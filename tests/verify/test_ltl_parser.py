@@ -4,14 +4,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import requires_spot
 from secplan.verify.ltl.ast import (
     FALSE, TRUE, And, Atom, BoundedFinally, BoundedGlobally, Equiv, Finally, Globally, Implies,
     FalseF, Next, NextN, Not, Or, Release, StrongRelease, TrueF, Until, WeakUntil, Xor,
     expand_bounded, subformulas,
 )
 from secplan.verify.ltl.parser import ParseError, parse
-from secplan.verify.ltl.printer import to_spot
+from secplan.verify.ltl.printer import to_spot, to_string
 
 a, b, c, d = (Atom(x) for x in "abcd")
 
@@ -75,7 +74,7 @@ SPOT_TEXTS = [t for t, _ in CASES if "<=" not in t.replace("<=>", "")] + [
 ]
 
 
-@requires_spot
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("text", SPOT_TEXTS)
 def test_parse_agrees_with_spot(text):
     import spot
@@ -120,7 +119,7 @@ def canon(f):
     return map_formula(f, fn)
 
 
-@requires_spot
+@pytest.mark.requires_spot
 def test_parse_spot_random_formulas():
     """Spot prints random formulas with its minimal parentheses; we must read the same tree."""
     import spot
@@ -188,7 +187,9 @@ def test_long_chains_parse_without_recursion():
 @settings(max_examples=50)
 @given(st.text(alphabet="ab&|!()XFGU[]0123.<=->\" ", max_size=20))
 def test_parse_never_crashes(text):
+    """Any text parses or raises ParseError; what parses prints back to the same formula."""
     try:
-        parse(text)
+        f = parse(text)
     except ParseError:
-        pass
+        return
+    assert parse(to_string(f)) == f

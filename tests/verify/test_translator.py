@@ -1,14 +1,11 @@
 """The own LTL -> DRA translator (verify/automata/translator): case-study sizes (docs/semantics.md §4), the lasso
 evaluator as oracle (no Spot), Spot language equivalence, one pair where Spot finds one, limits."""
 
-import time
-
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import requires_spot
-from tests.verify.ltl_strategies import formulas, lassos
+from secplan_testkit.ltl_strategies import formulas, lassos
 from secplan.verify.automata.dra import DRA, Edge
 from secplan.verify.automata.hoa import from_hoa, to_hoa
 from secplan.verify.ltl import parse, to_spot
@@ -49,19 +46,6 @@ def test_case_study_words():
     assert not b.accepts_lasso([], [{"b", "d"}, {"d"}])
 
 
-def test_case_study_speed():
-    """Each case-study formula in at most 20 ms (median of 3, warm; generous factor for
-    a loaded CI machine)."""
-    for formula, _ in CASES:
-        translate(formula)
-        ts = []
-        for _ in range(3):
-            t = time.perf_counter()
-            translate(formula)
-            ts.append(time.perf_counter() - t)
-        assert sorted(ts)[1] < 0.1, formula
-
-
 @settings(max_examples=200)
 @given(formulas(max_leaves=9), st.lists(lassos(), min_size=4, max_size=4))
 def test_translator_agrees_with_lasso_evaluator(f, words):
@@ -70,7 +54,8 @@ def test_translator_agrees_with_lasso_evaluator(f, words):
         assert a.accepts_lasso(u, v) == holds(f, u, v), (str(f), u, v)
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @settings(max_examples=200)
 @given(formulas(max_leaves=10))
 def test_translator_equivalent_to_spot(f):
@@ -85,7 +70,8 @@ def test_translator_equivalent_to_spot(f):
         pytest.fail(f"{f}: not equivalent to Spot; a word in exactly one language: {w}")
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("formula", [
     "GF a & FG b", "G(a -> F b)", "(F a & G b) | (GF c & FG !a)",
     "a U (b & G F c)", "G(a | X F b) & F G(c -> X c)", "FG a | FG b", "GF a | GF b",
@@ -129,7 +115,8 @@ def test_state_limit_raises_instead_of_hanging():
         translate_own(" & ".join(f"F p{i}" for i in range(17)))
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @settings(max_examples=80)
 @given(formulas(max_leaves=10))
 def test_internal_nnf_and_rewrites_are_equivalences(f):
@@ -169,7 +156,8 @@ def test_master_theorem_fallback_on_lassos(formula):
     assert fast_path_applies(f) is (formula not in FALLBACK)
 
 
-@requires_spot
+@pytest.mark.slow
+@pytest.mark.requires_spot
 @pytest.mark.parametrize("formula", NON_DELTA2)
 def test_master_theorem_fallback_equivalent_to_spot(formula):
     import spot

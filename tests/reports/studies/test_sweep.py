@@ -36,6 +36,8 @@ from secplan.reports.studies import executor, worker
 from secplan.reports.cli import main
 from secplan.reports.render import render_csv, Table
 
+pytestmark = pytest.mark.slow
+
 TINY = """\
 name = "tiny"
 [grid]
