@@ -34,6 +34,7 @@ from scipy.sparse import csr_matrix
 
 __all__ = [
     "SparseModel",
+    "SparseGame",
     "LayoutSizes",
     "SparseLayout",
     "SparseMDP",
@@ -50,17 +51,38 @@ __all__ = [
 class SparseModel(Protocol):
     """What the analyses read: the four arrays of Storm's sparse layout."""
 
-    row_start: NDArray[np.int64]
-    entry_start: NDArray[np.int64]
-    successor: NDArray[np.int64]
-    probability: NDArray[np.float64]
+    # read-only, index arrays of any integer type: frozen int32 products and int64 level models
+    @property
+    def row_start(self) -> NDArray[np.integer]: ...
+    @property
+    def entry_start(self) -> NDArray[np.integer]: ...
+    @property
+    def successor(self) -> NDArray[np.integer]: ...
+    @property
+    def probability(self) -> NDArray[np.float64]: ...
+
+
+class SparseGame(SparseModel, Protocol):
+    """What the game solvers and evaluations read: a :class:`SparseModel` with the owner of every
+    state and the Rabin marks of every entry (a product, one level of it, a bare game)."""
+
+    @property
+    def owner(self) -> NDArray[np.int8]: ...
+    @property
+    def marks(self) -> NDArray[np.integer]: ...
+    @property
+    def num_pairs(self) -> int: ...
+    @property
+    def num_states(self) -> int: ...
+    @property
+    def num_choices(self) -> int: ...
 
 
 class LayoutSizes:
     """The sizes of Storm's sparse layout, from ``row_start`` (S+1,) and ``entry_start`` (R+1,)."""
 
-    row_start: NDArray[np.int64]
-    entry_start: NDArray[np.int64]
+    row_start: NDArray[np.integer]
+    entry_start: NDArray[np.integer]
 
     @property
     def num_states(self) -> int:
@@ -105,11 +127,11 @@ class SparseMDP(SparseLayout):
     (2, [0, 2, 3], [0, 0, 2, 0])
     """
 
-    row_start: NDArray[np.int64]
-    entry_start: NDArray[np.int64]
-    successor: NDArray[np.int64]
+    row_start: NDArray[np.integer]
+    entry_start: NDArray[np.integer]
+    successor: NDArray[np.integer]
     probability: NDArray[np.float64]
-    marks: NDArray[np.int64]
+    marks: NDArray[np.integer]
 
     @staticmethod
     def from_rows(
@@ -153,7 +175,7 @@ def choice_dtype(model: SparseModel) -> np.dtype:
     return np.min_scalar_type(-max(most, 1))
 
 
-def gather_ranges(ptr: NDArray[np.int64], nodes: NDArray[np.int64]) -> NDArray[np.int64]:
+def gather_ranges(ptr: NDArray[np.integer], nodes: NDArray[np.integer]) -> NDArray[np.int64]:
     """The concatenation of the index ranges ``ptr[n]:ptr[n+1]`` for ``nodes``, in order (a
     ragged gather: the entries of some rows, the rows of some states, ...).
 
@@ -212,7 +234,7 @@ def row_matrix(model: SparseModel, weights: NDArray[np.float64] | None = None) -
 
 
 def best_per_state(
-    q: NDArray[np.float64], row_start: NDArray[np.int64], maximise: bool = True, tol: float = 0.0
+    q: NDArray[np.float64], row_start: NDArray[np.integer], maximise: bool = True, tol: float = 0.0
 ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Per state: the best of ``q`` over its rows (largest, or smallest with
     ``maximise=False``) and the first local choice index within ``tol`` of it (first on ties).
@@ -256,7 +278,7 @@ def _best_per_state(q, rs, maximise, tol):
 
 
 def restrict(
-    model: SparseModel, keep: NDArray[np.bool_], rows: NDArray[np.int64], marks: NDArray[np.int64]
+    model: SparseModel, keep: NDArray[np.bool_], rows: NDArray[np.integer], marks: NDArray[np.integer]
 ) -> SparseMDP:
     """The sub-model on the states ``keep`` (N,) with the global ``rows`` (sorted, each of a kept
     state), renumbered in order; only probability-0 entries may leave the kept states (they
@@ -273,7 +295,7 @@ def restrict(
     n = int(keep.sum())
     E = int(np.sum(es[rows + 1] - es[rows])) if rows.size else 0
     # int32 indices where they fit (the model's own type otherwise), built in one compiled pass
-    idx = np.int32 if max(E, rows.shape[0], n) < 2**31 - 1 else np.int64
+    idx: type[np.signedinteger] = np.int32 if max(E, rows.shape[0], n) < 2**31 - 1 else np.int64
     row_start = np.empty(n + 1, dtype=idx)
     entry_start = np.empty(rows.shape[0] + 1, dtype=idx)
     successor = np.empty(E, dtype=idx)

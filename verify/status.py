@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
+from typing import Self
 
 __all__ = ["Status", "Result", "StatusError"]
 
@@ -79,7 +80,7 @@ class Result:
         """Whether the values may be read as exact (status optimal, certified, gap, memory, solved or ok)."""
         return self.status in EXACT
 
-    def require(self, *accepted: Status) -> Result:
+    def require(self, *accepted: Status) -> Self:
         """This result if its status is one of ``accepted`` (default: an exact status), else
         :class:`StatusError` naming the status."""
         ok = self.status in accepted if accepted else self.exact

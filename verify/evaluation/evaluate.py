@@ -40,7 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.models.sparse import choice_dtype, restrict
+from secplan.models.sparse import SparseGame, SparseMDP, choice_dtype, restrict
 from secplan.verify.mdp import max_reachability, rabin_targets, reachable_from, streett_targets
 from secplan.verify.mdp.topological import LevelModel, level_model, scc_levels
 from secplan.verify.problem.product import Product
@@ -123,7 +123,7 @@ class Certificate(Result):
     tol: float
 
 
-def _opponent(product: Product, rows_local: NDArray[np.int64], player: Owner) -> NDArray[np.int64]:
+def _opponent(product: SparseGame, rows_local: NDArray[np.int64], player: Owner) -> NDArray[np.int64]:
     out = np.asarray(rows_local, dtype=np.int64)  # the caller's fresh array: changed in place
     if not out.flags.writeable:
         out = out.copy()
@@ -141,7 +141,7 @@ class _Solved:
     memoryless_optimal: bool
 
 
-def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, method: str,
+def _solve(product: Product | LevelModel, allowed: NDArray[np.bool_], states, streett: bool, method: str,
            initial: NDArray[np.int64] | None = None, levels: bool = True):
     """Target ECs + max reachability on the part of the product that ``allowed`` reaches from
     ``states`` (everything when ``states`` is None); returns full-size values (NaN outside),
@@ -155,7 +155,9 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
     if states is None:
         if by_levels:
             return _solve_levels(product, product.owner, product.marks, product.num_pairs, allowed, streett, method)
-        model, marks, keep, rows_of = product, product.marks, None, None
+        model: Product | LevelModel | SparseMDP = product
+        marks: NDArray[np.integer] = product.marks
+        keep, rows_of = None, None
         sub_allowed = allowed
     else:
         start = np.asarray(states, dtype=bool)
@@ -179,7 +181,7 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
         local = np.where(region.states, region.strategy, reach.strategy)
         solved = _Solved(reach.status, reach.iterations, region.memoryless_optimal)
         del region, reach
-    if keep is None:
+    if keep is None or rows_of is None:  # (both None together)
         return vals, local, solved  # read-only: evaluate_controller subtracts into a new array
     # back to the whole product: the sub-model is released first, the local choices are written in
     # the smallest signed type that holds them (widened once by the caller's _opponent)
@@ -196,7 +198,7 @@ def _solve(product: Product, allowed: NDArray[np.bool_], states, streett: bool, 
     return values, g, solved
 
 
-def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_pairs: int,
+def _solve_levels(model: Product | LevelModel | SparseMDP, owner: NDArray[np.int8], marks: NDArray[np.integer], num_pairs: int,
                   allowed: NDArray[np.bool_], streett: bool, method: str):
     """:func:`_solve` on a whole model, one SCC level at a time: every level's exits read the
     probability of phi_win (the objective of the sinks' marks) already found below."""
@@ -225,7 +227,7 @@ def _solve_levels(model, owner: NDArray[np.int8], marks: NDArray[np.int64], num_
 
 
 def evaluate_controller(
-    product: Product,
+    product: Product | LevelModel,
     controller: ArrayLike,
     method: str = "auto",
     states: NDArray[np.bool_] | None = None,
@@ -283,7 +285,7 @@ def evaluate_controller(
 
 
 def evaluate_attacker(
-    product: Product, attacker: ArrayLike, method: str = "auto", states: NDArray[np.bool_] | None = None,
+    product: Product | LevelModel, attacker: ArrayLike, method: str = "auto", states: NDArray[np.bool_] | None = None,
     levels: bool = True,
 ) -> Evaluation:
     """Exact maximum satisfaction probability (U) against a fixed attacker strategy at every

@@ -129,7 +129,7 @@ def _finish_rows(rs, rows, goal_states, goal_choices, ec_choices, within):
 
 def accepting_end_components(
     model: Any,
-    marks: NDArray[np.int64],
+    marks: NDArray[np.integer],
     pairs: Sequence[RabinPair],
     allowed: NDArray[np.bool_] | None = None,
 ) -> TargetRegion:
@@ -205,7 +205,7 @@ def _marks(a: Arrays, marks: NDArray[np.integer]) -> NDArray[np.integer]:
 
 
 def rabin_targets(
-    model: Any, marks: NDArray[np.int64], num_pairs: int, allowed: NDArray[np.bool_] | None = None
+    model: Any, marks: NDArray[np.integer], num_pairs: int, allowed: NDArray[np.bool_] | None = None
 ) -> TargetRegion:
     """Accepting ECs of the transition-based Rabin condition with ``num_pairs`` pairs
     (C_i = bit 2i, B_i = bit 2i+1 of ``marks``).
@@ -221,7 +221,7 @@ def rabin_targets(
 
 
 def streett_targets(
-    model: Any, marks: NDArray[np.int64], num_pairs: int, allowed: NDArray[np.bool_] | None = None
+    model: Any, marks: NDArray[np.integer], num_pairs: int, allowed: NDArray[np.bool_] | None = None
 ) -> TargetRegion:
     """Good ECs of the Streett condition that complements the Rabin condition with
     ``num_pairs`` pairs: for every i, Inf(C_i) or Fin(B_i).

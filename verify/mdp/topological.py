@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 from numba import njit
 
-from secplan.models.sparse import SparseLayout
+from secplan.models.sparse import SparseLayout, SparseModel
 from secplan.verify.mdp._sparse import tarjan
 
 __all__ = ["Levels", "scc_levels", "LevelModel", "level_model", "WIN_MARK", "LOSE_MARK"]
@@ -56,7 +56,7 @@ class Levels:
     """
 
     level: NDArray[np.int32]
-    order: NDArray[np.int64]
+    order: NDArray[np.signedinteger]
     bounds: NDArray[np.int64]
     num_sccs: int
 
@@ -64,12 +64,12 @@ class Levels:
     def count(self) -> int:
         return int(self.bounds.shape[0] - 1)
 
-    def states(self, level: int) -> NDArray[np.int32]:
+    def states(self, level: int) -> NDArray[np.signedinteger]:
         """The states of ``level``, sorted (a read-only view of ``order``)."""
         return self.order[self.bounds[level]:self.bounds[level + 1]]
 
 
-def scc_levels(model) -> Levels:
+def scc_levels(model: SparseModel) -> Levels:
     """The SCC levels of ``model``'s graph (positive-probability entries of all rows), by
     Tarjan's algorithm (:func:`verify.mdp._sparse.tarjan`): it completes every SCC after all
     SCCs it reaches, so one pass over the SCCs in that order gives every level from its
@@ -185,7 +185,7 @@ class LevelModel(SparseLayout):
         v = np.asarray(values, dtype=np.float64)[self._exit_succ]
         win = np.bincount(self._exit_row, weights=self._exit_prob * v, minlength=R)
         lose = np.bincount(self._exit_row, weights=self._exit_prob * (1.0 - v), minlength=R)
-        return win, lose
+        return win, lose  # type: ignore[return-value]  # numpy's stubs: bincount with weights is float64
 
     def set_exits(self, values: NDArray[np.float64]) -> LevelModel:
         """Read the exits' values from ``values`` (global) in place: the WIN and LOSE entries'
@@ -198,7 +198,7 @@ class LevelModel(SparseLayout):
 
 
 def level_model(
-    model, levels: Levels, level: int, values: NDArray[np.float64], owner: NDArray[np.int8], marks: NDArray[np.int64],
+    model: SparseModel, levels: Levels, level: int, values: NDArray[np.float64], owner: NDArray[np.int8], marks: NDArray[np.integer],
     num_pairs: int, nature: int,
 ) -> LevelModel:
     """The sub-model of ``level`` whose exits read their values from ``values`` (global; only

@@ -21,6 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
+from secplan.models.sparse import SparseGame
 from secplan.verify.problem.product import Product
 
 __all__ = ["StrategyError", "describe_state", "validate_strategy", "allowed_choices", "lift_game_strategy"]
@@ -30,15 +31,15 @@ class StrategyError(ValueError):
     """A strategy array does not fit the product (length, range, owner)."""
 
 
-def describe_state(product: Product, n: int) -> str:
+def describe_state(product: SparseGame, n: int) -> str:
     """``product state n (game state s: NAME, automaton state q)``, for error messages."""
-    if getattr(product, "index", None) is None:  # a bare game (e.g. solvers.reachability.ArrayGame)
+    if not isinstance(product, Product):  # a bare game (e.g. solvers.reachability.ArrayGame)
         return f"state {n}"
     s, q = product.index.decode(n)
     return f"product state {n} (game state {s}: {product.game.state_name(s)}, automaton state {q})"
 
 
-def validate_strategy(product: Product, strategy: ArrayLike, player: Owner | int) -> NDArray[np.int64]:
+def validate_strategy(product: SparseGame, strategy: ArrayLike, player: Owner | int) -> NDArray[np.int64]:
     """Check a strategy array of ``player`` over the product's states; return it as int64.
 
     Raises
@@ -79,7 +80,7 @@ def validate_strategy(product: Product, strategy: ArrayLike, player: Owner | int
     return arr
 
 
-def allowed_choices(product: Product, strategy: NDArray[np.int64], player: Owner | int) -> NDArray[np.bool_]:
+def allowed_choices(product: SparseGame, strategy: ArrayLike, player: Owner | int) -> NDArray[np.bool_]:
     """(R,) the choices left when ``player`` follows ``strategy`` (validated): the chosen row at
     the player's states, every row elsewhere."""
     player = Owner(int(player))
