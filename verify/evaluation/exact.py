@@ -38,6 +38,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from secplan.models.game import Owner
+from secplan.models.sparse import SparseGame
 from secplan.verify.mdp import rabin_targets, streett_targets
 from secplan.verify.problem.strategies import allowed_choices, validate_strategy
 from secplan.verify.status import Result, Status
@@ -66,7 +67,7 @@ class ExactCertificate(Result):
     failures: tuple[str, ...]
 
 
-def certify_exact(product, controller: ArrayLike, attacker: ArrayLike,
+def certify_exact(product: SparseGame, controller: ArrayLike, attacker: ArrayLike,
                   max_states: int = DEFAULT_MAX_STATES) -> ExactCertificate:
     """Check exactly that ``controller`` and ``attacker`` certify each other (module docstring).
 

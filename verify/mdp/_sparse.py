@@ -30,7 +30,7 @@ def _index_array(x: Any) -> NDArray[np.integer]:
     return arr if arr.dtype in (np.int32, np.int64) else arr.astype(np.int64)
 
 
-def index_dtype(n: int) -> type:
+def index_dtype(n: int) -> type[np.signedinteger]:
     """The smallest of int32/int64 that holds indices below ``n``."""
     return np.int32 if n < 2**31 else np.int64
 

@@ -127,6 +127,7 @@ def resolve_objective(model: Any, formula: str | None = None, automaton_path: st
         origin = f"automaton file {automaton_path}"
         _check_labels(frozenset(dra.ap), _propositions(model), f"automaton ({automaton_path})")
         return Objective(None, None, dra, origin)
+    text: str | None
     if formula is not None:
         text, origin = formula, "--formula"
     else:

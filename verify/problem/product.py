@@ -183,6 +183,7 @@ class Product(SparseLayout):
         products)."""
         h = hashlib.sha256(self.game.digest().encode())
         h.update(np.ascontiguousarray(self.owner, dtype=np.int8).tobytes())
+        arr: NDArray[np.integer]
         for arr in (self.row_start, self.entry_start, self.successor):
             h.update(_as_int64(arr))
         h.update(np.ascontiguousarray(self.probability, dtype=np.float64).tobytes())
@@ -212,7 +213,7 @@ def _ranges(lo: NDArray[np.int64], lens: NDArray[np.int64]) -> NDArray[np.int64]
     return out
 
 
-def build_product(game: Game, dra: DRA, initial: NDArray[np.int64] | None = None) -> Product:
+def build_product(game: Game, dra: DRA, initial: NDArray[np.integer] | None = None) -> Product:
     """The reachable product of ``game`` and ``dra`` from ``initial`` game states (default: the
     game's initial states) with the automaton in its initial state.
 

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
+from secplan.verify.problem.product import Product
 from secplan.verify.solvers.surrogate import PAPER_DISCOUNTS, solve_surrogate
 from secplan.verify.status import Result, Status
 
@@ -118,7 +119,7 @@ def default_schedule(steps: int = 4, start: Sequence[float] = PAPER_DISCOUNTS, k
 
 
 def anneal(
-    product,
+    product: Product,
     schedule: Sequence[Sequence[float]] | None = None,
     *,
     exact: NDArray[np.float64] | None = None,

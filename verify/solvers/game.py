@@ -10,9 +10,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from typing import cast
+
 from numpy.typing import ArrayLike
 
+from secplan.models.sparse import SparseGame
 from secplan.verify.evaluation import CERTIFICATE_TOL
+from secplan.verify.problem.product import Product
 from secplan.verify.solvers.parity import solve_rabin_game
 from secplan.verify.solvers.strategy_improvement import GameSolution, solve_chain_game
 
@@ -20,7 +24,7 @@ __all__ = ["solve_game"]
 
 
 def solve_game(
-    product,
+    product: SparseGame,
     controller: ArrayLike | None = None,
     *,
     attacker: ArrayLike | None = None,
@@ -81,6 +85,7 @@ def solve_game(
     ('certified', [1.0, 1.0], [1, -1], 1)
     """
     if product.num_pairs > 1:
-        return solve_rabin_game(product, controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
+        # several pairs: a product (its automaton's parity product is built); bare games have one
+        return solve_rabin_game(cast(Product, product), controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
     return solve_chain_game(product, controller, attacker=attacker, tol=tol, max_iterations=max_iterations, method=method,
                             progress=progress)

@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike
 from secplan.models.game import Owner
 from secplan.verify.automata.dra import DRA, Edge
 from secplan.verify.evaluation import CERTIFICATE_TOL, evaluate_controller
-from secplan.verify.problem.product import build_product
+from secplan.verify.problem.product import Product, build_product
 from secplan.verify.problem.strategies import validate_strategy
 from secplan.verify.solvers.qualitative import QualitativeSolution
 from secplan.verify.solvers.strategy_improvement import GameSolution, improve_once, solve_chain_game
@@ -134,14 +134,14 @@ def to_parity(dra: DRA) -> ParityAutomaton:
 
 
 def solve_rabin_game(
-    product,
+    product: Product,
     controller: ArrayLike | None = None,
     *,
     tol: float = CERTIFICATE_TOL,
     max_iterations: int = 500,
     method: str = "iterative",
     progress: Callable[[str], None] | None = None,
-):
+) -> GameSolution:
     """Solve a product whose DRA has several Rabin pairs (see the module docstring).
 
     Returns a :class:`verify.solvers.strategy_improvement.GameSolution` over the *original*

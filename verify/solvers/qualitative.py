@@ -59,6 +59,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from secplan.models.game import Owner
+from secplan.models.sparse import SparseGame
 from secplan.verify.status import Result, Status
 
 __all__ = [
@@ -361,7 +362,7 @@ class Arena:
     the N state nodes (an edge id, -1 where none).
     """
 
-    def __init__(self, product, priority: NDArray[np.integer], allowed: NDArray[np.bool_] | None = None) -> None:
+    def __init__(self, product: SparseGame, priority: NDArray[np.integer], allowed: NDArray[np.bool_] | None = None) -> None:
         N = int(product.num_states)
         # the product's arrays as they are (int32 or int64: no E-sized int64 copies)
         row_start = np.asarray(product.row_start)
@@ -526,7 +527,7 @@ class Arena:
         # top nodes of the player: their first edge into H
         _first_edge_into(top, H, self.owner, player, self.succ_ptr, self.edst, out)
 
-    def local_strategy(self, strat: NDArray[np.int64], player: int, region: NDArray[np.bool_]) -> NDArray[np.int64]:
+    def local_strategy(self, strat: NDArray[np.integer], player: int, region: NDArray[np.bool_]) -> NDArray[np.int64]:
         """Edge choices at state nodes -> local choice indices over product states (int64)."""
         out = np.full(self.N, -1, dtype=np.int64)
         mine = (self.owner[: self.N] == player) & region[: self.N] & (strat >= 0)
@@ -535,7 +536,7 @@ class Arena:
 
 
 def solve_qualitative(
-    product, priority: NDArray[np.int64] | None = None, allowed: NDArray[np.bool_] | None = None
+    product: SparseGame, priority: NDArray[np.integer] | None = None, allowed: NDArray[np.bool_] | None = None
 ) -> QualitativeSolution:
     """Almost-sure winning regions and strategies of controller (max-even) and attacker.
 

@@ -52,7 +52,7 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
-from secplan.models.sparse import best_per_state, choice_dtype, row_matrix, row_values
+from secplan.models.sparse import SparseGame, best_per_state, choice_dtype, row_matrix, row_values
 from secplan.verify.evaluation import CERTIFICATE_TOL, Evaluation, evaluate_attacker, evaluate_controller
 from secplan.verify.mdp.topological import LevelModel, level_model, scc_levels
 from secplan.verify.problem.strategies import validate_strategy
@@ -102,7 +102,7 @@ class GameSolution(CertifiedSolution):
 
 
 def improve_once(
-    product, strategy: NDArray[np.int64], values: NDArray[np.float64], tol: float, player: int = Owner.CONTROLLER
+    product: SparseGame, strategy: NDArray[np.integer], values: NDArray[np.float64], tol: float, player: int = Owner.CONTROLLER
 ) -> tuple[NDArray[np.int64], int]:
     """The local improvement step: at every state of ``player`` switch to its best row (highest
     ``Q(row) = sum_e p(e) values(succ(e))`` for the controller, lowest for the attacker) where
@@ -115,7 +115,7 @@ def improve_once(
     return np.where(switch, first, strategy).astype(np.int64), int(switch.sum())
 
 
-def reach_warm_start(product, qual: QualitativeSolution, sweeps: int = 1000, tol: float = 1e-8) -> NDArray[np.int64]:
+def reach_warm_start(product: SparseGame, qual: QualitativeSolution, sweeps: int = 1000, tol: float = 1e-8) -> NDArray[np.int64]:
     """A starting controller strategy: the qualitative almost-sure strategy on the controller's
     region, elsewhere greedy for the value of reaching that region, approximated from below by
     at most ``sweeps`` rounds of value iteration (only a heuristic start: its values are never
@@ -171,7 +171,7 @@ def _reach_sweeps(rs, es, succ, prob, att, win, lose, sweeps, tol):
 NOISE = 1e-12
 
 
-def _neutral_rows(product, lower: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
+def _neutral_rows(product: SparseGame, lower: NDArray[np.float64], tol: float) -> NDArray[np.bool_]:
     """The value-preserving rows: every nature row, and the rows whose value under ``lower``
     is within ``max(tol, NOISE)`` of their state's."""
     return _neutral_kernel(row_values(product, lower), np.asarray(product.row_start), np.asarray(product.owner),
@@ -187,7 +187,7 @@ def _neutral_kernel(q, rs, owner, lower, tol, nature):
     return out
 
 
-def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArray[np.int64], tol: float,
+def _improve(product: LevelModel, player: int, strategy: NDArray[np.int64], priority: NDArray[np.integer], tol: float,
              max_iterations: int, method: str, say: Callable[[str], None]):
     """Strategy improvement for one player (the controller maximises L of its strategy, the
     attacker minimises U of its strategy). Returns (status, strategy, last evaluation,
@@ -233,7 +233,7 @@ def _improve(product, player: int, strategy: NDArray[np.int64], priority: NDArra
 
 
 def solve_chain_game(
-    product,
+    product: SparseGame,
     controller: ArrayLike | None = None,
     *,
     attacker: ArrayLike | None = None,
@@ -268,7 +268,7 @@ def solve_chain_game(
             part = _backup_level(sub, acc, sigma_in, tau_in, tol)
         else:
             part = _solve_level(sub, acc, sigma_in, tau_in, tol, max_iterations, method,
-                                lambda m, tag=tag: say(f"{tag}: {m}"))
+                                lambda m, tag=tag: say(f"{tag}: {m}"))  # type: ignore[misc]  # a lambda with a default
         acc.add(sub, part)
         del sub, part  # before the next level is built
     num_levels = levels.count

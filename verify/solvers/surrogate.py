@@ -40,6 +40,7 @@ from scipy.sparse.linalg import splu
 
 from secplan.models.game import SILENT, Owner
 from secplan.models.sparse import best_per_state, row_matrix
+from secplan.verify.problem.product import Product
 from secplan.verify.status import Result, Status
 
 __all__ = ["SurrogateSolution", "surrogate_rewards", "solve_surrogate", "PAPER_DISCOUNTS"]
@@ -87,7 +88,7 @@ def _check_discount(name: str, g: float) -> float:
     return g
 
 
-def surrogate_rewards(product, gamma: float, gamma_b: float, gamma_c: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def surrogate_rewards(product: Product, gamma: float, gamma_b: float, gamma_c: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Reward and discount of every product entry (E,), per the module docstring.
 
     Examples
@@ -116,7 +117,7 @@ def surrogate_rewards(product, gamma: float, gamma_b: float, gamma_c: float) -> 
 class _Model:
     """Row rewards and the discounted row-to-state matrix of a product."""
 
-    def __init__(self, product, gamma: float, gamma_b: float, gamma_c: float) -> None:
+    def __init__(self, product: Product, gamma: float, gamma_b: float, gamma_c: float) -> None:
         r, d = surrogate_rewards(product, gamma, gamma_b, gamma_c)
         p = np.asarray(product.probability, dtype=np.float64)
         self.N = int(product.num_states)
@@ -169,7 +170,7 @@ def _check_strategy(m: _Model, strat: NDArray[np.int64] | None, mask: NDArray[np
 
 
 def solve_surrogate(
-    product,
+    product: Product,
     gamma: float = PAPER_DISCOUNTS[0],
     gamma_b: float = PAPER_DISCOUNTS[1],
     gamma_c: float = PAPER_DISCOUNTS[2],

@@ -31,6 +31,7 @@ stormpy 2.0 (``SparseMatrixBuilder``, ``SparseMdp``, ``model_checking``).
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,6 +155,7 @@ class _Decisions:
         if got is not None:
             return got
         lo = int(self.rs[m])
+        rows: Sequence[int]
         if self.owner[m] == self.decider:
             rows = range(lo, int(self.rs[m + 1]))
         elif self.owner[m] == self.fixed:
@@ -363,7 +365,8 @@ def _explore_vectorised(product: Product, strat: NDArray[np.int64], fixed: Owner
         inverse = np.empty_like(gid)
         inverse[g_order] = gid
         G = int(gid[-1]) + 1 if gid.size else 0
-        c_val = np.bincount(inverse, weights=t_val, minlength=G)  # sequential, in term order
+        # sequential, in term order (float64: numpy's stubs type every bincount as int)
+        c_val: NDArray[np.float64] = np.bincount(inverse, weights=t_val, minlength=G)  # type: ignore[assignment]
         c_key = gk[new_group]
         c_cand = gc[new_group]
         c_len = np.bincount(c_cand, minlength=C)
