@@ -23,6 +23,7 @@ import enum
 import hashlib
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -162,7 +163,7 @@ class Game(SparseLayout):
         h.update(repr((self.letters and [sorted(l) for l in self.letters], self.ap, self.action_names)).encode())
         return h.hexdigest()
 
-    def replace(self, **changes: object) -> Game:
+    def replace(self, **changes: Any) -> Game:
         """A copy with some fields replaced (validated again)."""
         g = dataclasses.replace(self, **changes)
         validate(g)
@@ -316,13 +317,14 @@ class GameBuilder:
         """
         if not 0 <= state < len(self._owner):
             raise GameValidationError(f"add_choice: state {state} does not exist")
-        items = list(distribution.items()) if isinstance(distribution, Mapping) else list(distribution)
+        items: list[tuple[int, float] | tuple[int, float, Iterable[str] | None]] = (
+            list(distribution.items()) if isinstance(distribution, Mapping) else list(distribution))
         entries = []
         for item in items:
             if len(item) == 3:
-                t, p, l = item  # type: ignore[misc]
+                t, p, l = item
             else:
-                (t, p), l = item, letter  # type: ignore[misc]
+                (t, p), l = item, letter
             lf = None if l is None else frozenset(l)
             if lf is not None:
                 for a in sorted(lf):

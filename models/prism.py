@@ -172,7 +172,7 @@ def _to_game(file: str, model, prog, mtype: str, players: tuple[str, ...], ctrl:
     ap = tuple(dict.fromkeys(l.name for l in prog.labels if l.name not in _STORM_LABELS))
     # owners
     if mtype == "smg":
-        ctrl_index = players.index(ctrl)  # type: ignore[arg-type]
+        ctrl_index = players.index(ctrl)
         ind = list(model.get_state_player_indications())
         owner = np.array(
             [Owner.NATURE if p == _NO_PLAYER else (Owner.CONTROLLER if p == ctrl_index else Owner.ATTACKER) for p in ind],

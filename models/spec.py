@@ -424,13 +424,13 @@ def loads_spec(text: str, file: str = "<spec>", default_name: str = "spec") -> C
     hyper_t = _table(ctx, doc, "hyper", required=False)
     _no_unknown(ctx, hyper_t, set(_HYPER_FIELDS), "hyper")
     hv: dict[str, Any] = {}
-    for k, v in hyper_t.items():
-        if k in _INT_HYPER:
+    for field, v in hyper_t.items():
+        if field in _INT_HYPER:
             if isinstance(v, bool) or not isinstance(v, int):
-                raise ctx.error(f"hyper.{k}", f"must be an integer, not {_kind(v)}")
-            hv[k] = v
+                raise ctx.error(f"hyper.{field}", f"must be an integer, not {_kind(v)}")
+            hv[field] = v
         else:
-            hv[k] = _number(ctx, hyper_t, k, f"hyper.{k}", 0.0)
+            hv[field] = _number(ctx, hyper_t, field, f"hyper.{field}", 0.0)
     try:
         hyper = Hyperparameters(**hv)
     except ValueError as exc:

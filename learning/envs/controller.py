@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from secplan.learning.sampler import Discounts, ProductEnvironment
 from secplan.learning.envs.aec import Renderer, setup_episodes
+from secplan.learning.envs.observation import ObservationLayout
 from secplan.learning.envs.rollout import advance
 from secplan.models.game import Owner
 from secplan.verify.problem.problem import Problem, load_problem
@@ -114,6 +115,15 @@ class ControllerEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    # set by setup_episodes
+    layout: ObservationLayout
+    sampler: ProductEnvironment
+    discounts: Discounts
+    max_steps: int
+    pair: int
+    starts: NDArray[np.int64]
+    renderer: Renderer | None
+    action_space: spaces.Discrete
 
     def __init__(
         self,
@@ -183,7 +193,7 @@ class ControllerEnv(gymnasium.Env):
         return self._obs(), float(reward), False, truncated, self._info(discount, steps)
 
     def render(self) -> NDArray[np.uint8] | None:
-        if self.render_mode is None:
+        if self.render_mode is None or self.renderer is None:  # (a render mode has a renderer)
             return None
         return self.renderer(self.layout, self.state_index)
 

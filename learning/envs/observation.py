@@ -71,8 +71,9 @@ class ObservationLayout:
     def nvec(self, player: Owner | int) -> NDArray[np.int64]:
         """Upper bounds (exclusive) of every component, for ``gymnasium.spaces.MultiDiscrete``."""
         Q = self.product.dra.num_states
-        if self.grid is not None:
-            rows, cols = self.cells.shape
+        cells = self.cells
+        if cells is not None:
+            rows, cols = cells.shape
             base = [rows, cols, Q]
             return np.array(base + ([len(ACTIONS)] if Owner(int(player)) == Owner.ATTACKER else []), dtype=np.int64)
         return np.array([self.product.game.num_states, Q], dtype=np.int64)
@@ -87,25 +88,27 @@ class ObservationLayout:
         nature states as the controller's). The attacker's view of a state where no controller
         action is pending has action component 0."""
         s, q = self.product.index.decode(int(n))
-        if self.grid is None:
+        cells = self.cells
+        if cells is None:
             return np.array([s, q], dtype=np.int64)
-        r, c = self.cells.cell_of(s)
+        r, c = cells.cell_of(s)
         if player is None:
             player = Owner.ATTACKER if self.product.owner[n] == Owner.ATTACKER else Owner.CONTROLLER
         if Owner(int(player)) == Owner.ATTACKER:
-            return np.array([r, c, q, max(int(self.cells.control_action[s]), 0)], dtype=np.int64)
+            return np.array([r, c, q, max(int(cells.control_action[s]), 0)], dtype=np.int64)
         return np.array([r, c, q], dtype=np.int64)
 
     def state_of(self, observation: NDArray[np.int64], player: Owner | int) -> int:
         """The product state of ``player`` that ``observation`` describes (-1 if none)."""
         o = [int(v) for v in np.asarray(observation).ravel()]
-        if self.grid is None:
+        cells = self.cells
+        if cells is None:
             s, q = o
         else:
             r, c, q = o[:3]
-            s = int(self.cells.cell_state[r, c])
+            s = int(cells.cell_state[r, c])
             if s >= 0 and Owner(int(player)) == Owner.ATTACKER:
-                s = self.cells.attacker_state((r, c), o[3])
+                s = cells.attacker_state((r, c), o[3])
         if s < 0 or not 0 <= q < self.product.dra.num_states:
             return -1
         return int(self.product.index.encode(s, q))
@@ -127,7 +130,8 @@ class ObservationLayout:
     def describe(self, n: int) -> str:
         """``observation [..] (cell (r, c) | game state name, automaton state q)`` for messages."""
         s, q = self.product.index.decode(int(n))
-        where = f"cell {self.cells.cell_of(s)}" if self.grid is not None else self.product.game.state_name(s)
-        if self.grid is not None and self.product.owner[n] == Owner.ATTACKER:
-            where += f", controller action {ACTIONS[int(self.cells.control_action[s])]}"
+        cells = self.cells
+        where = f"cell {cells.cell_of(s)}" if cells is not None else self.product.game.state_name(s)
+        if cells is not None and self.product.owner[n] == Owner.ATTACKER:
+            where += f", controller action {ACTIONS[int(cells.control_action[s])]}"
         return f"observation {self.observe(n).tolist()} ({where}, automaton state {q})"

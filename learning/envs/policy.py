@@ -151,8 +151,7 @@ def query_policy(problem: Problem, policy: Policy) -> NDArray[np.float64]:
     layout = ObservationLayout.of(problem)
     A = layout.num_actions(Owner.CONTROLLER)
     pi = np.zeros(P.num_choices, dtype=np.float64)
-    for n in np.flatnonzero(P.owner == Owner.CONTROLLER):
-        n = int(n)
+    for n in np.flatnonzero(P.owner == Owner.CONTROLLER).tolist():  # Python ints
         lo, hi = int(P.row_start[n]), int(P.row_start[n + 1])
         obs = layout.observe(n, Owner.CONTROLLER)
         try:

@@ -34,11 +34,11 @@ def extract_controller(
     to greedy while there is none."""
     if name not in EXTRACTIONS:
         raise ValueError(f"unknown extraction {name!r}: one of {', '.join(EXTRACTIONS)}")
-    have = snapshots is not None and len(snapshots) > 0
-    if name == "snapshot" and have:
-        return greedy_strategies(product, snapshots[0], pair, skip, forced)[0]
-    if name == "lex" and have:
-        return lexicographic_controller(product, values, snapshots[0], config.lex_tau, pair)
+    first = snapshots[0] if snapshots is not None and len(snapshots) > 0 else None
+    if name == "snapshot" and first is not None:
+        return greedy_strategies(product, first, pair, skip, forced)[0]
+    if name == "lex" and first is not None:
+        return lexicographic_controller(product, values, first, config.lex_tau, pair)
     if name == "progress":
         return progress_controller(product, values, seen, pair)
     return greedy_strategies(product, values, pair, skip, forced)[0]

@@ -45,7 +45,7 @@ import heapq
 
 import numpy as np
 from numba import njit
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from secplan.models.game import Owner
 from secplan.verify.automata.dra import fin_bit, inf_bit
@@ -59,7 +59,7 @@ __all__ = ["progress_controller"]
 def progress_controller(
     product: Product,
     values: NDArray[np.float64],
-    seen: NDArray[np.bool_] | None = None,
+    seen: ArrayLike | None = None,
     pair: int = 0,
 ) -> NDArray[np.int64]:
     """The loop-safe controller of a learned table (see the module docstring).
@@ -227,7 +227,7 @@ def _attract(owner, rs, cs, ec, qv, valid, target_rows, relevant, pred_order, pr
         if len(heap) == 0:
             break
         item = heapq.heappop(heap)
-        r = item[1]
+        r = item[1]  # type: ignore[assignment]  # an int64 row, as everywhere in this kernel
         n = cs[r]
         if not done[n]:
             done[n] = True

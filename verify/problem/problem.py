@@ -17,6 +17,7 @@ True
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,7 +85,7 @@ class Problem:
     product: Product
 
 
-def load_problem(model: str | Path, *, ids: str = "paper", controller: str | None = None, formula: str | None = None,
+def load_problem(model: str | os.PathLike[str], *, ids: str = "paper", controller: str | None = None, formula: str | None = None,
                  automaton: str | Path | None = None, backend: str = "own", max_states: int | None = None) -> Problem:
     """Load ``model``, resolve its objective and build the product from every game state.
 
