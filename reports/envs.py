@@ -63,11 +63,11 @@ def render_state(layout: ObservationLayout, n: int) -> NDArray[np.uint8]:
     P = layout.product
     s, q = P.index.decode(int(n))
     fig = Figure(figsize=(4.5, 3.6), dpi=80)
-    FigureCanvasAgg(fig)
+    canvas = FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
     owner = Owner(int(P.owner[n])).name.lower()
-    if layout.grid is not None:
-        world = layout.cells
+    world = layout.cells
+    if layout.grid is not None and world is not None:  # (a grid has its layout)
         draw_grid(ax, layout.grid.world, title=f"automaton state {q}, {owner} to move", legend=False)
         r, c = world.cell_of(s)
         ax.plot([c], [r], "o", color="#1f4e9c", markersize=9, zorder=3)
@@ -80,8 +80,8 @@ def render_state(layout: ObservationLayout, n: int) -> NDArray[np.uint8]:
         ax.axis("off")
         ax.text(0.5, 0.5, f"{P.game.state_name(s)}\nautomaton state {q}\n{owner} to move",
                 ha="center", va="center", fontsize=11)
-    fig.canvas.draw()
-    img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
+    canvas.draw()
+    img = np.asarray(canvas.buffer_rgba())[..., :3].copy()
     return img
 
 

@@ -51,7 +51,7 @@ def panels(plt, n: int, size: tuple[float, float] = PANEL_SIZE):
     return fig, axes[:n]
 
 
-def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode], qs: dict[str, int],
+def _strategy_figure(outcome: Outcome, pair: StrategyPair, modes: list[PanelMode], qs: Mapping[str, int],
                      path_for: dict[str, Any], fname: Path, values: bool) -> None:
     """One panel per mode: arrows (controller black, attacker red where it deviates), on the
     value map of the pair's certified value (``values``) or on the labelled grid."""
@@ -163,7 +163,7 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
                                  layout="constrained")
         draw_learning_curve(axes[0, 0], cv.episodes, cv.certified, exact=float(outcome.exact.lower[initial_state(prob)]),
                             estimate=cv.estimate, title="at the initial state")
-        if two:
+        if cv.mean_certified is not None:  # (two)
             g = prob.model.game
             cs = np.flatnonzero(np.asarray(g.owner) == Owner.CONTROLLER)
             n = P.index.table[cs, int(P.dra.initial)]

@@ -176,7 +176,7 @@ def build_sweep_report(plan: SweepPlan, outcomes: Sequence[TaskOutcome], exact: 
             ("task", "model", "variant", "episodes x steps", "seed index", "error"),
             tuple((o.task.key, o.task.model.name, variant_label(o), _budget_text(o), o.task.seed_index, o.error)
                   for o in failed)),)))
-    intro = (f"Sweep {spec.name!r} from {spec.file}: {len(outcomes)} tasks. Each run directory "
+    intro: tuple[str, ...] = (f"Sweep {spec.name!r} from {spec.file}: {len(outcomes)} tasks. Each run directory "
              f"runs/<task> holds the strategy files that `secplan evaluate MODEL --strategy DIR` reads.",)
     if spec.description:
         intro = (spec.description, *intro)

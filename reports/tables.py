@@ -108,12 +108,12 @@ def extreme_section(outcome: Outcome, out: Path, qs: Mapping[str, int], modes: l
         # the optimal attacker defeats every controller (U = 0); watch it against a controller that
         # tries: the surrogate-greedy one when there is one, else the best response to it
         if outcome.surrogate is not None:
-            sigma, who = outcome.surrogate.controller, "the surrogate-greedy controller"
+            sigma, against = outcome.surrogate.controller, "the surrogate-greedy controller"
         elif ex.response is not None:
-            sigma, who = ex.response, "the controller's best response to it"
+            sigma, against = ex.response, "the controller's best response to it"
         else:
             return Section(f"Why the exact value is {which}", tuple(paras))
-        tau, who = ex.attacker, ("the optimal attacker", who)
+        tau, who = ex.attacker, ("the optimal attacker", against)
     else:
         sigma, tau, who = ex.controller, ex.attacker, ("the optimal controller", "the attacker's strategy")
     lr = C.long_run(P, sigma, tau, i0)
@@ -205,6 +205,7 @@ def results(outcome: Outcome) -> Table:
     prob = outcome.problem
     P, model = prob.product, prob.model
     q0 = int(P.dra.initial)
+    keys: list[tuple[str, ...]]
     if model.grid is not None:
         world, layout = model.grid.world, model.grid.layout
         keys = [(f"{r}", f"{c}", ",".join(sorted(world.label((r, c))))) for r, c in world.cells()]

@@ -167,6 +167,8 @@ def load_policy(spec: str) -> Callable[..., Any]:
                 raise PolicyError(f"--policy {spec}: no such file {module_name}")
             name = f"_secplan_policy_{path.stem}"
             sp = importlib.util.spec_from_file_location(name, path)
+            if sp is None or sp.loader is None:
+                raise ImportError(f"{path} is not a Python module")
             module = importlib.util.module_from_spec(sp)
             sys.modules[name] = module
             sp.loader.exec_module(module)

@@ -17,6 +17,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from secplan.reports.studies import SweepProgress, load_sweep_spec, plan_sweep, run_tasks, write_plan
 from secplan.reports.render import format_cell
@@ -33,7 +34,7 @@ def _clock(seconds: float | None) -> str:
 
 
 def _printer(every: float = 5.0):
-    last: dict[str, object] = {"state": None, "t": 0.0}
+    last: dict[str, Any] = {"state": None, "t": 0.0}
 
     def show(p: SweepProgress) -> None:
         state = (p.done, p.failed, p.running)

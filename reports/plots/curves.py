@@ -15,7 +15,7 @@ __all__ = ["draw_learning_curve", "draw_preset_curves", "draw_surrogate_vs_exact
 
 def draw_learning_curve(
     ax,
-    episodes: NDArray[np.float64],
+    episodes: NDArray[np.integer] | NDArray[np.float64],
     values: NDArray[np.float64],
     exact: float | None = None,
     estimate: NDArray[np.float64] | None = None,

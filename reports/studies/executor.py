@@ -117,9 +117,11 @@ def run_tasks(
 
     report(0)
     if inline:
-        for kind, item in [*(("solve", s) for s in solve_todo), *(("learn", t) for t in todo.values())]:
+        queue: list[tuple[str, SolveTask | LearnTask]] = [*(("solve", s) for s in solve_todo),
+                                                          *(("learn", t) for t in todo.values())]
+        for kind, item in queue:
             try:
-                value, err = (run_solve_task(item) if kind == "solve" else run_learn_task(item)), None
+                value, err = (run_solve_task(item) if isinstance(item, SolveTask) else run_learn_task(item)), None
             except Exception as exc:  # one failing task does not stop the others
                 value, err = None, _error_text(exc)
             _record(kind, item, value, err, outcomes, exact)
@@ -165,8 +167,8 @@ def _execute(client: Client, todo: list[LearnTask], solve_todo: list[SolveTask],
         f = client.submit(run_solve_task, s, key=f"solve-{s.problem[:16]}", pure=False, priority=10)
         futures[f] = ("solve", s)
     for t in todo:
-        f = client.submit(run_learn_task, t, key=f"learn-{t.key}", pure=False)
-        futures[f] = ("learn", t)
+        g = client.submit(run_learn_task, t, key=f"learn-{t.key}", pure=False)
+        futures[g] = ("learn", t)
     keys = {f.key for f, (kind, _) in futures.items() if kind == "learn"}
     pending = set(futures)
     last = 0.0

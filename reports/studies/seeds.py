@@ -118,7 +118,7 @@ def run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequenc
         failed = [o for o in outcomes if o.learning is None]
         if failed:
             raise RuntimeError(f"learning run {failed[0].task.run_dir} failed: {failed[0].error}")
-        return [o.learning for o in outcomes]
+        return [o.learning for o in outcomes if o.learning is not None]  # (none failed)
     grid = problem.model.grid
     return [learn(problem.product, base / f"seed-{k}", cfg, seed=s, checkpoints=checkpoints,
                   model=str(getattr(problem.model, "name", "")), formula=getattr(problem.objective, "text", None),
