@@ -261,7 +261,7 @@ class DRA:
             raise AutomatonError("state_based() needs a complete automaton; call complete() first")
         index: dict[tuple[int, int], int] = {(self.initial, 0): 0}
         order = [(self.initial, 0)]
-        rows: list[list[tuple[int, int]]] = []
+        rows: list[list[int]] = []
         i = 0
         while i < len(order):
             q, _ = order[i]

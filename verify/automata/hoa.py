@@ -490,8 +490,9 @@ def _check_header(h: _Header) -> tuple[int, list[_Clause]]:
         raise HoaError(f"HOA line {h.acc_line}: empty acceptance condition")
     acc_stream = _Stream(h.acc_tokens)
     clauses = _acc_parse(acc_stream, h.n_sets)
-    if acc_stream.peek() is not None:
-        raise HoaError(f"HOA line {acc_stream.line()}: junk after the acceptance condition: {acc_stream.peek().text!r}")
+    junk = acc_stream.peek()
+    if junk is not None:
+        raise HoaError(f"HOA line {acc_stream.line()}: junk after the acceptance condition: {junk.text!r}")
     return k, _clean_clauses(clauses, h.acc_line)
 
 

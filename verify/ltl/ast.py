@@ -39,7 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, fields
-from typing import ClassVar
+from typing import ClassVar, TypeVar
 
 __all__ = [
     "Formula", "TrueF", "FalseF", "Atom", "Not", "And", "Or", "Implies", "Equiv", "Xor",
@@ -159,30 +159,33 @@ class Atom(Formula):
         Formula.__post_init__(self)
 
 
-def _unary(cls: type) -> type:
+_F = TypeVar("_F", bound="Formula")
+
+
+def _unary(cls: type[_F]) -> type[_F]:
     """Give a one-argument node its validation and child metadata."""
 
     def post_init(self: Formula) -> None:
         _check_formula(self.arg, cls.__name__)  # type: ignore[attr-defined]
         Formula.__post_init__(self)
 
-    cls.__post_init__ = post_init  # type: ignore[attr-defined]
+    cls.__post_init__ = post_init  # type: ignore[method-assign]
     cls._child_fields = ("arg",)
     return cls
 
 
-def _binary(cls: type) -> type:
+def _binary(cls: type[_F]) -> type[_F]:
     def post_init(self: Formula) -> None:
         _check_formula(self.left, cls.__name__)  # type: ignore[attr-defined]
         _check_formula(self.right, cls.__name__)  # type: ignore[attr-defined]
         Formula.__post_init__(self)
 
-    cls.__post_init__ = post_init  # type: ignore[attr-defined]
+    cls.__post_init__ = post_init  # type: ignore[method-assign]
     cls._child_fields = ("left", "right")
     return cls
 
 
-def _nary(cls: type) -> type:
+def _nary(cls: type[_F]) -> type[_F]:
     def post_init(self: Formula) -> None:
         args = tuple(self.args)  # type: ignore[attr-defined]
         flat: list[Formula] = []
@@ -198,7 +201,7 @@ def _nary(cls: type) -> type:
         object.__setattr__(self, "args", tuple(flat))
         Formula.__post_init__(self)
 
-    cls.__post_init__ = post_init  # type: ignore[attr-defined]
+    cls.__post_init__ = post_init  # type: ignore[method-assign]
     cls._child_fields = ("args",)
     return cls
 
@@ -409,7 +412,7 @@ def with_children(f: Formula, new: Iterable[Formula]) -> Formula:
         return f
     if len(new) != len(f._child_fields):
         raise FormulaError(f"{type(f).__name__} takes {len(f._child_fields)} sub-formulas, got {len(new)}")
-    kw = {name: getattr(f, name) for name in (fl.name for fl in fields(f))}
+    kw = {name: getattr(f, name) for name in _field_names(type(f))}
     kw.update(zip(f._child_fields, new))
     return type(f)(**kw)
 

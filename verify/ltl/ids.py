@@ -185,7 +185,7 @@ def combine(alarm_formula: Formula, detect_formula: Formula) -> Formula:
             raise ValueError(f"combine: the alarm must be built from F, X, F[i..j] and & down to its "
                              f"last anomaly; found a {type(g).__name__} node")
         path.append(g)
-        g = g.args[-1] if isinstance(g, And) else g.arg  # type: ignore[attr-defined]
+        g = g.args[-1] if isinstance(g, And) else g.arg
     new: Formula = And((g, detect_formula))
     for node in reversed(path):
         cs = children(node)

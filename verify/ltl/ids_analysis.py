@@ -170,9 +170,8 @@ def _solve(w: int, k: int, p: float) -> tuple[float, int]:
             vals.append(prob)
     q = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
     a = (sp.identity(n, format="csc") - q).tocsc()
-    t = spla.spsolve(a, np.ones(n))  # Kemeny-Snell: t = (I - Q)^-1 1
-    t = np.atleast_1d(t)
-    return float(t[index[0]]), n
+    times = np.atleast_1d(spla.spsolve(a, np.ones(n)))  # Kemeny-Snell: t = (I - Q)^-1 1
+    return float(times[index[0]]), n
 
 
 def analyse_window_ids(window: int, max_anomalies: int, p: float) -> WindowIDSAnalysis:

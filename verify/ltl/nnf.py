@@ -96,8 +96,8 @@ def nnf(f: Formula) -> Formula:
         elif isinstance(g, BoundedGlobally):
             p, n = BoundedGlobally(g.lo, g.hi, pos[g.arg]), BoundedFinally(g.lo, g.hi, neg[g.arg])
         elif type(g) in _DUAL:
-            a, b = g.left, g.right
-            p = type(g)(pos[a], pos[b])
+            a, b = g.left, g.right  # type: ignore[attr-defined]  # a binary node (a key of _DUAL)
+            p = type(g)(pos[a], pos[b])  # type: ignore[call-arg]
             n = _DUAL[type(g)](neg[a], neg[b])
         else:  # pragma: no cover - every node class is handled above
             raise TypeError(f"unknown formula node {type(g).__name__}")

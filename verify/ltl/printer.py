@@ -129,9 +129,9 @@ def _print(f: Formula, always_quote: bool, full: bool = False) -> str:
         else:
             op, level = _BIN[type(g)]
             if level in (1, 5):  # right-associative
-                left, right = wrap(g.left, level + 1), wrap(g.right, level)
+                left, right = wrap(g.left, level + 1), wrap(g.right, level)  # type: ignore[attr-defined]  # binary
             else:  # xor: left-associative
-                left, right = wrap(g.left, level), wrap(g.right, level + 1)
+                left, right = wrap(g.left, level), wrap(g.right, level + 1)  # type: ignore[attr-defined]  # binary
             memo[g] = (f"{left} {op} {right}", level)
     return memo[f][0]
 
@@ -231,4 +231,4 @@ def to_storm(f: Formula) -> str:
 
 
 # The text of a formula is the printer's: installed here so that ast.py imports nothing of ltl.
-Formula.__str__ = to_string  # type: ignore[method-assign]
+Formula.__str__ = to_string  # type: ignore[method-assign, assignment]

@@ -69,7 +69,8 @@ class Store:
         self.max_nodes = max_nodes
         self.tt = self._intern(TT, None)
         self.ff = self._intern(FF, None)
-        self._cache: dict[tuple[str, int], Any] = {}
+        # keyed by (operation, node) or (operation, node, node set)
+        self._cache: dict[tuple[str, int] | tuple[str, int, frozenset[int]], Any] = {}
 
     # -- construction ----------------------------------------------------------------------------
     def _intern(self, kind: int, data: Any) -> int:
@@ -377,7 +378,7 @@ class Store:
         """``n[X]ν``: F g -> tt if F g ∈ X else ff; a U b -> a' W b' if ∈ X else ff;
         a M b -> a' R b' if ∈ X else ff; other operators rewritten homomorphically. Safety."""
         key = ("nu", n, xs)
-        r = self._cache.get(key)  # type: ignore[call-overload]
+        r = self._cache.get(key)
         if r is not None:
             return r
         k = self.kind[n]
@@ -393,14 +394,14 @@ class Store:
                 r = self.ff
         else:
             r = self.rebuild(n, [self.nu_rewrite(c, xs) for c in self.children(n)])
-        self._cache[key] = r  # type: ignore[index]
+        self._cache[key] = r
         return r
 
     def mu_rewrite(self, n: int, ys: frozenset[int]) -> int:
         """``n[Y]μ``: G g -> tt if G g ∈ Y else ff; a R b -> tt if ∈ Y else a' M b';
         a W b -> tt if ∈ Y else a' U b'; other operators homomorphically. Co-safety."""
         key = ("mu", n, ys)
-        r = self._cache.get(key)  # type: ignore[call-overload]
+        r = self._cache.get(key)
         if r is not None:
             return r
         k = self.kind[n]
@@ -416,7 +417,7 @@ class Store:
                 r = self.mk(M if k == R else U, self.mu_rewrite(a, ys), self.mu_rewrite(b, ys))
         else:
             r = self.rebuild(n, [self.mu_rewrite(c, ys) for c in self.children(n)])
-        self._cache[key] = r  # type: ignore[index]
+        self._cache[key] = r
         return r
 
     def fixpoints_in_scope(self, n: int) -> tuple[list[int], list[int]]:
@@ -527,7 +528,7 @@ def from_ast(store: Store, f: Any) -> int:
         kinds = {A.Until: (U, R), A.Release: (R, U), A.WeakUntil: (W, M), A.StrongRelease: (M, W)}
         for cls, (pos, dual) in kinds.items():
             if isinstance(g, cls):
-                return s.mk(dual if neg else pos, go(g.left, neg), go(g.right, neg))
+                return s.mk(dual if neg else pos, go(g.left, neg), go(g.right, neg))  # type: ignore[attr-defined]  # cls is binary
         raise TypeError(f"not an LTL formula node: {type(g).__name__}")
 
     return go(f, False)

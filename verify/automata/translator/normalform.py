@@ -257,7 +257,7 @@ def build_tables(s: Store, phi: int, aps: tuple[str, ...], limits: Limits = Limi
         # clause implies the other one: G b | F b is F b); the components cannot see this
         b = space.bdd
         us = [space.unfold(s.conj(cl)) for cl in clauses]
-        keep = []
+        keep: list[int] = []
         for i, ui in enumerate(us):
             implied = any(j != i and b.AND(ui, b.NOT(us[j])) == 0 and (us[i] != us[j] or j < i)
                           for j in range(len(us)) if j not in _dropped_before(keep, i))
@@ -585,11 +585,11 @@ def _explore(space: AfSpace, comps: list[Any], pairs: list[_Pair], dfa: int | No
         seen: dict[tuple[int, ...], int] = {}
         row = []
         for col in zip(*succ.tolist()):
-            j = seen.get(col)
-            if j is None:
-                j = sid(classify(col))
-                seen[col] = j
-            row.append(j)
+            target = seen.get(col)
+            if target is None:
+                target = sid(classify(col))
+                seen[col] = target
+            row.append(target)
         rows.append((np.array(row, dtype=np.int64), marks))
     dst = np.stack([d for d, _ in rows])
     mk = np.stack([m for _, m in rows])
