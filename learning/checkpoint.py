@@ -120,7 +120,7 @@ def save_checkpoint(
         curve_certified=np.asarray(curve["certified"], dtype=np.float64),
         curve_estimate=np.asarray(curve["estimate"], dtype=np.float64),
         curve_seconds=np.asarray(curve["seconds"], dtype=np.float64),
-        **{k: np.asarray(v) for k, v in extras.items()},  # type: ignore[arg-type]  # array names, never allow_pickle
+        **{k: np.asarray(v) for k, v in extras.items()},  # type: ignore[arg-type]  # array names
     )
     hoa = _hoa(product)
     manifest = {

@@ -333,7 +333,7 @@ def learn(
             buf = io.BytesIO()
             np.savez(buf, snapshots=snapshots, snapshot_episodes=taken,
                      one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64),
-                     **({"average": average, "average_count": averaged} if avg_at else {}))  # type: ignore[arg-type]  # array names, never allow_pickle
+                     **({"average": average, "average_count": averaged} if avg_at else {}))  # type: ignore[arg-type]  # array names
             write_atomic(out / "snapshots.npz", buf.getvalue())
     return LearningResult(status, values, ctrl, att, V, pair, episode, arrays, seconds, out,
                           controllers, certified, snapshots, seen, average if avg_at else None)
@@ -355,7 +355,7 @@ def _curve_arrays(curve: dict[str, list[Any]], S: int) -> dict[str, NDArray[Any]
 
 def _write_curve(out: Path, arrays: dict[str, NDArray[Any]], product: Product, cell_state: NDArray[np.int64] | None) -> None:
     buf = io.BytesIO()
-    np.savez(buf, **arrays)  # type: ignore[arg-type]  # array names, never allow_pickle
+    np.savez(buf, **arrays)  # type: ignore[arg-type]  # array names
     write_atomic(out / "curve.npz", buf.getvalue())
     s0 = int(product.game.initial[0])
 

@@ -198,8 +198,8 @@ def _solve(product: Product | LevelModel, allowed: NDArray[np.bool_], states, st
     return values, g, solved
 
 
-def _solve_levels(model: Product | LevelModel | SparseMDP, owner: NDArray[np.int8], marks: NDArray[np.integer], num_pairs: int,
-                  allowed: NDArray[np.bool_], streett: bool, method: str):
+def _solve_levels(model: Product | LevelModel | SparseMDP, owner: NDArray[np.int8], marks: NDArray[np.integer],
+                  num_pairs: int, allowed: NDArray[np.bool_], streett: bool, method: str):
     """:func:`_solve` on a whole model, one SCC level at a time: every level's exits read the
     probability of phi_win (the objective of the sinks' marks) already found below."""
     N = model.num_states

@@ -136,7 +136,7 @@ def write_strategy(
         arrays["attacker"] = validate_strategy(product, attacker, Owner.ATTACKER)
     hoa = _hoa(product)
     buf = io.BytesIO()
-    np.savez(buf, **arrays)  # type: ignore[arg-type]  # array names, never allow_pickle
+    np.savez(buf, **arrays)  # type: ignore[arg-type]  # array names
     manifest = {
         "schema": SCHEMA,
         "schema_version": SCHEMA_VERSION,

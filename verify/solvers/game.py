@@ -86,6 +86,7 @@ def solve_game(
     """
     if product.num_pairs > 1:
         # several pairs: a product (its automaton's parity product is built); bare games have one
-        return solve_rabin_game(cast(Product, product), controller, tol=tol, max_iterations=max_iterations, method=method, progress=progress)
+        return solve_rabin_game(cast(Product, product), controller, tol=tol, max_iterations=max_iterations, method=method,
+                                progress=progress)
     return solve_chain_game(product, controller, attacker=attacker, tol=tol, max_iterations=max_iterations, method=method,
                             progress=progress)

@@ -88,7 +88,9 @@ def _check_discount(name: str, g: float) -> float:
     return g
 
 
-def surrogate_rewards(product: Product, gamma: float, gamma_b: float, gamma_c: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def surrogate_rewards(
+    product: Product, gamma: float, gamma_b: float, gamma_c: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Reward and discount of every product entry (E,), per the module docstring.
 
     Examples

@@ -528,7 +528,7 @@ def from_ast(store: Store, f: Any) -> int:
         kinds = {A.Until: (U, R), A.Release: (R, U), A.WeakUntil: (W, M), A.StrongRelease: (M, W)}
         for cls, (pos, dual) in kinds.items():
             if isinstance(g, cls):
-                return s.mk(dual if neg else pos, go(g.left, neg), go(g.right, neg))  # type: ignore[attr-defined]  # cls is binary
+                return s.mk(dual if neg else pos, go(g.left, neg), go(g.right, neg))  # type: ignore[attr-defined]  # binary
         raise TypeError(f"not an LTL formula node: {type(g).__name__}")
 
     return go(f, False)
