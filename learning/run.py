@@ -374,7 +374,7 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
             evaluations[n] = wc
             known.append(wc)
     worst_case = {n: w.values for n, w in evaluations.items()}
-    statuses = {n: w.status for n, w in evaluations.items()}
+    statuses = {n: w.status for n, w in evaluations.items() if w.status is not None}
     inexact = {n for n, w in evaluations.items() if not w.exact}
     S = product.game.num_states
     arrays = _curve_arrays(run.curve, S)
@@ -400,7 +400,7 @@ def _finish(st: _Setting, run: _RunState, status: str, last: _WorstCase | None,
             buf = io.BytesIO()
             np.savez(buf, snapshots=run.snapshots, snapshot_episodes=run.taken,
                      one_minus_gamma=np.asarray(config.snapshots, dtype=np.float64),
-                     **({"average": run.average, "average_count": run.averaged} if st.avg_at else {}))
+                     **({"average": run.average, "average_count": run.averaged} if st.avg_at else {}))  # type: ignore[arg-type]  # array names
             write_atomic(out / SNAPSHOTS_NPZ, buf.getvalue())
     return LearningResult(status, run.values, controllers[config.extract], att, V, pair, run.episode, arrays,
                           run.seconds, out, controllers, worst_case, run.snapshots, run.seen,
@@ -488,7 +488,7 @@ def _curve_arrays(curve: dict[str, list[Any]], S: int) -> dict[str, NDArray[Any]
 def _write_curve(out: Path, arrays: dict[str, NDArray[Any]], product: Product, cell_state: NDArray[np.int64] | None) -> None:
     buf = io.BytesIO()
     # the file keeps its keys (a user-facing format): worst_case is stored as "certified"
-    np.savez(buf, **{("certified" if k == "worst_case" else k): a for k, a in arrays.items()})
+    np.savez(buf, **{("certified" if k == "worst_case" else k): a for k, a in arrays.items()})  # type: ignore[arg-type]  # array names
     write_atomic(out / CURVE_NPZ, buf.getvalue())
     s0 = int(product.game.initial[0])
 

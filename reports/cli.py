@@ -47,7 +47,7 @@ class _CommandParser(argparse.ArgumentParser):
             importlib.import_module(f"secplan.reports.commands.{name.replace('-', '_')}").add_arguments(self)
         return self
 
-    def parse_known_args(self, args=None, namespace=None):  # type: ignore[override]
+    def parse_known_args(self, args=None, namespace=None):
         self.build()
         return super().parse_known_args(args, namespace)
 

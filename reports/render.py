@@ -22,7 +22,7 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -274,7 +274,7 @@ def _clean(o: Any) -> Any:
 
 
 def agg_figure(nrows: int = 1, ncols: int = 1, *, figsize: tuple[float, float] | None = None,
-               layout: str | None = None, squeeze: bool = True):
+               layout: Literal["constrained", "compressed", "tight"] | None = None, squeeze: bool = True):
     """``(fig, axes)`` like ``pyplot.subplots``, but a :class:`matplotlib.figure.Figure` on its
     own Agg canvas: pyplot is not involved, so the caller's backend (a notebook's) and pyplot's
     list of open figures are left alone."""

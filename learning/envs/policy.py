@@ -138,9 +138,8 @@ def query_policy(problem: Problem, policy: Policy) -> NDArray[np.float64]:
 
     Examples
     --------
-    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> smg = "examples/robot_intruder.smg"  # the repository's example (tests/test_doctests.py runs in its root)
     >>> p = load_problem(smg, formula='F "goal"')
     >>> query_policy(p, lambda obs: 0)[:3].tolist()          # state 0: always north
     [1.0, 0.0, 0.0]
@@ -154,8 +153,7 @@ def query_policy(problem: Problem, policy: Policy) -> NDArray[np.float64]:
     layout = ObservationLayout.of(problem)
     A = layout.num_actions(Owner.CONTROLLER)
     pi = np.zeros(P.num_choices, dtype=np.float64)
-    for n in np.flatnonzero(P.owner == Owner.CONTROLLER):
-        n = int(n)
+    for n in np.flatnonzero(P.owner == Owner.CONTROLLER).tolist():  # Python ints
         lo, hi = int(P.row_start[n]), int(P.row_start[n + 1])
         obs = layout.observe(n, Owner.CONTROLLER)
         try:
@@ -175,9 +173,8 @@ def evaluate_policy(problem: Problem, policy: Policy, tol: float = CERTIFICATE_T
     The robot of ``examples/robot_intruder.smg`` moving north is worth 3/4 (the intruder blocks
     when it can); a fair coin between north and south is worth 3/8:
 
-    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> smg = "examples/robot_intruder.smg"  # the repository's example (tests/test_doctests.py runs in its root)
     >>> p = load_problem(smg, formula='F "goal"')
     >>> n0 = p.product.index.encode(0, p.product.dra.initial)
     >>> north = evaluate_policy(p, lambda obs: 0)

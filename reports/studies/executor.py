@@ -142,9 +142,11 @@ def run_tasks(
 
     report(0)
     if inline:
-        for kind, item in [*(("solve", s) for s in solve_todo), *(("learn", t) for t in todo.values())]:
+        queue: list[tuple[str, SolveTask | LearnTask]] = [*(("solve", s) for s in solve_todo),
+                                                          *(("learn", t) for t in todo.values())]
+        for kind, item in queue:
             try:
-                value, failure = (run_solve_task(item) if kind == "solve" else run_learn_task(item)), None
+                value, failure = (run_solve_task(item) if isinstance(item, SolveTask) else run_learn_task(item)), None
             except Exception as exc:  # one failing task does not stop the others
                 value, failure = None, (exc, _traceback_text(exc, exc.__traceback__))
             _record(kind, item, value, failure, outcomes, exact)
@@ -176,7 +178,7 @@ def _record(kind: str, item: Any, value: Any, failure: tuple[BaseException | Non
         return
     if failure is not None:
         try:
-            write_atomic(Path(item.run_dir) / ERROR_FILE, text)
+            write_atomic(Path(item.run_dir) / ERROR_FILE, failure[1])
         except OSError:  # an unwritable run directory: the outcome keeps the traceback still
             pass
         if exc is not None:
@@ -197,8 +199,8 @@ def _execute(client: Client, todo: list[LearnTask], solve_todo: list[SolveTask],
         f = client.submit(run_solve_task, s, key=f"solve-{s.problem[:16]}", pure=False, priority=10)
         futures[f] = ("solve", s)
     for t in todo:
-        f = client.submit(run_learn_task, t, key=f"learn-{t.key}", pure=False)
-        futures[f] = ("learn", t)
+        g = client.submit(run_learn_task, t, key=f"learn-{t.key}", pure=False)
+        futures[g] = ("learn", t)
     keys = {f.key for f, (kind, _) in futures.items() if kind == "learn"}
     pending = set(futures)
     last = 0.0

@@ -123,7 +123,7 @@ def run_seeds(problem, ref: ModelRef | None, cfg: MinimaxQConfig, seeds: Sequenc
                 raise o.exception  # bad input (a model that changed, say), reported as such
             raise RuntimeError(f"learning run {o.task.run_dir} failed: {o.error}; the worker's traceback "
                                f"({Path(o.task.run_dir) / ERROR_FILE}):\n{o.traceback}")
-        return [o.learning for o in outcomes]
+        return [o.learning for o in outcomes if o.learning is not None]  # (none failed)
     grid = problem.model.grid
     return [learn(problem.product, base / f"seed-{k}", cfg, seed=s, checkpoints=checkpoints,
                   model=str(getattr(problem.model, "name", "")), formula=getattr(problem.objective, "text", None),

@@ -49,9 +49,8 @@ def validate_distribution(product: Product, distribution: ArrayLike, tol: float 
 
     Examples
     --------
-    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> smg = "examples/robot_intruder.smg"  # the repository's example (tests/test_doctests.py runs in its root)
     >>> P = load_problem(smg, formula='F "goal"').product
     >>> pi = np.zeros(P.num_choices); pi[P.row_start[:-1][P.owner == Owner.CONTROLLER]] = 1.0
     >>> pi[:3] = [1.0, 1.0, 0.0]                           # state 0: sums to 2
@@ -111,9 +110,8 @@ def mix_controller(product: Product, distribution: ArrayLike) -> Product:
 
     Examples
     --------
-    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> smg = "examples/robot_intruder.smg"  # the repository's example (tests/test_doctests.py runs in its root)
     >>> P = load_problem(smg, formula='F "goal"').product
     >>> pi = np.zeros(P.num_choices); pi[P.row_start[:-1][P.owner == Owner.CONTROLLER]] = 1.0
     >>> pi[:3] = [0.5, 0.5, 0.0]                          # state 0: north or south
@@ -171,9 +169,8 @@ def evaluate_randomised_controller(product: Product, distribution: ArrayLike, me
     and otherwise meets the intruder, who blocks it (a trap); south is a trap. Moving north with
     probability x and south otherwise is worth 3x/4 against the blocking intruder:
 
-    >>> from pathlib import Path
     >>> from secplan.verify.problem.problem import load_problem
-    >>> smg = Path(__file__).parents[2] / "examples" / "robot_intruder.smg"  # the repository's example
+    >>> smg = "examples/robot_intruder.smg"  # the repository's example (tests/test_doctests.py runs in its root)
     >>> P = load_problem(smg, formula='F "goal"').product
     >>> n0 = P.index.encode(0, P.dra.initial)
     >>> pi = np.zeros(P.num_choices); pi[P.row_start[:-1][P.owner == Owner.CONTROLLER]] = 1.0

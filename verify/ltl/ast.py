@@ -200,7 +200,7 @@ class _Nary(Formula):
         for g in tuple(self.args):
             _check_formula(g, cls.__name__)
             if type(g) is cls:
-                flat.extend(g.args)  # type: ignore[attr-defined]
+                flat.extend(g.args)
             else:
                 flat.append(g)
         if len(flat) < 2:
@@ -370,7 +370,7 @@ def with_children(f: Formula, new: Iterable[Formula]) -> Formula:
         return f
     if len(new) != len(f._child_fields):
         raise FormulaError(f"{type(f).__name__} takes {len(f._child_fields)} sub-formulas, got {len(new)}")
-    kw = {name: getattr(f, name) for name in (fl.name for fl in fields(f))}
+    kw = {name: getattr(f, name) for name in _field_names(type(f))}
     kw.update(zip(f._child_fields, new))
     return type(f)(**kw)
 

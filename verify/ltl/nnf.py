@@ -39,7 +39,7 @@ from secplan.verify.ltl.ast import (
 
 __all__ = ["nnf", "is_nnf"]
 
-_DUAL = {Until: Release, Release: Until, WeakUntil: StrongRelease, StrongRelease: WeakUntil}
+_DUAL: dict[type[Formula], type[Formula]] = {Until: Release, Release: Until, WeakUntil: StrongRelease, StrongRelease: WeakUntil}
 
 
 def nnf(f: Formula) -> Formula:
@@ -96,9 +96,9 @@ def nnf(f: Formula) -> Formula:
         elif isinstance(g, BoundedGlobally):
             p, n = BoundedGlobally(g.lo, g.hi, pos[g.arg]), BoundedFinally(g.lo, g.hi, neg[g.arg])
         elif type(g) in _DUAL:
-            a, b = g.left, g.right
-            p = type(g)(pos[a], pos[b])
-            n = _DUAL[type(g)](neg[a], neg[b])
+            a, b = g.left, g.right  # type: ignore[attr-defined]  # a binary node (a key of _DUAL)
+            p = type(g)(pos[a], pos[b])  # type: ignore[call-arg]
+            n = _DUAL[type(g)](neg[a], neg[b])  # type: ignore[call-arg]  # a binary node class
         else:  # pragma: no cover - every node class is handled above
             raise TypeError(f"unknown formula node {type(g).__name__}")
         pos[g], neg[g] = p, n

@@ -31,6 +31,7 @@ stormpy 2.0 (``SparseMatrixBuilder``, ``SparseMdp``, ``model_checking``).
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -155,6 +156,7 @@ class _Decisions:
         if got is not None:
             return got
         lo = int(self.rs[m])
+        rows: Sequence[int]
         if self.owner[m] == self.decider:
             rows = range(lo, int(self.rs[m + 1]))
         elif self.owner[m] == self.fixed:
