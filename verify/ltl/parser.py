@@ -17,7 +17,7 @@ Grammar
     primary  := "true" | "false" | "1" | "0" | IDENT | QUOTED | "(" formula ")"
 
 Precedence, from loosest to tightest, is exactly Spot's (checked against ``spot.formula`` in
-``tests/verify/test_ltl_parser.py``): ``->``/``<->`` (one level, right-associative:
+``tests/verify/ltl/test_ltl_parser.py``): ``->``/``<->`` (one level, right-associative:
 ``a -> b <-> c`` is ``a -> (b <-> c)``), then ``|``, ``xor`` (``a | b xor c`` is
 ``a | (b xor c)`` and ``a & b xor c`` is ``(a & b) xor c``), ``&``, the binary temporal
 operators ``U R W M`` (one level, right-associative: ``a U b W c`` is ``a U (b W c)``), and

@@ -37,7 +37,7 @@ Positive attractors of one player treat nature as that player (some successor su
 complements are sub-arenas closed for nature.
 
 The regions are checked against brute force over all pure memoryless strategies in the tests
-(tests/verify/test_qualitative.py).
+(tests/verify/solvers/test_qualitative.py).
 
 References
 ----------

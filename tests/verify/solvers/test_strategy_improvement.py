@@ -212,7 +212,7 @@ def test_sub_threshold_switches_that_add_up_to_a_gap_are_taken(monkeypatch):
     """With a poor warm start (100 sweeps instead of 1000) strategy improvement on the sequence
     case stops with both strategies stable at the 1e-9 threshold and |U - L| = 1.2e-9 at the top
     level (measured); the solver lowers the threshold and certifies every state, with the
-    independently checked value 0.298917 (tests/verify/test_sequence_value.py)."""
+    independently checked value 0.298917 (tests/verify/solvers/test_sequence_value.py)."""
     from secplan.verify.problem.problem import initial_product_state, load_problem
     from secplan.verify.solvers import strategy_improvement as si
 
