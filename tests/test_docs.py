@@ -12,17 +12,16 @@
 import ast
 import importlib
 import io
-import pkgutil
 import re
 import subprocess
 import tokenize
 from pathlib import Path
 
 import pytest
+from secplan_testkit.modules import installed_modules
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = sorted((ROOT / "docs").glob("*.md"))
-LAYERS = ("models", "verify", "learning", "reports")
 # a dotted path that starts with a layer (or secplan. and a layer), not part of a longer name,
 # a file path or a URL
 MODULE_PATH = re.compile(r"(?<![\w./-])((?:secplan\.)?(?:models|verify|learning|reports)\.[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)*)")
@@ -30,15 +29,6 @@ CITATION = re.compile(r"docs/(\w+\.md)((?:(?:,? ?| ?- ?)§\d+(?:\.\d+)?)+)")
 HEADING = re.compile(r"^#{2,3} (\d+(?:\.\d+)?)\.? ", re.M)
 REPO_PATH = re.compile(r"`((?:models|verify|learning|reports|src|tests|benchmarks|examples|docs)/[\w/.-]+)`")
 UNSHIPPED = re.compile(r"DESIGN §|DESIGN\.md|STYLE \d|shared/notes|notes/(storm|learning-quality|code-review)")
-
-
-def _modules() -> list[str]:
-    names = ["secplan"]
-    for layer in LAYERS:
-        package = importlib.import_module(f"secplan.{layer}")
-        names.append(package.__name__)
-        names += [m.name for m in pkgutil.walk_packages(package.__path__, f"{package.__name__}.")]
-    return sorted(names)
 
 
 def _docstrings(path: Path) -> list[tuple[int, str]]:
@@ -87,7 +77,7 @@ def test_the_checks_see_what_they_check():
     assert len(DOCS) >= 3
 
 
-@pytest.mark.parametrize("name", _modules())
+@pytest.mark.parametrize("name", installed_modules())
 def test_docstring_module_paths_are_written_in_full_and_exist(name):
     path = Path(importlib.import_module(name).__file__)
     bad = []

@@ -9,27 +9,13 @@ ship them).
 
 import doctest
 import importlib
-import pkgutil
 from pathlib import Path
 
 import pytest
+from secplan_testkit.modules import LAYERS, installed_modules
 
-LAYERS = ("models", "verify", "learning", "reports")
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def _modules() -> list[str]:
-    # walk each layer from its own __path__: under an editable install the layers are not
-    # folders of secplan/ itself
-    names = ["secplan"]
-    for layer in LAYERS:
-        package = importlib.import_module(f"secplan.{layer}")
-        names.append(package.__name__)
-        names += [m.name for m in pkgutil.walk_packages(package.__path__, f"{package.__name__}.")]
-    return sorted(names)
-
-
-MODULES = _modules()
+MODULES = installed_modules()
 
 
 def test_every_layer_is_collected():
