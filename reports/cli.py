@@ -1,8 +1,8 @@
 """The ``secplan`` command line (docs/cli.md).
 
 Each subcommand lives in ``reports/commands/<name>.py`` as ``run(args) -> int``. Exit codes:
-0 success, 2 bad input (a message on stderr), 1 a failure or a bug (its traceback on stderr),
-130 interrupted; :func:`main` says which exceptions are which.
+0 success, 2 bad input (a message on stderr), 1 a failure or a bug (one line on stderr, the
+traceback in a file), 130 interrupted; :func:`main` says which exceptions are which.
 """
 
 from __future__ import annotations
@@ -10,12 +10,16 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
+import shlex
 import sys
+import tempfile
+import time
 import traceback
 from collections.abc import Sequence
 
 from secplan import __version__
 from secplan.errors import InputError, MissingDependency, SecplanError
+from secplan.files import write_atomic
 
 __all__ = ["main", "build_parser", "COMMANDS"]
 
@@ -77,9 +81,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     Bad input is an :class:`~secplan.errors.InputError` (a user's model, formula, file, option),
     an :class:`OSError` (a missing or unreadable file) or a missing optional dependency
     (:class:`~secplan.errors.MissingDependency`): its message, no traceback. Anything else is a
-    failure with its traceback on stderr: a :class:`~secplan.errors.SecplanError` reported on
-    purpose (a result that did not converge), or a bug (a plain ``ValueError`` from numpy
-    included). ``--debug`` or ``SECPLAN_DEBUG=1`` prints the traceback in every case.
+    failure: a :class:`~secplan.errors.SecplanError` reported on purpose (a result that did not
+    converge), or a bug (a plain ``ValueError`` from numpy included). A failure prints one line
+    on stderr, its type, the first line of its message and the path of a file in the temporary
+    folder that holds the traceback (``secplan-error-TIMESTAMP-PID.txt``; printed instead when
+    the file cannot be written). ``--debug`` or ``SECPLAN_DEBUG=1`` prints the traceback in
+    every case, and then writes no file.
     """
     parser = build_parser()
     parser.add_argument("--debug", action="store_true",
@@ -99,10 +106,35 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"secplan {args.command}: interrupted", file=sys.stderr)
         return 130
     except Exception as exc:
-        traceback.print_exc()
-        what = "failed" if isinstance(exc, SecplanError) else "internal error (a bug)"
-        print(f"secplan {args.command}: {what}: {type(exc).__name__}: {exc} (the traceback is above)", file=sys.stderr)
+        if isinstance(exc, SecplanError):  # StatusError
+            what = "failed (not a bug: a result that did not converge or is not certified)"
+        else:
+            what = "internal error (a bug)"
+        lines = str(exc).strip().splitlines()
+        said = f"{type(exc).__name__}: {lines[0]}" if lines else type(exc).__name__
+        if debug:
+            traceback.print_exc()
+            where = "the traceback is above"
+        else:
+            where = _save_traceback(sys.argv[1:] if argv is None else list(argv))
+        print(f"secplan {args.command}: {what}: {said}; {where}", file=sys.stderr)
         return 1
+
+
+def _save_traceback(argv: list[str]) -> str:
+    """Write the traceback being handled, after the command line and the versions, to a new file
+    in the temporary folder; return where it is, for the error line (if the file cannot be
+    written: print the traceback and say so)."""
+    stamp = time.strftime("%Y%m%d-%H%M%S")
+    path = os.path.join(tempfile.gettempdir(), f"secplan-error-{stamp}-{os.getpid()}.txt")
+    tb = traceback.format_exc()
+    try:
+        write_atomic(path, f"secplan {shlex.join(argv)}\n"
+                           f"secplan {__version__}, Python {sys.version.split()[0]}\n\n{tb}")
+    except OSError as exc:
+        sys.stderr.write(tb)
+        return f"the traceback is above (it could not be written to {path}: {exc.strerror or exc})"
+    return f"traceback in {path} (rerun with --debug to print it)"
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -3,7 +3,9 @@
 :func:`phase` shows a tqdm bar with the step's name and elapsed time on stderr while the step
 runs, refreshed twice a second from a helper thread; it appears only once the step has taken
 more than ``delay`` seconds, so quick commands stay quiet. The steps have no known length (the
-solver's number of strategy evaluations is not known in advance), so the bar counts time.
+solver's number of strategy evaluations is not known in advance), so the bar counts time. A step
+that ends normally clears its line; one that raises leaves it, ended by a newline, so that the
+error message after it starts a line of its own.
 """
 
 from __future__ import annotations
@@ -27,12 +29,15 @@ def phase(desc: str, *, delay: float = 1.0, interval: float = 0.5) -> Iterator[N
 
     def tick() -> None:
         while not stop.wait(interval):
-            bar.refresh()
+            bar.update(0)  # not refresh(): update shows nothing before `delay`, and close() then knows the line is shown
 
     t = threading.Thread(target=tick, daemon=True)
     t.start()
     try:
         yield
+    except BaseException:
+        bar.leave = True  # close() ends the shown line with a newline instead of clearing it
+        raise
     finally:
         stop.set()
         t.join()

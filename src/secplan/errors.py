@@ -11,10 +11,10 @@ classes alone:
   message (what to install) and exits with code 2 as well.
 - Any other :class:`SecplanError`, such as ``secplan.verify.status.StatusError`` (a result asked with
   ``.require()`` for values its status does not vouch for: it did not converge or was not
-  certified), is a failure the library reports on purpose but not bad input: exit code 1, with
-  the traceback.
-- Anything else, a plain ``ValueError`` from numpy included, is a bug: exit code 1, with the
-  traceback.
+  certified), is a failure the library reports on purpose but not bad input: exit code 1, one
+  line that says so and the path of a file holding the traceback (docs/cli.md §2).
+- Anything else, a plain ``ValueError`` from numpy included, is a bug: exit code 1, one line and
+  the path of a file holding the traceback.
 
 Examples
 --------
