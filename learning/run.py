@@ -225,8 +225,9 @@ class _RunState:
         ck = load_checkpoint(out, st.product)
         stored = MinimaxQConfig.from_dict(ck.manifest["config"])
         if stored.replace(episodes=config.episodes) != config:
-            raise CheckpointError(f"{out / CHECKPOINT_MANIFEST}: config differs from this run's "
-                                  f"({stored.to_dict()} vs {config.to_dict()}); only episodes may change")
+            said = "; ".join(_differences(stored.to_dict(), config.to_dict())) or f"{stored} vs {config}"
+            raise CheckpointError(f"{out / CHECKPOINT_MANIFEST}: config differs from this run's ({said}); "
+                                  "only episodes may change")
         if int(ck.manifest.get("seed", -1)) != int(seed):
             raise CheckpointError(f"{out / CHECKPOINT_MANIFEST}: seed {ck.manifest.get('seed')} differs from {seed}")
         if ck.episode > config.episodes:
@@ -280,6 +281,28 @@ class _RunState:
         """The optional checkpoint arrays (``secplan.learning.checkpoint.EXTRAS``)."""
         return {"snapshots": self.snapshots, "snapshot_episodes": self.taken, "seen": self.seen,
                 **({"average": self.average, "average_count": self.averaged} if st.avg_at else {})}
+
+
+def _differences(stored: dict[str, Any], now: dict[str, Any], prefix: str = "") -> list[str]:
+    """The fields of a checkpoint's configuration (``MinimaxQConfig.to_dict``) other than
+    ``episodes`` that differ from this run's, with both values; nested ones dotted.
+
+    Examples
+    --------
+    >>> _differences({"episodes": 8, "alpha_end": 0.005, "final": {"gamma": 0.99, "gamma_B": 0.9}},
+    ...              {"episodes": 16, "alpha_end": 0.01, "final": {"gamma": 0.99, "gamma_B": 0.5}})
+    ['alpha_end: 0.005 in the checkpoint, 0.01 now', 'final.gamma_B: 0.9 in the checkpoint, 0.5 now']
+    """
+    said: list[str] = []
+    for key, old in stored.items():
+        new = now.get(key)
+        if old == new or (key == "episodes" and not prefix):
+            continue
+        if isinstance(old, dict) and isinstance(new, dict):
+            said += _differences(old, new, f"{prefix}{key}.")
+        else:
+            said.append(f"{prefix}{key}: {old!r} in the checkpoint, {new!r} now")
+    return said
 
 
 @dataclass(frozen=True, eq=False)

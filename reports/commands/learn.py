@@ -12,7 +12,7 @@ strategies, also readable by ``evaluate``), ``snapshots.npz``, ``checkpoint.npz`
 options given again applied on top), and the learning curve ``curve.npz`` + ``curve.json``. A
 tqdm progress bar (episodes, steps per second) goes to stderr; a summary to stdout. ``--resume``
 takes the checkpoint's seed unless one is given (a different seed or configuration is refused:
-exit code 2). An automaton with several Rabin pairs is learned with the pair index in the state
+exit code 2, naming each option that differs with both values). An automaton with several Rabin pairs is learned with the pair index in the state
 (a lower bound).
 """
 

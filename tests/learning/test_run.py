@@ -160,8 +160,14 @@ def test_resume_refuses_a_foreign_checkpoint(tmp_path):
     learn(P, tmp_path / "r", CFG, seed=1, checkpoints=2, until=1)
     with pytest.raises(CheckpointError, match="seed"):
         learn(P, tmp_path / "r", CFG, seed=2, checkpoints=2, resume=True)
-    with pytest.raises(CheckpointError, match="config"):
-        learn(P, tmp_path / "r", CFG.replace(steps=32), seed=1, checkpoints=2, resume=True)
+    with pytest.raises(CheckpointError) as refused:  # more episodes are fine, the rest is named
+        learn(P, tmp_path / "r", CFG.replace(steps=32, alpha_end=0.01, episodes=80,
+                                             final=Discounts(0.95, CFG.final.gamma_B, CFG.final.gamma_C)),
+              seed=1, checkpoints=2, resume=True)
+    assert str(refused.value) == (
+        f"{tmp_path / 'r' / 'checkpoint.json'}: config differs from this run's (steps: 64 in the checkpoint, 32 now; "
+        "final.gamma: 0.999 in the checkpoint, 0.95 now; alpha_end: 0.05 in the checkpoint, 0.01 now); "
+        "only episodes may change")
     with pytest.raises(CheckpointError, match="no checkpoint"):
         learn(P, tmp_path / "empty", CFG, seed=1, resume=True)
     gg = small_grid()

@@ -62,3 +62,17 @@ def test_learn_bad_input_exits_2(tmp_path):
     assert r.returncode == 2 and "--discounts" in r.stderr
     r = secplan("learn", "no-such-model", "--out", str(tmp_path / "z"))
     assert r.returncode == 2 and "unknown model 'no-such-model'" in r.stderr
+
+
+def test_resume_with_other_options_names_each_key_that_differs(tmp_path):
+    out = tmp_path / "run"
+    secplan("learn", "surveillance", "--episodes", "8", "--steps", "32", "--checkpoints", "1", "--out", str(out),
+            check=True)
+    stored = json.loads((out / "checkpoint.json").read_text())["config"]
+    assert stored["alpha_end"] == 0.005  # the certified preset's
+    r = secplan("learn", "surveillance", "--episodes", "16", "--steps", "16", "--alpha-end", "0.01", "--resume",
+                "--out", str(out))
+    assert r.returncode == 2
+    assert r.stderr.endswith(f"\nsecplan learn: error: {out / 'checkpoint.json'}: config differs from this run's "
+                             "(steps: 32 in the checkpoint, 16 now; alpha_end: 0.005 in the checkpoint, 0.01 now); "
+                             "only episodes may change\n")
