@@ -139,7 +139,7 @@ def model_from_case(case: CaseStudy, ids: str = "paper", kind: str = "case study
     )
 
 
-def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> Model:
+def load_model(spec: str, ids: str = "paper", controller: str | None = None, max_states: int | None = None) -> Model:
     """Load a MODEL: a case-study name, a ``.toml`` grid spec or a ``.prism``/``.smg`` file.
 
     Parameters
@@ -147,6 +147,8 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
     spec : the MODEL argument
     ids : phi_ids variant of grid models (``"paper"`` or ``"reference"``)
     controller : PRISM models: the player that is the controller (default: the first declared)
+    max_states : PRISM models: refuse one with more states (``None``: no limit; see
+        :func:`~secplan.models.prism.load_prism`)
 
     Raises
     ------
@@ -177,7 +179,7 @@ def load_model(spec: str, ids: str = "paper", controller: str | None = None) -> 
         _no_controller(spec, controller)
         return model_from_case(load_spec(spec), ids, kind="grid spec", source=spec)
     if suffix in PRISM_SUFFIXES:
-        pg = load_prism(spec, controller=controller)
+        pg = load_prism(spec, controller=controller, max_states=max_states)
         return Model(
             name=Path(spec).stem,
             kind="prism",

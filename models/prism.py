@@ -16,8 +16,15 @@ Accepted model types: ``smg`` with one or two players, and, as one-player games,
 state is the controller's) and ``dtmc`` (every state is nature's). Rejected with an error that
 names the file: a third player, concurrent games (``csg``) and every other model type.
 
+Size limit (``max_states``, the CLI's ``--max-states``): a file whose variables allow more states
+than the limit (the product of their ranges) is first built in a child process under an
+address-space limit (:data:`BUILD_BYTES_PER_STATE` per allowed state) and a timeout, so a state
+space too large to build is refused with :class:`ModelTooLarge` within seconds and bounded memory
+instead of filling the machine's memory; only a model within the limit is then built here, as
+without a limit. Storm's builder (stormpy 2.0) offers no state limit of its own.
+
 This module is the only one in ``models`` that imports stormpy (lazily, inside
-:func:`load_prism`).
+:func:`load_prism` and its size probe).
 
 References
 ----------
@@ -28,17 +35,20 @@ storm.md §1 (``prog.model_type`` raises on smg programs; building still works).
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 import re
+import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from secplan.errors import InputError
 from secplan.models.game import Game, GameValidationError, Owner, validate
 
-__all__ = ["PrismError", "PrismGame", "load_prism"]
+__all__ = ["PrismError", "ModelTooLarge", "PrismGame", "load_prism", "BUILD_BYTES_PER_STATE", "BUILD_STATES_PER_SECOND"]
 
 _STORM_LABELS = {"init", "deadlock"}
 _SUPPORTED = {"smg": "smg", "mdp": "mdp", "nondeterministic": "mdp", "dtmc": "dtmc", "probabilistic": "dtmc"}
@@ -47,6 +57,23 @@ _NO_PLAYER = 2**64 - 1  # Storm's invalid player index
 
 class PrismError(InputError):
     """A PRISM file cannot be imported; the message names the file."""
+
+
+class ModelTooLarge(PrismError):
+    """The model's state space exceeds ``max_states`` (or the build's memory or time budget for
+    it); the message names the file, the limit, the size reached and ``--max-states``."""
+
+
+BUILD_BYTES_PER_STATE = 600
+"""Address space Storm's build may use per state allowed by ``max_states`` (in the child process,
+beyond what it holds after importing stormpy): twice the 290 bytes measured for a model of
+10^6 states, 3 choices and 6 entries per state (VmPeak), rounded up."""
+
+BUILD_STATES_PER_SECOND = 20_000
+"""The build's timeout is 30 s plus ``max_states`` / this: a tenth of the rate Storm builds the
+model above at here (about 200,000 states per second)."""
+
+_BUILD_MIN_BYTES = 256 * 2**20  # the budget of small limits: Storm's own start-up allocations
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,7 +127,8 @@ def _storm_call(file: str, what: str, fn, *args, **kwargs):
         developer.set_log_level(level)
 
 
-def load_prism(path: str | os.PathLike[str], controller: str | None = None, constants: str = "") -> PrismGame:
+def load_prism(path: str | os.PathLike[str], controller: str | None = None, constants: str = "",
+               max_states: int | None = None) -> PrismGame:
     """Import a PRISM-games ``smg`` file (or an ``mdp``/``dtmc``) as a :class:`~secplan.models.game.Game`.
 
     Parameters
@@ -108,6 +136,7 @@ def load_prism(path: str | os.PathLike[str], controller: str | None = None, cons
     path : the PRISM file
     controller : the player that is the controller (default: the first declared player)
     constants : values for undefined constants, e.g. ``"N=3,p=0.5"``
+    max_states : refuse (:class:`ModelTooLarge`) a model with more states; ``None``: no limit
 
     Returns
     -------
@@ -118,6 +147,9 @@ def load_prism(path: str | os.PathLike[str], controller: str | None = None, cons
     PrismError
         For a syntax error (with Storm's line and column), a csg or unsupported model type, a
         third player, an unknown ``controller``, or undefined constants.
+    ModelTooLarge
+        A model with more than ``max_states`` states, or whose build exceeds the memory
+        (``max_states`` x :data:`BUILD_BYTES_PER_STATE`) or the time budget for that many.
     OSError
         If the file cannot be read.
 
@@ -158,13 +190,112 @@ def load_prism(path: str | os.PathLike[str], controller: str | None = None, cons
         names = ", ".join(str(c.name) for c in prog.get_undefined_constants())
         raise PrismError(f"{file}: undefined constants {names}; give their values (e.g. constants=\"N=3\")")
 
+    bound = _variable_bound(prog)
+    if max_states is not None and bound > max_states:
+        _probe_size(file, constants, int(max_states), bound)
+    model = _storm_call(file, "build the model", stormpy.build_model, prog, options=_builder_options())
+    game = _to_game(file, model, prog, mtype, players, ctrl)
+    return PrismGame(game=game, path=file, model_type=mtype, players=players, controller=ctrl)
+
+
+def _builder_options():
+    import stormpy
+
     opts = stormpy.BuilderOptions()
     opts.set_build_all_labels(True)
     opts.set_build_choice_labels(True)
     opts.set_build_state_valuations(True)
-    model = _storm_call(file, "build the model", stormpy.build_model, prog, options=opts)
-    game = _to_game(file, model, prog, mtype, players, ctrl)
-    return PrismGame(game=game, path=file, model_type=mtype, players=players, controller=ctrl)
+    return opts
+
+
+def _variable_bound(prog) -> float:
+    """The product of the ranges of the program's variables (``inf`` for an unbounded one): an
+    upper bound on its number of states."""
+    bound = 1.0
+    variables = [*prog.global_integer_variables, *prog.global_boolean_variables]
+    for module in prog.modules:
+        variables += [*module.integer_variables, *module.boolean_variables]
+    for v in variables:
+        if not hasattr(v, "lower_bound_expression"):
+            bound *= 2
+            continue
+        try:
+            bound *= max(v.upper_bound_expression.evaluate_as_int() - v.lower_bound_expression.evaluate_as_int() + 1, 1)
+        except (RuntimeError, AttributeError):
+            return float("inf")
+    return bound
+
+
+def _probe_size(file: str, constants: str, max_states: int, bound: float) -> None:
+    """Build the model in a child process under an address-space limit and a timeout; return if it
+    has at most ``max_states`` states, raise :class:`ModelTooLarge` otherwise."""
+    budget = max(max_states * BUILD_BYTES_PER_STATE, _BUILD_MIN_BYTES)
+    timeout = 30 + max_states / BUILD_STATES_PER_SECOND
+    ctx = multiprocessing.get_context("spawn")  # no fork of a parent that may run threads
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_count_states, args=(file, constants, budget, send), daemon=True)
+    start = time.monotonic()
+    child.start()
+    send.close()
+    try:
+        reply = receive.recv() if receive.poll(timeout) else ("timeout",)
+    except EOFError:  # the child died without a word (killed)
+        reply = ("killed",)
+    finally:
+        if child.is_alive():
+            child.kill()
+        child.join()
+        receive.close()
+    seconds = time.monotonic() - start
+    if reply[0] == "states":
+        if reply[1] <= max_states:
+            return
+        raise ModelTooLarge(f"{file}: the model has {reply[1]:,} states, more than the limit of {max_states:,} "
+                            f"states (--max-states); raise it with --max-states {reply[1]} if the machine has the memory")
+    if reply[0] == "error":
+        raise PrismError(f"{file}: Storm could not build the model: {reply[1]}")
+    what = {"memory": f"ran out of its memory budget of {budget / 1e9:.1f} GB",
+            "killed": "was killed (out of memory?)",
+            "timeout": f"did not finish within its time budget of {timeout:.0f} s"}[reply[0]]
+    allowed = "an unbounded number of" if bound == float("inf") else f"up to {bound:,.0f}"
+    raise ModelTooLarge(
+        f"{file}: the model has more states than the limit of {max_states:,} (--max-states), as far as the "
+        f"build went: Storm's build {what} after {seconds:.1f} s, before it had explored the whole state space "
+        f"(the variables allow {allowed} states; the budget is {BUILD_BYTES_PER_STATE} bytes and "
+        f"1/{BUILD_STATES_PER_SECOND:,} s per state of the limit); raise the limit with --max-states if the "
+        "model is smaller and the machine has the memory")
+
+
+def _count_states(file: str, constants: str, budget: int, send) -> None:
+    """The size probe's child: build under an address-space limit of ``budget`` bytes beyond the
+    current one, send ``("states", n)``, ``("memory",)`` or ``("error", message)``."""
+    import resource
+
+    import stormpy
+    from stormpy import developer
+
+    developer.set_log_level(developer.LogLevel.OFF)
+    try:  # Linux; elsewhere only the timeout applies
+        with open("/proc/self/statm") as f:
+            current = int(f.read().split()[0]) * os.sysconf("SC_PAGE_SIZE")
+    except OSError:
+        current = None
+    if current is not None:
+        hard = resource.getrlimit(resource.RLIMIT_AS)[1]
+        soft = current + budget if hard == resource.RLIM_INFINITY else min(current + budget, hard)
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+    reply: tuple[Any, ...]
+    try:
+        prog = stormpy.parse_prism_program(file)
+        if constants:
+            prog, _ = stormpy.instantiate_constants(prog, constants)
+        reply = ("states", int(stormpy.build_model(prog, options=_builder_options()).nr_states))
+    except MemoryError:
+        reply = ("memory",)
+    except (RuntimeError, stormpy.exceptions.StormError) as exc:
+        reply = ("error", " ".join(str(exc).split()))
+    send.send(reply)
+    send.close()
 
 
 def _to_game(file: str, model, prog, mtype: str, players: tuple[str, ...], ctrl: str | None) -> Game:

@@ -194,3 +194,34 @@ def test_random_smg_round_trip(tmp_path_factory, case, swap):
         for r in g.choices(s):
             for e in g.entries(r):
                 assert g.letter_of(e) == {name for name, xs in labels.items() if v in xs}
+
+
+def same_game(a, b):
+    fields = ("owner", "row_start", "action", "entry_start", "successor", "probability", "letter", "initial")
+    return (all(np.array_equal(getattr(a, f), getattr(b, f)) for f in fields)
+            and (a.letters, a.ap, a.action_names, a.player_names, a.state_names)
+            == (b.letters, b.ap, b.action_names, b.player_names, b.state_names))
+
+
+def test_max_states_refuses_a_larger_model_with_its_size():
+    """two_players.smg has 5 states (s : [0..4]): a limit of 4 builds it in the size probe and
+    refuses it with the exact count; a limit of 5 loads the same game as no limit."""
+    from secplan.models.prism import ModelTooLarge, PrismError
+
+    with pytest.raises(ModelTooLarge, match=r"two_players.smg: the model has 5 states, more than the limit of 4 "
+                                            r"states \(--max-states\); raise it with --max-states 5 ") as err:
+        load("two_players.smg", max_states=4)
+    assert isinstance(err.value, PrismError)
+    assert same_game(load("two_players.smg", max_states=5).game, load("two_players.smg").game)
+
+
+def test_max_states_below_the_variable_ranges_probes_and_loads_the_same_game(tmp_path):
+    """The variables allow 10^6 states, 4 are reachable: a limit of 100 sends the build through
+    the size probe (a child process), which lets it pass; the game is the one built without it."""
+    p = tmp_path / "sparse.prism"
+    p.write_text("mdp\nmodule m\n  x : [0..999999] init 0;\n  [go] x<3 -> 0.5:(x'=x+1) + 0.5:(x'=x);\n"
+                 "  [stay] x>=3 -> true;\nendmodule\nlabel \"end\" = x=3;\n")
+    from secplan.models.prism import load_prism
+
+    limited = load_prism(p, max_states=100).game
+    assert limited.num_states == 4 and same_game(limited, load_prism(p).game)

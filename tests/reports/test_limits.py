@@ -4,7 +4,13 @@ not printed to the terminal."""
 
 import importlib
 import json
+import os
+import subprocess
+import sys
+import threading
 import time
+
+import pytest
 
 from secplan.reports.cli import main
 from secplan.reports.progress import phase
@@ -84,3 +90,36 @@ def test_a_quick_step_stays_quiet(capsys):
     with phase("quick", delay=5.0):
         pass
     assert "quick" not in capsys.readouterr().err
+
+
+COUNTERS = "smg\n\nplayer robot m1, m2, m3, m4 endplayer\n\n" + "".join(
+    f"module m{i}\n  x{i} : [0..99] init 0;\n  [] x{i}<99 -> 0.5:(x{i}'=x{i}+1) + 0.5:(x{i}'=x{i});\n"
+    f"  [] x{i}=99 -> (x{i}'=0);\nendmodule\n\n" for i in range(1, 5)) + 'label "top" = x1=99;\n'
+
+
+@pytest.mark.slow
+@pytest.mark.requires_stormpy
+def test_a_prism_model_too_large_to_build_is_refused_in_bounded_time_and_memory(tmp_path):
+    """Four independent counters 0..99: 10^8 reachable states, which Storm alone would need about
+    30 GB and several minutes to build (an audit run was killed by the OOM killer). With
+    --max-states 1000000 the CLI exits 2 within 60 s and the process tree's peak RSS (the CLI and
+    its size probe, os.wait4) stays under 2 GB."""
+    model = tmp_path / "counters.smg"
+    model.write_text(COUNTERS)
+    err_path = tmp_path / "stderr.txt"
+    with open(err_path, "w") as err_file:
+        proc = subprocess.Popen([sys.executable, "-m", "secplan.reports.cli", "solve", str(model), "--formula", "F top",
+                                 "--max-states", "1000000"], stdout=subprocess.DEVNULL, stderr=err_file,
+                                env=dict(os.environ, MPLBACKEND="Agg"))
+        timer = threading.Timer(60, proc.kill)
+        timer.start()
+        try:
+            _, status, usage = os.wait4(proc.pid, 0)
+        finally:
+            timer.cancel()
+    proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here; keep Popen from waiting again
+    err = err_path.read_text()
+    assert proc.returncode == 2, f"exit {proc.returncode} (-9: still running after 60 s)\n{err}"
+    assert "counters.smg: the model has more states than the limit of 1,000,000 (--max-states)" in err
+    assert "the variables allow up to 100,000,000 states" in err and "Traceback" not in err
+    assert usage.ru_maxrss * 1024 < 2e9  # KiB on Linux

@@ -106,7 +106,9 @@ def load_problem(model: str | os.PathLike[str], *, ids: str = "paper", controlle
         The LTL translator (``own`` or ``spot``).
     max_states
         Refuse (:class:`ProductTooLarge`) before building a product that may have more states
-        than this (default :data:`DEFAULT_MAX_STATES`; see :func:`check_product_size`).
+        than this (default :data:`DEFAULT_MAX_STATES`; see :func:`check_product_size`), and
+        (:class:`~secplan.models.prism.ModelTooLarge`) a PRISM-games model with more states,
+        during its build (see :func:`~secplan.models.prism.load_prism`).
 
     Returns
     -------
@@ -121,7 +123,8 @@ def load_problem(model: str | os.PathLike[str], *, ids: str = "paper", controlle
     OSError
         A file that cannot be read.
     """
-    loaded = load_model(str(model), ids=ids, controller=controller)
+    limit = DEFAULT_MAX_STATES if max_states is None else max_states
+    loaded = load_model(str(model), ids=ids, controller=controller, max_states=limit)
     objective = resolve_objective(loaded, formula=formula,
                                   automaton_path=None if automaton is None else str(automaton), backend=backend)
     game = loaded.game
