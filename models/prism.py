@@ -18,7 +18,8 @@ names the file: a third player, concurrent games (``csg``) and every other model
 
 Size limit (``max_states``, the CLI's ``--max-states``): a file whose variables allow more states
 than the limit (the product of their ranges) is first built in a child process under an
-address-space limit (:data:`BUILD_BYTES_PER_STATE` per allowed state) and a timeout, so a state
+address-space limit (:data:`BUILD_BYTES_PER_STATE` per state of the limit, at most 3/4 of the
+machine's memory) and a timeout (:data:`BUILD_STATES_PER_SECOND`), so a state
 space too large to build is refused with :class:`ModelTooLarge` within seconds and bounded memory
 instead of filling the machine's memory; only a model within the limit is then built here, as
 without a limit. Storm's builder (stormpy 2.0) offers no state limit of its own.
@@ -38,6 +39,7 @@ from __future__ import annotations
 import multiprocessing
 import os
 import re
+import signal
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -219,8 +221,11 @@ def _variable_bound(prog) -> float:
         if not hasattr(v, "lower_bound_expression"):
             bound *= 2
             continue
+        low, high = v.lower_bound_expression, v.upper_bound_expression
+        if "notinitialized" in f"{low}{high}":  # an unbounded 'int' (reading its bound would crash Storm)
+            return float("inf")
         try:
-            bound *= max(v.upper_bound_expression.evaluate_as_int() - v.lower_bound_expression.evaluate_as_int() + 1, 1)
+            bound *= max(high.evaluate_as_int() - low.evaluate_as_int() + 1, 1)
         except (RuntimeError, AttributeError):
             return float("inf")
     return bound
@@ -230,45 +235,54 @@ def _probe_size(file: str, constants: str, max_states: int, bound: float) -> Non
     """Build the model in a child process under an address-space limit and a timeout; return if it
     has at most ``max_states`` states, raise :class:`ModelTooLarge` otherwise."""
     budget = max(max_states * BUILD_BYTES_PER_STATE, _BUILD_MIN_BYTES)
+    try:  # never more than 3/4 of the machine's memory, so the build is refused before the OOM killer acts
+        budget = min(budget, os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") * 3 // 4)
+    except (ValueError, OSError):
+        pass
     timeout = 30 + max_states / BUILD_STATES_PER_SECOND
     ctx = multiprocessing.get_context("spawn")  # no fork of a parent that may run threads
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(target=_count_states, args=(file, constants, budget, send), daemon=True)
+    reply: tuple[str, Any]
     start = time.monotonic()
     child.start()
     send.close()
     try:
-        reply = receive.recv() if receive.poll(timeout) else ("timeout",)
-    except EOFError:  # the child died without a word (killed)
-        reply = ("killed",)
+        reply = receive.recv() if receive.poll(timeout) else ("timeout", 0)
+    except EOFError:  # the child died without a word
+        reply = ("ended", 0)
     finally:
         if child.is_alive():
             child.kill()
         child.join()
         receive.close()
     seconds = time.monotonic() - start
-    if reply[0] == "states":
-        if reply[1] <= max_states:
+    outcome, detail = reply
+    if outcome == "states":
+        states = int(detail)
+        if states <= max_states:
             return
-        raise ModelTooLarge(f"{file}: the model has {reply[1]:,} states, more than the limit of {max_states:,} "
-                            f"states (--max-states); raise it with --max-states {reply[1]} if the machine has the memory")
-    if reply[0] == "error":
-        raise PrismError(f"{file}: Storm could not build the model: {reply[1]}")
+        raise ModelTooLarge(f"{file}: the model has {states:,} states, more than the limit of {max_states:,} "
+                            f"states (--max-states); raise it with --max-states {states} if the machine has the memory")
+    if outcome == "error":
+        raise PrismError(f"{file}: Storm could not build the model: {detail}")
+    if outcome == "ended" and child.exitcode != -signal.SIGKILL:  # SIGKILL: the kernel's OOM killer
+        raise PrismError(f"{file}: Storm crashed building the model (exit code {child.exitcode}, in a child process)")
     what = {"memory": f"ran out of its memory budget of {budget / 1e9:.1f} GB",
-            "killed": "was killed (out of memory?)",
-            "timeout": f"did not finish within its time budget of {timeout:.0f} s"}[reply[0]]
+            "ended": "was killed (out of memory)",
+            "timeout": f"did not finish within its time budget of {timeout:.0f} s"}[outcome]
     allowed = "an unbounded number of" if bound == float("inf") else f"up to {bound:,.0f}"
     raise ModelTooLarge(
-        f"{file}: the model has more states than the limit of {max_states:,} (--max-states), as far as the "
-        f"build went: Storm's build {what} after {seconds:.1f} s, before it had explored the whole state space "
-        f"(the variables allow {allowed} states; the budget is {BUILD_BYTES_PER_STATE} bytes and "
+        f"{file}: refused under --max-states {max_states}: Storm's build {what} after {seconds:.1f} s, before "
+        f"it had explored the whole state space, so the model probably has more than {max_states:,} states "
+        f"(its variables allow {allowed}; the budget is {BUILD_BYTES_PER_STATE} bytes and "
         f"1/{BUILD_STATES_PER_SECOND:,} s per state of the limit); raise the limit with --max-states if the "
-        "model is smaller and the machine has the memory")
+        "machine has the memory")
 
 
 def _count_states(file: str, constants: str, budget: int, send) -> None:
     """The size probe's child: build under an address-space limit of ``budget`` bytes beyond the
-    current one, send ``("states", n)``, ``("memory",)`` or ``("error", message)``."""
+    current one, send ``("states", n)``, ``("memory", 0)`` or ``("error", message)``."""
     import resource
 
     import stormpy
@@ -284,14 +298,14 @@ def _count_states(file: str, constants: str, budget: int, send) -> None:
         hard = resource.getrlimit(resource.RLIMIT_AS)[1]
         soft = current + budget if hard == resource.RLIM_INFINITY else min(current + budget, hard)
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
-    reply: tuple[Any, ...]
+    reply: tuple[str, Any]
     try:
         prog = stormpy.parse_prism_program(file)
         if constants:
             prog, _ = stormpy.instantiate_constants(prog, constants)
         reply = ("states", int(stormpy.build_model(prog, options=_builder_options()).nr_states))
     except MemoryError:
-        reply = ("memory",)
+        reply = ("memory", 0)
     except (RuntimeError, stormpy.exceptions.StormError) as exc:
         reply = ("error", " ".join(str(exc).split()))
     send.send(reply)

@@ -225,3 +225,16 @@ def test_max_states_below_the_variable_ranges_probes_and_loads_the_same_game(tmp
 
     limited = load_prism(p, max_states=100).game
     assert limited.num_states == 4 and same_game(limited, load_prism(p).game)
+
+
+def test_max_states_with_an_unbounded_variable(tmp_path):
+    """``x : int`` has no range (its bound is Storm's uninitialised expression, which must not be
+    evaluated): the size probe counts the 5 reachable states (x = 0..3, then b set)."""
+    from secplan.models.prism import ModelTooLarge, load_prism
+
+    p = tmp_path / "unbounded.prism"
+    p.write_text("mdp\nmodule m\n  x : int init 0;\n  b : bool init false;\n  [go] x<3 -> (x'=x+1);\n"
+                 "  [stop] x>=3 -> (b'=true);\nendmodule\n")
+    with pytest.raises(ModelTooLarge, match="unbounded.prism: the model has 5 states, more than the limit of 4 states"):
+        load_prism(p, max_states=4)
+    assert load_prism(p, max_states=5).game.num_states == 5

@@ -120,6 +120,7 @@ def test_a_prism_model_too_large_to_build_is_refused_in_bounded_time_and_memory(
     proc.returncode = os.waitstatus_to_exitcode(status)  # reaped here; keep Popen from waiting again
     err = err_path.read_text()
     assert proc.returncode == 2, f"exit {proc.returncode} (-9: still running after 60 s)\n{err}"
-    assert "counters.smg: the model has more states than the limit of 1,000,000 (--max-states)" in err
-    assert "the variables allow up to 100,000,000 states" in err and "Traceback" not in err
+    assert "counters.smg: refused under --max-states 1000000: Storm's build ran out of its memory budget" in err
+    assert "probably has more than 1,000,000 states (its variables allow up to 100,000,000;" in err
+    assert "Traceback" not in err
     assert usage.ru_maxrss * 1024 < 2e9  # KiB on Linux
