@@ -19,10 +19,12 @@ names the file: a third player, concurrent games (``csg``) and every other model
 Size limit (``max_states``, the CLI's ``--max-states``): a file whose variables allow more states
 than the limit (the product of their ranges) is first built in a child process under an
 address-space limit (:data:`BUILD_BYTES_PER_STATE` per state of the limit, at most 3/4 of the
-machine's memory) and a timeout (:data:`BUILD_STATES_PER_SECOND`), so a state
-space too large to build is refused with :class:`ModelTooLarge` within seconds and bounded memory
-instead of filling the machine's memory; only a model within the limit is then built here, as
-without a limit. Storm's builder (stormpy 2.0) offers no state limit of its own.
+machine's memory) and a timeout (:data:`BUILD_STATES_PER_SECOND`), so a state space too large
+to build is refused with :class:`ModelTooLarge` within seconds and bounded memory instead of
+filling the machine's memory; only a model within the limit is then built here, as without a
+limit (so such a model is built twice). Storm's builder (stormpy 2.0) offers no state limit of
+its own. The child is ``python -m secplan.models.prism FILE CONSTANTS BUDGET``, which prints
+one JSON line.
 
 This module is the only one in ``models`` that imports stormpy (lazily, inside
 :func:`load_prism` and its size probe).
@@ -36,10 +38,12 @@ storm.md §1 (``prog.model_type`` raises on smg programs; building still works).
 
 from __future__ import annotations
 
-import multiprocessing
+import json
 import os
 import re
 import signal
+import subprocess
+import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -240,22 +244,18 @@ def _probe_size(file: str, constants: str, max_states: int, bound: float) -> Non
     except (ValueError, OSError):
         pass
     timeout = 30 + max_states / BUILD_STATES_PER_SECOND
-    ctx = multiprocessing.get_context("spawn")  # no fork of a parent that may run threads
-    receive, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_count_states, args=(file, constants, budget, send), daemon=True)
-    reply: tuple[str, Any]
+    # a fresh interpreter (not multiprocessing: no fork of a parent that may run threads, and it
+    # works inside daemonic worker processes too)
+    command = [sys.executable, "-W", "ignore::RuntimeWarning:runpy", "-m", "secplan.models.prism", file, constants,
+               str(budget)]
+    reply: list[Any]
     start = time.monotonic()
-    child.start()
-    send.close()
     try:
-        reply = receive.recv() if receive.poll(timeout) else ("timeout", 0)
-    except EOFError:  # the child died without a word
-        reply = ("ended", 0)
-    finally:
-        if child.is_alive():
-            child.kill()
-        child.join()
-        receive.close()
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+        lines = done.stdout.splitlines()
+        reply = json.loads(lines[-1]) if done.returncode == 0 and lines else ["ended", done.returncode]
+    except subprocess.TimeoutExpired:  # run() has killed the child
+        reply = ["timeout", 0]
     seconds = time.monotonic() - start
     outcome, detail = reply
     if outcome == "states":
@@ -266,8 +266,8 @@ def _probe_size(file: str, constants: str, max_states: int, bound: float) -> Non
                             f"states (--max-states); raise it with --max-states {states} if the machine has the memory")
     if outcome == "error":
         raise PrismError(f"{file}: Storm could not build the model: {detail}")
-    if outcome == "ended" and child.exitcode != -signal.SIGKILL:  # SIGKILL: the kernel's OOM killer
-        raise PrismError(f"{file}: Storm crashed building the model (exit code {child.exitcode}, in a child process)")
+    if outcome == "ended" and detail != -signal.SIGKILL:  # SIGKILL: the kernel's OOM killer
+        raise PrismError(f"{file}: Storm crashed building the model (exit code {detail}, in a child process)")
     what = {"memory": f"ran out of its memory budget of {budget / 1e9:.1f} GB",
             "ended": "was killed (out of memory)",
             "timeout": f"did not finish within its time budget of {timeout:.0f} s"}[outcome]
@@ -280,9 +280,9 @@ def _probe_size(file: str, constants: str, max_states: int, bound: float) -> Non
         "machine has the memory")
 
 
-def _count_states(file: str, constants: str, budget: int, send) -> None:
+def _count_states(file: str, constants: str, budget: int) -> list[Any]:
     """The size probe's child: build under an address-space limit of ``budget`` bytes beyond the
-    current one, send ``("states", n)``, ``("memory", 0)`` or ``("error", message)``."""
+    current one; ``["states", n]``, ``["memory", 0]`` or ``["error", message]``."""
     import resource
 
     import stormpy
@@ -298,18 +298,15 @@ def _count_states(file: str, constants: str, budget: int, send) -> None:
         hard = resource.getrlimit(resource.RLIMIT_AS)[1]
         soft = current + budget if hard == resource.RLIM_INFINITY else min(current + budget, hard)
         resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
-    reply: tuple[str, Any]
     try:
         prog = stormpy.parse_prism_program(file)
         if constants:
             prog, _ = stormpy.instantiate_constants(prog, constants)
-        reply = ("states", int(stormpy.build_model(prog, options=_builder_options()).nr_states))
+        return ["states", int(stormpy.build_model(prog, options=_builder_options()).nr_states)]
     except MemoryError:
-        reply = ("memory", 0)
+        return ["memory", 0]
     except (RuntimeError, stormpy.exceptions.StormError) as exc:
-        reply = ("error", " ".join(str(exc).split()))
-    send.send(reply)
-    send.close()
+        return ["error", " ".join(str(exc).split())]
 
 
 def _to_game(file: str, model, prog, mtype: str, players: tuple[str, ...], ctrl: str | None) -> Game:
@@ -388,3 +385,7 @@ def _to_game(file: str, model, prog, mtype: str, players: tuple[str, ...], ctrl:
     except GameValidationError as exc:
         raise PrismError(f"{file}: the imported game is invalid: {exc}") from None
     return game
+
+
+if __name__ == "__main__":  # the size probe's child (see _probe_size): FILE CONSTANTS BUDGET -> one JSON line
+    sys.stdout.write(json.dumps(_count_states(sys.argv[1], sys.argv[2], int(sys.argv[3]))) + "\n")

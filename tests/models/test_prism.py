@@ -238,3 +238,17 @@ def test_max_states_with_an_unbounded_variable(tmp_path):
     with pytest.raises(ModelTooLarge, match="unbounded.prism: the model has 5 states, more than the limit of 4 states"):
         load_prism(p, max_states=4)
     assert load_prism(p, max_states=5).game.num_states == 5
+
+
+def test_max_states_probe_reports_storms_build_error_like_the_build(tmp_path):
+    """An assignment out of its variable's range fails Storm's build; the size probe's child
+    reports the same error as the build without a limit."""
+    from secplan.models.prism import ModelTooLarge, PrismError, load_prism
+
+    p = tmp_path / "outside.prism"
+    p.write_text("mdp\nmodule m\n  x : [0..999999] init 0;\n  [go] x<3 -> (x'=x+1);\n  [back] x=3 -> (x'=x-5);\nendmodule\n")
+    with pytest.raises(PrismError, match="outside.prism: Storm could not build the model: ") as unlimited:
+        load_prism(p)
+    with pytest.raises(PrismError) as limited:
+        load_prism(p, max_states=100)
+    assert str(limited.value) == str(unlimited.value) and not isinstance(limited.value, ModelTooLarge)
