@@ -46,7 +46,7 @@ def add_controller(p: argparse.ArgumentParser) -> None:
 def add_max_states(p: argparse.ArgumentParser) -> None:
     """``--max-states`` (read by :func:`max_states_option`)."""
     p.add_argument("--max-states", type=int, metavar="N", default=None,
-                   help="refuse before building a product that may have more than N states "
+                   help="refuse before building a product (or a PRISM-games model) that may have more than N states "
                         f"(game states x automaton states; default {DEFAULT_MAX_STATES:,}, about "
                         f"{DEFAULT_MAX_STATES * BYTES_PER_PRODUCT_STATE / 1e9:.0f} GB)")
 
