@@ -12,6 +12,7 @@ import numpy as np
 from secplan.files import write_atomic
 from secplan.models.model import load_model
 from secplan.reports.commands._common import add_model
+from secplan.reports.outputs import check_writable
 from secplan.reports.plots.grid import draw_grid
 
 __all__ = ["add_arguments", "run", "summary_lines", "render_grid_png"]
@@ -83,11 +84,14 @@ def render_grid_png(world, title: str | None = None) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.out:
+        check_writable(args.out, folder=False)
     model = load_model(args.model, ids=args.ids, controller=args.controller)
     for line in summary_lines(model):
         print(line)
     if model.grid is not None:
-        out = Path(args.out) if args.out else Path(re.sub(r"[^A-Za-z0-9_.-]", "_", model.name) + ".png")
+        out = Path(args.out) if args.out else check_writable(re.sub(r"[^A-Za-z0-9_.-]", "_", model.name) + ".png",
+                                                             option="the picture", folder=False)
         write_atomic(out, render_grid_png(model.grid.world, title=model.name))
         print(f"picture: {out}")
     return 0

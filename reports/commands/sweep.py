@@ -4,7 +4,10 @@ learning runs on Dask (``secplan.reports.studies``), its results table and repor
 Without ``--scheduler`` a ``LocalCluster`` with ``--workers`` single-threaded worker processes
 (default: one per core) is started and closed at the end; with ``--scheduler tcp://HOST:PORT``
 the tasks go to that Dask scheduler (its workers must see the same files: the model files and
-``--out``). Running the same command again skips finished tasks and restarts unfinished ones.
+``--out``). ``--out`` must be new or empty (``secplan.reports.outputs.prepare_sweep_dir``):
+``--resume`` continues the sweep of the same plan there (finished tasks are skipped, unfinished
+ones restarted), ``--force`` replaces what secplan wrote there; a start that fails before any
+task ran leaves nothing behind.
 Progress (tasks done, running, failed, time left) goes to stderr; the table of what ran, what
 was skipped and what failed, with each error, to stdout. Exit code 2 on a bad spec (the message
 names the file, the key and its line), 1 when a task failed, 0 otherwise.
@@ -19,7 +22,16 @@ from pathlib import Path
 from typing import Any
 
 from secplan.errors import InputError
-from secplan.reports.studies import SweepProgress, load_sweep_spec, plan_sweep, run_tasks, write_plan
+from secplan.reports.outputs import check_writable, first_missing, prepare_sweep_dir, undo_start
+from secplan.reports.studies import (
+    SweepProgress,
+    load_sweep_spec,
+    plan_digest,
+    plan_document,
+    plan_sweep,
+    run_tasks,
+    write_plan,
+)
 from secplan.reports.studies.executor import ERROR_FILE, local_workers
 from secplan.reports.render import format_cell
 from secplan.reports.sweep import SUMMARY_COLUMNS, summary_rows, write_sweep_report
@@ -29,7 +41,12 @@ __all__ = ["add_arguments", "run"]
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", metavar="SPEC.toml", help="the sweep spec (schema: reports/studies/spec.py)")
-    p.add_argument("--out", metavar="DIR", required=True, help="results.csv, the report, one run directory per task")
+    p.add_argument("--out", metavar="DIR", required=True,
+                   help="results.csv, the report, one run directory per task; refused unless new or empty")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the sweep in --out (the same spec: finished tasks are skipped)")
+    p.add_argument("--force", action="store_true",
+                   help="replace what secplan wrote in --out (its files are removed first; other files are kept)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
@@ -71,16 +88,26 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--workers {args.workers}: must be at least 1")
     if args.workers is not None and args.scheduler is not None:
         raise InputError("--workers starts a local cluster; with --scheduler the scheduler's workers run the tasks")
+    if args.force and args.resume:
+        raise InputError("--force and --resume: choose one (--resume continues the sweep in --out, "
+                         "--force replaces what is there)")
+    out = check_writable(args.out)
     spec = load_sweep_spec(args.spec)
-    out = Path(args.out)
     plan = plan_sweep(spec, out)
+    prepare_sweep_dir(out, plan_document(plan), plan_digest, force=args.force, resume=args.resume)
+    created, fresh = first_missing(out), not (out / "plan.json").exists()
     write_plan(plan)
     workers = args.scheduler or f"LocalCluster, {local_workers(args.workers)} single-threaded processes"
     print(f"secplan sweep: {len(plan.tasks)} tasks ({len(spec.models)} models x {len(spec.cells)} configurations "
           f"x {len(spec.seeds)} seeds), {len(plan.solves)} exact solves; {workers}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
-    outcomes, exact = run_tasks(plan.tasks, solves=plan.solves, scheduler=args.scheduler, workers=args.workers,
-                                progress=_printer())
+    try:
+        outcomes, exact = run_tasks(plan.tasks, solves=plan.solves, scheduler=args.scheduler, workers=args.workers,
+                                    progress=_printer())
+    except BaseException:
+        if fresh and not (out / "runs").exists() and not (out / "exact").exists():
+            undo_start(out, ["plan.json"], created)  # nothing ran (e.g. no scheduler at that address)
+        raise
     seconds = time.perf_counter() - t0
     paths = write_sweep_report(plan, outcomes, exact, out, seconds=seconds, workers=workers)
     print(_table(SUMMARY_COLUMNS, summary_rows(outcomes, exact)))

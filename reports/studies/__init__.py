@@ -17,6 +17,7 @@ from secplan.reports.studies.plan import (
     cell_states,
     config_for,
     make_learn_task,
+    plan_digest,
     plan_document,
     plan_sweep,
     problem_digest,
@@ -30,7 +31,7 @@ from secplan.reports.studies.worker import finished, run_learn_task, run_solve_t
 __all__ = [
     "SweepProgress", "TaskOutcome", "run_tasks",
     "SCHEMA", "LearnTask", "SolveTask", "SweepPlan", "cell_seed", "cell_states", "config_for", "make_learn_task",
-    "plan_document", "plan_sweep", "problem_digest", "write_plan",
+    "plan_digest", "plan_document", "plan_sweep", "problem_digest", "write_plan",
     "RESULT_COLUMNS", "WALL_COLUMNS", "result_rows",
     "PresetRuns", "learn_preset", "run_seeds",
     "OPTIONS", "ModelRef", "SweepSpec", "config_changes", "load_sweep_spec", "loads_sweep_spec",

@@ -24,7 +24,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -43,7 +43,7 @@ from secplan.reports.studies.spec import ModelRef, SweepSpec, config_changes
 
 __all__ = [
     "SCHEMA", "SolveTask", "LearnTask", "SweepPlan", "problem_digest", "cell_seed", "cell_states", "config_for",
-    "make_learn_task", "plan_sweep", "plan_document", "write_plan",
+    "make_learn_task", "plan_sweep", "plan_document", "plan_digest", "write_plan",
 ]
 
 SCHEMA = 1
@@ -191,9 +191,29 @@ def plan_sweep(spec: SweepSpec, out: str | os.PathLike[str]) -> SweepPlan:
     unique = tuple(first.values())
     return SweepPlan(spec, unique, tuple(solves.values()), str(out))
 
+def plan_digest(document: Mapping[str, Any]) -> str:
+    """The identity of a plan: SHA-256 of its task digests and the problems of its exact solves
+    (as sets), read from a :func:`plan_document` (so a ``plan.json`` written before the plan had a
+    ``digest`` field gets the same one). Two specs with this digest compute the same thing,
+    whatever their names, file paths, order or ``--out``.
+
+    Raises
+    ------
+    KeyError, TypeError
+        ``document`` is not a plan document.
+    """
+    return _sha({"schema": SCHEMA, "tasks": sorted(str(t["digest"]) for t in document["tasks"]),
+                 "exact": sorted(str(s["problem"]) for s in document["exact"])})
+
+
 def plan_document(plan: SweepPlan) -> dict[str, Any]:
-    """A JSON description of a plan (``OUT/plan.json``): every task's digest, model, preset,
-    options, seed and run directory."""
+    """A JSON description of a plan (``OUT/plan.json``): its :func:`plan_digest`, every task's
+    digest, model, preset, options, seed and run directory."""
+    doc = _plan_fields(plan)
+    return {"schema": doc.pop("schema"), "digest": plan_digest(doc), **doc}
+
+
+def _plan_fields(plan: SweepPlan) -> dict[str, Any]:
     return {
         "schema": SCHEMA, "name": plan.spec.name, "spec": plan.spec.file, "seed": plan.spec.seed,
         "seeds": list(plan.spec.seeds), "checkpoints": plan.spec.checkpoints,

@@ -173,6 +173,9 @@ def test_resume_skips_finished_tasks_and_restarts_unfinished_ones(study, referen
     shutil.rmtree(runs[1])  # never started
     kept = {r.name: (r / "result.json").stat().st_mtime_ns for r in runs[2:]}
     rc, out, err = _sweep(str(study / "sweep.toml"), "--out", str(d), "--scheduler", client.scheduler.address)
+    assert rc == 2 and "holds this sweep" in err and "6 of 8 tasks finished" in err and "--resume" in err
+    rc, out, err = _sweep(str(study / "sweep.toml"), "--out", str(d), "--scheduler", client.scheduler.address,
+                          "--resume")
     assert rc == 0, out + err
     assert "2 ran, 6 skipped" in out and "(6 skipped)" in err
     assert {r.name: (r / "result.json").stat().st_mtime_ns for r in runs[2:]} == kept
