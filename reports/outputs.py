@@ -118,8 +118,8 @@ def prepare_output_dir(out: str | os.PathLike[str], run_files: Sequence[str], *,
     if not present:
         return out
     if not force:
-        shown = ", ".join(present)
-        raise InputError(f"{option} {out}: holds {what} ({shown}); use {allow}, or choose an empty folder")
+        held = _another_kind(out, run_files) or f"{what} ({', '.join(present)})"
+        raise InputError(f"{option} {out}: holds {held}; use {allow}, or choose an empty folder")
     _remove(out, present)
     return out
 
@@ -157,6 +157,19 @@ def _other_run(out: Path, ours: Sequence[str]) -> str:
     if "manifest.json" in ours or "index.html" in ours:
         return f"a reproduce report ({shown})"
     return f"secplan outputs of no sweep plan ({shown})"
+
+
+def _another_kind(out: Path, run_files: Sequence[str]) -> str | None:
+    """The run of another command in ``out`` (not the kind whose files are ``run_files``), in
+    words, or None."""
+    ours = sorted(n for n in os.listdir(out) if n in set(SWEEP_FILES) | set(REPORT_FILES) | set(LEARN_RUN_FILES))
+    if "plan.json" in ours and "plan.json" not in run_files:
+        return f"a sweep ({_listed(ours)})"
+    if "checkpoint.json" in ours and "checkpoint.json" not in run_files:
+        return f"a learning run ({_listed(ours)})"
+    if "index.html" in ours and "index.html" not in run_files:
+        return f"a reproduce report ({_listed(ours)})"
+    return None
 
 
 def prepare_sweep_dir(out: str | os.PathLike[str], plan: Mapping[str, Any], plan_digest: Callable[[Any], str], *,

@@ -4,12 +4,14 @@ deeply nested or huge formulas), the MODEL, FORMULA or a file argument (missing,
 truncated, binary garbage, absurd sizes), a dropped required option or an unknown one.
 
 Every run must end with exit code 0, 1 or 2 and no traceback; a failed run leaves no partial
-output (no new files in its ``--out``, no temporary files); and every exit-2 message names the
-offending argument (its option, its metavar, the file, or a piece of the bad value).
+output (no new files in its ``--out``, no temporary files); every exit-2 message names the
+offending argument (its option, its metavar, the file, or a piece of the bad value); and no run
+writes into a folder that holds another run (an ``--out`` pointed at a learning run is refused
+and the run's files stay as they were).
 
 The CLI runs in-process (``secplan.reports.cli.main``) on a 3 x 4 grid, so the few dozen
 examples take well under a minute. ``reproduce`` is only given mutations that must fail (a
-valid one would run the whole pipeline).
+valid one would run the whole pipeline), and so is ``sweep`` (a valid one starts a Dask cluster).
 """
 
 from __future__ import annotations
@@ -53,6 +55,10 @@ class Files:
         self.strategy = str(root / "strategy")
         assert main(["learn", self.tiny, "--episodes", "2", "--steps", "4", "--checkpoints", "1",
                      "--out", self.strategy]) == 0
+        self.strategy_files = _tree(Path(self.strategy))
+        self.sweep = str(root / "sweep.toml")
+        (root / "sweep.toml").write_text('seeds = 1\nmodels = ["tiny.toml"]\n[grid]\npreset = "paper"\n'
+                                         "episodes = 2\nsteps = 4\n")
         bad = root / "bad"
         bad.mkdir()
         (bad / "truncated.toml").write_text(TINY[: len(TINY) // 2])
@@ -82,6 +88,10 @@ class Files:
         return str(self.root / "out" / f"o{next(self._n)}{suffix}")
 
 
+def _tree(d: Path) -> dict[str, bytes]:
+    return {str(p.relative_to(d)): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+
+
 def bases(F: Files) -> dict[str, list[str]]:
     """A valid command line per subcommand (``reproduce``'s is valid too, but only ever mutated)."""
     return {
@@ -92,6 +102,7 @@ def bases(F: Files) -> dict[str, list[str]]:
                   "--out", F.fresh()],
         "evaluate": ["evaluate", F.tiny, "--strategy", F.strategy],
         "reproduce": ["reproduce", F.tiny, "--seeds", "0", "--out", F.fresh()],
+        "sweep": ["sweep", F.sweep, "--out", F.fresh()],
         "ids-analysis": ["ids-analysis", "--window", "4", "--max-anomalies", "1", "--p", "0.1"],
     }
 
@@ -110,6 +121,7 @@ def pools(F: Files) -> dict[str, tuple[list[str], list[str]]]:
         "--backend": (["nope"], []), "--format": (["xml"], ["json"]), "--budget": (["huge"], []),
         "--automaton": (F.bad_hoa, []), "--strategy": (F.bad_strategies, []),
         "--controller": (["nobody"], []),
+        "--workers": (["0", "-1", "abc", "", "1.5", "-" + str(10**30)], []),
     }
 
 
@@ -122,10 +134,12 @@ EXTRA = {
     "evaluate": ["--formula", "--max-states", "--ids"],
     "reproduce": ["--formula", "--budget", "--ids", "--max-states", "--backend"],
     "ids-analysis": [],
+    "sweep": ["--workers"],
 }
 POSITIONAL = {"show": "MODEL", "solve": "MODEL", "learn": "MODEL", "evaluate": "MODEL", "reproduce": "CASE",
-              "translate": "FORMULA"}
-REQUIRED = {"learn": ["--out"], "evaluate": ["--strategy"], "reproduce": ["--out"],
+              "translate": "FORMULA", "sweep": "SPEC.toml"}
+OCCUPIED = ("learn", "reproduce", "sweep")  # --out is a folder: pointed at a learning run, it must be refused
+REQUIRED = {"learn": ["--out"], "evaluate": ["--strategy"], "reproduce": ["--out"], "sweep": ["--out"],
             "ids-analysis": ["--window", "--max-anomalies", "--p"]}
 
 
@@ -145,9 +159,12 @@ def command_lines(draw, F: Files):
     cmd = draw(st.sampled_from(sorted(bases(F))))
     argv = bases(F)[cmd]
     P = pools(F)
-    kinds = ["value", "drop", "unknown"] + (["positional"] if cmd in POSITIONAL else [])
+    kinds = (["value", "drop", "unknown"] + (["positional"] if cmd in POSITIONAL else [])
+             + (["occupied"] if cmd in OCCUPIED else []))
     kind = draw(st.sampled_from(kinds))
-    must_fail = cmd == "reproduce"
+    must_fail = cmd in ("reproduce", "sweep")
+    if kind == "occupied":
+        return _plain_set(argv, "--out", F.strategy), "--out", F.strategy, True
     if kind == "value":
         flags = [a for a in argv if a.startswith("--") and a in P] + EXTRA[cmd]
         if not flags:
@@ -234,5 +251,17 @@ def test_cli_never_tracebacks_and_names_what_is_wrong(files, data):
         assert len(err) < 2000, shown  # no 100 KB formula echoed back
     if code != 0:
         for p in _outputs(argv):
-            assert not p.exists() or (p.is_dir() and not any(p.iterdir())), shown
+            if p != Path(files.strategy):
+                assert not p.exists() or (p.is_dir() and not any(p.iterdir())), shown
+    assert _tree(Path(files.strategy)) == files.strategy_files, shown
     assert not list(files.root.rglob(".tmp-*")), shown
+
+
+@pytest.mark.parametrize("cmd", OCCUPIED)
+def test_no_command_writes_into_a_folder_that_holds_another_run(files, cmd):
+    """Every base line with its ``--out`` pointed at a learning run: refused naming ``--out``, and
+    the run's files are as they were (the fuzzer draws this too, but not for every command)."""
+    argv = _plain_set(bases(files)[cmd], "--out", files.strategy)
+    code, _, err = _run(argv)
+    assert code == 2 and f"--out {files.strategy}: holds a " in err, err
+    assert _tree(Path(files.strategy)) == files.strategy_files

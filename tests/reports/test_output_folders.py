@@ -216,3 +216,17 @@ def test_an_unwritable_out_is_refused_before_any_work(here, capsys, monkeypatch,
     else:
         assert "cannot be written: no file can be created in /proc" in err
     assert stdout == "" and (here / "afile").read_text() == "x"
+
+
+def test_reproduce_and_learn_name_the_run_of_another_command(here, capsys, monkeypatch):
+    """Regression (audit R6): reproduce into a learning run said it 'holds a report (manifest.json)'."""
+    monkeypatch.setattr(REPRODUCE, "load_problem", _must_not_run("reproduce's model loading"))
+    run = here / "run"
+    assert _run(capsys, "learn", here / "tiny.toml", "--episodes", "2", "--steps", "4", "--checkpoints", "1",
+                "--out", run)[0] == 0
+    code, _, err = _run(capsys, "reproduce", here / "tiny.toml", "--out", run)
+    assert code == 2 and f"--out {run}: holds a learning run (checkpoint.json, checkpoint.npz" in err
+    study = here / "study"
+    assert _run(capsys, "sweep", here / "a.toml", "--out", study)[0] == 0
+    code, _, err = _run(capsys, "learn", here / "tiny.toml", "--out", study)
+    assert code == 2 and f"--out {study}: holds a sweep (exact, figures, index.html" in err
