@@ -104,9 +104,13 @@ def run(args: argparse.Namespace) -> int:
     try:
         outcomes, exact = run_tasks(plan.tasks, solves=plan.solves, scheduler=args.scheduler, workers=args.workers,
                                     progress=_printer())
-    except BaseException:
-        if fresh and not (out / "runs").exists() and not (out / "exact").exists():
+    except BaseException as exc:
+        started = (out / "runs").exists() or (out / "exact").exists()
+        if fresh and not started:
             undo_start(out, ["plan.json"], created)  # nothing ran (e.g. no scheduler at that address)
+        if args.scheduler is not None and not started and isinstance(exc, (OSError, ValueError)):
+            # distributed's words for an address it cannot parse or reach
+            raise InputError(f"--scheduler {args.scheduler}: cannot connect: {exc}") from None
         raise
     seconds = time.perf_counter() - t0
     paths = write_sweep_report(plan, outcomes, exact, out, seconds=seconds, workers=workers)

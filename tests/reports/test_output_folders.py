@@ -168,12 +168,21 @@ def test_a_start_that_fails_before_any_task_leaves_nothing(here, capsys, monkeyp
     monkeypatch.setattr(SWEEP, "run_tasks", no_scheduler)
     out = here / "new" / "study"
     code, _, err = _run(capsys, "sweep", here / "a.toml", "--out", out, "--scheduler", "tcp://127.0.0.1:1")
-    assert code == 2 and "Timed out trying to connect" in err
+    assert code == 2 and "--scheduler tcp://127.0.0.1:1: cannot connect: Timed out trying to connect" in err
     assert not (here / "new").exists()
     # into an existing empty folder: the folder stays, empty
     (here / "empty").mkdir()
     assert _run(capsys, "sweep", here / "a.toml", "--out", here / "empty")[0] == 2
     assert list((here / "empty").iterdir()) == []
+
+
+def test_an_address_dask_cannot_parse_leaves_nothing_and_names_scheduler(here, capsys, monkeypatch):
+    """The real executor (audit W15: it left plan.json behind): exit 2 naming --scheduler."""
+    monkeypatch.setattr(SWEEP, "run_tasks", executor.run_tasks)
+    out = here / "new" / "study"
+    code, _, err = _run(capsys, "sweep", here / "a.toml", "--out", out, "--scheduler", "notanaddress")
+    assert code == 2 and "--scheduler notanaddress: cannot connect: missing port number" in err
+    assert not (here / "new").exists()
 
 
 def _must_not_run(what: str):
