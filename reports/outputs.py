@@ -182,8 +182,10 @@ def prepare_sweep_dir(out: str | os.PathLike[str], plan: Mapping[str, Any], plan
     An empty or new folder is used as it is. A folder that holds anything else is refused, the
     message naming what is there (a sweep of another spec, a learning run, a reproduce report,
     files that ``secplan sweep`` does not write), unless ``resume`` and it holds a sweep of the
-    same plan (the same :func:`secplan.reports.studies.plan_digest`: its finished tasks are then
-    skipped), or ``force``: whatever secplan wrote there is removed first, other files are kept.
+    same plan (the same :func:`secplan.reports.studies.plan_digest`) or of a plan that this one
+    extends (every task and exact solve there is in this plan: more seeds, budgets or models) --
+    the finished tasks are then skipped -- or ``force``: whatever secplan wrote there is removed
+    first, other files are kept.
 
     Raises
     ------
@@ -218,6 +220,14 @@ def prepare_sweep_dir(out: str | os.PathLike[str], plan: Mapping[str, Any], plan
                                  f"{len(runs)} tasks finished); use --resume to continue it or --force to replace it")
             theirs = {str(t.get("digest")) for t in doc["tasks"] if isinstance(t, dict)}
             mine = {str(t["digest"]) for t in plan["tasks"]}
+            solved = {str(x.get("problem")) for x in doc["exact"] if isinstance(x, dict)}
+            if theirs <= mine and solved <= {str(x["problem"]) for x in plan["exact"]}:
+                # this spec extends that one (more seeds, budgets, models): nothing there is lost
+                if resume:
+                    return out
+                raise InputError(f"{option} {out}: holds a sweep of spec {name!r}{spec} (plan.json: {len(theirs)} "
+                                 f"tasks, all among the {len(mine)} of this spec); use --resume to extend it "
+                                 "or --force to replace it")
             there = (f"a sweep of spec {name!r}{spec} (plan.json: {len(theirs)} tasks, {len(theirs & mine)} of them "
                      f"among the {len(mine)} of this spec)")
         if resume:

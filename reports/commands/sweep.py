@@ -1,13 +1,14 @@
-"""``secplan sweep SPEC.toml --out DIR [--workers N] [--scheduler ADDRESS]``: a study of many
+"""``secplan sweep SPEC.toml [--resume | --force] --out DIR [--workers N] [--scheduler ADDRESS]``: a study of many
 learning runs on Dask (``secplan.reports.studies``), its results table and report (``secplan.reports.sweep``).
 
 Without ``--scheduler`` a ``LocalCluster`` with ``--workers`` single-threaded worker processes
 (default: one per core) is started and closed at the end; with ``--scheduler tcp://HOST:PORT``
 the tasks go to that Dask scheduler (its workers must see the same files: the model files and
 ``--out``). ``--out`` must be new or empty (``secplan.reports.outputs.prepare_sweep_dir``):
-``--resume`` continues the sweep of the same plan there (finished tasks are skipped, unfinished
-ones restarted), ``--force`` replaces what secplan wrote there; a start that fails before any
-task ran leaves nothing behind.
+``--resume`` continues the sweep of the same plan there, or of a plan this one extends
+(finished tasks are skipped, unfinished ones restarted), ``--force`` replaces what secplan
+wrote there; a start that fails before any task ran leaves nothing behind (a ``--scheduler``
+that cannot be reached: exit code 2).
 Progress (tasks done, running, failed, time left) goes to stderr; the table of what ran, what
 was skipped and what failed, with each error, to stdout. Exit code 2 on a bad spec (the message
 names the file, the key and its line), 1 when a task failed, 0 otherwise.
@@ -44,7 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", metavar="DIR", required=True,
                    help="results.csv, the report, one run directory per task; refused unless new or empty")
     p.add_argument("--resume", action="store_true",
-                   help="continue the sweep in --out (the same spec: finished tasks are skipped)")
+                   help="continue the sweep in --out (the same spec, or one that adds seeds, budgets or models: "
+                        "finished tasks are skipped)")
     p.add_argument("--force", action="store_true",
                    help="replace what secplan wrote in --out (its files are removed first; other files are kept)")
     p.add_argument("--workers", type=int, default=None, metavar="N",

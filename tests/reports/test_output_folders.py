@@ -84,6 +84,25 @@ def test_the_same_spec_needs_resume_and_resume_skips_the_finished_tasks(here, ca
     assert (run / "result.json").read_bytes() == before[f"runs/{run.name}/result.json"]
 
 
+def test_resume_extends_a_sweep_whose_tasks_this_spec_holds(here, capsys):
+    """One seed, then two: the first seed's task is skipped, and the table has both rows."""
+    out = here / "study"
+    assert _run(capsys, "sweep", here / "a.toml", "--out", out)[0] == 0
+    first = _rows(out / "results.csv")
+    (here / "a2.toml").write_text(_spec("a2", 4).replace("seeds = 1", "seeds = 2"))
+    code, _, err = _run(capsys, "sweep", here / "a2.toml", "--out", out)
+    assert code == 2 and "holds a sweep of spec 'a'" in err and "1 tasks, all among the 2 of this spec" in err
+    assert "use --resume to extend it" in err
+    code, stdout, err = _run(capsys, "sweep", here / "a2.toml", "--out", out, "--resume")
+    assert code == 0, err
+    assert "tasks: 1 ran, 1 skipped" in stdout
+    rows = _rows(out / "results.csv")
+    assert len(rows) == 2 and first[0].rsplit(",", 2)[0] in [r.rsplit(",", 2)[0] for r in rows]
+    # and back: the one-seed spec is not the two-seed sweep (its second task would be dropped)
+    code, _, err = _run(capsys, "sweep", here / "a.toml", "--out", out, "--resume")
+    assert code == 2 and "2 tasks, 1 of them among the 1 of this spec" in err
+
+
 def test_force_replaces_the_sweep_and_keeps_other_files(here, capsys):
     out = here / "study"
     assert _run(capsys, "sweep", here / "a.toml", "--out", out)[0] == 0
