@@ -131,13 +131,14 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
             lc = np.nanmean([grid_values(P, layout, p.lower, q0) for p in outcome.learned], axis=0)
             fig, axes = panels(3)
             draw_values(axes[0], ex, title="exact game value", world=world, annotate=True)
-            draw_values(axes[1], lc, title=f"learned controller, certified (mean of {len(outcome.learned)} seeds)",
+            draw_values(axes[1], lc, title=f"learned (certified preset), certified (mean of {len(outcome.learned)} seeds)",
                         world=world, annotate=True)
             draw_difference(axes[2], ex, lc, title="exact minus learned certified", annotate=True)
             save_figure(fig, figdir / "values_exact_vs_learned.png")
             figs.append(Figure("figures/values_exact_vs_learned.png", "Per cell, automaton in its initial state: the "
-                               "exact game value, the certified (worst-case) value of the learned greedy controller, "
-                               "and their difference (the learned controller's optimality gap)."))
+                               "exact game value, the certified (worst-case) value of the learned controller (the certified "
+                               "preset's extracted controller, mean over the seeds), and their difference (the learned "
+                               "controller's optimality gap)."))
         else:
             fig, ax = agg_figure(figsize=PANEL_SIZE, layout="constrained")
             draw_values(ax, ex, title="exact game value", world=world, annotate=True)
@@ -162,8 +163,8 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
                                 title="mean over all starting states (cells), automaton initial",
                                 ylabel="mean certified value")
         save_figure(fig, figdir / "learning_curve.png")
-        figs.append(Figure("figures/learning_curve.png", "Certified worst-case value (exact evaluation) of the greedy "
-                           "controller at each checkpoint, at the model's initial state and averaged over every "
+        figs.append(Figure("figures/learning_curve.png", "Certified worst-case value (exact evaluation) of the learned "
+                           "controller (certified preset, its extracted controller) at each checkpoint, at the model's initial state and averaged over every "
                            "starting state (cell): mean over seeds with the min-max band; dashed: the exact game "
                            "value; dotted: the learner's own Q estimate."))
     if outcome.surrogate is not None and outcome.surrogate.estimate is not None:
@@ -174,13 +175,18 @@ def draw_figures(outcome: Outcome, out: Path, modes: list[PanelMode], qs: Mappin
         figs.append(Figure("figures/surrogate_vs_exact.png", "Every controller product state: the value of the "
                            "discounted surrogate of Prop. 1 (what minimax-Q converges to) against the exact value."))
     paras = []
-    runs = (outcome.extra.get("learning") or {}).get("runs")
+    info = outcome.extra.get("learning") or {}
+    runs = info.get("runs")
     if runs:
-        b = outcome.budget
-        paras.append(f"Learning: {len(runs)} minimax-Q runs of {b.episodes} episodes x {b.steps} steps ({b.name} budget), "
-                     f"seeds {', '.join(map(str, outcome.extra['learning']['seeds']))} (derived from one SeedSequence). "
-                     f"Each run's checkpoint and greedy strategies are in {', '.join(runs)}; "
-                     "`secplan evaluate MODEL --strategy DIR/runs/seed-0` re-checks one.")
+        b, cfg = outcome.budget, info["config"]
+        paper = info.get("paper_recipe") or {}
+        paras.append(f"Learning: {len(runs)} minimax-Q runs with the certified preset (the learned controllers) of "
+                     f"{cfg['episodes']} episodes x {cfg['steps']} steps ({b.name} budget), "
+                     f"seeds {', '.join(map(str, info['seeds']))} (derived from one SeedSequence). "
+                     f"Each run's checkpoint and strategies are in {', '.join(runs)}; "
+                     f"`secplan evaluate MODEL --strategy DIR/{runs[0]}` re-checks one."
+                     + (f" The paper recipe's runs (paper preset, greedy extraction) are in {', '.join(paper['runs'])}."
+                        if paper.get("runs") else ""))
     if figs or paras:
         sections.append(Section("Learning and the surrogate", tuple(paras), (), tuple(figs)))
     return sections

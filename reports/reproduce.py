@@ -126,17 +126,21 @@ def build_report(outcome: Outcome, out: str | Path, manifest: dict[str, Any] | N
              f"value (L of the extracted controller against every attacker) at the initial state, next to the game "
              f"value {float(outcome.exact.lower[i0]):.6f} ({word}). paper: the paper's recipe "
              "(its discounts, greedy extraction; below the paper's budget alpha and epsilon reach their floor halfway "
-             "through the run, so it is the paper preset with rescaled decays); certified: counterfactual updates, geometric discount annealing, a falling learning rate, "
-             "an averaged table and the loop-safe progress extraction (the default of secplan learn).",),
+             "through the run, so it is the paper preset with rescaled decays), shown as \"paper recipe\"; certified: "
+             "counterfactual updates, geometric discount annealing, a falling learning rate, "
+             "an averaged table and the loop-safe progress extraction (the default of secplan learn): the "
+             "controllers this report calls \"learned\".",),
             (presets_table(outcome),), (draw_presets_figure(outcome, out / "figures"),)))
     head = headline(outcome)
     i0 = initial_state(prob)
     summary = [f"secplan reproduce of {getattr(model, 'name', 'the model')}: exact solution of the product game, "
-               "minimax-Q learning, and exact (certified) evaluation of the learned strategies."]
+               "minimax-Q learning (learned: the certified preset, the default of secplan learn; beside it the paper "
+               "recipe), and exact (certified) evaluation of the learned strategies."]
     line = (f"Exact game value at the initial state: {float(outcome.exact.lower[i0]):.6f} "
             f"({'exact: L = U' if outcome.certified else 'NOT exact: the solver did not reach L = U'}).")
-    for r in outcome.presets:
-        line += (f" Learned with preset {r.preset} ({r.worst_case.size} seeds, {r.config['episodes']} x "
+    for r in sorted(outcome.presets, key=lambda r: r.preset != "certified"):
+        who = "Learned (certified preset" if r.preset == "certified" else f"Paper recipe ({r.preset} preset"
+        line += (f" {who}, {r.worst_case.size} seeds, {r.config['episodes']} x "
                  f"{r.config['steps']}): exact worst-case value {float(np.median(r.worst_case)):.6f} (median) there.")
     line += f" Storm cross-check: {outcome.storm.summary()}."
     if claims:

@@ -178,12 +178,20 @@ def headline(outcome: Outcome) -> Table:
     if outcome.learned:
         cert = np.array([p.lower[i0] for p in outcome.learned])
         est = np.array([p.estimate[i0] if p.estimate is not None else np.nan for p in outcome.learned])
-        rows.append((f"learned: certified value, mean (min, max) of {cert.size} seeds",
+        rows.append((f"learned (certified preset): certified value, mean (min, max) of {cert.size} seeds",
                      f"{cert.mean():.4f} ({cert.min():.4f}, {cert.max():.4f})"))
-        rows.append(("learned: Q estimate at the initial state, mean", float(np.nanmean(est))))
-        rows.append(("learned: optimality gap (exact - certified), mean", float(ex.lower[i0] - cert.mean())))
+        rows.append(("learned (certified preset): Q estimate at the initial state, mean", float(np.nanmean(est))))
+        rows.append(("learned (certified preset): optimality gap (exact - certified), mean", float(ex.lower[i0] - cert.mean())))
+    if outcome.paper_recipe:
+        pr = np.array([p.lower[i0] for p in outcome.paper_recipe])
+        rows.append((f"paper recipe (paper preset): certified value, mean (min, max) of {pr.size} seeds",
+                     f"{pr.mean():.4f} ({pr.min():.4f}, {pr.max():.4f})"))
+        rows.append(("paper recipe (paper preset): optimality gap (exact - certified), mean", float(ex.lower[i0] - pr.mean())))
+    if outcome.presets:
         b = outcome.budget
-        rows.append(("learning budget", f"{b.name}: {len(outcome.learned)} seeds x {b.episodes} episodes x {b.steps} steps"))
+        rows.append(("learning budget", f"{b.name}: {len(outcome.learned)} seeds per preset; "
+                     + ", ".join(f"{r.preset} {r.config['episodes']} episodes x {r.config['steps']} steps"
+                                 for r in outcome.presets)))
     rows.append(("Storm cross-check", outcome.storm.summary()))
     if outcome.storm.status in ("agrees", "disagrees"):
         rows.append(("Storm cross-check, details", outcome.storm.detail))
@@ -201,7 +209,9 @@ def objective_text(problem) -> str:
 
 
 def results(outcome: Outcome) -> Table:
-    """Per cell (grid) or per game state (otherwise), automaton in its initial state."""
+    """Per cell (grid) or per game state (otherwise), automaton in its initial state. The
+    ``learned_*`` columns are the learned controllers (the ``certified`` preset, mean and minimum
+    over the seeds), ``paper_recipe_certified`` the paper preset's (mean over the seeds)."""
     prob = outcome.problem
     P, model = prob.product, prob.model
     q0 = int(P.dra.initial)
@@ -240,6 +250,8 @@ def results(outcome: Outcome) -> Table:
         cols["learned_certified"] = col(L.mean(axis=0))
         cols["learned_certified_min"] = col(L.min(axis=0))
         cols["gap"] = col(outcome.exact.lower - L.mean(axis=0))
+    if outcome.paper_recipe:  # the paper's recipe beside the learned (certified preset) controllers
+        cols["paper_recipe_certified"] = col(np.array([p.lower for p in outcome.paper_recipe]).mean(axis=0))
     rows = tuple(tuple(k) + tuple(c[i] for c in cols.values()) for i, k in enumerate(keys))
     return Table(tuple(head) + tuple(cols), rows, title="per cell, automaton in its initial state", ident="results")
 

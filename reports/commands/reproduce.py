@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     print(f"report: {res.paths['html']}")
     print(f"exact game value at the initial state: {float(o.exact.lower[i0]):.6f} "
           f"({'exact: L = U' if o.certified else 'NOT exact: the solver did not reach L = U'})")
-    for p in o.learned:
+    for p in o.learned + o.paper_recipe:
         print(f"{p.name}: exact worst-case value {float(p.lower[i0]):.6f}, optimality gap "
               f"{float(o.exact.lower[i0] - p.lower[i0]):.6f}" if o.certified else
               f"{p.name}: exact worst-case value {float(p.lower[i0]):.6f}")

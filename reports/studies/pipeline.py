@@ -216,7 +216,11 @@ class Outcome:
     extra: Mapping[str, Any] = field(default_factory=dict)
     backend: str = "own"
     presets: tuple[PresetResult, ...] = ()
-    """Every learning preset side by side (``paper`` is the run behind ``learned``)."""
+    """Every learning preset side by side (``certified`` is the run behind ``learned``, ``paper``
+    the one behind ``paper_recipe``)."""
+    paper_recipe: tuple[StrategyPair, ...] = ()
+    """The paper's recipe (preset ``paper``, greedy extraction) per seed, shown beside ``learned``
+    (the ``certified`` preset, the default of ``secplan learn``)."""
 
     def tie_values(self, pair: StrategyPair) -> NDArray[np.float64] | None:
         """Values that decide whether an attacker's deviation matters: the exact game values for
@@ -278,16 +282,17 @@ def _learning_config(problem, budget: Budget):
 
 def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None,
            progress: Callable[[str], None] | None, ref: ModelRef | None = None,
-           ) -> tuple[tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any], tuple[PresetResult, ...]]:
-    """``seeds`` runs of :func:`secplan.learning.run.learn` with the paper's recipe at ``budget`` and
-    ``seeds`` runs with the ``certified`` preset (each writes its run directory under
-    ``runs_dir``, so ``secplan evaluate --strategy`` can read it), then the exact certificate of
-    every learned pair."""
+           ) -> tuple[tuple[StrategyPair, ...], tuple[StrategyPair, ...], LearningCurve, float, dict[str, Any],
+                      tuple[PresetResult, ...]]:
+    """``seeds`` runs of :func:`secplan.learning.run.learn` with the ``certified`` preset (the
+    default of ``secplan learn``: the "learned" pairs) and ``seeds`` runs with the paper's recipe
+    at ``budget`` (the "paper recipe" pairs), each writing its run directory under ``runs_dir``
+    (so ``secplan evaluate --strategy`` can read it), then the exact certificate of every pair.
+    Returns the learned pairs, the paper-recipe pairs, the learned pairs' learning curve, the
+    seconds, the manifest's ``learning`` entry and both presets side by side."""
     P = problem.product
     g0 = int(problem.model.game.initial[0])
     cfg = _learning_config(problem, budget)
-    pairs, cert_curve, est_curve, marks = [], [], [], np.zeros(0, dtype=np.int64)
-    mean_cert, mean_est = [], []
     ctrl_states = np.flatnonzero(np.asarray(problem.model.game.owner) == Owner.CONTROLLER)
     t0 = time.perf_counter()
     # int seeds for learn's own SeedSequence: children 0..seeds-1 of one SeedSequence for the paper
@@ -302,41 +307,48 @@ def _learn(problem, budget: Budget, seeds: int, seed: int, runs_dir: Path | None
         results = run_seeds(problem, ref, cfg, seed_list, base, budget.checkpoints, budget.executor)
         cresults = run_seeds(problem, ref, ccfg, cert_seeds, base / "certified", budget.checkpoints, budget.executor)
     t_learn = sum(r.seconds_learning for r in results + cresults)
-    for k, res in enumerate(results):
-        marks = np.asarray(res.curve["episodes"], dtype=np.int64)
-        cc = np.asarray(res.curve["worst_case"], dtype=float)[:, g0]
-        ec = np.asarray(res.curve["estimate"], dtype=float)[:, g0]
-        mean_cert.append(np.nanmean(np.asarray(res.curve["worst_case"], dtype=float)[:, ctrl_states], axis=1))
-        mean_est.append(np.nanmean(np.asarray(res.curve["estimate"], dtype=float)[:, ctrl_states], axis=1))
-        cert = certify(P, res.controller, res.attacker).require()
-        pairs.append(StrategyPair(f"learned, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
-                                  res.estimate, cert.upper_eval.strategy))
-        cert_curve.append(cc)
-        est_curve.append(ec)
-        if progress:
-            progress(f"learned (paper), seed {k}: exact worst-case value {cc[-1]:.4f}, Q estimate {ec[-1]:.4f} at the initial "
-                     f"state ({res.seconds_learning:.1f} s of minimax-Q)")
-    curve = LearningCurve(marks, np.array(cert_curve), np.array(est_curve), np.array(mean_cert), np.array(mean_est))
+
+    def pairs_of(runs, name: str) -> tuple[StrategyPair, ...]:
+        """Each run's extracted controller (``LearningResult.controller``) and greedy attacker."""
+        out = []
+        for k, res in enumerate(runs):
+            cert = certify(P, res.controller, res.attacker).require()
+            out.append(StrategyPair(f"{name}, seed {k}", res.controller, res.attacker, cert.lower, cert.upper,
+                                    res.estimate, cert.upper_eval.strategy))
+        return tuple(out)
+
+    learned = pairs_of(cresults, "learned")
+    paper = pairs_of(results, "paper recipe")
+    marks = np.asarray(cresults[0].curve["episodes"], dtype=np.int64) if cresults else np.zeros(0, np.int64)
+    curve = LearningCurve(
+        marks,
+        np.array([np.asarray(r.curve["worst_case"], dtype=float)[:, g0] for r in cresults]),
+        np.array([np.asarray(r.curve["estimate"], dtype=float)[:, g0] for r in cresults]),
+        np.array([np.nanmean(np.asarray(r.curve["worst_case"], dtype=float)[:, ctrl_states], axis=1) for r in cresults]),
+        np.array([np.nanmean(np.asarray(r.curve["estimate"], dtype=float)[:, ctrl_states], axis=1) for r in cresults]))
     kept = runs_dir is not None
     presets = (
-        PresetResult("paper", cfg.resolved(), "greedy", np.array([p.lower[initial_state(problem)] for p in pairs]),
-                     marks, curve.worst_case, tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
+        PresetResult("paper", cfg.resolved(), "greedy", np.array([p.lower[initial_state(problem)] for p in paper]),
+                     np.asarray(results[0].curve["episodes"], dtype=np.int64) if results else np.zeros(0, np.int64),
+                     np.array([np.asarray(r.curve["worst_case"], dtype=float)[:, g0] for r in results]),
+                     tuple(f"runs/seed-{k}" for k in range(seeds)) if kept else ()),
         PresetResult("certified", ccfg.resolved(), ccfg.extract,
                      np.array([float(r.worst_case[ccfg.extract][g0]) for r in cresults]),
-                     np.asarray(cresults[0].curve["episodes"], dtype=np.int64) if cresults else np.zeros(0, np.int64),
-                     np.array([np.asarray(r.curve["worst_case"], dtype=float)[:, g0] for r in cresults]),
+                     marks, curve.worst_case,
                      tuple(f"runs/certified/seed-{k}" for k in range(seeds)) if kept else ()),
     )
     if progress:
         for k, v in enumerate(presets[1].worst_case):
-            progress(f"learned (certified preset, {ccfg.extract} extraction), seed {k}: exact worst-case value {v:.4f} at the "
-                     "initial state")
-    info = {"config": cfg.to_dict(), "seeds": seed_list, "seconds_minimax_q": t_learn,
-            "runs": [f"runs/seed-{k}" for k in range(seeds)] if kept else None,
+            progress(f"learned (certified preset, {ccfg.extract} extraction), seed {k}: exact worst-case value "
+                     f"{v:.4f} at the initial state")
+        for k, v in enumerate(presets[0].worst_case):
+            progress(f"paper recipe (greedy extraction), seed {k}: exact worst-case value {v:.4f} at the initial state")
+    info = {"config": ccfg.to_dict(), "seeds": cert_seeds, "seconds_minimax_q": t_learn,
+            "runs": list(presets[1].runs) if kept else None,
             "executor": budget.executor,
-            "certified_preset": {"config": ccfg.to_dict(), "seeds": cert_seeds,
-                                 "runs": list(presets[1].runs) if kept else None}}
-    return tuple(pairs), curve, time.perf_counter() - t0, info, presets
+            "paper_recipe": {"config": cfg.to_dict(), "seeds": seed_list,
+                             "runs": list(presets[0].runs) if kept else None}}
+    return learned, paper, curve, time.perf_counter() - t0, info, presets
 
 
 STORM_PRECISION = 1e-8
@@ -399,10 +411,11 @@ def _storm_values(product, controller, text, precision=STORM_PRECISION):
 
 
 def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
-                 timeout: float = STORM_TIMEOUT) -> StormVerdict:
-    """Hand Storm the MDP induced by each controller with the original LTL formula and compare
-    its Pmin with secplan's certified values at every state with the automaton initial. Each
-    Storm call runs in a child process and gets ``timeout`` seconds."""
+                 timeout: float = STORM_TIMEOUT, unsent: Sequence[StrategyPair] = ()) -> StormVerdict:
+    """Hand Storm the MDP induced by each controller of ``pairs`` with the original LTL formula
+    and compare its Pmin with secplan's certified values at every state with the automaton
+    initial. Each Storm call runs in a child process and gets ``timeout`` seconds. The pairs of
+    ``unsent`` are listed as not checked (not sent to Storm), so the verdict names every pair."""
     text = getattr(problem.objective, "text", None)
     if not text:
         return StormVerdict("skipped", "the objective is a HOA automaton, not a formula Storm can read")
@@ -426,8 +439,10 @@ def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
         secs += t
         states = int(chk.sum())
     if not names:
-        timed_out = all("did not finish" in n for n in notes)
+        timed_out = bool(notes) and all("did not finish" in n for n in notes)
+        notes += [f"{p.name}: {NOT_SENT}" for p in unsent]
         return StormVerdict("timed out" if timed_out else "failed", "; ".join(notes), None, (), tuple(notes))
+    notes += [f"{p.name}: {NOT_SENT}" for p in unsent]
     status = "agrees" if worst <= tol else "disagrees"
     detail = (f"Storm's Pmin of phi_win on the MDP induced by the {' and the '.join(names)} "
               f"controller{'s' if len(names) > 1 else ''} vs secplan's certified values at {states} states "
@@ -435,6 +450,10 @@ def _storm_check(problem, pairs: Sequence[StrategyPair], tol: float = 1e-6,
     if notes:
         detail += "; not checked: " + "; ".join(notes)
     return StormVerdict(status, detail, worst, tuple(names), tuple(notes))
+
+
+NOT_SENT = "not sent to Storm (seed 0 of each preset is cross-checked)"
+"""Why a learned pair of another seed is not checked by Storm (each check takes a Storm run)."""
 
 
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
@@ -458,14 +477,15 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
     if problem.product.num_pairs == 1:
         surrogate, secs["surrogate solve and evaluation"] = _solve_surrogate(problem)
     learned: tuple[StrategyPair, ...] = ()
+    paper: tuple[StrategyPair, ...] = ()
     curve = None
     presets: tuple[PresetResult, ...] = ()
     if seeds > 0:
-        learned, curve, secs["learning and evaluations"], extra["learning"], presets = _learn(
+        learned, paper, curve, secs["learning and evaluations"], extra["learning"], presets = _learn(
             problem, budget, seeds, seed, Path(runs_dir) if runs_dir is not None else None, progress, model_ref)
     t1 = time.perf_counter()
-    storm = _storm_check(problem, [exact] + ([surrogate] if surrogate else []) + list(learned[:1]),
-                         timeout=budget.storm_timeout)
+    storm = _storm_check(problem, [exact] + ([surrogate] if surrogate else []) + list(learned[:1]) + list(paper[:1]),
+                         timeout=budget.storm_timeout, unsent=list(learned[1:]) + list(paper[1:]))
     secs["Storm cross-check"] = time.perf_counter() - t1
     return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, storm, secs,
-                   tuple(range(seeds)), extra, backend, presets)
+                   tuple(range(seeds)), extra, backend, presets, paper)
