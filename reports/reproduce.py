@@ -170,11 +170,14 @@ def _tally(claims: list[C.Claim]) -> str:
 def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | None = None,
               controller: str | None = None, budget: str = "quick", seeds: int | None = None, seed: int = 0,
               backend: str = "own", progress: Callable[[str], None] | None = None,
-              force: bool = False, max_states: int | None = None) -> ReproduceResult:
+              force: bool = False, max_states: int | None = None, storm: bool = True,
+              storm_timeout: float | None = None) -> ReproduceResult:
     """Run the whole pipeline for ``model`` and write the report folder ``out``.
 
     ``out`` is checked first: a folder that holds another report is refused unless ``force``
-    (the old report's files are then removed, so the folder never mixes two runs).
+    (the old report's files are then removed, so the folder never mixes two runs). ``storm``
+    False skips the Storm cross-check (every strategy is then listed as not checked);
+    ``storm_timeout`` replaces the budget's seconds per Storm check.
 
     Raises
     ------
@@ -187,6 +190,9 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
     if seeds is not None and not 0 <= seeds <= MAX_SEEDS:
         raise InputError(f"--seeds {seeds if abs(seeds) < 10**30 else str(seeds)[:12] + '...'}: "
                          f"must be an integer from 0 to {MAX_SEEDS}")
+    if storm_timeout is not None and not 0 < storm_timeout < float("inf"):
+        raise InputError(f"--storm-timeout {storm_timeout:g}: must be a positive number of seconds")
+    plan = BUDGETS[budget] if storm_timeout is None else dataclasses.replace(BUDGETS[budget], storm_timeout=storm_timeout)
     t0 = time.perf_counter()
     out = prepare_output_dir(out, REPORT_FILES, force=force, what="a report")
     if formula is None and str(model).endswith((".prism", ".smg")):  # reproduce has no --automaton
@@ -200,8 +206,9 @@ def reproduce(model: str, out: str | Path, ids: str = "paper", formula: str | No
     # a worker of the Dask executor loads the model again: a file by its absolute path
     ref = ModelRef(str(Path(model).resolve()) if Path(model).exists() else str(model), ids=ids, formula=formula,
                    controller=controller, label=str(model), backend=backend)
-    outcome = compute(problem, BUDGETS[budget], seeds, seed, progress, runs_dir=out / "runs",
-                      seconds={"model, translation and product": t_load}, backend=backend, model_ref=ref)
+    outcome = compute(problem, plan, seeds, seed, progress, runs_dir=out / "runs",
+                      seconds={"model, translation and product": t_load}, backend=backend, model_ref=ref,
+                      storm=storm)
     manifest = _manifest(outcome, model, ids, formula, budget, seed)
     report, claims = build_report(outcome, out, manifest)
     paths = write_report(out, report)

@@ -16,10 +16,17 @@ model's product, and evaluates the controller exactly. The words are the README'
   against L's best response); ``equilibrium`` whether U = L (the controller and that attacker
   form an equilibrium at the initial state), ``equilibrium_gap`` = U - L. U says nothing about
   whether ``value`` is exact.
+* ``evaluation`` is "exact" or, when the value is not exact, why (the status of the attacker
+  MDP's solver, e.g. "not_converged"); ``equilibrium_states`` counts the states where U = L and
+  ``equilibrium_status`` (``--strategy``) is "equilibrium" (U = L at every state), "gap" or the
+  solver's status.
 * ``cell_values`` (grid models) is L from every cell with the automaton in its initial state.
 
 Deprecated keys (read for one release, see ``deprecated`` in the output): ``optimal`` (now
-``game_value``), ``certified`` (now ``equilibrium``), ``gap`` (now ``equilibrium_gap``).
+``game_value``), ``certified`` (now ``equilibrium``), ``gap`` (now ``equilibrium_gap``),
+``max_gap`` (now ``max_equilibrium_gap``), ``status`` (now ``equilibrium_status``),
+``evaluation_status`` (now ``evaluation``: its "optimal" meant exact, beside ``is_optimal``),
+``certified_states`` (now ``equilibrium_states``).
 
 With ``--policy MODULE:CALLABLE`` the controller is a Python callable from the controller's
 observation (``[row, column, q]`` on grids, ``[s, q]`` otherwise: the observation of the
@@ -99,7 +106,7 @@ def _words(problem: Any, n0: int, lower: Any, upper: Any, equilibrium: Any, stat
     return {
         "value": low,
         "exact": status == Status.OPTIMAL,
-        "evaluation_status": status,
+        "evaluation": "exact" if status == Status.OPTIMAL else status,
         "game_value": optimal,
         "optimality_gap": gap,
         "is_optimal": None if gap is None else bool(abs(gap) <= CERTIFICATE_TOL),
@@ -108,14 +115,27 @@ def _words(problem: Any, n0: int, lower: Any, upper: Any, equilibrium: Any, stat
         "equilibrium": bool(equilibrium[n0]),
         "equilibrium_gap": abs(up - low),
         "max_equilibrium_gap": _max_gap(lower, upper),
-        "certified_states": int(np.sum(equilibrium)),
+        "equilibrium_states": int(np.sum(equilibrium)),
         "attacker": attacker,
         "cell_values": cell_values(problem, lower),
         "game_states": P.game.num_states,
         "product_states": P.num_states,
         "automaton_states": P.dra.num_states,
         "seconds": time.perf_counter() - t0,
+        # the keys of the previous release, with their old meaning (listed under "deprecated")
+        "evaluation_status": status,
+        "certified_states": int(np.sum(equilibrium)),
     }
+
+
+DEPRECATED = {
+    "evaluation_status": "renamed evaluation (\"exact\", or why not: the status of the attacker MDP's solver; its "
+                         "old value \"optimal\" meant exact, not that the controller is optimal: see is_optimal); "
+                         "removed in the next release",
+    "certified_states": "renamed equilibrium_states (states where U = L, not where value is exact); removed in the "
+                        "next release",
+}
+"""The deprecated keys both forms of ``evaluate --json`` write, with why they were renamed."""
 
 
 def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True) -> dict[str, Any]:
@@ -133,8 +153,9 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
         "formula": problem.objective.text,
         "strategy": str(sf.path),
         **words,
-        "status": str(cert.status),
+        "equilibrium_status": "equilibrium" if cert.status == Status.CERTIFIED else str(cert.status),
         # the keys of the previous release, with their old meaning
+        "status": str(cert.status),
         "optimal": optimal,
         "certified": words["equilibrium"],
         "gap": words["equilibrium_gap"],
@@ -145,6 +166,9 @@ def evaluate_problem(problem: Any, strategy_dir: str, with_optimal: bool = True)
                          "exact: see exact); removed in the next release",
             "gap": "renamed equilibrium_gap; removed in the next release",
             "max_gap": "renamed max_equilibrium_gap; removed in the next release",
+            "status": "renamed equilibrium_status (\"equilibrium\": U = L at every state, was \"certified\"; "
+                      "\"gap\"; or the solver's status); removed in the next release",
+            **DEPRECATED,
         },
     }
 
@@ -222,6 +246,7 @@ def evaluate_policy_problem(problem: Any, policy: Callable[..., Any], name: str 
         "queries": ev.queries,
         **_words(problem, n0, ev.values, ev.upper, ev.certified, str(ev.lower_eval.status), optimal,
                  "best response", t0),
+        "deprecated": dict(DEPRECATED),
     }
 
 
@@ -248,7 +273,7 @@ def run(args: argparse.Namespace) -> int:
               "(exact: its worst case over every attacker)")
     else:
         print(f"worst-case value of the controller at the initial state: {out['value']:.6f} "
-              f"(not exact: the evaluation ended with status {out['evaluation_status']})")
+              f"(not exact: the evaluation ended with status {out['evaluation']})")
     if out["game_value"] is None:
         print("game value: not known (the exact solver did not certify it at the initial state), "
               "so the optimality gap is not known")

@@ -1,4 +1,4 @@
-"""``secplan reproduce CASE [--ids ...] [--budget quick|paper] [--seeds N] --out DIR``."""
+"""``secplan reproduce CASE [--ids ...] [--budget quick|paper] [--seeds N] [--no-storm | --storm-timeout S] --out DIR``."""
 
 from __future__ import annotations
 
@@ -30,6 +30,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace the report already in --out (its files are removed first)")
     add_max_states(p)
+    storm = p.add_mutually_exclusive_group()
+    storm.add_argument("--no-storm", action="store_true",
+                       help="skip the Storm cross-check (the report lists every strategy as not checked, with this reason)")
+    storm.add_argument("--storm-timeout", metavar="S", type=float, default=None,
+                       help="seconds each Storm check may take (default: by budget, quick 30, paper 120)")
 
 
 
@@ -51,6 +56,8 @@ def run(args: argparse.Namespace) -> int:
         progress=progress,
         force=bool(getattr(args, "force", False)),
         max_states=max_states_option(args),
+        storm=not getattr(args, "no_storm", False),
+        storm_timeout=getattr(args, "storm_timeout", None),
     )
     o = res.outcome
     i0 = initial_product_state(o.problem)

@@ -459,12 +459,13 @@ NOT_SENT = "not sent to Storm (seed 0 of each preset is cross-checked)"
 def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
             progress: Callable[[str], None] | None = None, runs_dir: str | Path | None = None,
             seconds: Mapping[str, float] | None = None, backend: str = "own",
-            model_ref: ModelRef | None = None) -> Outcome:
+            model_ref: ModelRef | None = None, storm: bool = True) -> Outcome:
     """Solve, learn and evaluate: the numbers of a report. Learning runs are written under
     ``runs_dir`` (``seed-0``, ``seed-1``, ...) when given. ``seconds`` are the times of the steps
     that ran before (loading the model, translating, building the product), kept first in the
     outcome's timings; ``backend`` is the LTL translator that built the automaton; ``model_ref``
-    how a worker of the Dask executor loads the model (default: by its name)."""
+    how a worker of the Dask executor loads the model (default: by its name); ``storm`` False
+    skips the Storm cross-check (its verdict is "skipped", every strategy not checked)."""
     seeds = budget.seeds if seeds is None else int(seeds)
     if seeds < 0:
         raise InputError(f"--seeds {seeds}: must be >= 0")
@@ -484,8 +485,11 @@ def compute(problem, budget: Budget, seeds: int | None = None, seed: int = 0,
         learned, paper, curve, secs["learning and evaluations"], extra["learning"], presets = _learn(
             problem, budget, seeds, seed, Path(runs_dir) if runs_dir is not None else None, progress, model_ref)
     t1 = time.perf_counter()
-    storm = _storm_check(problem, [exact] + ([surrogate] if surrogate else []) + list(learned[:1]) + list(paper[:1]),
-                         timeout=budget.storm_timeout, unsent=list(learned[1:]) + list(paper[1:]))
-    secs["Storm cross-check"] = time.perf_counter() - t1
-    return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, storm, secs,
+    if storm:
+        verdict = _storm_check(problem, [exact] + ([surrogate] if surrogate else []) + list(learned[:1]) + list(paper[:1]),
+                               timeout=budget.storm_timeout, unsent=list(learned[1:]) + list(paper[1:]))
+        secs["Storm cross-check"] = time.perf_counter() - t1
+    else:
+        verdict = StormVerdict("skipped", "--no-storm was given")
+    return Outcome(problem, budget, exact, status, certified, surrogate, learned, curve, verdict, secs,
                    tuple(range(seeds)), extra, backend, presets, paper)

@@ -75,6 +75,27 @@ def test_results_csv_values_are_probabilities_and_gaps_consistent(quick):
         assert cert <= exact + 1e-9 and float(row["surrogate_greedy_certified"]) <= exact + 1e-9
 
 
+def test_learned_means_the_certified_preset_and_every_strategy_is_storm_checked_or_listed(quick):
+    out, r = quick
+    man = json.loads((out / "manifest.json").read_text())
+    head = man["headline"]
+    # surveillance: the game value is 0 from every cell, so every controller's certified value is 0
+    assert head["learned (certified preset): certified value, mean (min, max) of 3 seeds"] == "0.0000 (0.0000, 0.0000)"
+    assert head["paper recipe (paper preset): certified value, mean (min, max) of 3 seeds"] == "0.0000 (0.0000, 0.0000)"
+    assert man["learning"]["runs"] == [f"runs/certified/seed-{k}" for k in range(3)]
+    assert man["learning"]["paper_recipe"]["runs"] == [f"runs/seed-{k}" for k in range(3)]
+    assert all(float(row["paper_recipe_certified"]) == 0.0 for row in _rows(out))
+    for k in range(3):
+        assert f"learned, seed {k}: exact worst-case value 0.000000" in r.stdout
+        assert f"paper recipe, seed {k}: exact worst-case value 0.000000" in r.stdout
+    storm = man["storm"]
+    named = storm["checked"] + [n.split(": ")[0] for n in storm["not_checked"]]
+    every = ["exact optimal", "surrogate greedy"] + [f"{w}, seed {k}" for w in ("learned", "paper recipe") for k in range(3)]
+    assert sorted(named) == sorted(every)
+    for k in (1, 2):
+        assert f"learned, seed {k}: not sent to Storm" in storm["summary"]
+
+
 def test_exact_values_equal_solve_json(quick, solved):
     out, _ = quick
     cells = solved["cell_values"]

@@ -33,7 +33,8 @@ def test_provably_optimal_controller_is_called_exact_and_optimal(surveillance_ru
     out = json.loads(capsys.readouterr().out)
     assert out["exact"] is True and out["is_optimal"] is True
     # the old keys stay readable for one release, with their old meaning, and say so
-    assert set(out["deprecated"]) == {"optimal", "certified", "gap", "max_gap"}
+    assert set(out["deprecated"]) == {"optimal", "certified", "gap", "max_gap", "status", "evaluation_status",
+                                      "certified_states"}
 
 
 @pytest.mark.parametrize("action, value", [(2, 0.8), (0, 0.1)])
@@ -50,8 +51,20 @@ def test_the_words_carry_the_numbers_of_a_game_with_a_nontrivial_value(tiny_spec
     assert out["exact"] is True and out["value"] == pytest.approx(value, abs=1e-9)
     assert out["game_value"] == pytest.approx(0.8, abs=1e-9)
     assert out["optimality_gap"] == pytest.approx(0.8 - value, abs=1e-9) and out["is_optimal"] is (action == 2)
+    # one word, one meaning: "exact" is the evaluation, "optimal" only the controller (gap 0), and
+    # "equilibrium" only U = L of this controller and the attacker's best response
+    assert out["evaluation"] == "exact"
+    # always-E meets the attacker's best response in an equilibrium; always-N does not (the best
+    # reply to that attacker is always-E, worth 0.8 > 0.1 at the initial state)
+    assert out["equilibrium"] is (action == 2)
+    assert out["equilibrium_status"] == ("equilibrium" if out["equilibrium_states"] == P.num_states else "gap")
+    words = {k: v for k, v in out.items() if k not in out["deprecated"] and k != "deprecated"}
+    assert [k for k, v in words.items() if isinstance(v, str) and ("optimal" in v or "certified" in v)] == []
     # the old keys, with their old meaning
     assert out["optimal"] == out["game_value"] and out["certified"] == out["equilibrium"]
+    assert out["evaluation_status"] == "optimal"
+    assert out["status"] == ("certified" if out["equilibrium_status"] == "equilibrium" else "gap")
+    assert out["certified_states"] == out["equilibrium_states"]
     assert main(["evaluate", str(tiny_spec), "--strategy", str(d)]) == 0
     text = capsys.readouterr().out
     assert f"{value:.6f}" in text and "(exact:" in text
