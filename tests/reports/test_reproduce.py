@@ -165,10 +165,15 @@ def test_prism_model_gets_the_same_report_without_grid_figures(tmp_path):
     model = tmp_path / "two.prism"
     model.write_text(PRISM)
     out = tmp_path / "report"
-    r = secplan("reproduce", str(model), "--formula", "F goal", "--seeds", "1", "--out", str(out))
+    r = secplan("reproduce", str(model), "--formula", "F goal", "--seeds", "1", "--storm-timeout", "45",
+                "--out", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
     rows = _rows(out)
     man = json.loads((out / "manifest.json").read_text())
+    assert man["budget"]["storm_timeout"] == 45.0
+    storm = man["storm"]
+    named = storm["checked"] + [n.split(": ")[0] for n in storm["not_checked"]]
+    assert sorted(named) == ["exact optimal", "learned, seed 0", "paper recipe, seed 0", "surrogate greedy"]
     # hand-solved: from s=0 north reaches goal w.p. 0.75 (the intruder blocks), wait and south never;
     # the robot's other states are the goal loop (1) and the trap loop (0)
     assert man["exact"]["value"] == pytest.approx(0.75, abs=1e-9)
@@ -179,6 +184,18 @@ def test_prism_model_gets_the_same_report_without_grid_figures(tmp_path):
     assert not any(n.startswith(("fig1", "fig2", "strategy_", "why_value")) for n in names)
     assert "learning_curve.png" in names
     assert (out / "index.html").is_file() and (out / "manifest.json").is_file()
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--storm-timeout", "0"], "error: --storm-timeout 0: must be a positive number of seconds"),
+    (["--storm-timeout", "nan"], "error: --storm-timeout nan: must be a positive number of seconds"),
+    (["--no-storm", "--storm-timeout", "5"], "argument --storm-timeout: not allowed with argument --no-storm"),
+])
+def test_storm_options_are_checked_before_any_work(tmp_path, flags, message):
+    out = tmp_path / "x"
+    r = secplan("reproduce", "surveillance", *flags, "--out", str(out))
+    assert r.returncode == 2 and message in r.stderr, r.stderr
+    assert not out.exists()
 
 
 def test_unknown_model_is_bad_input(tmp_path):
@@ -196,8 +213,9 @@ def test_toml_grid_without_ids_gets_grid_figures_and_value_zero(tmp_path):
     spec = tmp_path / "tiny.toml"
     spec.write_text(TINY)
     out = tmp_path / "report"
-    r = secplan("reproduce", str(spec), "--seeds", "1", "--out", str(out))
+    r = secplan("reproduce", str(spec), "--seeds", "1", "--no-storm", "--out", str(out))
     assert r.returncode == 0, r.stderr[-3000:]
+    assert "Storm cross-check: not checked (skipped): --no-storm was given" in r.stdout
     rows = _rows(out)
     assert len(rows) == 12
     assert all(float(row["exact_value"]) == 0.0 for row in rows)
