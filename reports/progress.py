@@ -19,9 +19,14 @@ __all__ = ["phase"]
 
 
 @contextmanager
-def phase(desc: str, *, delay: float = 1.0, interval: float = 0.5) -> Iterator[None]:
-    """Show ``desc`` and the elapsed seconds on stderr while the body runs (after ``delay``)."""
+def phase(desc: str, *, delay: float = 1.0, interval: float = 0.5, show: bool = True) -> Iterator[None]:
+    """Show ``desc`` and the elapsed seconds on stderr while the body runs (after ``delay``);
+    nothing when ``show`` is false (``--quiet``)."""
     from tqdm import tqdm
+
+    if not show:
+        yield
+        return
 
     bar = tqdm(total=None, desc=desc, file=sys.stderr, delay=delay, leave=False, dynamic_ncols=True,
                bar_format="{desc}: {elapsed}")

@@ -15,8 +15,8 @@ from secplan.files import write_atomic
 from secplan.models.casestudies import IDS_VARIANTS
 from secplan.verify.problem.problem import BYTES_PER_PRODUCT_STATE, DEFAULT_MAX_STATES, Problem, load_problem
 
-__all__ = ["MODEL_HELP", "add_model", "add_ids", "add_controller", "add_max_states", "problem_from_args", "max_states_option",
-           "print_json", "write_atomic"]
+__all__ = ["MODEL_HELP", "add_model", "add_ids", "add_controller", "add_max_states", "add_output", "problem_from_args",
+           "max_states_option", "verbosity", "print_json", "write_atomic"]
 
 MODEL_HELP = (
     "a case-study name (surveillance, sequence), a grid spec file (.toml) "
@@ -49,6 +49,27 @@ def add_max_states(p: argparse.ArgumentParser) -> None:
                    help="refuse before building a product (or a PRISM-games model) that may have more than N states "
                         f"(game states x automaton states; default {DEFAULT_MAX_STATES:,}, about "
                         f"{DEFAULT_MAX_STATES * BYTES_PER_PRODUCT_STATE / 1e9:.0f} GB)")
+
+
+def add_output(p: argparse.ArgumentParser, json_help: str = "print one JSON object on stdout (docs/cli.md §3)") -> None:
+    """``--json``, and ``--quiet`` / ``--verbose`` (read by :func:`verbosity`): every command has them."""
+    p.add_argument("--json", action="store_true", help=json_help)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--quiet", action="store_true",
+                   help="no progress or information on stderr (errors still print)")
+    g.add_argument("--verbose", action="store_true",
+                   help="more detail on stderr (e.g. the solver's per-level log)")
+
+
+QUIET, NORMAL, VERBOSE = 0, 1, 2
+"""What :func:`verbosity` returns."""
+
+
+def verbosity(args: argparse.Namespace) -> int:
+    """``QUIET`` (``--quiet``), ``VERBOSE`` (``--verbose``) or ``NORMAL``: how much goes to stderr."""
+    if getattr(args, "quiet", False):
+        return QUIET
+    return VERBOSE if getattr(args, "verbose", False) else NORMAL
 
 
 PRISM_SUFFIXES = (".prism", ".smg")

@@ -49,7 +49,16 @@ from typing import Any
 import numpy as np
 
 from secplan.learning.envs.policy import PolicyError, evaluate_policy
-from secplan.reports.commands._common import add_max_states, add_model, print_json, problem_from_args
+from secplan.reports.commands._common import (
+    NORMAL,
+    VERBOSE,
+    add_max_states,
+    add_model,
+    add_output,
+    print_json,
+    problem_from_args,
+    verbosity,
+)
 from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.problem.problem import cell_values, initial_product_state
@@ -70,7 +79,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--policy", metavar="MODULE:CALLABLE", default=None,
                    help="a Python callable from an observation to an action or a probability vector "
                         "(MODULE is an importable module or a path to a .py file)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_output(p)
     add_max_states(p)
 
 
@@ -227,9 +236,14 @@ def evaluate_policy_problem(problem: Any, policy: Callable[..., Any], name: str 
 
 def run(args: argparse.Namespace) -> int:
     policy = load_policy(args.policy) if getattr(args, "policy", None) else None  # a bad spec fails fast
-    with phase("secplan evaluate: loading the model, translating, building the product"):
+    level = verbosity(args)
+    with phase("secplan evaluate: loading the model, translating, building the product", show=level >= NORMAL):
         problem = problem_from_args(args)
-    with phase("secplan evaluate: evaluating the controller and solving the game"):
+    if level >= VERBOSE:
+        P = problem.product
+        print(f"secplan evaluate: product: {P.num_states} states ({P.game.num_states} game states x "
+              f"{P.dra.num_states} automaton states)", file=sys.stderr, flush=True)
+    with phase("secplan evaluate: evaluating the controller and solving the game", show=level >= NORMAL):
         if policy is not None:
             out = evaluate_policy_problem(problem, policy, args.policy)
         else:

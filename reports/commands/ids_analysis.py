@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from secplan.reports.commands._common import print_json
+from secplan.reports.commands._common import add_output, print_json
 from secplan.verify.ltl.ids_analysis import analyse_window_ids
 
 __all__ = ["add_arguments", "run"]
@@ -16,7 +16,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-anomalies", type=int, required=True, metavar="K",
                    help="alarm when more than K anomalies fall in a window of W steps")
     p.add_argument("--p", type=float, required=True, metavar="P", help="anomaly probability per step")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_output(p)
 
 
 

@@ -41,7 +41,16 @@ from secplan.learning.config import (
     resolve_config,
 )
 from secplan.learning.run import learn
-from secplan.reports.commands._common import add_max_states, add_model, problem_from_args
+from secplan.reports.commands._common import (
+    NORMAL,
+    VERBOSE,
+    add_max_states,
+    add_model,
+    add_output,
+    print_json,
+    problem_from_args,
+    verbosity,
+)
 from secplan.reports.outputs import LEARN_RUN_FILES, prepare_output_dir
 from secplan.reports.progress import phase
 
@@ -71,6 +80,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace the learning run already in --out (its files are removed first)")
     add_max_states(p)
+    add_output(p)
 
 
 def _add_option(p: argparse.ArgumentParser, option: Option) -> None:
@@ -192,7 +202,8 @@ def run(args: argparse.Namespace) -> int:
                              allow="--resume to continue it or --force to replace it")
     stored = _stored_run(out)[0] if args.resume else None
 
-    with phase("secplan learn: loading the model, translating, building the product"):
+    level = verbosity(args)
+    with phase("secplan learn: loading the model, translating, building the product", show=level >= NORMAL):
         problem = problem_from_args(args)
     P = problem.product
     model = problem.model
@@ -200,9 +211,13 @@ def run(args: argparse.Namespace) -> int:
                            multi_pair=P.num_pairs > 1)
     seed = int(args.seed) if args.seed is not None else (int(stored.get("seed", 0)) if stored is not None else 0)
 
+    if level >= VERBOSE:
+        print(f"secplan learn: product: {P.num_states} states ({P.game.num_states} game states x "
+              f"{P.dra.num_states} automaton states, {P.num_pairs} Rabin pair(s))", file=sys.stderr)
+        print(f"secplan learn: configuration: {json.dumps(cfg.to_dict(), default=str)}", file=sys.stderr, flush=True)
     done0 = int(stored["episode"]) if stored is not None else 0
     bar = tqdm(total=cfg.episodes, initial=done0, unit="ep", desc="minimax-Q", file=sys.stderr,
-               dynamic_ncols=True, mininterval=0.5)
+               dynamic_ncols=True, mininterval=0.5, disable=level < NORMAL)
 
     # the bar and the summary show the same rate: kernel steps over kernel seconds of this call
     ran = {"steps": 0, "seconds": 0.0}
@@ -226,6 +241,18 @@ def run(args: argparse.Namespace) -> int:
         bar.close()
     s0 = int(model.game.initial[0])
     n0 = initial_product_state(problem)
+    if args.json:
+        print_json({
+            "strategy": str(out), "greedy": str(out / "greedy"), "status": res.status,
+            "episodes": int(res.episode), "steps": int(cfg.steps), "seed": seed,
+            "preset": cfg.preset_name or "custom", "extract": cfg.extract,
+            "worst_case": {name: float(cert[s0]) for name, cert in res.worst_case.items()},
+            "estimate": float(res.estimate[n0]), "rabin_pairs": int(P.num_pairs),
+            "pair": int(res.pair) if P.num_pairs > 1 else None,
+            "kernel_seconds": ran["seconds"], "kernel_steps": ran["steps"],
+            "seconds_learning": float(res.seconds_learning), "seconds": time.perf_counter() - t0,
+        })
+        return 0
     print(f"strategy: {out} ({res.status}, {res.episode} episodes x {cfg.steps} steps, seed {seed}, "
           f"preset {cfg.preset_name or 'custom'}, extraction {cfg.extract})")
     rate = f"{ran['steps'] / ran['seconds']:,.0f} steps/s" if ran["seconds"] > 0 else "no steps"

@@ -11,16 +11,17 @@ import numpy as np
 
 from secplan.files import write_atomic
 from secplan.models.model import load_model
-from secplan.reports.commands._common import add_model
+from secplan.reports.commands._common import add_model, add_output, print_json
 from secplan.reports.outputs import check_writable
 from secplan.reports.plots.grid import draw_grid
 
-__all__ = ["add_arguments", "run", "summary_lines", "render_grid_png"]
+__all__ = ["add_arguments", "run", "summary_lines", "summary_json", "render_grid_png"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model(p)
     p.add_argument("--out", metavar="PNG", default=None, help="where to write the grid picture (default: MODEL.png here)")
+    add_output(p)
 
 
 
@@ -70,6 +71,36 @@ def summary_lines(model) -> list[str]:
     return out
 
 
+def summary_json(model) -> dict:
+    """The JSON object of ``show --json`` (docs/cli.md §3): what :func:`summary_lines` says."""
+    g = model.game
+    c = g.counts()
+    out: dict = {
+        "model": model.name, "kind": model.kind, "source": str(model.source),
+        "states": int(c["states"]), "controller_states": int(c["controller"]),
+        "attacker_states": int(c["attacker"]), "nature_states": int(c["nature"]),
+        "choices": int(c["choices"]), "entries": int(c["entries"]), "ap": list(g.ap),
+        "initial_states": [g.state_name(int(s)) for s in np.atleast_1d(model.initial)],
+        "players": list(model.players) if model.players else None,
+        "controller": g.player_names[0] if model.players else None,
+        "attacker": g.player_names[1] if model.players and len(model.players) > 1 else None,
+        "grid": None,
+        "phi_task": model.phi_task, "phi_ids": model.phi_ids, "ids": model.ids if model.phi_ids is not None else None,
+        "formula": model.formula, "picture": None,
+    }
+    if model.grid is not None:
+        w = model.grid.world
+        free = w.cells()
+        out["grid"] = {
+            "rows": int(w.shape[0]), "columns": int(w.shape[1]), "slip": float(w.slip),
+            "initial_cell": list(w.initial),
+            "labels": {lab: [list(x) for x in free if lab in w.label(x)] for lab in w.label_names},
+            "obstacles": [list(x) for x in sorted(w.obstacles)],
+            "absorbing": [list(x) for x in sorted(w.absorbing)],
+        }
+    return out
+
+
 def render_grid_png(world, title: str | None = None) -> bytes:
     """The PNG bytes of :func:`secplan.reports.plots.grid.draw_grid` for ``world``."""
     from matplotlib.figure import Figure  # not pyplot: the caller's backend is left alone
@@ -87,11 +118,16 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         check_writable(args.out, folder=False)
     model = load_model(args.model, ids=args.ids, controller=args.controller)
-    for line in summary_lines(model):
-        print(line)
+    if not args.json:
+        for line in summary_lines(model):
+            print(line)
+    picture = None
     if model.grid is not None:
-        out = Path(args.out) if args.out else check_writable(re.sub(r"[^A-Za-z0-9_.-]", "_", model.name) + ".png",
-                                                             option="the picture", folder=False)
-        write_atomic(out, render_grid_png(model.grid.world, title=model.name))
-        print(f"picture: {out}")
+        picture = Path(args.out) if args.out else check_writable(re.sub(r"[^A-Za-z0-9_.-]", "_", model.name) + ".png",
+                                                                 option="the picture", folder=False)
+        write_atomic(picture, render_grid_png(model.grid.world, title=model.name))
+        if not args.json:
+            print(f"picture: {picture}")
+    if args.json:
+        print_json({**summary_json(model), "picture": None if picture is None else str(picture)})
     return 0

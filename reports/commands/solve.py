@@ -20,7 +20,16 @@ import sys
 import time
 from typing import Any
 
-from secplan.reports.commands._common import add_max_states, add_model, print_json, problem_from_args
+from secplan.reports.commands._common import (
+    NORMAL,
+    VERBOSE,
+    add_max_states,
+    add_model,
+    add_output,
+    print_json,
+    problem_from_args,
+    verbosity,
+)
 from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL
 from secplan.verify.problem.problem import cell_values, initial_product_state
@@ -33,8 +42,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--formula", metavar="LTL", default=None, help="objective of the controller (default: the model's phi_win)")
-    g.add_argument("--automaton", metavar="FILE.hoa", default=None, help="a deterministic automaton in HOA v1 instead of a formula")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    g.add_argument("--automaton", metavar="FILE.hoa", default=None,
+                   help="a deterministic automaton in HOA v1 instead of a formula (default: none, the formula is translated)")
+    add_output(p)
     add_max_states(p)
 
 
@@ -81,13 +91,17 @@ def _progress(msg: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Solve and print; stderr: the product's size and a progress line while a step runs (none
+    with ``--quiet``; ``--verbose`` adds the solver's per-level log)."""
     t0 = time.perf_counter()
-    with phase("secplan solve: loading the model, translating, building the product"):
+    level = verbosity(args)
+    with phase("secplan solve: loading the model, translating, building the product", show=level >= NORMAL):
         problem = problem_from_args(args)
     P = problem.product
-    _progress(f"product: {P.num_states} states ({P.game.num_states} game states x {P.dra.num_states} automaton states)")
-    with phase("secplan solve: solving the product game"):
-        out, _ = solve_problem(problem, progress=_progress)
+    if level >= NORMAL:
+        _progress(f"product: {P.num_states} states ({P.game.num_states} game states x {P.dra.num_states} automaton states)")
+    with phase("secplan solve: solving the product game", show=level >= NORMAL):
+        out, _ = solve_problem(problem, progress=_progress if level >= VERBOSE else None)
     out["seconds"] = time.perf_counter() - t0
     if args.json:
         print_json(out)

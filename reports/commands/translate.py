@@ -13,7 +13,7 @@ import argparse
 import sys
 
 from secplan.errors import InputError
-from secplan.reports.commands._common import print_json
+from secplan.reports.commands._common import VERBOSE, add_output, print_json, verbosity
 from secplan.verify.automata.hoa import acceptance_string, guard_label, to_hoa
 from secplan.verify.automata.translate import BACKENDS, translate
 
@@ -27,8 +27,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("formula", metavar="FORMULA", help="an LTL formula in Spot's syntax, e.g. 'GF b & FG d'")
     p.add_argument("--backend", choices=BACKENDS, default=BACKENDS[0],
                    help="secplan's own translator (own, the default) or Spot (optional, PyPI spottl)")
-    p.add_argument("--format", choices=FORMATS, default=FORMATS[0],
-                   help="HOA v1 text (hoa, the default) or one JSON object")
+    p.add_argument("--format", choices=FORMATS, default=None,
+                   help="HOA v1 text (hoa, the default) or one JSON object (json, the same as --json)")
+    add_output(p, json_help="print one JSON object on stdout (the same as --format json)")
 
 
 
@@ -57,11 +58,18 @@ def dra_json(dra) -> dict:
 
 
 def run(args: argparse.Namespace) -> int:
-    """Translate ``args.formula`` with ``args.backend`` and print it in ``args.format``."""
+    """Translate ``args.formula`` with ``args.backend`` and print it in ``args.format`` (``--json``:
+    json); ``--verbose`` adds the automaton's size on stderr."""
+    if args.json and args.format == "hoa":
+        raise InputError("--json and --format hoa: choose one (--json is --format json)")
+    fmt = "json" if args.json else (args.format or FORMATS[0])
     if not args.formula.strip():
         raise InputError("FORMULA: empty formula")
     dra = translate(args.formula, backend=args.backend)  # no Spot: SpotUnavailable, exit 2 in the CLI
-    if args.format == "hoa":
+    if verbosity(args) >= VERBOSE:
+        print(f"secplan translate: {dra.num_states} states, {dra.num_pairs} Rabin pair(s), {len(dra.ap)} atomic "
+              f"proposition(s) ({args.backend} translator)", file=sys.stderr, flush=True)
+    if fmt == "hoa":
         sys.stdout.write(to_hoa(dra))
     else:
         print_json(dra_json(dra))
