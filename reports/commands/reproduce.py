@@ -7,7 +7,17 @@ import sys
 
 from secplan.verify.problem.problem import initial_product_state
 
-from secplan.reports.commands._common import add_controller, add_ids, add_max_states, max_states_option
+from secplan.reports.commands._common import (
+    NORMAL,
+    VERBOSE,
+    add_controller,
+    add_ids,
+    add_max_states,
+    add_output,
+    max_states_option,
+    print_json,
+    verbosity,
+)
 from secplan.reports.reproduce import BUDGETS, reproduce
 from secplan.verify.automata.translate import BACKENDS
 
@@ -30,14 +40,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace the report already in --out (its files are removed first)")
     add_max_states(p)
+    add_output(p)
 
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the pipeline of :mod:`secplan.reports.reproduce` and print where the report is and the
-    headline numbers."""
+    headline numbers (``--json``: as one object). stderr: one line per step (none with
+    ``--quiet``; ``--verbose`` adds the seconds of each step at the end)."""
+    level = verbosity(args)
+
     def progress(msg: str) -> None:
-        print(f"secplan reproduce: {msg}", file=sys.stderr, flush=True)
+        if level >= NORMAL:
+            print(f"secplan reproduce: {msg}", file=sys.stderr, flush=True)
 
     res = reproduce(
         args.case,
@@ -54,6 +69,24 @@ def run(args: argparse.Namespace) -> int:
     )
     o = res.outcome
     i0 = initial_product_state(o.problem)
+    if level >= VERBOSE:
+        for step, seconds in o.seconds.items():
+            progress(f"{step}: {seconds:.1f} s")
+    if args.json:
+        game_value = float(o.exact.lower[i0])
+        print_json({
+            "report": str(res.paths["html"]), "paths": {k: str(v) for k, v in res.paths.items()},
+            "game_value": game_value, "exact": bool(o.certified),
+            "learned": [{"name": p.name, "value": float(p.lower[i0]),
+                         "optimality_gap": game_value - float(p.lower[i0]) if o.certified else None}
+                        for p in o.learned],
+            "claims": [{"key": c.key, "strategy": c.strategy, "verdict": c.verdict(), "statement": c.statement}
+                       for c in res.claims],
+            "storm": {"status": o.storm.status, "summary": o.storm.summary(), "checked": list(o.storm.checked),
+                      "not_checked": list(o.storm.not_checked)},
+            "seconds": res.seconds,
+        })
+        return 0
     print(f"report: {res.paths['html']}")
     print(f"exact game value at the initial state: {float(o.exact.lower[i0]):.6f} "
           f"({'exact: L = U' if o.certified else 'NOT exact: the solver did not reach L = U'})")

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from secplan.errors import InputError
+from secplan.reports.commands._common import NORMAL, VERBOSE, add_output, print_json, verbosity
 from secplan.reports.outputs import check_writable, first_missing, prepare_sweep_dir, undo_start
 from secplan.reports.studies import (
     SweepProgress,
@@ -52,7 +53,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="worker processes of the local cluster (default: one per core)")
     p.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                   help="an existing Dask scheduler (tcp://HOST:PORT) instead of a local cluster")
+                   help="an existing Dask scheduler (tcp://HOST:PORT) instead of a local cluster (default: none, "
+                        "a local cluster)")
+    add_output(p)
 
 
 
@@ -63,10 +66,15 @@ def _clock(seconds: float | None) -> str:
     return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
 
 
-def _printer(every: float = 5.0):
+def _printer(every: float = 5.0, level: int = NORMAL):
+    """The progress callback: a line when the counts change, and every ``every`` seconds (every
+    second with ``VERBOSE``); nothing with ``QUIET``."""
+    every = 1.0 if level >= VERBOSE else every
     last: dict[str, Any] = {"state": None, "t": 0.0}
 
     def show(p: SweepProgress) -> None:
+        if level < NORMAL:
+            return
         state = (p.done, p.failed, p.running)
         now = time.monotonic()
         if state == last["state"] and now - float(last["t"]) < every:
@@ -100,12 +108,14 @@ def run(args: argparse.Namespace) -> int:
     created, fresh = first_missing(out), not (out / "plan.json").exists()
     write_plan(plan)
     workers = args.scheduler or f"LocalCluster, {local_workers(args.workers)} single-threaded processes"
-    print(f"secplan sweep: {len(plan.tasks)} tasks ({len(spec.models)} models x {len(spec.cells)} configurations "
-          f"x {len(spec.seeds)} seeds), {len(plan.solves)} exact solves; {workers}", file=sys.stderr, flush=True)
+    level = verbosity(args)
+    if level >= NORMAL:
+        print(f"secplan sweep: {len(plan.tasks)} tasks ({len(spec.models)} models x {len(spec.cells)} configurations "
+              f"x {len(spec.seeds)} seeds), {len(plan.solves)} exact solves; {workers}", file=sys.stderr, flush=True)
     t0 = time.perf_counter()
     try:
         outcomes, exact = run_tasks(plan.tasks, solves=plan.solves, scheduler=args.scheduler, workers=args.workers,
-                                    progress=_printer())
+                                    progress=_printer(level=level))
     except BaseException as exc:
         started = (out / "runs").exists() or (out / "exact").exists()
         if fresh and not started:
@@ -116,12 +126,22 @@ def run(args: argparse.Namespace) -> int:
         raise
     seconds = time.perf_counter() - t0
     paths = write_sweep_report(plan, outcomes, exact, out, seconds=seconds, workers=workers)
-    print(_table(SUMMARY_COLUMNS, summary_rows(outcomes, exact)))
     failed = [o for o in outcomes if o.outcome == "failed"]
+    n = {k: sum(o.outcome == k for o in outcomes) for k in ("ran", "skipped", "failed")}
+    if args.json:
+        print_json({
+            "results": str(paths["csv"]), "report": str(paths["html"]), "tasks": len(outcomes), **n,
+            "rows": [dict(zip(SUMMARY_COLUMNS, r)) for r in summary_rows(outcomes, exact)],
+            "failures": [{"task": o.task.key, "model": o.task.model.name, "preset": o.task.preset,
+                          "seed_index": o.task.seed_index, "error": str(o.error),
+                          "traceback": str(Path(o.task.run_dir) / ERROR_FILE)} for o in failed],
+            "seconds": seconds,
+        })
+        return 1 if failed else 0
+    print(_table(SUMMARY_COLUMNS, summary_rows(outcomes, exact)))
     for o in failed:
         print(f"failed: task {o.task.key} ({o.task.model.name}, {o.task.preset}, seed index {o.task.seed_index}): "
               f"{o.error} (traceback: {Path(o.task.run_dir) / ERROR_FILE})")
-    n = {k: sum(o.outcome == k for o in outcomes) for k in ("ran", "skipped", "failed")}
     print(f"tasks: {n['ran']} ran, {n['skipped']} skipped (finished before), {n['failed']} failed; "
           f"{seconds:.1f} s")
     print(f"results: {paths['csv']}")
