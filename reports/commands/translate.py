@@ -1,4 +1,4 @@
-"""``secplan translate FORMULA [--backend own|spot] [--format hoa|json]``: LTL -> DRA (docs/cli.md §3).
+"""``secplan translate FORMULA [--backend own|spot] [--format hoa|json | --json]``: LTL -> DRA (docs/cli.md §3).
 
 ``--format hoa`` prints a complete deterministic automaton in HOA v1; ``--format json`` prints
 one object with ``ap``, ``initial``, ``states``, ``pairs``, ``acceptance`` (the HOA condition)

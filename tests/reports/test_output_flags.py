@@ -123,3 +123,16 @@ def test_sweep_json(tmp_path):
     assert obj["report"] == str(out / "index.html") and len(obj["rows"]) == 1
     assert obj["rows"][0]["model"].startswith("tiny.toml") and obj["rows"][0]["ran"] == 1 and obj["failures"] == []
     assert "secplan sweep:" not in r.stderr
+
+
+def test_reproduce_json_and_quiet(tmp_path, TINY):
+    out = tmp_path / "report"
+    r = secplan("reproduce", TINY, "--seeds", "1", "--out", out, "--json", "--quiet", check=True)
+    obj = _one_object(r.stdout)
+    assert "secplan reproduce:" not in r.stderr
+    assert obj["report"] == str(out / "index.html") and (out / "index.html").is_file()
+    assert all(Path(p).is_file() for p in obj["paths"].values())
+    solved = _one_object(secplan("solve", TINY, "--json", "--quiet", check=True).stdout)
+    assert obj["game_value"] == solved["value"] and obj["exact"] is solved["exact"]
+    assert [p["name"] for p in obj["learned"]] == ["learned, seed 0"]
+    assert obj["storm"]["status"] in ("agrees", "disagrees", "skipped", "timed out", "failed")
