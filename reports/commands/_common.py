@@ -13,10 +13,11 @@ import numpy as np
 from secplan.errors import InputError
 from secplan.files import write_atomic
 from secplan.models.casestudies import IDS_VARIANTS
+from secplan.verify.automata.translate import BACKENDS
 from secplan.verify.problem.problem import BYTES_PER_PRODUCT_STATE, DEFAULT_MAX_STATES, Problem, load_problem
 
-__all__ = ["MODEL_HELP", "add_model", "add_ids", "add_controller", "add_max_states", "add_output", "problem_from_args",
-           "max_states_option", "verbosity", "print_json", "write_atomic"]
+__all__ = ["MODEL_HELP", "add_model", "add_ids", "add_controller", "add_backend", "add_max_states", "add_output",
+           "problem_from_args", "ids_option", "max_states_option", "verbosity", "print_json", "write_atomic"]
 
 MODEL_HELP = (
     "a case-study name (surveillance, sequence), a grid spec file (.toml) "
@@ -34,13 +35,21 @@ def add_model(p: argparse.ArgumentParser, ids: bool = True) -> None:
 
 
 def add_ids(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--ids", choices=IDS_VARIANTS, default=IDS_VARIANTS[0],
-                   help="which phi_ids variant of a case study (default: %(default)s)")
+    p.add_argument("--ids", choices=IDS_VARIANTS, default=None,
+                   help=f"which phi_ids variant of a case study (default: {IDS_VARIANTS[0]}; "
+                        "refused for a PRISM-games model)")
 
 
 def add_controller(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller", metavar="PLAYER", default=None,
                    help="PRISM-games models: the player that is the controller (default: the first declared)")
+
+
+def add_backend(p: argparse.ArgumentParser) -> None:
+    """``--backend`` (read by :func:`problem_from_args`)."""
+    p.add_argument("--backend", choices=BACKENDS, default=None,
+                   help=f"LTL translator of the objective (default: {BACKENDS[0]}; spot: optional, PyPI spottl; "
+                        "refused with --automaton)")
 
 
 def add_max_states(p: argparse.ArgumentParser) -> None:
@@ -75,18 +84,34 @@ def verbosity(args: argparse.Namespace) -> int:
 PRISM_SUFFIXES = (".prism", ".smg")
 
 
-def problem_from_args(args: argparse.Namespace, backend: str = "own") -> Problem:
-    """:func:`secplan.verify.problem.problem.load_problem` on a subcommand's MODEL, ``--ids``,
-    ``--controller``, ``--formula`` and ``--automaton`` (the options a subcommand lacks are None).
+def problem_from_args(args: argparse.Namespace) -> Problem:
+    """:func:`secplan.verify.problem.problem.load_problem` on a subcommand's MODEL, ``--ids``
+    (:func:`ids_option`), ``--controller``, ``--formula``, ``--automaton`` and ``--backend`` (the
+    options a subcommand lacks are None); ``--backend`` with ``--automaton`` is refused (there is
+    nothing to translate).
 
     A PRISM-games model has no formula of its own; a subcommand without ``--automaton`` says
     so naming only ``--formula`` (the library's message offers both)."""
     if (not hasattr(args, "automaton") and getattr(args, "formula", None) is None
             and str(args.model).endswith(PRISM_SUFFIXES)):
         raise InputError(f"{args.model}: a PRISM-games model has no objective formula; give one with --formula")
-    return load_problem(args.model, ids=getattr(args, "ids", "paper"), controller=getattr(args, "controller", None),
+    backend = getattr(args, "backend", None)
+    if backend is not None and getattr(args, "automaton", None) is not None:
+        raise InputError(f"--backend {backend}: applies to a formula; the --automaton file is used as it is")
+    return load_problem(args.model, ids=ids_option(args), controller=getattr(args, "controller", None),
                         formula=getattr(args, "formula", None), automaton=getattr(args, "automaton", None),
-                        backend=backend, max_states=max_states_option(args))
+                        backend=backend or BACKENDS[0], max_states=max_states_option(args))
+
+
+def ids_option(args: argparse.Namespace, model: str | None = None) -> str:
+    """``--ids`` (default ``paper``) for ``model`` (default: ``args.model``); refused for a
+    PRISM-games model, which has no phi_ids."""
+    ids = getattr(args, "ids", None)
+    model = str(args.model if model is None else model)
+    if ids is not None and model.endswith(PRISM_SUFFIXES):
+        raise InputError(f"--ids {ids}: applies to case studies and grid specs; {model} is a PRISM-games model "
+                         "(no phi_ids: its objective is --formula)")
+    return IDS_VARIANTS[0] if ids is None else ids
 
 
 def max_states_option(args: argparse.Namespace) -> int | None:

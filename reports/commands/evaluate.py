@@ -52,6 +52,7 @@ from secplan.learning.envs.policy import PolicyError, evaluate_policy
 from secplan.reports.commands._common import (
     NORMAL,
     VERBOSE,
+    add_backend,
     add_max_states,
     add_model,
     add_output,
@@ -79,6 +80,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--policy", metavar="MODULE:CALLABLE", default=None,
                    help="a Python callable from an observation to an action or a probability vector "
                         "(MODULE is an importable module or a path to a .py file)")
+    add_backend(p)
     add_output(p)
     add_max_states(p)
 

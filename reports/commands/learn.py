@@ -44,6 +44,7 @@ from secplan.learning.run import learn
 from secplan.reports.commands._common import (
     NORMAL,
     VERBOSE,
+    add_backend,
     add_max_states,
     add_model,
     add_output,
@@ -80,6 +81,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true",
                    help="replace the learning run already in --out (its files are removed first)")
     add_max_states(p)
+    add_backend(p)
     add_output(p)
 
 

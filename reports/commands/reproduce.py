@@ -10,10 +10,12 @@ from secplan.verify.problem.problem import initial_product_state
 from secplan.reports.commands._common import (
     NORMAL,
     VERBOSE,
+    add_backend,
     add_controller,
     add_ids,
     add_max_states,
     add_output,
+    ids_option,
     max_states_option,
     print_json,
     verbosity,
@@ -33,8 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--budget", choices=tuple(BUDGETS), default="quick",
                    help="learning budget: quick (the default, minutes) or the paper's 2^19 episodes x 2^10 steps")
     p.add_argument("--seeds", type=int, default=None, help="learning seeds (default: by budget)")
-    p.add_argument("--backend", choices=BACKENDS, default=BACKENDS[0],
-                   help="LTL translator for phi_win (default: %(default)s)")
+    add_backend(p)
     p.add_argument("--out", metavar="DIR", required=True,
                    help="the report folder; refused if it holds another report")
     p.add_argument("--force", action="store_true",
@@ -57,12 +58,12 @@ def run(args: argparse.Namespace) -> int:
     res = reproduce(
         args.case,
         args.out,
-        ids=args.ids,
+        ids=ids_option(args, args.case),
         formula=args.formula,
         controller=args.controller,
         budget=args.budget,
         seeds=args.seeds,
-        backend=getattr(args, "backend", "own"),
+        backend=args.backend or BACKENDS[0],
         progress=progress,
         force=bool(getattr(args, "force", False)),
         max_states=max_states_option(args),

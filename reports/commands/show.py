@@ -11,7 +11,7 @@ import numpy as np
 
 from secplan.files import write_atomic
 from secplan.models.model import load_model
-from secplan.reports.commands._common import add_model, add_output, print_json
+from secplan.reports.commands._common import add_model, add_output, ids_option, print_json
 from secplan.reports.outputs import check_writable
 from secplan.reports.plots.grid import draw_grid
 
@@ -117,7 +117,7 @@ def render_grid_png(world, title: str | None = None) -> bytes:
 def run(args: argparse.Namespace) -> int:
     if args.out:
         check_writable(args.out, folder=False)
-    model = load_model(args.model, ids=args.ids, controller=args.controller)
+    model = load_model(args.model, ids=ids_option(args), controller=args.controller)
     if not args.json:
         for line in summary_lines(model):
             print(line)

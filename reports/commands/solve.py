@@ -23,6 +23,7 @@ from typing import Any
 from secplan.reports.commands._common import (
     NORMAL,
     VERBOSE,
+    add_backend,
     add_max_states,
     add_model,
     add_output,
@@ -44,6 +45,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--formula", metavar="LTL", default=None, help="objective of the controller (default: the model's phi_win)")
     g.add_argument("--automaton", metavar="FILE.hoa", default=None,
                    help="a deterministic automaton in HOA v1 instead of a formula (default: none, the formula is translated)")
+    add_backend(p)
     add_output(p)
     add_max_states(p)
 

@@ -2,7 +2,8 @@
 every option, derived from ``build_parser()`` (each lazy subparser built with ``.build()``).
 
 Rules: every command has ``--json``, ``--quiet`` and ``--verbose``; ``--quiet`` and ``--verbose``
-exclude each other; the help of every option that takes a value states its default (unless the
+exclude each other; every command that takes an objective takes the options of ``OBJECTIVE``
+(but for the cells of ``NOT_YET``); the help of every option that takes a value states its default (unless the
 option is required); an option shared by several commands takes the same kind of value
 everywhere (same choices, same type, same metavar; ``--out`` is a file for ``show``, a folder
 elsewhere). A failure lists the offending cells as ``command option: problem``.
@@ -15,6 +16,10 @@ import argparse
 from secplan.reports.cli import COMMANDS, build_parser
 
 EVERY_COMMAND = ("--json", "--quiet", "--verbose")
+OBJECTIVE = ("--formula", "--automaton", "--ids", "--controller", "--backend", "--max-states")
+"""Every command that takes an objective (has ``--formula``) takes these ..."""
+NOT_YET = {("learn", "--automaton"), ("evaluate", "--automaton"), ("reproduce", "--automaton")}
+"""... except these (issue 26 item 3: still to do; remove a cell when it is added)."""
 
 
 def _subparsers() -> dict[str, argparse.ArgumentParser]:
@@ -59,6 +64,16 @@ def test_every_command_has_json_quiet_and_verbose():
         bad += [f"{name} {flag}: missing" for flag in EVERY_COMMAND if flag not in opts]
         if "--quiet" in opts and "--verbose" in opts and not _exclusive(p, opts["--quiet"], opts["--verbose"]):
             bad.append(f"{name} --quiet/--verbose: not mutually exclusive")
+    assert not bad, "\n".join(bad)
+
+
+def test_every_command_with_an_objective_has_the_objective_options():
+    parsers = _subparsers()
+    with_objective = [name for name, p in parsers.items() if "--formula" in _options(p)]
+    assert sorted(with_objective) == ["evaluate", "learn", "reproduce", "solve"]
+    missing = {(name, flag) for name in with_objective for flag in OBJECTIVE if flag not in _options(parsers[name])}
+    bad = [f"{name} {flag}: missing" for name, flag in sorted(missing - NOT_YET)]
+    bad += [f"{name} {flag}: present now; remove it from NOT_YET" for name, flag in sorted(NOT_YET - missing)]
     assert not bad, "\n".join(bad)
 
 
