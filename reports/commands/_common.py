@@ -16,7 +16,7 @@ from secplan.models.casestudies import IDS_VARIANTS
 from secplan.verify.automata.translate import BACKENDS
 from secplan.verify.problem.problem import BYTES_PER_PRODUCT_STATE, DEFAULT_MAX_STATES, Problem, load_problem
 
-__all__ = ["MODEL_HELP", "add_model", "add_ids", "add_controller", "add_backend", "add_max_states", "add_output",
+__all__ = ["MODEL_HELP", "add_model", "add_ids", "add_controller", "add_backend", "add_objective", "add_max_states", "add_output",
            "problem_from_args", "ids_option", "max_states_option", "verbosity", "print_json", "write_atomic"]
 
 MODEL_HELP = (
@@ -43,6 +43,14 @@ def add_ids(p: argparse.ArgumentParser) -> None:
 def add_controller(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controller", metavar="PLAYER", default=None,
                    help="PRISM-games models: the player that is the controller (default: the first declared)")
+
+
+def add_objective(p: argparse.ArgumentParser, formula_help: str) -> None:
+    """``--formula`` or ``--automaton`` (at most one; read by :func:`problem_from_args`)."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--formula", metavar="LTL", default=None, help=formula_help)
+    g.add_argument("--automaton", metavar="FILE.hoa", default=None,
+                   help="a deterministic automaton in HOA v1 instead of a formula (default: none, the formula is translated)")
 
 
 def add_backend(p: argparse.ArgumentParser) -> None:

@@ -55,6 +55,7 @@ from secplan.reports.commands._common import (
     add_backend,
     add_max_states,
     add_model,
+    add_objective,
     add_output,
     print_json,
     problem_from_args,
@@ -72,8 +73,7 @@ __all__ = ["add_arguments", "run", "evaluate_problem", "evaluate_policy_problem"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model(p)
-    p.add_argument("--formula", metavar="LTL", default=None,
-                   help="objective the strategy was learned for (default: the model's phi_win)")
+    add_objective(p, "objective the strategy was learned for (default: the model's phi_win)")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--strategy", metavar="DIR", default=None,
                    help="a strategy directory (strategy.npz + manifest.json), e.g. the --out of secplan learn")

@@ -47,6 +47,7 @@ from secplan.reports.commands._common import (
     add_backend,
     add_max_states,
     add_model,
+    add_objective,
     add_output,
     print_json,
     problem_from_args,
@@ -62,8 +63,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     """The options of ``secplan learn``: the model's, the run's, and one per learning option
     (``secplan.learning.config.OPTIONS``)."""
     add_model(p)
-    p.add_argument("--formula", metavar="LTL", default=None,
-                   help="objective of the controller (default: the model's phi_win)")
+    add_objective(p, "objective of the controller (default: the model's phi_win)")
     p.add_argument("--preset", choices=tuple(PRESETS), default=DEFAULT_PRESET,
                    help="certified (default): the recipe certified near-optimal by benchmarks/learner.py "
                         "--quality; paper: the paper's recipe (the model's hyperparameters). Every option "

@@ -149,7 +149,7 @@ def test_solve_formula_too_deep_is_an_input_error(capsys):
     assert code == 2 and "nested at most 300 deep" in err and len(err) < 400
 
 
-@pytest.mark.parametrize("command", ["learn", "evaluate", "reproduce"])
+@pytest.mark.parametrize("command", ["reproduce"])
 def test_no_automaton_hint_for_commands_without_that_option(tmp_path, capsys, command):
     """Regression: "give one with --formula or an automaton with --automaton" was offered to
     commands that reject --automaton."""

@@ -18,7 +18,7 @@ from secplan.reports.cli import COMMANDS, build_parser
 EVERY_COMMAND = ("--json", "--quiet", "--verbose")
 OBJECTIVE = ("--formula", "--automaton", "--ids", "--controller", "--backend", "--max-states")
 """Every command that takes an objective (has ``--formula``) takes these ..."""
-NOT_YET = {("learn", "--automaton"), ("evaluate", "--automaton"), ("reproduce", "--automaton")}
+NOT_YET = {("reproduce", "--automaton")}
 """... except these (issue 26 item 3: still to do; remove a cell when it is added)."""
 
 

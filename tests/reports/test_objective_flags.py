@@ -34,3 +34,21 @@ def test_backend_own_is_the_default():
     a = json.loads(secplan("solve", "surveillance", "--json", "--quiet", check=True).stdout)
     b = json.loads(secplan("solve", "surveillance", "--json", "--quiet", "--backend", "own", check=True).stdout)
     assert a["value"] == b["value"] and a["automaton_states"] == b["automaton_states"]
+
+
+def test_learn_and_evaluate_take_an_automaton(tmp_path):
+    """A strategy learned for a HOA file evaluates, with that file, to the value learn certified;
+    --formula and --automaton exclude each other."""
+    hoa = tmp_path / "a.hoa"
+    hoa.write_text(secplan("translate", "F g & G !h", check=True).stdout)
+    spec = tmp_path / "tiny.toml"
+    spec.write_text('name = "tiny"\n[grid]\nshape = [3, 4]\nslip = 0.2\ninitial = [2, 0]\nobstacles = [[1, 1]]\n'
+                    '[labels]\ng = [[0, 3]]\nh = [[1, 2]]\n[formulas]\ntask = "F g & G !h"\n')
+    out = tmp_path / "run"
+    learned = json.loads(secplan("learn", spec, "--automaton", hoa, "--episodes", "16", "--steps", "32",
+                                 "--out", out, "--json", "--quiet", check=True).stdout)
+    ev = json.loads(secplan("evaluate", spec, "--automaton", hoa, "--strategy", out, "--json", "--quiet",
+                            check=True).stdout)
+    assert abs(ev["value"] - learned["worst_case"][learned["extract"]]) < 1e-9
+    r = secplan("learn", spec, "--automaton", hoa, "--formula", "F g", "--out", tmp_path / "x")
+    assert r.returncode == 2 and "not allowed with argument" in r.stderr
