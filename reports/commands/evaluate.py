@@ -56,7 +56,18 @@ from typing import Any
 import numpy as np
 
 from secplan.learning.envs.policy import PolicyError, evaluate_policy
-from secplan.reports.commands._common import add_max_states, add_model, print_json, problem_from_args
+from secplan.reports.commands._common import (
+    NORMAL,
+    VERBOSE,
+    add_backend,
+    add_max_states,
+    add_model,
+    add_objective,
+    add_output,
+    print_json,
+    problem_from_args,
+    verbosity,
+)
 from secplan.reports.progress import phase
 from secplan.verify.evaluation import CERTIFICATE_TOL, certify
 from secplan.verify.problem.problem import cell_values, initial_product_state
@@ -69,15 +80,15 @@ __all__ = ["add_arguments", "run", "evaluate_problem", "evaluate_policy_problem"
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model(p)
-    p.add_argument("--formula", metavar="LTL", default=None,
-                   help="objective the strategy was learned for (default: the model's phi_win)")
+    add_objective(p, "objective the strategy was learned for (default: the model's phi_win)")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--strategy", metavar="DIR", default=None,
                    help="a strategy directory (strategy.npz + manifest.json), e.g. the --out of secplan learn")
     g.add_argument("--policy", metavar="MODULE:CALLABLE", default=None,
                    help="a Python callable from an observation to an action or a probability vector "
                         "(MODULE is an importable module or a path to a .py file)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_backend(p)
+    add_output(p)
     add_max_states(p)
 
 
@@ -252,9 +263,14 @@ def evaluate_policy_problem(problem: Any, policy: Callable[..., Any], name: str 
 
 def run(args: argparse.Namespace) -> int:
     policy = load_policy(args.policy) if getattr(args, "policy", None) else None  # a bad spec fails fast
-    with phase("secplan evaluate: loading the model, translating, building the product"):
+    level = verbosity(args)
+    with phase("secplan evaluate: loading the model, translating, building the product", show=level >= NORMAL):
         problem = problem_from_args(args)
-    with phase("secplan evaluate: evaluating the controller and solving the game"):
+    if level >= VERBOSE:
+        P = problem.product
+        print(f"secplan evaluate: product: {P.num_states} states ({P.game.num_states} game states x "
+              f"{P.dra.num_states} automaton states)", file=sys.stderr, flush=True)
+    with phase("secplan evaluate: evaluating the controller and solving the game", show=level >= NORMAL):
         if policy is not None:
             out = evaluate_policy_problem(problem, policy, args.policy)
         else:
