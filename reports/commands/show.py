@@ -11,7 +11,8 @@ import numpy as np
 
 from secplan.files import write_atomic
 from secplan.models.model import load_model
-from secplan.reports.commands._common import add_model, add_output, ids_option, print_json
+from secplan.reports.commands._common import add_max_states, add_model, add_output, ids_option, max_states_option, print_json
+from secplan.verify.problem.problem import DEFAULT_MAX_STATES
 from secplan.reports.outputs import check_writable
 from secplan.reports.plots.grid import draw_grid
 
@@ -21,6 +22,7 @@ __all__ = ["add_arguments", "run", "summary_lines", "summary_json", "render_grid
 def add_arguments(p: argparse.ArgumentParser) -> None:
     add_model(p)
     p.add_argument("--out", metavar="PNG", default=None, help="where to write the grid picture (default: MODEL.png here)")
+    add_max_states(p)
     add_output(p)
 
 
@@ -117,7 +119,9 @@ def render_grid_png(world, title: str | None = None) -> bytes:
 def run(args: argparse.Namespace) -> int:
     if args.out:
         check_writable(args.out, folder=False)
-    model = load_model(args.model, ids=ids_option(args), controller=args.controller)
+    limit = max_states_option(args)
+    model = load_model(args.model, ids=ids_option(args), controller=args.controller,
+                       max_states=DEFAULT_MAX_STATES if limit is None else limit)
     if not args.json:
         for line in summary_lines(model):
             print(line)

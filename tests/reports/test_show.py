@@ -46,6 +46,18 @@ def test_show_prism(tmp_path):
     assert "picture" not in r.stdout and not list(tmp_path.iterdir())
 
 
+def test_show_refuses_a_prism_model_over_max_states(tmp_path):
+    """Regression: show loaded PRISM-games models with no size limit (the other commands refuse one
+    over --max-states before building it)."""
+    pytest.importorskip("stormpy")
+    model = str(ROOT / "tests/models/data/two_players.smg")
+    r = secplan("show", model, "--max-states", "4", cwd=tmp_path)
+    assert r.returncode == 2
+    assert "two_players.smg: the model has 5 states, more than the limit of 4 states (--max-states)" in r.stderr
+    assert r.stdout == "" and not list(tmp_path.iterdir())
+    assert secplan("show", model, "--max-states", "5", cwd=tmp_path).returncode == 0
+
+
 def test_bad_spec_exits_2(tmp_path):
     (tmp_path / "bad.toml").write_text('[grid]\nshape = [3, 3]\n[labels]\ng = [[0, 7]]\n[formulas]\ntask = "F g"\n')
     r = secplan("show", "bad.toml", cwd=tmp_path)
