@@ -9,21 +9,9 @@ from pathlib import Path
 
 import pytest
 from secplan_testkit.cli import secplan
+from secplan_testkit.data import data_file
 
-TINY_TEXT = """\
-name = "tiny"
-[grid]
-shape = [3, 4]
-slip = 0.2
-initial = [2, 0]
-obstacles = [[1, 1]]
-absorbing = [[0, 3]]
-[labels]
-g = [[0, 3]]
-h = [[1, 2]]
-[formulas]
-task = "F g & G !h"
-"""
+TINY_TEXT = data_file("tiny_hazard_3x4.toml").read_text()
 """A 3 x 4 grid with one obstacle: 11 free cells, so 11 controller states."""
 
 

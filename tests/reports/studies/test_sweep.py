@@ -18,6 +18,7 @@ from pathlib import Path
 
 import psutil
 import pytest
+from secplan_testkit.data import data_file
 from dask.distributed import Client, LocalCluster
 
 from secplan.reports.studies import (
@@ -38,21 +39,7 @@ from secplan.reports.render import render_csv, Table
 
 pytestmark = pytest.mark.slow
 
-TINY = """\
-name = "tiny"
-[grid]
-shape = [3, 4]
-slip = 0.2
-initial = [2, 0]
-obstacles = [[1, 1]]
-absorbing = [[0, 3]]
-[labels]
-g = [[0, 3]]
-h = [[1, 2]]
-[formulas]
-task = "F g & G !h"
-ids = "F(anomaly & X anomaly & X X attack)"
-"""
+TINY = data_file("tiny_hazard_3x4.toml").read_text() + 'ids = "F(anomaly & X anomaly & X X attack)"\n'
 
 SPEC = """\
 name = "test"
